@@ -1,0 +1,65 @@
+// Field design (Alg. 2, §5): the smoothest N-field with exactly the prescribed singularities and
+// the prescribed directions, by Zipping then two least-squares passes over one factorization.
+#pragma once
+#include "field/field.h"
+#include "field/zipping.h"
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace qr {
+
+struct DirectionConstraint {
+  int face = -1;
+  Vec3 direction;  // any non-zero vector; projected onto the face plane
+};
+
+struct DesignConstraints {
+  int N = 4;
+  std::vector<Singularity> singularities;       // index = numerator / N at interior vertices
+  std::vector<DirectionConstraint> directions;  // hard constraints (18)
+  std::vector<int> remainder_vertices;          // vertices allowed to take the Poincaré–Hopf remainder
+};
+
+enum class EdgeWeights { uniform, geometric };
+
+struct DesignOptions {
+  EdgeWeights weights = EdgeWeights::geometric;
+  bool fill_holes = false;  // constrain border vertices too (§4.3, last paragraph)
+  // Optional per-face angles of a field to follow when choosing which of the N representatives
+  // a direction constraint takes (used when there are many constraints); empty = choose by pass 1.
+  std::vector<double> reference_theta;
+  // Optional soft alignment: per-face target angle (mod 2pi/N) and weight (0 = none).
+  std::vector<double> align_theta, align_weight;
+  bool quiet = true;
+};
+
+struct StageTime {
+  std::string stage;
+  double seconds = 0;
+};
+
+struct DesignResult {
+  DirectionField field;
+  Frames frames;
+  Topology topology;
+  Zipping zipping;
+  double energy = 0;              // (16) with the chosen weights
+  std::vector<StageTime> times;
+  // Index the remainder vertices and filled holes took (N * I), for the report.
+  std::vector<Singularity> remainder_indices;
+  std::vector<int> hole_indices;  // per border loop with fill_holes: N * index of the virtual vertex
+};
+
+// Designs the field. Throws InputError when the constraints are inconsistent: index not k/N,
+// prescribed indices not summing to chi on a closed component (unless a remainder vertex is given),
+// a singularity on a border vertex, a face constrained twice, an unknown vertex or face, a zero
+// direction.
+DesignResult design_field(const TriMesh& mesh, const DesignConstraints& constraints,
+                          const DesignOptions& options = {});
+
+// Per-edge weights: 1 (the paper's) or |e| / |e*| (discretizes the Dirichlet energy, so the
+// energy does not depend on how densely the surface is triangulated).
+std::vector<double> edge_weights(const TriMesh& mesh, EdgeWeights weights);
+
+}  // namespace qr

@@ -1,0 +1,27 @@
+// Zipping (Alg. 1, §4): period jumps that give every constrained vertex its prescribed index,
+// written as p(e) = p0(e) + c(e) · k_free with integer dependency vectors over the free edges.
+#pragma once
+#include "field/mesh.h"
+#include <utility>
+#include <vector>
+
+namespace qr {
+
+// Sparse integer vector over the free variables: (free variable, coefficient) pairs, sorted.
+using SparseIntVector = std::vector<std::pair<int, int>>;
+
+struct Zipping {
+  std::vector<int> p0;                 // per edge (for halfedge h0); 0 on borders
+  std::vector<SparseIntVector> c;      // per edge: dependency on the free period jumps
+  std::vector<int> free_edges;         // edge of each free variable, in the order they were freed
+  std::vector<int> last_vertex;        // per closed component: the vertex v_last that takes the remainder (15)
+  std::vector<int> null_edges, dependent_edges;  // counts by class are what reports show
+};
+
+// delta_index[v] = N (I_c(v) - I0(v)) (eq. 14) for each vertex; vertices with zipped[v] == false
+// (border vertices, the user's remainder vertex) are left unconstrained. On a closed component
+// with every vertex zipped, the last vertex reached takes the remainder (15). Linear time.
+Zipping zip_period_jumps(const TriMesh& mesh, const std::vector<int>& delta_index,
+                         const std::vector<bool>& zipped);
+
+}  // namespace qr

@@ -1,0 +1,6 @@
+file(GLOB PARAM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(PARAM_SOURCES)
+  add_library(qr_param STATIC ${PARAM_SOURCES})
+  target_include_directories(qr_param PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(qr_param PUBLIC qr_field)
+endif()

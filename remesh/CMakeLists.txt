@@ -1,0 +1,6 @@
+file(GLOB REMESH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(REMESH_SOURCES)
+  add_library(qr_remesh STATIC ${REMESH_SOURCES})
+  target_include_directories(qr_remesh PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(qr_remesh PUBLIC qr_param qr_field PRIVATE CGAL::CGAL opensubdiv_cpu)
+endif()
