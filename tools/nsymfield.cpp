@@ -1,0 +1,172 @@
+// nsymfield: designs an N-symmetry direction field on a triangle mesh (the paper's Alg. 2) from
+// prescribed singularities and directions, and writes it as a .rawfield, OBJ glyphs and a report.
+#include "field/constraints_io.h"
+#include "field/design.h"
+#include "field/field_io.h"
+#include "field/report.h"
+
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <sstream>
+
+namespace {
+
+const char* const kDescription = R"(nsymfield: design a smooth N-symmetry direction field on a triangle mesh.
+
+The field has exactly the prescribed singularities; on a closed component their indices must sum
+to the Euler characteristic (Poincare-Hopf) unless a remainder vertex is given to take the rest.
+
+Formats (docs/formats.md):
+  MESH          OBJ, OFF, PLY or STL; polygons are fan-triangulated; vertices and faces are
+                numbered from 0 in file order.
+  constraints   JSON: {"N": 4,
+                       "singularities": [{"vertex": 17, "index": "1/4"},
+                                         {"position": [x, y, z], "index": "-1/4"}],
+                       "directions": [{"face": 3, "direction": [1, 0, 0]},
+                                      {"position": [x, y, z], "direction": [dx, dy, dz]}],
+                       "remainder_vertex": 12}
+                A position snaps to the nearest surface vertex (singularities) or the face under
+                the closest surface point (directions). Indices are "k/N" fractions or numbers.
+  .rawfield     "N F", then per face 3N numbers: the N unit vectors, representative first.
+  glyphs .obj   object "field": N line segments per face; one object per singularity,
+                "singularity_v<vertex>_<index>", a small cross at the vertex.
+  report .json  counts, topology, singularities, turning numbers, energy, times.
+
+Progress goes to stderr, a one-line summary to stdout. Errors: one line "nsymfield: ..." on
+stderr, exit 1 (2 for usage errors); outputs are written atomically, never half-written.
+)";
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+// Outputs are checked before the (long) design, so a typo in an output path fails at once; the
+// writes themselves still go through write_atomically, which re-checks.
+void check_output_directory(const std::string& path) {
+  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+  std::error_code ec;
+  if (!parent.empty() && !std::filesystem::is_directory(parent, ec))
+    throw qr::InputError("cannot write " + path + ": directory does not exist");
+}
+
+// "3 x +1/4, 1 x -1/2" (or "none"), from the most negative index up.
+std::string singularity_summary(const std::vector<qr::Singularity>& list, int N) {
+  std::map<int, int> count;
+  for (const auto& s : list) ++count[s.numerator];
+  std::string text;
+  for (const auto& [numerator, n] : count)
+    text += (text.empty() ? "" : ", ") + std::to_string(n) + " x " + (numerator > 0 ? "+" : "") +
+            qr::index_string(numerator, N);
+  return text.empty() ? "none" : text;
+}
+
+std::string one_line(std::string text) {
+  for (char& c : text)
+    if (c == '\n' || c == '\r') c = ' ';
+  while (!text.empty() && text.back() == ' ') text.pop_back();
+  return text;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app(kDescription, "nsymfield");
+  std::string mesh_path, constraints_path, field_path, report_path, glyphs_path;
+  int N = 4;
+  qr::EdgeWeights weights = qr::EdgeWeights::geometric;
+  bool fill_holes = false, quiet = false;
+  std::vector<int> remainder_vertices;
+
+  app.add_option("MESH", mesh_path, "input triangle mesh (OBJ, OFF, PLY, STL)")->required();
+  auto* N_option = app.add_option("-N", N, "symmetry order: 4 for cross fields, 2 for line fields, 1 for "
+                                           "vector fields (1..12; overrides the constraints file's \"N\"; default 4)")
+                       ->check(CLI::Range(1, 12));
+  app.add_option("--constraints", constraints_path, "constraints JSON: singularities, directions, remainder vertex");
+  app.add_option("--field", field_path, "write the field as a .rawfield (Directional's format)");
+  app.add_option("--report", report_path, "write a JSON report (topology, singularities, energy, times)");
+  app.add_option("--glyphs", glyphs_path, "write an OBJ of line glyphs and singularity crosses for viewers");
+  const std::map<std::string, qr::EdgeWeights> weight_names{{"uniform", qr::EdgeWeights::uniform},
+                                                             {"geometric", qr::EdgeWeights::geometric}};
+  app.add_option("--weights", weights,
+                 "edge weights of the smoothness energy: uniform (the paper's, 1 per edge) or geometric "
+                 "(|e|/|e*|, independent of the triangulation density; default)")
+      ->transform(CLI::CheckedTransformer(weight_names, CLI::ignore_case));
+  app.add_flag("--fill-holes", fill_holes, "treat each border loop as a filled hole: constrain border vertices too");
+  app.add_option("--remainder-vertex", remainder_vertices,
+                 "vertex (0-based) that takes the Poincare-Hopf remainder on its closed component; repeatable");
+  app.add_flag("--quiet", quiet, "no progress on stderr");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help
+    std::cerr << "nsymfield: " << one_line(e.what()) << " (see --help)\n";
+    return 2;
+  }
+
+  const auto start = Clock::now();
+  auto progress = [&](const std::string& stage, Clock::time_point since) {
+    if (!quiet) std::cerr << "[nsymfield] " << stage << ' ' << std::fixed << std::setprecision(2)
+                          << seconds_since(since) << " s\n";
+  };
+  try {
+    for (const std::string* path : {&field_path, &report_path, &glyphs_path})
+      if (!path->empty()) check_output_directory(*path);
+
+    auto stage_start = Clock::now();
+    const qr::TriMesh mesh = qr::load_mesh(mesh_path);
+    progress("load", stage_start);
+
+    stage_start = Clock::now();
+    qr::DesignConstraints constraints;
+    constraints.N = N;
+    if (!constraints_path.empty())
+      constraints = qr::read_constraints(constraints_path, mesh, N, N_option->count() > 0);
+    for (const int v : remainder_vertices) {
+      if (v < 0 || v >= static_cast<int>(mesh.n_vertices()))
+        throw qr::InputError("--remainder-vertex " + std::to_string(v) + ": " + mesh_path + " has " +
+                             std::to_string(mesh.n_vertices()) + " vertices (numbered from 0)");
+      constraints.remainder_vertices.push_back(v);
+    }
+    if (!constraints_path.empty()) progress("constraints", stage_start);
+
+    stage_start = Clock::now();
+    qr::DesignOptions options;
+    options.weights = weights;
+    options.fill_holes = fill_holes;
+    options.quiet = quiet;
+    const qr::DesignResult result = qr::design_field(mesh, constraints, options);
+    if (!quiet)
+      for (const qr::StageTime& t : result.times)
+        std::cerr << "[nsymfield]   " << t.stage << ' ' << std::fixed << std::setprecision(2) << t.seconds << " s\n";
+    progress("design", stage_start);
+
+    stage_start = Clock::now();
+    if (!field_path.empty()) qr::write_rawfield(field_path, result.frames, result.field);
+    if (!glyphs_path.empty()) qr::write_glyphs(glyphs_path, mesh, result.frames, result.field);
+    if (!report_path.empty()) qr::write_json(report_path, qr::field_report(mesh, result, constraints));
+    if (!field_path.empty() || !glyphs_path.empty() || !report_path.empty()) progress("write", stage_start);
+
+    const auto found = qr::singularities(mesh, result.frames, result.field);
+    std::ostringstream summary;
+    summary << "nsymfield: " << mesh_path << ": N = " << result.field.N << ", " << mesh.n_faces() << " faces, "
+            << found.size() << " singularities (" << singularity_summary(found, result.field.N) << "), energy "
+            << std::setprecision(6) << result.energy << ", " << std::fixed << std::setprecision(2)
+            << seconds_since(start) << " s";
+    std::cout << summary.str() << '\n';
+  } catch (const qr::InputError& e) {
+    std::cerr << "nsymfield: " << one_line(e.what()) << '\n';
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "nsymfield: internal error: " << one_line(e.what()) << '\n';
+    return 1;
+  }
+  return 0;
+}
