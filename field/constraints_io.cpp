@@ -208,12 +208,13 @@ DesignConstraints parse_constraints(const std::string& json_text, const std::str
   json root;
   try {
     root = json::parse(json_text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
     // e.what() is "[json.exception.parse_error.101] parse error at line L, column C: ..."; keep
-    // the part after the tag and add the byte offset.
+    // the part after the tag. Numbers too large for a double ("1e999") are out_of_range errors.
     std::string detail = e.what();
     if (const auto tag_end = detail.find("] "); tag_end != std::string::npos) detail = detail.substr(tag_end + 2);
-    fail(source, "malformed JSON at byte " + std::to_string(e.byte) + ": " + detail);
+    const auto* parse_error = dynamic_cast<const json::parse_error*>(&e);
+    fail(source, "malformed JSON" + (parse_error ? " at byte " + std::to_string(parse_error->byte) : "") + ": " + detail);
   }
   check_keys(root, {"N", "singularities", "directions", "remainder_vertex", "remainder_vertices"}, source);
 

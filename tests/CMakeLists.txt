@@ -20,3 +20,7 @@ foreach(stage field param remesh tools)
     catch_discover_tests(test_${stage} TEST_PREFIX "${stage}: ")
   endif()
 endforeach()
+# test_tools runs the built programs.
+if(TARGET test_tools AND TARGET nsymfield)
+  add_dependencies(test_tools nsymfield)
+endif()
