@@ -1,0 +1,535 @@
+// Reading meshes. Every format is first read into a polygon soup (points and faces as lists of
+// vertex numbers, in file order), checked, fan-triangulated, and only then built into a TriMesh.
+// OpenMesh's own mesh building silently drops faces it cannot add; checking the soup first lets
+// every refusal name the vertex or face at fault.
+//
+// Text formats (OBJ, ASCII OFF) are parsed here: OpenMesh's OBJ and OFF readers read float
+// coordinates, skip vertices whose coordinates do not parse ("nan") and so renumber every later
+// vertex, and drop or rewrite faces with repeated indices, all of which would hide the problem.
+// PLY, STL and binary OFF go through OpenMesh's IOManager into SoupImporter below.
+#include "field/mesh.h"
+
+#include <OpenMesh/Core/IO/IOManager.hh>
+#include <OpenMesh/Core/IO/importer/BaseImporter.hh>
+#include <OpenMesh/Core/System/omstream.hh>
+
+#include <algorithm>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string_view>
+#include <vector>
+
+namespace qr {
+namespace {
+
+[[noreturn]] void refuse(const std::string& path, const std::string& problem) {
+  throw InputError(path + ": " + problem);
+}
+
+// Faces as read: face f is indices[face_start[f], face_start[f + 1]), 0-based vertex numbers that
+// may still be out of range or repeated (checked later, so that the message can say so).
+struct PolygonSoup {
+  std::vector<Vec3> points;
+  std::vector<std::size_t> face_start{0};
+  std::vector<long long> indices;
+
+  int n_faces() const { return static_cast<int>(face_start.size()) - 1; }
+  int face_size(int f) const { return static_cast<int>(face_start[f + 1] - face_start[f]); }
+  long long corner(int f, int k) const { return indices[face_start[f] + k]; }
+  void end_face() { face_start.push_back(indices.size()); }
+};
+
+// "face 3 (vertices 0 1 2)": a face as the user can find it in the file, 0-based.
+std::string describe_face(const PolygonSoup& soup, int f) {
+  std::string s = "face " + std::to_string(f) + " (vertices";
+  for (int k = 0; k < soup.face_size(f); ++k) s += " " + std::to_string(soup.corner(f, k));
+  return s + ")";
+}
+
+std::string describe_point(const Vec3& p) {
+  std::ostringstream s;
+  s.precision(17);
+  s << "(" << p[0] << ", " << p[1] << ", " << p[2] << ")";
+  return s.str();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Text parsing
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) refuse(path, std::string("cannot open file: ") + std::strerror(errno));
+  std::string text;
+  in.seekg(0, std::ios::end);
+  text.resize(static_cast<std::size_t>(in.tellg()));
+  in.seekg(0);
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  if (!in) refuse(path, "cannot read file");
+  if (const auto nul = text.find('\0'); nul != std::string::npos)
+    refuse(path, "not a text file (binary data at byte " + std::to_string(nul) + ")");
+  return text;
+}
+
+// Walks a text line by line, with '#' comments removed and surrounding blanks trimmed.
+class Lines {
+ public:
+  explicit Lines(std::string_view text) : rest_(text) {}
+
+  bool next(std::string_view& line) {
+    while (!rest_.empty()) {
+      const std::size_t end = std::min(rest_.find('\n'), rest_.size());
+      line = rest_.substr(0, end);
+      rest_.remove_prefix(std::min(end + 1, rest_.size()));
+      ++number_;
+      line = line.substr(0, std::min(line.find('#'), line.size()));
+      const std::size_t first = line.find_first_not_of(" \t\r\f\v");
+      if (first == std::string_view::npos) continue;
+      line = line.substr(first, line.find_last_not_of(" \t\r\f\v") + 1 - first);
+      return true;
+    }
+    return false;
+  }
+  int number() const { return number_; }  // 1-based number of the last line returned
+
+ private:
+  std::string_view rest_;
+  int number_ = 0;
+};
+
+// Next blank-separated token of `line` (empty at the end), removed from `line`.
+std::string_view next_token(std::string_view& line) {
+  const std::size_t first = line.find_first_not_of(" \t\r\f\v");
+  if (first == std::string_view::npos) return line = {};
+  line.remove_prefix(first);
+  const std::size_t end = std::min(line.find_first_of(" \t\r\f\v"), line.size());
+  const std::string_view token = line.substr(0, end);
+  line.remove_prefix(end);
+  return token;
+}
+
+// The whole token as a number (from_chars also reads "nan" and "inf", which are refused later by
+// name rather than here as unreadable).
+template <class Number>
+bool parse_number(std::string_view token, Number& value) {
+  if (!token.empty() && token[0] == '+') token.remove_prefix(1);  // from_chars takes no '+'
+  const auto [end, error] = std::from_chars(token.data(), token.data() + token.size(), value);
+  return error == std::errc() && end == token.data() + token.size() && !token.empty();
+}
+
+bool parse_point(std::string_view& line, Vec3& p) {
+  for (int i = 0; i < 3; ++i)
+    if (!parse_number(next_token(line), p[i])) return false;
+  return true;
+}
+
+std::string at_line(const Lines& lines) { return "line " + std::to_string(lines.number()) + ": "; }
+
+// Wavefront OBJ: `v x y z [w | r g b]` and `f i[/t][/n] ...` with 1-based or negative (relative)
+// indices; every other statement (vt, vn, g, o, s, usemtl, l, ...) is ignored.
+PolygonSoup parse_obj(const std::string& path, std::string_view text) {
+  PolygonSoup soup;
+  Lines lines(text);
+  std::string_view line;
+  while (lines.next(line)) {
+    const std::string_view keyword = next_token(line);
+    if (keyword == "v") {
+      Vec3 p;
+      if (!parse_point(line, p)) refuse(path, at_line(lines) + "cannot read the coordinates of vertex " +
+                                                  std::to_string(soup.points.size()));
+      soup.points.push_back(p);
+    } else if (keyword == "f") {
+      for (std::string_view token = next_token(line); !token.empty(); token = next_token(line)) {
+        long long index = 0;
+        if (!parse_number(token.substr(0, std::min(token.find('/'), token.size())), index))
+          refuse(path, at_line(lines) + "cannot read face index '" + std::string(token) + "'");
+        if (index == 0) refuse(path, at_line(lines) + "face index 0 (OBJ indices start at 1)");
+        soup.indices.push_back(index > 0 ? index - 1 : static_cast<long long>(soup.points.size()) + index);
+      }
+      soup.end_face();
+    }
+  }
+  return soup;
+}
+
+// ASCII OFF (also COFF, NOFF, CNOFF, STOFF): header, "V F E", one vertex per line (extra numbers
+// such as normals or colours ignored), then faces "n i0 ... i(n-1) [colour]".
+PolygonSoup parse_off(const std::string& path, std::string_view text) {
+  Lines lines(text);
+  std::string_view line;
+  if (!lines.next(line)) refuse(path, "empty file");
+  const std::string_view header = next_token(line);
+  const std::size_t off = header.rfind("OFF");
+  if (off == std::string_view::npos || off + 3 != header.size() ||
+      header.substr(0, off).find_first_not_of("STCN") != std::string_view::npos)
+    refuse(path, "not an OFF file (header '" + std::string(header.substr(0, 40)) + "')");
+  if (line.empty() && !lines.next(line)) refuse(path, "file ends before the element counts");
+  long long n_vertices = 0, n_faces = 0;
+  if (!parse_number(next_token(line), n_vertices) || !parse_number(next_token(line), n_faces) ||
+      n_vertices < 0 || n_faces < 0)
+    refuse(path, at_line(lines) + "cannot read the vertex and face counts");
+
+  PolygonSoup soup;
+  soup.points.reserve(static_cast<std::size_t>(std::min(n_vertices, 1LL << 26)));
+  for (long long v = 0; v < n_vertices; ++v) {
+    if (!lines.next(line))
+      refuse(path, "file ends after " + std::to_string(v) + " of " + std::to_string(n_vertices) + " vertices");
+    Vec3 p;
+    if (!parse_point(line, p)) refuse(path, at_line(lines) + "cannot read the coordinates of vertex " + std::to_string(v));
+    soup.points.push_back(p);
+  }
+  for (long long f = 0; f < n_faces; ++f) {
+    if (!lines.next(line))
+      refuse(path, "file ends after " + std::to_string(f) + " of " + std::to_string(n_faces) + " faces");
+    long long size = 0;
+    if (!parse_number(next_token(line), size) || size < 0)
+      refuse(path, at_line(lines) + "cannot read the size of face " + std::to_string(f));
+    for (long long k = 0; k < size; ++k) {
+      long long index = 0;
+      if (!parse_number(next_token(line), index))
+        refuse(path, at_line(lines) + "cannot read vertex " + std::to_string(k) + " of face " + std::to_string(f));
+      soup.indices.push_back(index);
+    }
+    soup.end_face();
+  }
+  return soup;
+}
+
+// ---------------------------------------------------------------------------------------------
+// OpenMesh readers (PLY, STL, binary OFF)
+
+// Captures what a reader reports: points and faces, nothing else. (OpenMesh's STL reader already
+// merges corners with identical coordinates, in order of first appearance.)
+class SoupImporter : public OpenMesh::IO::BaseImporter {
+ public:
+  explicit SoupImporter(PolygonSoup& soup) : soup_(soup) {}
+
+  OpenMesh::VertexHandle add_vertex(const OpenMesh::Vec3f& p) override { return add_vertex(Vec3(p)); }
+  OpenMesh::VertexHandle add_vertex(const OpenMesh::Vec3d& p) override {
+    soup_.points.push_back(p);
+    return OpenMesh::VertexHandle(static_cast<int>(soup_.points.size()) - 1);
+  }
+  OpenMesh::VertexHandle add_vertex() override { return add_vertex(Vec3(0, 0, 0)); }
+  void set_point(OpenMesh::VertexHandle v, const OpenMesh::Vec3f& p) override {
+    if (v.idx() >= 0 && v.idx() < static_cast<int>(soup_.points.size())) soup_.points[v.idx()] = Vec3(p);
+  }
+  OpenMesh::FaceHandle add_face(const VHandles& vertices) override {
+    for (auto v : vertices) soup_.indices.push_back(v.idx());
+    soup_.end_face();
+    return OpenMesh::FaceHandle(soup_.n_faces() - 1);
+  }
+  std::size_t n_vertices() const override { return soup_.points.size(); }
+  std::size_t n_faces() const override { return static_cast<std::size_t>(soup_.n_faces()); }
+  std::size_t n_edges() const override { return 0; }
+
+  // Everything else a reader may report (edges, normals, colours, texture coordinates) is dropped.
+  OpenMesh::HalfedgeHandle add_edge(OpenMesh::VertexHandle, OpenMesh::VertexHandle) override { return OpenMesh::HalfedgeHandle(); }
+  OpenMesh::FaceHandle add_face(OpenMesh::HalfedgeHandle) override { return OpenMesh::FaceHandle(); }
+  void add_face_texcoords(OpenMesh::FaceHandle, OpenMesh::VertexHandle, const std::vector<OpenMesh::Vec2f>&) override {}
+  void add_face_texcoords(OpenMesh::FaceHandle, OpenMesh::VertexHandle, const std::vector<OpenMesh::Vec3f>&) override {}
+  void set_face_texindex(OpenMesh::FaceHandle, int) override {}
+  void set_halfedge(OpenMesh::VertexHandle, OpenMesh::HalfedgeHandle) override {}
+  void set_normal(OpenMesh::VertexHandle, const OpenMesh::Vec3f&) override {}
+  void set_normal(OpenMesh::VertexHandle, const OpenMesh::Vec3d&) override {}
+  void set_color(OpenMesh::VertexHandle, const OpenMesh::Vec3uc&) override {}
+  void set_color(OpenMesh::VertexHandle, const OpenMesh::Vec4uc&) override {}
+  void set_color(OpenMesh::VertexHandle, const OpenMesh::Vec3f&) override {}
+  void set_color(OpenMesh::VertexHandle, const OpenMesh::Vec4f&) override {}
+  void set_texcoord(OpenMesh::VertexHandle, const OpenMesh::Vec2f&) override {}
+  void set_status(OpenMesh::VertexHandle, const OpenMesh::Attributes::StatusInfo&) override {}
+  void set_next(OpenMesh::HalfedgeHandle, OpenMesh::HalfedgeHandle) override {}
+  void set_face(OpenMesh::HalfedgeHandle, OpenMesh::FaceHandle) override {}
+  void request_face_texcoords2D() override {}
+  void set_texcoord(OpenMesh::HalfedgeHandle, const OpenMesh::Vec2f&) override {}
+  void set_texcoord(OpenMesh::VertexHandle, const OpenMesh::Vec3f&) override {}
+  void set_texcoord(OpenMesh::HalfedgeHandle, const OpenMesh::Vec3f&) override {}
+  void set_status(OpenMesh::HalfedgeHandle, const OpenMesh::Attributes::StatusInfo&) override {}
+  void set_color(OpenMesh::EdgeHandle, const OpenMesh::Vec3uc&) override {}
+  void set_color(OpenMesh::EdgeHandle, const OpenMesh::Vec4uc&) override {}
+  void set_color(OpenMesh::EdgeHandle, const OpenMesh::Vec3f&) override {}
+  void set_color(OpenMesh::EdgeHandle, const OpenMesh::Vec4f&) override {}
+  void set_status(OpenMesh::EdgeHandle, const OpenMesh::Attributes::StatusInfo&) override {}
+  void set_normal(OpenMesh::FaceHandle, const OpenMesh::Vec3f&) override {}
+  void set_normal(OpenMesh::FaceHandle, const OpenMesh::Vec3d&) override {}
+  void set_color(OpenMesh::FaceHandle, const OpenMesh::Vec3uc&) override {}
+  void set_color(OpenMesh::FaceHandle, const OpenMesh::Vec4uc&) override {}
+  void set_color(OpenMesh::FaceHandle, const OpenMesh::Vec3f&) override {}
+  void set_color(OpenMesh::FaceHandle, const OpenMesh::Vec4f&) override {}
+  void set_status(OpenMesh::FaceHandle, const OpenMesh::Attributes::StatusInfo&) override {}
+  void add_texture_information(int, std::string) override {}
+
+ private:
+  PolygonSoup& soup_;
+};
+
+// Silences OpenMesh's log streams and std::cerr/std::clog (some readers write there directly)
+// while alive: a refused file is reported once, by our InputError.
+class QuietOpenMesh {
+ public:
+  QuietOpenMesh()
+      : streams_{&omerr(), &omlog(), &omout()},
+        cerr_(std::cerr.rdbuf(nullptr)),
+        clog_(std::clog.rdbuf(nullptr)) {
+    for (int i = 0; i < 3; ++i) {
+      enabled_[i] = streams_[i]->is_enabled();
+      streams_[i]->disable();
+    }
+  }
+  ~QuietOpenMesh() {
+    for (int i = 0; i < 3; ++i)
+      if (enabled_[i]) streams_[i]->enable();
+    std::cerr.rdbuf(cerr_);
+    std::cerr.clear();
+    std::clog.rdbuf(clog_);
+    std::clog.clear();
+  }
+  QuietOpenMesh(const QuietOpenMesh&) = delete;
+  QuietOpenMesh& operator=(const QuietOpenMesh&) = delete;
+
+ private:
+  OpenMesh::mostream* streams_[3];
+  bool enabled_[3] = {};
+  std::streambuf* cerr_;
+  std::streambuf* clog_;
+};
+
+PolygonSoup read_with_openmesh(const std::string& path, const std::string& format) {
+  PolygonSoup soup;
+  SoupImporter importer(soup);
+  OpenMesh::IO::Options options;
+  bool read = false;
+  {
+    QuietOpenMesh quiet;
+    read = OpenMesh::IO::IOManager().read(path, importer, options);
+  }
+  if (!read) refuse(path, "cannot read as " + format + " (malformed or truncated file)");
+  return soup;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Checks
+
+std::string lowercase_extension(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  return ext;
+}
+
+PolygonSoup read_soup(const std::string& path) {
+  std::error_code error;
+  const auto status = std::filesystem::status(path, error);
+  if (!std::filesystem::exists(status)) refuse(path, "no such file");
+  if (std::filesystem::is_directory(status)) refuse(path, "is a directory, not a mesh file");
+  const std::string ext = lowercase_extension(path);
+  if (ext == ".obj") return parse_obj(path, read_text(path));
+  if (ext == ".off") {
+    std::ifstream in(path, std::ios::binary);
+    std::string header;
+    std::getline(in, header);
+    if (header.find("BINARY") != std::string::npos) return read_with_openmesh(path, "binary OFF");
+    return parse_off(path, read_text(path));
+  }
+  if (ext == ".ply") return read_with_openmesh(path, "PLY");
+  if (ext == ".stl") return read_with_openmesh(path, "STL");
+  refuse(path, "unknown mesh format '" + ext + "' (expected .obj, .off, .ply or .stl)");
+}
+
+void check_points(const std::string& path, const PolygonSoup& soup) {
+  for (std::size_t v = 0; v < soup.points.size(); ++v) {
+    const Vec3& p = soup.points[v];
+    if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2]))
+      refuse(path, "vertex " + std::to_string(v) + " has a non-finite coordinate " + describe_point(p));
+  }
+}
+
+// Each face has >= 3 vertices, all existing and distinct.
+void check_face_indices(const std::string& path, const PolygonSoup& soup) {
+  const long long n = static_cast<long long>(soup.points.size());
+  std::vector<int> seen(soup.points.size(), -1);  // face that last used each vertex
+  for (int f = 0; f < soup.n_faces(); ++f) {
+    if (soup.face_size(f) < 3)
+      refuse(path, describe_face(soup, f) + " has " + std::to_string(soup.face_size(f)) +
+                       " vertices; a face needs at least 3");
+    for (int k = 0; k < soup.face_size(f); ++k) {
+      const long long v = soup.corner(f, k);
+      if (v < 0 || v >= n)
+        refuse(path, describe_face(soup, f) + " refers to vertex " + std::to_string(v) + ", but vertices are 0.." +
+                         std::to_string(n - 1));
+      if (seen[v] == f) refuse(path, describe_face(soup, f) + " uses vertex " + std::to_string(v) + " twice");
+      seen[v] = f;
+    }
+  }
+}
+
+// Fan triangulation (v0, vk, vk+1) of every face, in file order.
+struct Triangles {
+  std::vector<std::array<int, 3>> corners;
+  std::vector<int> face;  // file face of each triangle
+};
+
+Triangles triangulate(const PolygonSoup& soup) {
+  Triangles t;
+  t.corners.reserve(soup.indices.size() - 2 * static_cast<std::size_t>(soup.n_faces()));
+  t.face.reserve(t.corners.capacity());
+  for (int f = 0; f < soup.n_faces(); ++f)
+    for (int k = 1; k + 1 < soup.face_size(f); ++k) {
+      t.corners.push_back({static_cast<int>(soup.corner(f, 0)), static_cast<int>(soup.corner(f, k)),
+                           static_cast<int>(soup.corner(f, k + 1))});
+      t.face.push_back(f);
+    }
+  return t;
+}
+
+// A face is of zero area when its area is at most 1e-12 times the squared diagonal of the bounding
+// box of the used vertices: relative, so a whole mesh at the 1e-30 scale is fine, but a 1e-30-sized
+// triangle in a unit-sized mesh is refused (its frame and edge weights would be noise).
+void check_areas(const std::string& path, const PolygonSoup& soup, const Triangles& triangles) {
+  Vec3 lo(HUGE_VAL, HUGE_VAL, HUGE_VAL), hi = -lo;
+  for (const auto& t : triangles.corners)
+    for (int v : t) {
+      lo.minimize(soup.points[v]);
+      hi.maximize(soup.points[v]);
+    }
+  const double tolerance = 2e-12 * (hi - lo).sqrnorm();  // on twice the area
+  for (std::size_t i = 0; i < triangles.corners.size(); ++i) {
+    const auto& t = triangles.corners[i];
+    const Vec3 &a = soup.points[t[0]], &b = soup.points[t[1]], &c = soup.points[t[2]];
+    if (cross(b - a, c - a).norm() <= tolerance) {
+      const int f = triangles.face[i];
+      std::string problem = describe_face(soup, f) + " has zero area";
+      if (soup.face_size(f) > 3)
+        problem += " (its triangle " + std::to_string(t[0]) + " " + std::to_string(t[1]) + " " +
+                   std::to_string(t[2]) + ")";
+      refuse(path, problem + "; LoadOptions::allow_zero_area keeps such faces");
+    }
+  }
+}
+
+// Halfedge h = 3 t + k of triangle t goes from corner k to corner k + 1.
+int from(const Triangles& t, int h) { return t.corners[h / 3][h % 3]; }
+int to(const Triangles& t, int h) { return t.corners[h / 3][(h % 3 + 1) % 3]; }
+int prev(int h) { return h - h % 3 + (h % 3 + 2) % 3; }
+
+// Halfedges grouped by a vertex (compressed rows, halfedges ascending within each row).
+struct Rows {
+  std::vector<int> start, halfedges;
+  template <class Key>
+  Rows(int n_vertices, int n_halfedges, Key key) : start(n_vertices + 1, 0), halfedges(n_halfedges) {
+    for (int h = 0; h < n_halfedges; ++h) ++start[key(h) + 1];
+    for (int v = 0; v < n_vertices; ++v) start[v + 1] += start[v];
+    std::vector<int> fill(start.begin(), start.end() - 1);
+    for (int h = 0; h < n_halfedges; ++h) halfedges[fill[key(h)]++] = h;
+  }
+};
+
+// Every edge has at most two faces, and two faces on an edge use it in opposite directions.
+// Returns the opposite of every halfedge (-1 on borders). Linear time: halfedges are bucketed by
+// their start and end vertex, and each vertex's outgoing halfedges are matched with a stamp array.
+std::vector<int> check_edges(const std::string& path, const PolygonSoup& soup, const Triangles& t,
+                             const Rows& out) {
+  const int n_vertices = static_cast<int>(soup.points.size());
+  const int n_halfedges = static_cast<int>(3 * t.corners.size());
+  const Rows in(n_vertices, n_halfedges, [&](int h) { return to(t, h); });
+  std::vector<int> opposite(n_halfedges, -1);
+  std::vector<int> stamp(n_vertices, -1), first(n_vertices, -1);  // per target of the current vertex
+  int bad = n_halfedges, bad_first = -1;  // the earliest halfedge repeating an earlier one
+  for (int u = 0; u < n_vertices; ++u) {
+    for (int i = out.start[u]; i < out.start[u + 1]; ++i) {
+      const int h = out.halfedges[i], w = to(t, h);
+      if (stamp[w] == u) {
+        if (h < bad) bad = h, bad_first = first[w];
+      } else {
+        stamp[w] = u;
+        first[w] = h;
+      }
+    }
+    for (int i = in.start[u]; i < in.start[u + 1]; ++i) {  // g = w -> u meets u -> w
+      const int g = in.halfedges[i], w = from(t, g);
+      if (stamp[w] == u && opposite[first[w]] < 0 && opposite[g] < 0) {
+        opposite[g] = first[w];
+        opposite[first[w]] = g;
+      }
+    }
+  }
+  if (bad == n_halfedges) return opposite;
+
+  const int u = from(t, bad), w = to(t, bad);
+  int faces_on_edge = 0;
+  for (int i = out.start[u]; i < out.start[u + 1]; ++i) faces_on_edge += to(t, out.halfedges[i]) == w;
+  for (int i = in.start[u]; i < in.start[u + 1]; ++i) faces_on_edge += from(t, in.halfedges[i]) == w;
+  const int f = t.face[bad / 3], g = t.face[bad_first / 3];
+  const std::string edge = std::to_string(u) + "-" + std::to_string(w);
+  auto sorted = [&](int triangle) {
+    auto c = t.corners[triangle];
+    std::sort(c.begin(), c.end());
+    return c;
+  };
+  if (faces_on_edge > 2)
+    refuse(path, "non-manifold edge " + edge + " (" + std::to_string(faces_on_edge) + " faces): " +
+                     describe_face(soup, f) + " uses it like face " + std::to_string(g));
+  if (sorted(bad / 3) == sorted(bad_first / 3))
+    refuse(path, describe_face(soup, f) + " duplicates face " + std::to_string(g));
+  refuse(path, "inconsistent orientation: " + describe_face(soup, f) + " and face " + std::to_string(g) +
+                   " both use edge " + edge + " in the same direction");
+}
+
+// The faces around every vertex form a single fan (no bow-tie or pinched vertex). Rotating about
+// u, the next outgoing halfedge after h is opposite(prev(h)); an open fan starts at an outgoing
+// border halfedge. Linear time: every halfedge is walked once.
+void check_vertices(const std::string& path, const PolygonSoup& soup, const Triangles& t, const Rows& out,
+                    const std::vector<int>& opposite) {
+  const int n_vertices = static_cast<int>(soup.points.size());
+  std::vector<bool> walked(opposite.size(), false);
+  auto walk = [&](int h) {
+    for (; h >= 0 && !walked[h]; h = opposite[prev(h)]) walked[h] = true;
+  };
+  for (int u = 0; u < n_vertices; ++u) {
+    int fans = 0;
+    for (int i = out.start[u]; i < out.start[u + 1]; ++i)  // open fans first, from their start
+      if (const int h = out.halfedges[i]; opposite[h] < 0) ++fans, walk(h);
+    for (int i = out.start[u]; i < out.start[u + 1]; ++i)  // then closed ones
+      if (const int h = out.halfedges[i]; !walked[h]) ++fans, walk(h);
+    if (fans > 1)
+      refuse(path, "non-manifold vertex " + std::to_string(u) + ": its faces form " + std::to_string(fans) +
+                       " separate fans (a bow-tie or pinched vertex), e.g. face " +
+                       std::to_string(t.face[out.halfedges[out.start[u]] / 3]));
+  }
+}
+
+TriMesh build_mesh(const std::string& path, const PolygonSoup& soup, const Triangles& triangles) {
+  TriMesh mesh;
+  mesh.reserve(soup.points.size(), 3 * triangles.corners.size() / 2, triangles.corners.size());
+  for (const Vec3& p : soup.points) mesh.add_vertex(p);
+  QuietOpenMesh quiet;
+  for (std::size_t i = 0; i < triangles.corners.size(); ++i) {
+    const auto& c = triangles.corners[i];
+    // Cannot fail after the checks above; kept so that a gap in them is reported, not hidden.
+    if (!mesh.add_face(mesh.vertex_handle(c[0]), mesh.vertex_handle(c[1]), mesh.vertex_handle(c[2])).is_valid())
+      refuse(path, describe_face(soup, triangles.face[i]) + " cannot be added to the mesh");
+  }
+  return mesh;
+}
+
+}  // namespace
+
+TriMesh load_mesh(const std::string& path, const LoadOptions& options) {
+  const PolygonSoup soup = read_soup(path);
+  if (soup.n_faces() == 0)
+    refuse(path, "empty mesh: no faces (" + std::to_string(soup.points.size()) + " vertices)");
+  check_points(path, soup);
+  check_face_indices(path, soup);
+  const Triangles triangles = triangulate(soup);
+  if (!options.allow_zero_area) check_areas(path, soup, triangles);
+  const Rows outgoing(static_cast<int>(soup.points.size()), static_cast<int>(3 * triangles.corners.size()),
+                      [&](int h) { return from(triangles, h); });
+  const std::vector<int> opposite = check_edges(path, soup, triangles, outgoing);
+  check_vertices(path, soup, triangles, outgoing, opposite);
+  return build_mesh(path, soup, triangles);
+}
+
+}  // namespace qr
