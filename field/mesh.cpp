@@ -3,10 +3,12 @@
 // OpenMesh's own mesh building silently drops faces it cannot add; checking the soup first lets
 // every refusal name the vertex or face at fault.
 //
-// Text formats (OBJ, ASCII OFF) are parsed here: OpenMesh's OBJ and OFF readers read float
-// coordinates, skip vertices whose coordinates do not parse ("nan") and so renumber every later
-// vertex, and drop or rewrite faces with repeated indices, all of which would hide the problem.
-// PLY, STL and binary OFF go through OpenMesh's IOManager into SoupImporter below.
+// OBJ, ASCII OFF and STL are parsed here, because OpenMesh's readers hide exactly what we want to
+// report: its OBJ and OFF readers read float coordinates, skip vertices whose coordinates do not
+// parse ("nan") and so renumber every later vertex, and drop or rewrite faces with repeated
+// indices; its STL reader drops facets with repeated corners and welds NaN corners onto arbitrary
+// vertices. PLY and binary OFF go through OpenMesh's IOManager into SoupImporter below (PLY
+// coordinates arrive as float, as OpenMesh's importer interface passes them).
 #include "field/mesh.h"
 
 #include <OpenMesh/Core/IO/IOManager.hh>
@@ -14,15 +16,18 @@
 #include <OpenMesh/Core/System/omstream.hh>
 
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <sstream>
 #include <string_view>
+#include <unordered_map>
 #include <vector>
 
 namespace qr {
@@ -62,15 +67,20 @@ std::string describe_point(const Vec3& p) {
 // ---------------------------------------------------------------------------------------------
 // Text parsing
 
-std::string read_text(const std::string& path) {
+std::string read_bytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) refuse(path, std::string("cannot open file: ") + std::strerror(errno));
-  std::string text;
+  std::string bytes;
   in.seekg(0, std::ios::end);
-  text.resize(static_cast<std::size_t>(in.tellg()));
+  bytes.resize(static_cast<std::size_t>(in.tellg()));
   in.seekg(0);
-  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  in.read(bytes.data(), static_cast<std::streamsize>(bytes.size()));
   if (!in) refuse(path, "cannot read file");
+  return bytes;
+}
+
+std::string read_text(const std::string& path) {
+  std::string text = read_bytes(path);
   if (const auto nul = text.find('\0'); nul != std::string::npos)
     refuse(path, "not a text file (binary data at byte " + std::to_string(nul) + ")");
   return text;
@@ -200,11 +210,68 @@ PolygonSoup parse_off(const std::string& path, std::string_view text) {
   return soup;
 }
 
-// ---------------------------------------------------------------------------------------------
-// OpenMesh readers (PLY, STL, binary OFF)
+// STL is a triangle soup: corners with identical coordinates become one vertex, numbered in order
+// of first appearance (-0 and 0 are the same; NaN corners stay apart, to be refused by name).
+class Welder {
+ public:
+  explicit Welder(PolygonSoup& soup) : soup_(soup) {}
+  void add_corner(Vec3 p) {
+    for (int i = 0; i < 3; ++i) p[i] += 0.0;  // -0 -> +0
+    std::array<std::uint64_t, 3> key;
+    std::memcpy(key.data(), p.data(), sizeof key);
+    const bool nan = std::isnan(p[0]) || std::isnan(p[1]) || std::isnan(p[2]);
+    auto [it, inserted] = number_.try_emplace(key, static_cast<int>(soup_.points.size()));
+    if (inserted || nan) soup_.points.push_back(p);
+    soup_.indices.push_back(inserted || nan ? static_cast<long long>(soup_.points.size()) - 1 : it->second);
+    if (++corners_ % 3 == 0) soup_.end_face();
+  }
 
-// Captures what a reader reports: points and faces, nothing else. (OpenMesh's STL reader already
-// merges corners with identical coordinates, in order of first appearance.)
+ private:
+  struct Hash {
+    std::size_t operator()(const std::array<std::uint64_t, 3>& k) const {
+      return std::hash<std::uint64_t>()(k[0] ^ (k[1] * 0x9E3779B97F4A7C15ull) ^ (k[2] * 0xC2B2AE3D27D4EB4Full));
+    }
+  };
+  PolygonSoup& soup_;
+  std::unordered_map<std::array<std::uint64_t, 3>, int, Hash> number_;  // looked up, never iterated
+  long long corners_ = 0;
+};
+
+// Binary STL: 80-byte header, uint32 triangle count, then per triangle a normal and three corners
+// (12 little-endian float32) and a 2-byte attribute. Otherwise ASCII: "vertex x y z" lines.
+PolygonSoup parse_stl(const std::string& path) {
+  const std::string bytes = read_bytes(path);
+  PolygonSoup soup;
+  Welder welder(soup);
+  std::uint32_t count = 0;
+  if (bytes.size() >= 84) std::memcpy(&count, bytes.data() + 80, 4);
+  if (bytes.size() >= 84 && bytes.size() == 84 + 50ull * count) {
+    for (std::uint32_t t = 0; t < count; ++t)
+      for (int k = 0; k < 3; ++k) {
+        float p[3];
+        std::memcpy(p, bytes.data() + 84 + 50ull * t + 12 * (k + 1), sizeof p);
+        welder.add_corner(Vec3(p[0], p[1], p[2]));
+      }
+    return soup;
+  }
+  if (bytes.compare(0, 5, "solid") != 0 || bytes.find('\0') != std::string::npos)
+    refuse(path, "not an STL file (neither ASCII 'solid' nor binary with a matching triangle count)");
+  Lines lines(bytes);
+  std::string_view line;
+  while (lines.next(line)) {
+    if (next_token(line) != "vertex") continue;
+    Vec3 p;
+    if (!parse_point(line, p)) refuse(path, at_line(lines) + "cannot read the coordinates of a vertex");
+    welder.add_corner(p);
+  }
+  if (soup.indices.size() % 3 != 0) refuse(path, "a facet does not have 3 vertices");
+  return soup;
+}
+
+// ---------------------------------------------------------------------------------------------
+// OpenMesh readers (PLY, binary OFF)
+
+// Captures what a reader reports: points and faces, nothing else.
 class SoupImporter : public OpenMesh::IO::BaseImporter {
  public:
   explicit SoupImporter(PolygonSoup& soup) : soup_(soup) {}
@@ -335,7 +402,7 @@ PolygonSoup read_soup(const std::string& path) {
     return parse_off(path, read_text(path));
   }
   if (ext == ".ply") return read_with_openmesh(path, "PLY");
-  if (ext == ".stl") return read_with_openmesh(path, "STL");
+  if (ext == ".stl") return parse_stl(path);
   refuse(path, "unknown mesh format '" + ext + "' (expected .obj, .off, .ply or .stl)");
 }
 
