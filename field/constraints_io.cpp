@@ -294,6 +294,14 @@ DesignConstraints parse_constraints(const std::string& json_text, const std::str
   return constraints;
 }
 
+std::vector<int> closest_surface_vertices(const TriMesh& mesh, const std::vector<Vec3>& points) {
+  SurfaceLocator locator(mesh);
+  std::vector<int> vertices;
+  vertices.reserve(points.size());
+  for (const Vec3& p : points) vertices.push_back(locator.closest_vertex(p));
+  return vertices;
+}
+
 DesignConstraints read_constraints(const std::string& path, const TriMesh& mesh, int N_default, bool N_forced) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path + ": cannot open the constraints file");

@@ -9,6 +9,7 @@
 #pragma once
 #include "field/design.h"
 #include <string>
+#include <vector>
 
 namespace qr {
 
@@ -20,6 +21,10 @@ DesignConstraints read_constraints(const std::string& path, const TriMesh& mesh,
 // Same, from JSON text (`source` names it in messages).
 DesignConstraints parse_constraints(const std::string& json_text, const std::string& source,
                                     const TriMesh& mesh, int N_default, bool N_forced = false);
+
+// The closest surface vertex to each point, as a singularity `position` snaps (one AABB tree for
+// all the points). Used by other readers of positions (auto_field.h's edits).
+std::vector<int> closest_surface_vertices(const TriMesh& mesh, const std::vector<Vec3>& points);
 
 // Parses "k/N", "k", or a number into the numerator k over N; throws InputError unless exactly k/N.
 int parse_index(const std::string& text, int N, const std::string& where);
