@@ -112,12 +112,13 @@ class Lines {
   int number_ = 0;
 };
 
-// Next blank-separated token of `line` (empty at the end), removed from `line`.
+// Next blank-separated token of `line` (empty at the end), removed from `line`. Line breaks count
+// as blanks, for formats whose body is a plain stream of numbers (PLY).
 std::string_view next_token(std::string_view& line) {
-  const std::size_t first = line.find_first_not_of(" \t\r\f\v");
+  const std::size_t first = line.find_first_not_of(" \t\n\r\f\v");
   if (first == std::string_view::npos) return line = {};
   line.remove_prefix(first);
-  const std::size_t end = std::min(line.find_first_of(" \t\r\f\v"), line.size());
+  const std::size_t end = std::min(line.find_first_of(" \t\n\r\f\v"), line.size());
   const std::string_view token = line.substr(0, end);
   line.remove_prefix(end);
   return token;
@@ -268,8 +269,79 @@ PolygonSoup parse_stl(const std::string& path) {
   return soup;
 }
 
+// ASCII PLY: the header's elements in order; x, y, z of `vertex` and the `vertex_indices` (or
+// `vertex_index`) list of `face` are kept, every other property and element is skipped.
+PolygonSoup parse_ascii_ply(const std::string& path, std::string_view text) {
+  struct Property {
+    std::string name;
+    bool list = false;
+  };
+  struct Element {
+    std::string name;
+    long long count = 0;
+    std::vector<Property> properties;
+  };
+  std::vector<Element> elements;
+  Lines lines(text);
+  std::string_view line;
+  while (true) {
+    if (!lines.next(line)) refuse(path, "PLY header has no end_header");
+    const std::string_view keyword = next_token(line);
+    if (keyword == "end_header") break;
+    if (keyword == "element") {
+      Element e;
+      e.name = next_token(line);
+      if (!parse_number(next_token(line), e.count) || e.count < 0)
+        refuse(path, at_line(lines) + "cannot read the count of element '" + e.name + "'");
+      elements.push_back(e);
+    } else if (keyword == "property") {
+      if (elements.empty()) refuse(path, at_line(lines) + "property before any element");
+      Property p;
+      std::string_view token = next_token(line);
+      if (token == "list") {
+        p.list = true;
+        next_token(line);  // count type
+        next_token(line);  // item type
+      }
+      p.name = next_token(line);
+      elements.back().properties.push_back(p);
+    }
+  }
+  // The body: numbers separated by blanks and line breaks, element after element.
+  std::string_view body = text.substr(std::min(text.find('\n', text.find("end_header")), text.size()));
+  auto number = [&](const std::string& what) {
+    double value = 0;
+    if (!parse_number(next_token(body), value))
+      refuse(path, "cannot read " + what + " (file ends early, or not a number)");
+    return value;
+  };
+  PolygonSoup soup;
+  for (const Element& e : elements)
+    for (long long i = 0; i < e.count; ++i) {
+      const std::string what = e.name + " " + std::to_string(i);
+      Vec3 p(0, 0, 0);
+      for (const Property& property : e.properties) {
+        if (!property.list) {
+          const double value = number(what);
+          const int axis = property.name == "x" ? 0 : property.name == "y" ? 1 : property.name == "z" ? 2 : -1;
+          if (e.name == "vertex" && axis >= 0) p[axis] = value;
+          continue;
+        }
+        const double size = number("the list size of " + what);
+        const bool corners = e.name == "face" && (property.name == "vertex_indices" || property.name == "vertex_index");
+        for (long long k = 0; k < static_cast<long long>(size); ++k) {
+          const double value = number(what);
+          if (corners) soup.indices.push_back(static_cast<long long>(value));
+        }
+        if (corners) soup.end_face();
+      }
+      if (e.name == "vertex") soup.points.push_back(p);
+    }
+  return soup;
+}
+
 // ---------------------------------------------------------------------------------------------
-// OpenMesh readers (PLY, binary OFF)
+// OpenMesh readers (binary PLY, binary OFF)
 
 // Captures what a reader reports: points and faces, nothing else.
 class SoupImporter : public OpenMesh::IO::BaseImporter {
@@ -401,7 +473,15 @@ PolygonSoup read_soup(const std::string& path) {
     if (header.find("BINARY") != std::string::npos) return read_with_openmesh(path, "binary OFF");
     return parse_off(path, read_text(path));
   }
-  if (ext == ".ply") return read_with_openmesh(path, "PLY");
+  if (ext == ".ply") {
+    std::ifstream in(path, std::ios::binary);
+    std::string magic, format_line;
+    std::getline(in, magic);
+    std::getline(in, format_line);
+    if (magic.rfind("ply", 0) == 0 && format_line.rfind("format ascii", 0) == 0)
+      return parse_ascii_ply(path, read_text(path));
+    return read_with_openmesh(path, "PLY");
+  }
   if (ext == ".stl") return parse_stl(path);
   refuse(path, "unknown mesh format '" + ext + "' (expected .obj, .off, .ply or .stl)");
 }

@@ -24,8 +24,12 @@ struct LoadOptions {
 
 // Reads OBJ, OFF, PLY or STL (by extension); polygons are fan-triangulated. Vertex and face order
 // follow the file (face i of the file is face i of the mesh, after triangulation of earlier
-// polygons). Throws InputError for: missing/unreadable file, empty mesh, NaN/inf coordinates,
-// non-manifold edges or vertices (naming the face that could not be added), zero-area faces.
+// polygons). Isolated (unreferenced) vertices are kept, so vertex numbers stay those of the file;
+// STL corners with identical coordinates are welded. Throws InputError for: missing/unreadable
+// file, unknown extension, empty mesh, NaN/inf coordinates (naming the vertex), faces with fewer
+// than 3, repeated or out-of-range vertices, zero-area faces (area <= 1e-12 bounding-box
+// diagonal^2, unless allowed), non-manifold or inconsistently oriented edges and non-manifold
+// vertices (naming the file face, 0-based, and its vertices). See docs/mesh-input.md.
 TriMesh load_mesh(const std::string& path, const LoadOptions& options = {});
 
 }  // namespace qr

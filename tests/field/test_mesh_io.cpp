@@ -56,6 +56,7 @@ TEST_CASE("missing, unreadable and unknown files are refused", "[mesh_io]") {
   CHECK_THAT(refusal(bad_input("garbage.stl")), Contains("not an STL file"));
   CHECK_THAT(refusal(bad_input("garbage.ply")), Contains("cannot read as PLY"));
   CHECK_THAT(refusal(bad_input("truncated.off")), Contains("file ends after 2 of 4 faces"));
+  CHECK_THAT(refusal(bad_input("truncated.ply")), Contains("cannot read face 0 (file ends early"));
   CHECK_THAT(refusal(bad_input("bad_number.obj")), Contains("line 2: cannot read the coordinates of vertex 1"));
 }
 
@@ -69,6 +70,8 @@ TEST_CASE("non-finite coordinates are refused, naming the vertex", "[mesh_io]") 
   CHECK_THAT(refusal(bad_input("inf.obj")), Contains("vertex 3 has a non-finite coordinate (0, 0, -inf)"));
   CHECK_THAT(refusal(bad_input("nan.off")), Contains("vertex 2 has a non-finite coordinate"));
   CHECK_THAT(refusal(bad_input("nan_binary.stl")), Contains("vertex 4 has a non-finite coordinate (nan, 0, 0)"));
+  CHECK_THAT(refusal(bad_input("nan.ply")), Contains("vertex 1 has a non-finite coordinate (nan, 0, 0)"));
+  CHECK_THAT(refusal(bad_input("nan_binary.ply")), Contains("vertex 2 has a non-finite coordinate (nan, 1, 0)"));
 }
 
 TEST_CASE("extreme but finite scales load; zero area is relative to the mesh size", "[mesh_io]") {
@@ -89,6 +92,7 @@ TEST_CASE("faces with bad vertex lists are refused, naming the face", "[mesh_io]
   CHECK_THAT(refusal(bad_input("two_vertex_face.obj")), Contains("face 1 (vertices 0 1) has 2 vertices"));
   // A facet with two equal corners, which OpenMesh's own STL reader silently drops.
   CHECK_THAT(refusal(bad_input("degenerate_binary.stl")), Contains("face 4 (vertices 4 4 5) uses vertex 4 twice"));
+  CHECK_THAT(refusal(bad_input("repeated_index_binary.ply")), Contains("face 3 (vertices 2 2 3) uses vertex 2 twice"));
 }
 
 TEST_CASE("non-manifold and inconsistently oriented inputs are refused", "[mesh_io]") {
@@ -145,7 +149,8 @@ TEST_CASE("harmless oddities load", "[mesh_io]") {
 }
 
 TEST_CASE("every format reads the same tetrahedron", "[mesh_io]") {
-  for (const char* name : {"tetrahedron.off", "tetrahedron.ply", "tetrahedron.stl", "tetrahedron_binary.stl"}) {
+  for (const char* name : {"tetrahedron.off", "tetrahedron.ply", "tetrahedron_binary.ply", "tetrahedron.stl",
+                           "tetrahedron_binary.stl"}) {
     CAPTURE(name);
     const qr::TriMesh mesh = qr::load_mesh(bad_input(name));
     CHECK(mesh.n_vertices() == 4);
