@@ -3,12 +3,13 @@
 // OpenMesh's own mesh building silently drops faces it cannot add; checking the soup first lets
 // every refusal name the vertex or face at fault.
 //
-// OBJ, ASCII OFF and STL are parsed here, because OpenMesh's readers hide exactly what we want to
-// report: its OBJ and OFF readers read float coordinates, skip vertices whose coordinates do not
-// parse ("nan") and so renumber every later vertex, and drop or rewrite faces with repeated
-// indices; its STL reader drops facets with repeated corners and welds NaN corners onto arbitrary
-// vertices. PLY and binary OFF go through OpenMesh's IOManager into SoupImporter below (PLY
-// coordinates arrive as float, as OpenMesh's importer interface passes them).
+// OBJ, ASCII OFF, ASCII PLY and STL are parsed here, because OpenMesh's readers hide exactly what
+// we want to report: its OBJ and OFF readers read float coordinates, skip vertices whose
+// coordinates do not parse ("nan") and so renumber every later vertex, and drop or rewrite faces
+// with repeated indices; its ASCII PLY reader empties every face after a "nan"; its STL reader
+// drops facets with repeated corners and welds NaN corners onto arbitrary vertices. Binary PLY
+// and binary OFF go through OpenMesh's IOManager into SoupImporter below, which passes points
+// (as float) and indices through faithfully.
 #include "field/mesh.h"
 
 #include <OpenMesh/Core/IO/IOManager.hh>
@@ -50,10 +51,13 @@ struct PolygonSoup {
   void end_face() { face_start.push_back(indices.size()); }
 };
 
-// "face 3 (vertices 0 1 2)": a face as the user can find it in the file, 0-based.
+// "face 3 (vertices 0 1 2)": a face as the user can find it in the file, 0-based (a long polygon
+// is cut short, to keep the message one readable line).
 std::string describe_face(const PolygonSoup& soup, int f) {
+  constexpr int shown = 12;
   std::string s = "face " + std::to_string(f) + " (vertices";
-  for (int k = 0; k < soup.face_size(f); ++k) s += " " + std::to_string(soup.corner(f, k));
+  for (int k = 0; k < std::min(soup.face_size(f), shown); ++k) s += " " + std::to_string(soup.corner(f, k));
+  if (soup.face_size(f) > shown) s += " ... (" + std::to_string(soup.face_size(f)) + " in all)";
   return s + ")";
 }
 
