@@ -455,7 +455,7 @@ PolygonSoup read_with_openmesh(const std::string& path, const std::string& forma
 }
 
 // ---------------------------------------------------------------------------------------------
-// Checks
+// Dispatch by extension
 
 std::string lowercase_extension(const std::string& path) {
   std::string ext = std::filesystem::path(path).extension().string();
@@ -490,6 +490,9 @@ PolygonSoup read_soup(const std::string& path) {
   refuse(path, "unknown mesh format '" + ext + "' (expected .obj, .off, .ply or .stl)");
 }
 
+// ---------------------------------------------------------------------------------------------
+// Checks
+
 void check_points(const std::string& path, const PolygonSoup& soup) {
   for (std::size_t v = 0; v < soup.points.size(); ++v) {
     const Vec3& p = soup.points[v];
@@ -509,8 +512,8 @@ void check_face_indices(const std::string& path, const PolygonSoup& soup) {
     for (int k = 0; k < soup.face_size(f); ++k) {
       const long long v = soup.corner(f, k);
       if (v < 0 || v >= n)
-        refuse(path, describe_face(soup, f) + " refers to vertex " + std::to_string(v) + ", but vertices are 0.." +
-                         std::to_string(n - 1));
+        refuse(path, describe_face(soup, f) + " refers to vertex " + std::to_string(v) +
+                         (n ? ", but vertices are 0.." + std::to_string(n - 1) : ", but there are no vertices"));
       if (seen[v] == f) refuse(path, describe_face(soup, f) + " uses vertex " + std::to_string(v) + " twice");
       seen[v] = f;
     }
