@@ -99,7 +99,7 @@ const json& required(const json& object, const char* key, const std::string& whe
 
 const json& array_of(const json& object, const char* key, const std::string& where) {
   const json& value = object.at(key);
-  if (!value.is_array()) fail(where + "." + key, "expected an array, got " + value.dump());
+  if (!value.is_array()) fail(where + ": " + key, "expected an array, got " + value.dump());
   return value;
 }
 

@@ -4,8 +4,8 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <charconv>
 #include <cmath>
-#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -27,11 +27,12 @@ std::string write_failure_reason(const std::string& path, int error) {
   return error ? std::strerror(error) : "write failed";
 }
 
-// %.17g: enough digits to round-trip every double, and the same bytes on every run.
+// The shortest text that reads back as exactly x (std::to_chars): like %.17g it round-trips and
+// gives the same bytes on every run, without %.17g's noise digits (0.29117100000000001).
 std::string number(double x) {
   char buffer[32];
-  std::snprintf(buffer, sizeof buffer, "%.17g", x + 0.0);  // + 0.0 turns -0 into 0
-  return buffer;
+  const auto end = std::to_chars(buffer, buffer + sizeof buffer, x + 0.0).ptr;  // + 0.0 turns -0 into 0
+  return std::string(buffer, end);
 }
 
 double mean_edge_length(const TriMesh& mesh, OpenMesh::FaceHandle f) {

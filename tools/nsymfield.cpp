@@ -80,7 +80,6 @@ int main(int argc, char** argv) {
   CLI::App app(kDescription, "nsymfield");
   std::string mesh_path, constraints_path, field_path, report_path, glyphs_path;
   int N = 4;
-  qr::EdgeWeights weights = qr::EdgeWeights::geometric;
   bool fill_holes = false, quiet = false;
   std::vector<int> remainder_vertices;
 
@@ -92,12 +91,11 @@ int main(int argc, char** argv) {
   app.add_option("--field", field_path, "write the field as a .rawfield (Directional's format)");
   app.add_option("--report", report_path, "write a JSON report (topology, singularities, energy, times)");
   app.add_option("--glyphs", glyphs_path, "write an OBJ of line glyphs and singularity crosses for viewers");
-  const std::map<std::string, qr::EdgeWeights> weight_names{{"uniform", qr::EdgeWeights::uniform},
-                                                             {"geometric", qr::EdgeWeights::geometric}};
-  app.add_option("--weights", weights,
+  std::string weight_name = "geometric";
+  app.add_option("--weights", weight_name,
                  "edge weights of the smoothness energy: uniform (the paper's, 1 per edge) or geometric "
                  "(|e|/|e*|, independent of the triangulation density; default)")
-      ->transform(CLI::CheckedTransformer(weight_names, CLI::ignore_case));
+      ->check(CLI::IsMember({"uniform", "geometric"}));
   app.add_flag("--fill-holes", fill_holes, "treat each border loop as a filled hole: constrain border vertices too");
   app.add_option("--remainder-vertex", remainder_vertices,
                  "vertex (0-based) that takes the Poincare-Hopf remainder on its closed component; repeatable");
@@ -139,10 +137,18 @@ int main(int argc, char** argv) {
 
     stage_start = Clock::now();
     qr::DesignOptions options;
-    options.weights = weights;
+    options.weights = weight_name == "uniform" ? qr::EdgeWeights::uniform : qr::EdgeWeights::geometric;
     options.fill_holes = fill_holes;
     options.quiet = quiet;
-    const qr::DesignResult result = qr::design_field(mesh, constraints, options);
+    // design_field's messages say what is inconsistent, not in which input: name the inputs.
+    const qr::DesignResult result = [&] {
+      try {
+        return qr::design_field(mesh, constraints, options);
+      } catch (const qr::InputError& e) {
+        const std::string inputs = constraints_path.empty() ? mesh_path : mesh_path + " with " + constraints_path;
+        throw qr::InputError(inputs + ": " + e.what());
+      }
+    }();
     if (!quiet)
       for (const qr::StageTime& t : result.times)
         std::cerr << "[nsymfield]   " << t.stage << ' ' << std::fixed << std::setprecision(2) << t.seconds << " s\n";

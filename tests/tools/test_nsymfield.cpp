@@ -152,7 +152,8 @@ TEST_CASE("nsymfield: bad input is one line naming the file, exit 1, nothing wri
   REQUIRE(fs::exists(kProgram));
   Sandbox box("errors");
   const std::string torus = kData + "/torus.obj";
-  const std::string outputs = " --field " + quoted(box / "f.rawfield") + " --report " + quoted(box / "r.json");
+  // --quiet: stderr then holds nothing but the error line.
+  const std::string outputs = " --quiet --field " + quoted(box / "f.rawfield") + " --report " + quoted(box / "r.json");
 
   check_fails(box.run(quoted(box / "missing.obj") + outputs), box / "missing.obj");
 
@@ -168,12 +169,20 @@ TEST_CASE("nsymfield: bad input is one line naming the file, exit 1, nothing wri
   check_fails(box.run(quoted(torus) + " --constraints " + quoted(box / "none.json") + outputs), box / "none.json");
   // Indices not summing to chi on a closed component.
   box.write("sum.json", R"({"singularities": [{"vertex": 3, "index": "1/4"}]})");
-  check_fails(box.run(quoted(torus) + " --constraints " + quoted(box / "sum.json") + outputs), "");
+  check_fails(box.run(quoted(torus) + " --constraints " + quoted(box / "sum.json") + outputs),
+              torus + " with " + box / "sum.json" + ": ");
   check_fails(box.run(quoted(torus) + " --remainder-vertex 99999" + outputs), "--remainder-vertex 99999");
 
   // An output in a missing directory fails before any work, naming the path.
   const std::string nowhere = box / "no/dir/f.rawfield";
-  check_fails(box.run(quoted(torus) + " --field " + quoted(nowhere)), "cannot write " + nowhere + ": directory does not exist");
+  check_fails(box.run(quoted(torus) + " --quiet --field " + quoted(nowhere)),
+              "cannot write " + nowhere + ": directory does not exist");
+
+  // Without --quiet the error is still the last line, after the progress.
+  const Run loud = box.run(quoted(torus) + " --constraints " + quoted(box / "sum.json"));
+  CHECK(loud.exit_code == 1);
+  CHECK(loud.err.find("[nsymfield] load ") == 0);
+  CHECK(loud.err.find("\nnsymfield: " + torus + " with " + box / "sum.json" + ": ") != std::string::npos);
 
   // Nothing was written by any failed run: only the inputs are left.
   CHECK(box.files() == std::vector<std::string>{"bad.json", "broken.json", "sum.json", "unknown.json"});
