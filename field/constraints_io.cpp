@@ -56,6 +56,12 @@ int numerator_of_number(double value, int N, const std::string& shown, const std
   return static_cast<int>(k);
 }
 
+// An index numerator that fits an int with room to sum many of them.
+int checked_numerator(long long numerator, const std::string& shown, const std::string& where) {
+  if (std::abs(numerator) > 1000000000LL) fail(where, "index " + shown + " is too large");
+  return static_cast<int>(numerator);
+}
+
 // A JSON value that must be an integer in [0, count): vertex and face numbers.
 int element_number(const json& value, int count, const char* what, const std::string& where) {
   if (!value.is_number_integer()) fail(where, std::string("expected an integer ") + what + " number, got " + value.dump());
@@ -181,7 +187,7 @@ int parse_index(const std::string& text, int N, const std::string& where) {
   const std::string shown = "\"" + text + "\"";
   const auto slash = s.find('/');
   if (slash == std::string::npos) {
-    if (const auto k = parse_integer(s)) return static_cast<int>(*k * N);
+    if (const auto k = parse_integer(s)) return checked_numerator(*k * N, shown, where);
     // A decimal ("0.25"): the whole string must be a number.
     std::size_t used = 0;
     double value = 0;
@@ -200,7 +206,7 @@ int parse_index(const std::string& text, int N, const std::string& where) {
     fail(where, "index " + shown + " is not a fraction like \"1/4\"");
   // k / M == j / N  <=>  j = k N / M, which must be an integer.
   if ((*k * N) % *M != 0) fail(where, "index " + shown + " is not a multiple of 1/" + std::to_string(N));
-  return static_cast<int>(*k * N / *M);
+  return checked_numerator(*k * N / *M, shown, where);
 }
 
 DesignConstraints parse_constraints(const std::string& json_text, const std::string& source,

@@ -5,6 +5,8 @@
 
 #include <catch2/catch.hpp>
 
+#include <sstream>
+
 namespace {
 
 using qr::InputError;
@@ -55,7 +57,7 @@ TEST_CASE("parse_index accepts k/N fractions, integers and numbers", "[constrain
 }
 
 TEST_CASE("parse_index refuses what is not a multiple of 1/N", "[constraints_io]") {
-  for (const char* bad : {"1/3", "1/8", "0.3", "1/0", "1/-4", "abc", "", "1/", "/4", "1/4/2", "1.5/4", "nan", "inf"}) {
+  for (const char* bad : {"123456789012345", "1/3", "1/8", "0.3", "1/0", "1/-4", "abc", "", "1/", "/4", "1/4/2", "1.5/4", "nan", "inf"}) {
     INFO(bad);
     CHECK_THROWS_AS(qr::parse_index(bad, 4, "c.json: singularities[0].index"), InputError);
   }
@@ -123,6 +125,40 @@ TEST_CASE("positions snap to the nearest surface vertex and the face under the c
                              std::to_string(p[1]) + "," + std::to_string(p[2]) + R"(], "direction": [1, 2, 3]}]})";
     CHECK(qr::parse_constraints(text, "s.json", sphere, 4).directions.at(0).face == f.idx());
   }
+}
+
+TEST_CASE("positions on a data mesh snap to the vertex and face they are at", "[constraints_io]") {
+  const qr::TriMesh torus = qr::load_mesh(QR_DATA_DIR "/torus.obj");
+  std::string singular, directions;
+  std::vector<int> vertices, faces;
+  auto coordinates = [](const qr::Vec3& p) {
+    std::ostringstream text;
+    text.precision(17);
+    text << "[" << p[0] << ", " << p[1] << ", " << p[2] << "]";
+    return text.str();
+  };
+  for (int v = 5; v < static_cast<int>(torus.n_vertices()); v += 211) {
+    // Slightly off the surface along the normal, as a click in a viewer would be.
+    const auto vh = torus.vertex_handle(v);
+    qr::Vec3 normal(0, 0, 0);  // (calc_vertex_normal needs the face normal property)
+    for (const auto f : torus.vf_range(vh)) normal += torus.calc_face_normal(f);
+    const qr::Vec3 p = torus.point(vh) + 1e-3 * normal.normalized();
+    singular += std::string(singular.empty() ? "" : ", ") + R"({"position": )" + coordinates(p) + R"(, "index": 0})";
+    vertices.push_back(v);
+  }
+  for (int f = 3; f < static_cast<int>(torus.n_faces()); f += 397) {
+    const auto fh = torus.face_handle(f);
+    const qr::Vec3 p = torus.calc_face_centroid(fh) - 1e-3 * torus.calc_face_normal(fh);
+    directions += std::string(directions.empty() ? "" : ", ") + R"({"position": )" + coordinates(p) +
+                  R"(, "direction": [0.3, 0.4, 0.5]})";
+    faces.push_back(f);
+  }
+  const auto c = qr::parse_constraints(R"({"singularities": [)" + singular + R"(], "directions": [)" + directions + "]}",
+                                       "torus.json", torus, 4);
+  REQUIRE(c.singularities.size() == vertices.size());
+  for (std::size_t i = 0; i < vertices.size(); ++i) CHECK(c.singularities[i].vertex == vertices[i]);
+  REQUIRE(c.directions.size() == faces.size());
+  for (std::size_t i = 0; i < faces.size(); ++i) CHECK(c.directions[i].face == faces[i]);
 }
 
 TEST_CASE("malformed JSON names the byte", "[constraints_io]") {
