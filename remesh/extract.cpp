@@ -1,0 +1,720 @@
+#include "remesh/extract.h"
+
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <stdexcept>
+
+namespace qr {
+namespace {
+
+using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+using HH = OpenMesh::HalfedgeHandle;
+using FH = OpenMesh::FaceHandle;
+using VH = OpenMesh::VertexHandle;
+
+struct P2 {
+  double u = 0, v = 0;
+  bool operator==(const P2&) const = default;
+};
+P2 operator+(P2 a, P2 b) { return {a.u + b.u, a.v + b.v}; }
+P2 operator-(P2 a) { return {-a.u, -a.v}; }
+
+// Unit steps of the four iso-line directions, counterclockwise: +u, +v, -u, -v.
+P2 step(int d) {
+  static const P2 e[4] = {{1, 0}, {0, 1}, {-1, 0}, {0, -1}};
+  return e[d & 3];
+}
+P2 rotate(P2 p, int r) {
+  for (int i = 0; i < (r & 3); ++i) p = {-p.v, p.u};
+  return p;
+}
+
+// A grid symmetry x -> R^r x + t. With coordinates on a dyadic lattice it is applied exactly.
+struct GridMap {
+  int r = 0;
+  P2 t;
+  bool identity() const { return (r & 3) == 0 && t.u == 0 && t.v == 0; }
+};
+P2 apply(const GridMap& m, P2 p) { return rotate(p, m.r) + m.t; }
+int apply_dir(const GridMap& m, int d) { return (d + m.r) & 3; }
+GridMap after(const GridMap& b, const GridMap& a) { return {(a.r + b.r) & 3, rotate(a.t, b.r) + b.t}; }
+GridMap inverse(const GridMap& a) {
+  const int r = (4 - (a.r & 3)) & 3;
+  return {r, -rotate(a.t, r)};
+}
+GridMap power(const GridMap& m, int k) {
+  GridMap p;
+  for (int i = 0; i < std::abs(k); ++i) p = after(k > 0 ? m : inverse(m), p);
+  return p;
+}
+
+// Coordinates live on the lattice 2^-30 Z with |x| < 2^21, so adding integers is exact.
+constexpr double kLattice = 1073741824.0;  // 2^30
+constexpr double kMaxCoordinate = 2097152.0;  // 2^21
+constexpr int kMaxRounds = 16;
+
+std::uint64_t mix(std::uint64_t x) {  // splitmix64
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
+
+// Offset of a few lattice steps of 2^-24 (about 1e-7 grid units), never zero, never integer:
+// pseudo-random, plus `push` (in the same units) to move border vertices off the surface, so that
+// grid points and iso-lines lying on the border end up inside.
+double offset_coordinate(double x, double push, std::uint64_t key) {
+  const std::uint64_t h = mix(key);
+  const double k = double(1 + (h >> 1) % 15) * ((h & 1) ? 1.0 : -1.0) + std::round(push);
+  double y = std::round(x * kLattice) / kLattice + k / 16777216.0;
+  if (y == std::floor(y)) y += 1 / kLattice;
+  return y;
+}
+
+int sign(double x) { return (x > 0) - (x < 0); }
+int orient(P2 a, P2 b, P2 c) {
+  switch (CGAL::orientation(K::Point_2(a.u, a.v), K::Point_2(b.u, b.v), K::Point_2(c.u, c.v))) {
+    case CGAL::LEFT_TURN: return 1;
+    case CGAL::RIGHT_TURN: return -1;
+    default: return 0;
+  }
+}
+
+// Side of x relative to the line through p in direction d: cross(step(d), x - p), exact because
+// the line is axis-aligned.
+int side(P2 p, int d, P2 x) {
+  switch (d & 3) {
+    case 0: return sign(x.v - p.v);
+    case 1: return sign(p.u - x.u);
+    case 2: return sign(p.v - x.v);
+    default: return sign(x.u - p.u);
+  }
+}
+
+struct Cut {
+  HH bh;              // boundary halfedge of the non-singular region the iso-line leaves through
+  double t = 0;       // position along bh
+  Vec3 position;
+  double distance = 0;  // in grid units, from the grid point to the crossing
+  int grid_vertex = -1, dir = 0;  // the traced iso-line: from grid_vertex in direction dir...
+  P2 point;                       // ...which is `point` in the chart of `face`
+  int chart_dir = 0;
+  FH face;
+  int vertex = -1;  // the output vertex made for it
+};
+
+struct TraceEnd {
+  enum Kind { grid, crossing, fail } kind = fail;
+  int vertex = -1, dir = 0;  // grid: the target and the direction back at the target
+  int cut = -1;
+};
+
+enum class VertexType { grid, border_cut, hole_cut, center };
+
+struct HalfEdge {
+  int from = -1, to = -1, twin = -1;
+  bool exterior = false;  // walks a border with the outside on its left
+};
+
+class Extractor {
+ public:
+  Extractor(const TriMesh& mesh, const Parameterization& param) : mesh_(mesh), param_(param) {
+    if (param.halfedge_uv.size() != mesh.n_halfedges() || param.transition.size() != mesh.n_edges() ||
+        param.singular.size() != mesh.n_faces())
+      throw std::invalid_argument("extract_quads: parameterization sizes do not match the mesh");
+  }
+
+  QuadMesh run(ExtractStats& stats) {
+    valid_.assign(mesh_.n_faces(), true);
+    for (size_t f = 0; f < mesh_.n_faces(); ++f) valid_[f] = !param_.singular[f];
+    const int given_singular = int(std::count(valid_.begin(), valid_.end(), false));
+    int round = 0;
+    for (;; ++round) {
+      if (round == kMaxRounds) throw std::runtime_error("extract_quads: degenerate predicates persist");
+      while (sanitize(round)) {
+      }
+      if (find_grid_points()) break;
+    }
+    stats.perturbation_rounds = round + 1;
+    stats.singular_faces = int(std::count(valid_.begin(), valid_.end(), false));
+    stats.added_singular_faces = stats.singular_faces - given_singular;
+    stats.grid_vertices = int(position_.size());
+    trace_all(stats);
+    close_boundaries(stats);
+    return assemble(stats);
+  }
+
+ private:
+  const TriMesh& mesh_;
+  const Parameterization& param_;
+  std::vector<bool> valid_;
+  std::vector<P2> uv_;  // per halfedge of a valid face: lattice coordinates of its to-vertex
+  std::vector<std::vector<std::pair<P2, int>>> face_points_;  // integer points inside each face
+
+  std::vector<Vec3> position_;
+  std::vector<VertexType> type_;
+  std::vector<HalfEdge> halfedges_;
+  std::vector<std::vector<std::pair<int, int>>> slots_;  // per vertex: (ccw key, outgoing halfedge)
+  std::vector<Cut> cuts_;
+
+  bool valid(FH f) const { return f.is_valid() && valid_[f.idx()]; }
+
+  GridMap transition(HH h) const {  // from face(h)'s chart to face(opposite(h))'s
+    const auto e = mesh_.edge_handle(h);
+    const Transition& tr = param_.transition[e.idx()];
+    const GridMap m{tr.r & 3, {double(tr.t[0]), double(tr.t[1])}};
+    return h == mesh_.halfedge_handle(e, 0) ? m : inverse(m);
+  }
+
+  std::vector<HH> outgoing_ccw(VH v) const {
+    std::vector<HH> out;
+    const HH start = mesh_.halfedge_handle(v);
+    HH o = start;
+    do {
+      out.push_back(o);
+      o = mesh_.ccw_rotated_halfedge_handle(o);
+    } while (o != start && out.size() <= mesh_.n_halfedges());
+    return out;
+  }
+
+  // Outward direction (64 offset units long) at a border vertex in the chart of the first face of
+  // its fan starting at out[s]: from the centroid of its neighbours to the vertex.
+  P2 outward(const std::vector<HH>& out, int s) const {
+    const int n = int(out.size());
+    GridMap to_first;  // from the current face's chart to the first one's
+    P2 sum{0, 0};
+    int count = 0;
+    for (int k = s; k < s + n && valid(mesh_.face_handle(out[k % n])); ++k) {
+      const HH o = out[k % n], in = mesh_.prev_halfedge_handle(o);
+      const UV& self = param_.halfedge_uv[in.idx()];
+      for (const HH h : {o, mesh_.next_halfedge_handle(o)}) {
+        const UV& w = param_.halfedge_uv[h.idx()];
+        const P2 d = rotate(P2{self.u - w.u, self.v - w.v}, to_first.r);
+        sum = sum + d;
+        ++count;
+      }
+      to_first = after(to_first, inverse(transition(in)));
+    }
+    const double len = std::hypot(sum.u, sum.v);
+    if (len == 0 || !std::isfinite(len)) return {};
+    return {64 * sum.u / len, 64 * sum.v / len};
+  }
+
+  void invalidate(FH f, bool& changed) {
+    if (valid(f)) {
+      valid_[f.idx()] = false;
+      changed = true;
+    }
+  }
+
+  // Gives every vertex one lattice position per fan of non-singular faces around it and carries it
+  // to the other faces of the fan with the exact transitions. A closed fan whose transitions do
+  // not compose to the identity, a folded face and a face too large to scan become singular.
+  bool sanitize(int round) {
+    bool changed = false;
+    uv_.assign(mesh_.n_halfedges(), P2{});
+    for (auto v : mesh_.vertices()) {
+      const auto out = outgoing_ccw(v);
+      const int n = int(out.size());
+      auto ok = [&](int k) { return valid(mesh_.face_handle(out[((k % n) + n) % n])); };
+      std::vector<int> starts;
+      for (int k = 0; k < n; ++k)
+        if (ok(k) && !ok(k - 1)) starts.push_back(k);
+      const bool closed = starts.empty();
+      if (closed) {
+        if (!ok(0)) continue;
+        int best = 0;
+        for (int k = 1; k < n; ++k)
+          if (mesh_.face_handle(out[k]).idx() < mesh_.face_handle(out[best]).idx()) best = k;
+        starts.push_back(best);
+      }
+      for (int s : starts) {
+        const HH first = mesh_.prev_halfedge_handle(out[s]);
+        const UV& x = param_.halfedge_uv[first.idx()];
+        if (!(std::abs(x.u) < kMaxCoordinate && std::abs(x.v) < kMaxCoordinate)) {
+          for (int k = 0; k < n; ++k)
+            if (ok(k)) invalidate(mesh_.face_handle(out[k]), changed);
+          break;
+        }
+        const std::uint64_t key = (std::uint64_t(round) << 48) ^ (std::uint64_t(v.idx()) << 8) ^
+                                  std::uint64_t(mesh_.face_handle(out[s]).idx()) * 0x100000001ULL;
+        const P2 push = mesh_.is_boundary(v) ? outward(out, s) : P2{};
+        const P2 base{offset_coordinate(x.u, push.u, 2 * key), offset_coordinate(x.v, push.v, 2 * key + 1)};
+        GridMap m;
+        int k = s;
+        do {
+          const HH in = mesh_.prev_halfedge_handle(out[k % n]);
+          uv_[in.idx()] = apply(m, base);
+          m = after(transition(in), m);
+          ++k;
+        } while (ok(k) && k % n != s);
+        if (closed && !m.identity())
+          for (int j = 0; j < n; ++j) invalidate(mesh_.face_handle(out[j]), changed);
+      }
+    }
+    for (auto f : mesh_.faces()) {
+      if (!valid(f)) continue;
+      const auto c = corners(f);
+      if (orient(c[0], c[1], c[2]) <= 0) invalidate(f, changed);
+    }
+    return changed;
+  }
+
+  std::array<P2, 3> corners(FH f) const {
+    const HH h0 = mesh_.halfedge_handle(f), h1 = mesh_.next_halfedge_handle(h0),
+             h2 = mesh_.next_halfedge_handle(h1);
+    return {uv_[h0.idx()], uv_[h1.idx()], uv_[h2.idx()]};
+  }
+
+  bool inside(FH f, P2 p) const {
+    const auto c = corners(f);
+    return orient(c[0], c[1], p) > 0 && orient(c[1], c[2], p) > 0 && orient(c[2], c[0], p) > 0;
+  }
+
+  // Collects the integer points strictly inside each valid face; false if one lies on an edge.
+  bool find_grid_points() {
+    face_points_.assign(mesh_.n_faces(), {});
+    position_.clear();
+    type_.clear();
+    for (auto f : mesh_.faces()) {
+      if (!valid(f)) continue;
+      const auto c = corners(f);
+      const double u0 = std::ceil(std::min({c[0].u, c[1].u, c[2].u})),
+                   u1 = std::floor(std::max({c[0].u, c[1].u, c[2].u})),
+                   v0 = std::ceil(std::min({c[0].v, c[1].v, c[2].v})),
+                   v1 = std::floor(std::max({c[0].v, c[1].v, c[2].v}));
+      for (double u = u0; u <= u1; ++u)
+        for (double v = v0; v <= v1; ++v) {
+          const P2 p{u, v};
+          const int o[3] = {orient(c[1], c[2], p), orient(c[2], c[0], p), orient(c[0], c[1], p)};
+          const int lo = std::min({o[0], o[1], o[2]});
+          if (lo < 0) continue;
+          if (lo == 0) return false;
+          face_points_[f.idx()].push_back({p, int(position_.size())});
+          position_.push_back(interpolate(f, c, p));
+          type_.push_back(VertexType::grid);
+        }
+    }
+    return true;
+  }
+
+  Vec3 interpolate(FH f, const std::array<P2, 3>& c, P2 p) const {
+    const HH h0 = mesh_.halfedge_handle(f), h1 = mesh_.next_halfedge_handle(h0),
+             h2 = mesh_.next_halfedge_handle(h1);
+    auto area = [](P2 a, P2 b, P2 q) { return (b.u - a.u) * (q.v - a.v) - (b.v - a.v) * (q.u - a.u); };
+    const double total = area(c[0], c[1], c[2]);
+    const double w0 = area(c[1], c[2], p) / total, w1 = area(c[2], c[0], p) / total, w2 = 1 - w0 - w1;
+    return mesh_.point(mesh_.to_vertex_handle(h0)) * w0 + mesh_.point(mesh_.to_vertex_handle(h1)) * w1 +
+           mesh_.point(mesh_.to_vertex_handle(h2)) * w2;
+  }
+
+  // Follows the iso-line from grid point p of face f in direction d for one unit.
+  TraceEnd trace(int vertex, FH f, P2 p, int d) {
+    FH g = f;
+    P2 q = p + step(d);
+    int dc = d;
+    HH entry;
+    for (size_t steps = 0; steps <= 4 * mesh_.n_faces() + 4; ++steps) {
+      if (inside(g, q)) {
+        for (const auto& [point, id] : face_points_[g.idx()])
+          if (point == q) return {TraceEnd::grid, id, (dc + 2) & 3, -1};
+        return {};
+      }
+      HH exit;
+      for (HH h = mesh_.halfedge_handle(g);; ) {
+        if (h != entry && side(p, dc, uv_[mesh_.prev_halfedge_handle(h).idx()]) < 0 &&
+            side(p, dc, uv_[h.idx()]) > 0) {
+          exit = h;
+          break;
+        }
+        h = mesh_.next_halfedge_handle(h);
+        if (h == mesh_.halfedge_handle(g)) break;
+      }
+      if (!exit.is_valid()) return {};
+      const HH opp = mesh_.opposite_halfedge_handle(exit);
+      if (!valid(mesh_.face_handle(opp))) return {TraceEnd::crossing, -1, 0, make_cut(vertex, d, g, exit, p, dc)};
+      const GridMap m = transition(exit);
+      p = apply(m, p);
+      q = apply(m, q);
+      dc = apply_dir(m, dc);
+      g = mesh_.face_handle(opp);
+      entry = opp;
+    }
+    return {};
+  }
+
+  int make_cut(int vertex, int dir, FH g, HH exit, P2 p, int dc) {
+    const P2 x = uv_[mesh_.prev_halfedge_handle(exit).idx()], y = uv_[exit.idx()];
+    const bool horizontal = (dc & 1) == 0;
+    const double th = horizontal ? (p.v - x.v) / (y.v - x.v) : (p.u - x.u) / (y.u - x.u);
+    const P2 crossing{x.u + th * (y.u - x.u), x.v + th * (y.v - x.v)};
+    Cut c;
+    c.bh = mesh_.opposite_halfedge_handle(exit);
+    c.t = 1 - th;
+    c.position = mesh_.point(mesh_.from_vertex_handle(exit)) * (1 - th) + mesh_.point(mesh_.to_vertex_handle(exit)) * th;
+    c.distance = horizontal ? std::abs(crossing.u - p.u) : std::abs(crossing.v - p.v);
+    c.grid_vertex = vertex;
+    c.dir = dir;
+    c.point = p;
+    c.chart_dir = dc;
+    c.face = g;
+    cuts_.push_back(c);
+    return int(cuts_.size()) - 1;
+  }
+
+  int add_vertex(const Vec3& p, VertexType t) {
+    position_.push_back(p);
+    type_.push_back(t);
+    slots_.emplace_back();
+    return int(position_.size()) - 1;
+  }
+
+  void add_edge(int a, int key_a, int b, int key_b, bool exterior_ab = false) {
+    const int h = int(halfedges_.size());
+    halfedges_.push_back({a, b, h + 1, exterior_ab});
+    halfedges_.push_back({b, a, h, false});
+    slots_[a].push_back({key_a, h});
+    slots_[b].push_back({key_b, h + 1});
+  }
+
+  std::vector<std::array<TraceEnd, 4>> traces_;
+
+  void trace_all(ExtractStats& stats) {
+    slots_.assign(position_.size(), {});
+    traces_.assign(position_.size(), {});
+    for (auto f : mesh_.faces())
+      for (const auto& [p, id] : face_points_[f.idx()])
+        for (int d = 0; d < 4; ++d) traces_[id][d] = trace(id, f, p, d);
+    for (int a = 0; a < int(traces_.size()); ++a)
+      for (int d = 0; d < 4; ++d) {
+        const TraceEnd& e = traces_[a][d];
+        if (e.kind != TraceEnd::grid) continue;
+        const TraceEnd& back = traces_[e.vertex][e.dir];
+        if (back.kind != TraceEnd::grid || back.vertex != a || back.dir != d) {
+          ++stats.unmatched_traces;
+          continue;
+        }
+        if (std::pair(a, d) < std::pair(e.vertex, e.dir)) add_edge(a, d, e.vertex, e.dir);
+      }
+  }
+
+  // The boundary of the non-singular region as loops of halfedges whose left side is outside it
+  // (the input's border halfedges, or halfedges of singular faces), walked with that side on the left.
+  std::vector<std::vector<HH>> boundary_loops() const {
+    std::vector<bool> seen(mesh_.n_halfedges(), false);
+    std::vector<std::vector<HH>> loops;
+    for (auto h : mesh_.halfedges()) {
+      const HH bh = h;
+      if (seen[bh.idx()] || valid(mesh_.face_handle(bh)) || !valid(mesh_.face_handle(mesh_.opposite_halfedge_handle(bh))))
+        continue;
+      std::vector<HH> loop;
+      HH cur = bh;
+      while (!seen[cur.idx()]) {
+        seen[cur.idx()] = true;
+        loop.push_back(cur);
+        HH nb = mesh_.next_halfedge_handle(cur);
+        while (!valid(mesh_.face_handle(mesh_.opposite_halfedge_handle(nb))))
+          nb = mesh_.next_halfedge_handle(mesh_.opposite_halfedge_handle(nb));
+        cur = nb;
+      }
+      loops.push_back(loop);
+    }
+    return loops;
+  }
+
+  // Map from the chart of face(opposite(bh)) to that of face(opposite(nb)) for consecutive
+  // boundary halfedges, through the non-singular faces around their common vertex.
+  bool step_chart(HH bh, HH nb, GridMap& m) const {
+    const FH target = mesh_.face_handle(mesh_.opposite_halfedge_handle(nb));
+    HH cur = mesh_.opposite_halfedge_handle(bh);
+    for (size_t k = 0; k <= mesh_.n_halfedges(); ++k) {
+      if (mesh_.face_handle(cur) == target) return true;
+      if (!valid(mesh_.face_handle(cur))) return false;
+      const HH in = mesh_.prev_halfedge_handle(cur);
+      m = after(transition(in), m);
+      cur = mesh_.opposite_halfedge_handle(in);
+    }
+    return false;
+  }
+
+  struct LoopCut {
+    int cut;
+    int bh_index;  // position of the cut's halfedge in its loop
+  };
+  struct ChainVertex {
+    int vertex;
+    int cut;  // -1 for an input border corner
+  };
+  std::vector<std::vector<ChainVertex>> border_chains_;  // output vertices along each border loop
+
+  void close_boundaries(ExtractStats& stats) {
+    std::vector<std::vector<int>> cuts_on(mesh_.n_halfedges());
+    for (int c = 0; c < int(cuts_.size()); ++c) cuts_on[cuts_[c].bh.idx()].push_back(c);
+    for (auto& list : cuts_on)
+      std::sort(list.begin(), list.end(), [&](int a, int b) { return cuts_[a].t < cuts_[b].t; });
+    const auto regions = singular_regions(stats);
+    for (const auto& loop : boundary_loops()) {
+      int borders = 0;
+      for (HH bh : loop) borders += mesh_.is_boundary(bh);
+      std::vector<LoopCut> cuts;
+      for (int i = 0; i < int(loop.size()); ++i)
+        for (int c : cuts_on[loop[i].idx()]) cuts.push_back({c, i});
+      if (borders > 0) {
+        if (borders < int(loop.size())) ++stats.open_regions;
+        if (cuts.empty()) ++stats.lost_borders;
+        else close_border(loop, cuts_on);
+      } else {
+        close_hole(loop, cuts, regions, stats);
+      }
+    }
+  }
+
+  // A border vertex where the border turns by more than 30 degrees is kept as an output vertex.
+  bool border_corner(HH bh) const {
+    const HH nb = mesh_.next_halfedge_handle(bh);
+    if (!mesh_.is_boundary(bh) || !mesh_.is_boundary(nb)) return false;
+    const Vec3 a = mesh_.point(mesh_.to_vertex_handle(bh)) - mesh_.point(mesh_.from_vertex_handle(bh)),
+               b = mesh_.point(mesh_.to_vertex_handle(nb)) - mesh_.point(mesh_.from_vertex_handle(nb));
+    return OpenMesh::dot(a, b) < std::cos(M_PI / 6) * a.norm() * b.norm();
+  }
+
+  // The chain of a border loop: its cuts and corners in order. Outgoing halfedges of a chain
+  // vertex, counterclockwise: forward along the border (the surface on its left), the iso-line
+  // (cuts only), backward (the outside on its left, not part of any face).
+  void close_border(const std::vector<HH>& loop, const std::vector<std::vector<int>>& cuts_on) {
+    std::vector<ChainVertex> chain;
+    for (HH bh : loop) {
+      for (int c : cuts_on[bh.idx()]) {
+        Cut& cut = cuts_[c];
+        cut.vertex = add_vertex(cut.position, VertexType::border_cut);
+        add_edge(cut.grid_vertex, cut.dir, cut.vertex, 1);
+        chain.push_back({cut.vertex, c});
+      }
+      if (border_corner(bh)) chain.push_back({add_vertex(mesh_.point(mesh_.to_vertex_handle(bh)), VertexType::border_cut), -1});
+    }
+    for (size_t k = 0; k < chain.size(); ++k) add_edge(chain[k].vertex, 2, chain[(k + 1) % chain.size()].vertex, 0, true);
+    border_chains_.push_back(std::move(chain));
+  }
+
+  // Per singular face: its region (edge-connected singular faces) and per region the centre point.
+  struct Regions {
+    std::vector<int> of_face;
+    std::vector<Vec3> centre;
+  };
+  Regions singular_regions(ExtractStats& stats) const {
+    Regions r;
+    r.of_face.assign(mesh_.n_faces(), -1);
+    std::vector<Vec3> sum_inner, sum_faces;
+    std::vector<int> n_inner, n_faces;
+    for (auto f : mesh_.faces()) {
+      if (valid(f) || r.of_face[f.idx()] >= 0) continue;
+      const int id = int(sum_faces.size());
+      sum_inner.push_back(Vec3(0, 0, 0));
+      sum_faces.push_back(Vec3(0, 0, 0));
+      n_inner.push_back(0);
+      n_faces.push_back(0);
+      std::vector<FH> stack{f};
+      r.of_face[f.idx()] = id;
+      while (!stack.empty()) {
+        const FH g = stack.back();
+        stack.pop_back();
+        sum_faces[id] += mesh_.calc_face_centroid(g);
+        ++n_faces[id];
+        for (auto h : mesh_.fh_range(g)) {
+          const FH n = mesh_.face_handle(mesh_.opposite_halfedge_handle(h));
+          if (n.is_valid() && !valid(n) && r.of_face[n.idx()] < 0) {
+            r.of_face[n.idx()] = id;
+            stack.push_back(n);
+          }
+        }
+      }
+    }
+    for (auto v : mesh_.vertices()) {
+      if (mesh_.is_boundary(v)) continue;
+      int region = -2;
+      for (auto f : mesh_.vf_range(v)) {
+        const int id = valid(f) ? -1 : r.of_face[f.idx()];
+        region = region == -2 || region == id ? id : -1;
+      }
+      if (region >= 0) {
+        sum_inner[region] += mesh_.point(v);
+        ++n_inner[region];
+      }
+    }
+    for (size_t id = 0; id < sum_faces.size(); ++id)
+      r.centre.push_back(n_inner[id] ? sum_inner[id] / n_inner[id] : sum_faces[id] / n_faces[id]);
+    stats.singular_regions = int(sum_faces.size());
+    return r;
+  }
+
+  // Joins the iso-lines entering a singular region: pairs that continue each other in the chart
+  // unrolled along the boundary (up to one turn of its monodromy) become one edge; the others meet
+  // at one new vertex, in the order they reach the boundary.
+  void close_hole(const std::vector<HH>& loop, const std::vector<LoopCut>& cuts, const Regions& regions,
+                  ExtractStats& stats) {
+    if (cuts.empty()) return;
+    std::vector<GridMap> chart(loop.size());  // from face(opposite(loop[i]))'s chart to the first one's
+    GridMap from_first;
+    bool unrolled = true;
+    for (size_t i = 0; i < loop.size(); ++i) {
+      chart[i] = inverse(from_first);
+      unrolled = unrolled && step_chart(loop[i], loop[(i + 1) % loop.size()], from_first);
+    }
+    const GridMap monodromy = from_first;
+    struct Port {
+      P2 p;
+      int d;
+    };
+    std::vector<Port> ports;
+    for (const auto& lc : cuts) {
+      Cut& c = cuts_[lc.cut];
+      c.vertex = add_vertex(c.position, VertexType::hole_cut);
+      add_edge(c.grid_vertex, c.dir, c.vertex, 0);
+      ports.push_back({apply(chart[lc.bh_index], c.point), apply_dir(chart[lc.bh_index], c.chart_dir)});
+    }
+    std::vector<bool> matched(cuts.size(), false);
+    for (size_t a = 0; a < cuts.size() && unrolled; ++a)
+      for (size_t b = a + 1; b < cuts.size() && !matched[a]; ++b) {
+        if (matched[b]) continue;
+        for (int k = -1; k <= 1; ++k) {
+          const GridMap m = power(monodromy, k);
+          if (apply(m, ports[b].p) == ports[a].p + step(ports[a].d) &&
+              apply_dir(m, ports[b].d) == ((ports[a].d + 2) & 3)) {
+            matched[a] = matched[b] = true;
+            add_edge(cuts_[cuts[a].cut].vertex, 1, cuts_[cuts[b].cut].vertex, 1);
+            ++stats.through_edges;
+            break;
+          }
+        }
+      }
+    std::vector<int> rest;
+    for (size_t a = 0; a < cuts.size(); ++a)
+      if (!matched[a]) rest.push_back(cuts_[cuts[a].cut].vertex);
+    if (rest.empty()) return;
+    const int region = regions.of_face[mesh_.face_handle(loop[0]).idx()];
+    const int centre = add_vertex(regions.centre[region], VertexType::center);
+    for (size_t k = 0; k < rest.size(); ++k) add_edge(rest[k], 1, centre, int(k));
+  }
+
+  // Faces are the loops of "turn left at each vertex"; then vertices that only relay an iso-line
+  // through a singular region are dissolved, border cuts next to a grid point are merged into it.
+  QuadMesh assemble(ExtractStats& stats) {
+    std::vector<int> slot_of(halfedges_.size());
+    for (auto& s : slots_) {
+      std::stable_sort(s.begin(), s.end(), [](auto a, auto b) { return a.first < b.first; });
+      for (int k = 0; k < int(s.size()); ++k) slot_of[s[k].second] = k;
+    }
+    auto next = [&](int h) {
+      const auto& s = slots_[halfedges_[h].to];
+      const int k = slot_of[halfedges_[h].twin];
+      return s[(k + int(s.size()) - 1) % s.size()].second;
+    };
+    std::vector<std::vector<int>> faces;
+    std::vector<bool> seen(halfedges_.size(), false);
+    for (int h0 = 0; h0 < int(halfedges_.size()); ++h0) {
+      if (seen[h0]) continue;
+      std::vector<int> face;
+      bool exterior = false;
+      int h = h0;
+      do {
+        seen[h] = true;
+        exterior = exterior || halfedges_[h].exterior;
+        face.push_back(halfedges_[h].from);
+        h = next(h);
+      } while (h != h0 && face.size() <= halfedges_.size());
+      if (!exterior) faces.push_back(face);
+    }
+
+    std::vector<int> target(position_.size());
+    for (int v = 0; v < int(target.size()); ++v) {
+      const bool relay = type_[v] == VertexType::hole_cut || (type_[v] == VertexType::center && slots_[v].size() < 3);
+      target[v] = relay ? -1 : v;
+    }
+    snap_border(target);
+    QuadMesh out;
+    std::vector<int> index(position_.size(), -1);
+    for (auto& face : faces) {
+      std::vector<int> f;
+      for (int v : face)
+        if (target[v] >= 0) f.push_back(target[v]);
+      for (bool again = true; again;) {  // drop repeated vertices and spikes a-b-a
+        again = false;
+        for (size_t i = 0; i < f.size() && f.size() > 1; ++i) {
+          const size_t n = f.size(), j = (i + 1) % n, k = (i + 2) % n;
+          if (f[i] == f[j]) {
+            f.erase(f.begin() + j);
+            again = true;
+          } else if (n > 2 && f[i] == f[k]) {
+            f.erase(f.begin() + std::max(j, k));
+            f.erase(f.begin() + std::min(j, k));
+            again = true;
+          }
+        }
+      }
+      if (f.size() < 3) continue;
+      for (int& v : f) {
+        if (index[v] < 0) {
+          index[v] = int(out.points.size());
+          out.points.push_back(position_[v]);
+          if (type_[v] == VertexType::border_cut || on_border_[v]) ++stats.border_vertices;
+          if (type_[v] == VertexType::center) ++stats.singular_vertices;
+        }
+        v = index[v];
+      }
+      ++stats.faces_by_size[int(f.size())];
+      out.faces.push_back(std::move(f));
+    }
+    return out;
+  }
+
+  std::vector<bool> on_border_;
+
+  // A border cut less than 0.3 grid units from its grid point is merged into it, and so are the
+  // corners between two cuts merged into the same grid point; the grid point moves to the nearest
+  // of the merged vertices.
+  void snap_border(std::vector<int>& target) {
+    on_border_.assign(position_.size(), false);
+    constexpr double kSnap = 0.3;
+    std::vector<std::vector<Vec3>> candidates(position_.size());
+    for (const auto& chain : border_chains_) {
+      const size_t n = chain.size();
+      auto snapped = [&](size_t k) {
+        const int c = chain[k % n].cut;
+        return c >= 0 && cuts_[c].distance < kSnap ? cuts_[c].grid_vertex : -1;
+      };
+      for (size_t k = 0; k < n; ++k) {
+        const int g = snapped(k);
+        if (g < 0) continue;
+        target[chain[k].vertex] = g;
+        candidates[g].push_back(position_[chain[k].vertex]);
+        size_t j = k + 1;
+        while (j < k + n && chain[j % n].cut < 0) ++j;
+        if (j < k + n && snapped(j) == g)
+          for (size_t i = k + 1; i < j; ++i) {
+            target[chain[i % n].vertex] = g;
+            candidates[g].push_back(position_[chain[i % n].vertex]);
+          }
+      }
+    }
+    for (size_t v = 0; v < candidates.size(); ++v) {
+      if (candidates[v].empty()) continue;
+      const Vec3 p = position_[v];
+      position_[v] = *std::min_element(candidates[v].begin(), candidates[v].end(),
+                                       [&](const Vec3& a, const Vec3& b) { return (a - p).sqrnorm() < (b - p).sqrnorm(); });
+      on_border_[v] = true;
+    }
+  }
+};
+
+}  // namespace
+
+QuadMesh extract_quads(const TriMesh& mesh, const Parameterization& param, ExtractStats* stats) {
+  ExtractStats local;
+  QuadMesh out = Extractor(mesh, param).run(stats ? *stats : local);
+  return out;
+}
+
+}  // namespace qr

@@ -1,0 +1,45 @@
+// Quad extraction from a parameterization (in the manner of QEx, Ebke et al. 2013).
+//
+// Vertices are the integer points of (u, v) inside the non-singular faces; edges follow the integer
+// iso-lines from each such point one unit in the four directions ±u, ±v, through triangles and
+// across edges with the exact transitions; faces are the loops obtained by turning left at every
+// vertex. Borders of the non-singular region are cut where the iso-lines cross them: the input's
+// border becomes the output's border (border vertices on the input border), and each region of
+// singular faces is closed by joining the iso-lines that enter it — straight through when they
+// continue each other (in the chart unrolled along the region's boundary), at one new vertex
+// otherwise, so a singularity of index k/4 becomes a vertex of valence 4 - k.
+//
+// Topology is decided by exact predicates only: the corner coordinates are snapped to a dyadic
+// lattice so that the transitions (rotation in Z4, integer translation) are applied exactly, and
+// every vertex's coordinates get a tiny deterministic offset (a few 1e-7 grid units) so that no
+// grid point lies on an edge and no iso-line passes through a vertex (checked; a new offset is
+// drawn if one does).
+#pragma once
+#include "field/mesh.h"
+#include "param/parameterization.h"
+#include "remesh/quad_mesh.h"
+#include <map>
+
+namespace qr {
+
+struct ExtractStats {
+  int singular_faces = 0;       // given singular, plus faces found folded or inconsistent
+  int added_singular_faces = 0; // of these, the ones found folded (negative uv area) or inconsistent
+  int grid_vertices = 0;        // integer points found inside non-singular faces
+  int border_vertices = 0;      // vertices of the output on the input border
+  int singular_regions = 0;     // connected regions of singular faces (with their boundary loops)
+  int singular_vertices = 0;    // vertices placed inside singular regions (one per region at most)
+  int through_edges = 0;        // iso-lines joined straight through a singular region
+  int unmatched_traces = 0;     // traces whose reverse trace did not come back (inconsistent charts)
+  int lost_borders = 0;         // input border loops no iso-line crosses (they fall inside one face)
+  int open_regions = 0;         // singular regions touching the input border (left as part of it)
+  int perturbation_rounds = 0;  // offsets drawn until no predicate was degenerate
+  std::map<int, int> faces_by_size;
+};
+
+// Extracts the polygon mesh of the integer iso-lines of `param` on `mesh`. Output vertices lie on
+// the input surface (barycentric interpolation of the integer point in its face; border vertices
+// on the border edges); faces are oriented like the input. `stats` may be null.
+QuadMesh extract_quads(const TriMesh& mesh, const Parameterization& param, ExtractStats* stats);
+
+}  // namespace qr

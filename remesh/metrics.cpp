@@ -1,0 +1,176 @@
+#include "remesh/metrics.h"
+
+#include "remesh/project.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace qr {
+
+namespace {
+
+double bbox_diagonal(const std::vector<Vec3>& points) {
+  if (points.empty()) return 0;
+  Vec3 lo = points[0], hi = points[0];
+  for (const auto& p : points) {
+    lo.minimize(p);
+    hi.maximize(p);
+  }
+  return (hi - lo).norm();
+}
+
+std::vector<Vec3> mesh_points(const TriMesh& mesh) {
+  std::vector<Vec3> p;
+  for (auto v : mesh.vertices()) p.push_back(mesh.point(v));
+  return p;
+}
+
+double percentile(std::vector<double> values, double q) {
+  if (values.empty()) return 0;
+  std::sort(values.begin(), values.end());
+  return values[std::min(values.size() - 1, size_t(q * double(values.size() - 1) + 0.5))];
+}
+
+int find(std::vector<int>& parent, int x) {
+  while (parent[x] != x) x = parent[x] = parent[parent[x]];
+  return x;
+}
+
+}  // namespace
+
+double max_distance_percent(const std::vector<Vec3>& points, const TriMesh& input) {
+  const SurfaceTree tree(input);
+  double d = 0;
+  for (const auto& p : points) d = std::max(d, tree.distance(p));
+  const double diag = bbox_diagonal(mesh_points(input));
+  return diag > 0 ? 100 * d / diag : 0;
+}
+
+QuadMetrics quad_metrics(const QuadMesh& quads, const TriMesh* input) {
+  QuadMetrics m;
+  m.vertices = int(quads.points.size());
+  m.faces = int(quads.faces.size());
+  // Directed edges: (a, b) -> count; an undirected edge is a border when only one direction exists.
+  std::map<std::pair<int, int>, int> directed;
+  std::vector<int> parent(quads.points.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  const double diag = bbox_diagonal(quads.points);
+  std::vector<double> angles;
+  for (const auto& face : quads.faces) {
+    ++m.faces_by_size[int(face.size())];
+    Vec3 normal(0, 0, 0);
+    for (size_t i = 0; i < face.size(); ++i) {
+      const int a = face[i], b = face[(i + 1) % face.size()], c = face[(i + 2) % face.size()];
+      ++directed[{a, b}];
+      parent[find(parent, a)] = find(parent, b);
+      normal += OpenMesh::cross(quads.points[a], quads.points[b]);
+      const Vec3 u = quads.points[a] - quads.points[b], w = quads.points[c] - quads.points[b];
+      if (u.norm() > 0 && w.norm() > 0)
+        angles.push_back(std::acos(std::clamp(OpenMesh::dot(u, w) / (u.norm() * w.norm()), -1.0, 1.0)) * 180 / M_PI);
+    }
+    std::vector<int> sorted = face;
+    std::sort(sorted.begin(), sorted.end());
+    if (std::adjacent_find(sorted.begin(), sorted.end()) != sorted.end() || normal.norm() / 2 <= 1e-12 * diag * diag)
+      ++m.degenerate_faces;
+  }
+  std::vector<int> valence(quads.points.size(), 0);
+  std::vector<bool> on_border(quads.points.size(), false);
+  std::map<int, int> border_next;  // border vertex -> next along its border (for counting loops)
+  for (const auto& [e, n] : directed) {
+    const auto [a, b] = e;
+    if (n > 1) ++m.nonmanifold_edges;
+    const auto twin = directed.find({b, a});
+    const bool border = twin == directed.end();
+    if (twin != directed.end() && a > b) continue;  // count interior edges once
+    ++m.edges;
+    ++valence[a];
+    ++valence[b];
+    if (border) {
+      on_border[a] = on_border[b] = true;
+      border_next[b] = a;  // the border runs opposite to the face's edge
+    }
+  }
+  std::vector<bool> used(quads.points.size(), false);
+  for (const auto& face : quads.faces)
+    for (int v : face) used[v] = true;
+  for (size_t v = 0; v < quads.points.size(); ++v) {
+    if (!used[v]) continue;
+    if (on_border[v]) {
+      ++m.border_valence[valence[v]];
+      if (valence[v] != 3 && valence[v] != 2) ++m.irregular_border;
+    } else {
+      ++m.interior_valence[valence[v]];
+      if (valence[v] != 4) ++m.irregular_interior;
+    }
+  }
+  std::map<int, bool> seen;
+  for (const auto& [a, b] : border_next) {
+    if (seen[a]) continue;
+    ++m.borders;
+    for (int x = a; !seen[x]; x = border_next.count(x) ? border_next[x] : a) seen[x] = true;
+  }
+  std::vector<bool> root(quads.points.size(), false);
+  for (size_t v = 0; v < quads.points.size(); ++v)
+    if (used[v] && !root[find(parent, int(v))]) {
+      root[find(parent, int(v))] = true;
+      ++m.components;
+    }
+  m.euler = int(std::count(used.begin(), used.end(), true)) - m.edges + m.faces;
+  m.genus = (2 * m.components - m.euler - m.borders) / 2;
+  m.angle_p01 = percentile(angles, 0.01);
+  m.angle_p99 = percentile(angles, 0.99);
+  if (!angles.empty()) {
+    m.angle_min = *std::min_element(angles.begin(), angles.end());
+    m.angle_max = *std::max_element(angles.begin(), angles.end());
+  }
+  if (!input) return m;
+
+  const SurfaceTree input_tree(*input);
+  const std::vector<Vec3> input_points = mesh_points(*input);
+  m.diagonal = bbox_diagonal(input_points);
+  std::vector<Vec3> samples = quads.points;
+  for (const auto& [e, n] : directed) samples.push_back((quads.points[e.first] + quads.points[e.second]) / 2);
+  for (const auto& face : quads.faces) {
+    Vec3 c(0, 0, 0), normal(0, 0, 0);
+    for (size_t i = 0; i < face.size(); ++i) {
+      c += quads.points[face[i]];
+      normal += OpenMesh::cross(quads.points[face[i]], quads.points[face[(i + 1) % face.size()]]);
+    }
+    c /= double(face.size());
+    samples.push_back(c);
+    int triangle = -1;
+    input_tree.closest_point(c, &triangle);
+    if (OpenMesh::dot(normal, input_tree.normal(triangle)) < 0) ++m.flipped_faces;
+  }
+  double to_input = 0;
+  for (const auto& p : samples) to_input = std::max(to_input, input_tree.distance(p));
+  double to_quads = 0;
+  if (!quads.faces.empty()) {
+    const SurfaceTree quad_tree(quads);
+    std::vector<Vec3> input_samples = input_points;
+    for (auto f : input->faces()) input_samples.push_back(input->calc_face_centroid(f));
+    for (const auto& p : input_samples) to_quads = std::max(to_quads, quad_tree.distance(p));
+  }
+  m.quads_to_input = m.diagonal > 0 ? 100 * to_input / m.diagonal : 0;
+  m.input_to_quads = m.diagonal > 0 ? 100 * to_quads / m.diagonal : 0;
+  return m;
+}
+
+nlohmann::json to_json(const QuadMetrics& m) {
+  auto counts = [](const std::map<int, int>& c) {
+    nlohmann::json j = nlohmann::json::object();
+    for (const auto& [k, n] : c) j[std::to_string(k)] = n;
+    return j;
+  };
+  return {{"vertices", m.vertices}, {"edges", m.edges}, {"faces", m.faces},
+          {"faces_by_size", counts(m.faces_by_size)}, {"interior_valence", counts(m.interior_valence)},
+          {"border_valence", counts(m.border_valence)}, {"irregular_interior", m.irregular_interior},
+          {"irregular_border", m.irregular_border}, {"euler", m.euler}, {"genus", m.genus},
+          {"borders", m.borders}, {"components", m.components}, {"nonmanifold_edges", m.nonmanifold_edges},
+          {"corner_angle_deg", {{"p01", m.angle_p01}, {"p99", m.angle_p99}, {"min", m.angle_min}, {"max", m.angle_max}}},
+          {"degenerate_faces", m.degenerate_faces}, {"flipped_faces", m.flipped_faces},
+          {"hausdorff_percent_of_diagonal", {{"quads_to_input", m.quads_to_input}, {"input_to_quads", m.input_to_quads}}}};
+}
+
+}  // namespace qr

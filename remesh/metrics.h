@@ -1,0 +1,37 @@
+// Quality figures of an extracted quad mesh: counts, valences, topology, angles, distances.
+#pragma once
+#include "field/mesh.h"
+#include "remesh/quad_mesh.h"
+#include <map>
+#include <nlohmann/json.hpp>
+
+namespace qr {
+
+struct QuadMetrics {
+  int vertices = 0, edges = 0, faces = 0;
+  std::map<int, int> faces_by_size;      // polygon size -> count
+  std::map<int, int> interior_valence;   // valence -> count, interior vertices
+  std::map<int, int> border_valence;     // valence -> count, border vertices
+  int irregular_interior = 0;            // interior vertices of valence != 4
+  int irregular_border = 0;              // border vertices of valence other than 3 (2 at corners not counted)
+  int euler = 0, genus = 0, borders = 0, components = 0;  // chi = V - E + F; genus summed over components
+  int nonmanifold_edges = 0;             // edges with more than two faces, or used twice the same way
+  double angle_p01 = 0, angle_p99 = 0, angle_min = 0, angle_max = 0;  // corner angles, degrees
+  int degenerate_faces = 0;              // repeated vertex, or area below 1e-12 of the bbox diagonal^2
+  int flipped_faces = 0;                 // normal opposite to the input's (only with an input)
+  // One-sided Hausdorff distances in % of the input's bounding-box diagonal (only with an input):
+  // from samples of the quads (vertices, edge midpoints, face centres) to the input, and from the
+  // input's vertices and face centroids to the quads.
+  double quads_to_input = 0, input_to_quads = 0;
+  double diagonal = 0;
+};
+
+// Figures of `quads`; with `input`, also flipped faces and distances.
+QuadMetrics quad_metrics(const QuadMesh& quads, const TriMesh* input = nullptr);
+
+nlohmann::json to_json(const QuadMetrics& m);
+
+// Largest distance of the points to the input, in % of its bbox diagonal.
+double max_distance_percent(const std::vector<Vec3>& points, const TriMesh& input);
+
+}  // namespace qr
