@@ -1,0 +1,440 @@
+#include "param/pgp.h"
+
+#include <Eigen/CholmodSupport>
+#include <Eigen/Sparse>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+
+namespace qr {
+namespace {
+
+using OpenMesh::HalfedgeHandle;
+using Mat4 = Eigen::Matrix4d;
+using Vec4 = Eigen::Vector4d;
+using SpMat = Eigen::SparseMatrix<double>;
+constexpr double two_pi = 2 * std::numbers::pi;
+
+int mod4(int k) { return ((k % 4) + 4) % 4; }
+
+// R^s on the phases (Re z_u, Im z_u, Re z_v, Im z_v): the quarter turn (u, v) -> (-v, u) sends
+// (z_u, z_v) to (conj z_v, z_u). Real-linear, orthogonal.
+Mat4 quarter_turns(int s) {
+  Mat4 R;
+  R << 0, 0, 1, 0,  //
+      0, 0, 0, -1,  //
+      1, 0, 0, 0,   //
+      0, 1, 0, 0;
+  Mat4 M = Mat4::Identity();
+  for (int k = 0; k < mod4(s); ++k) M = R * M;
+  return M;
+}
+
+// Multiplication of z_u by exp(2 pi i du) and of z_v by exp(2 pi i dv).
+Mat4 phase_shift(double du, double dv) {
+  Mat4 E = Mat4::Zero();
+  const double cu = std::cos(two_pi * du), su = std::sin(two_pi * du);
+  const double cv = std::cos(two_pi * dv), sv = std::sin(two_pi * dv);
+  E.block<2, 2>(0, 0) << cu, -su, su, cu;
+  E.block<2, 2>(2, 2) << cv, -sv, sv, cv;
+  return E;
+}
+
+UV turn(UV x, int r) {
+  for (int k = 0; k < mod4(r); ++k) x = UV{-x.v, x.u};
+  return x;
+}
+
+class Progress {
+ public:
+  Progress(bool quiet, PgpStats& stats) : quiet_(quiet), stats_(stats), last_(clock::now()) {}
+  void done(const char* stage) {
+    const auto now = clock::now();
+    const double s = std::chrono::duration<double>(now - last_).count();
+    last_ = now;
+    stats_.times.push_back({stage, s});
+    if (!quiet_) std::fprintf(stderr, "[param] %-22s %8.3f s\n", stage, s);
+  }
+
+ private:
+  using clock = std::chrono::steady_clock;
+  bool quiet_;
+  PgpStats& stats_;
+  clock::time_point last_;
+};
+
+// The field's two directions per face, and the metric scale 1 / (h s_f).
+struct FaceAxes {
+  std::vector<Vec3> U, V;
+  std::vector<double> inv_h;
+};
+
+FaceAxes face_axes(const TriMesh& mesh, const Frames& frames, const DirectionField& field,
+                   const PgpOptions& options) {
+  const int F = mesh.n_faces();
+  FaceAxes axes{std::vector<Vec3>(F), std::vector<Vec3>(F), std::vector<double>(F)};
+  for (int f = 0; f < F; ++f) {
+    axes.U[f] = direction_in_face(frames, f, field.theta[f]);
+    axes.V[f] = OpenMesh::cross(frames.normal[f], axes.U[f]);
+    const double s = options.face_scale.empty() ? 1.0 : options.face_scale[f];
+    axes.inv_h[f] = 1.0 / (options.edge_length * s);
+  }
+  return axes;
+}
+
+Vec3 edge_vector(const TriMesh& mesh, HalfedgeHandle h) {
+  return mesh.point(mesh.to_vertex_handle(h)) - mesh.point(mesh.from_vertex_handle(h));
+}
+
+// Matching of the dual edge of halfedge h, in the direction face(h) -> face(opposite(h)).
+int matching_along(const TriMesh& mesh, const std::vector<int>& matching, HalfedgeHandle h) {
+  const auto e = mesh.edge_handle(h);
+  return mesh.halfedge_handle(e, 0) == h ? matching[e.idx()] : mod4(-matching[e.idx()]);
+}
+
+// Curl correction (PGP §4.3, here anisotropic): log-scales (a_u, a_v) per face so that the 1-forms
+// e^a (E . U_f) / h of neighbouring faces agree on their shared edge (a discrete curl-free
+// condition), linearized around a = 0, in least squares with mu (l_f / h)^2 |a|^2 keeping the
+// spacing near h. Returns the per-face factors e^a (all 1 when disabled) and fills the RMS mismatch.
+std::vector<std::array<double, 2>> curl_scales(const TriMesh& mesh, const FaceAxes& axes,
+                                               const std::vector<int>& matching,
+                                               const PgpOptions& options, PgpStats& stats) {
+  const int F = mesh.n_faces();
+  std::vector<std::array<double, 2>> scale(F, {1.0, 1.0});
+  // Per interior edge and per component c of face f: the 1-form from f (alpha) and the matched
+  // component c' of g with its sign (beta); x_f = R^-r x_g.
+  struct Row {
+    int f, cf, g, cg;
+    double alpha, beta;
+  };
+  std::vector<Row> rows;
+  rows.reserve(2 * mesh.n_edges());
+  for (auto e : mesh.edges()) {
+    if (mesh.is_boundary(e)) continue;
+    const auto h = mesh.halfedge_handle(e, 0);
+    const int f = mesh.face_handle(h).idx(), g = mesh.opposite_face_handle(h).idx();
+    const Vec3 E = edge_vector(mesh, h);
+    const double g_uv[2] = {OpenMesh::dot(E, axes.U[g]) * axes.inv_h[g],
+                            OpenMesh::dot(E, axes.V[g]) * axes.inv_h[g]};
+    const double f_uv[2] = {OpenMesh::dot(E, axes.U[f]) * axes.inv_h[f],
+                            OpenMesh::dot(E, axes.V[f]) * axes.inv_h[f]};
+    // x_f = R^-r x_g with R^-1 (a, b) = (b, -a).
+    const int r = matching[e.idx()];
+    for (int c = 0; c < 2; ++c) {
+      // Component of R^-r (a, b) for c: which g component and sign.
+      static const int comp[4][2] = {{0, 1}, {1, 0}, {0, 1}, {1, 0}};
+      static const double sign[4][2] = {{1, 1}, {1, -1}, {-1, -1}, {-1, 1}};
+      const int cg = comp[r][c];
+      rows.push_back({f, c, g, cg, f_uv[c], sign[r][c] * g_uv[cg]});
+    }
+  }
+  auto rms = [&](const std::vector<std::array<double, 2>>& s) {
+    double sum = 0;
+    for (const Row& q : rows) {
+      const double d = q.alpha * s[q.f][q.cf] - q.beta * s[q.g][q.cg];
+      sum += d * d;
+    }
+    return rows.empty() ? 0.0 : std::sqrt(sum / rows.size());
+  };
+  stats.curl_before = rms(scale);
+  if (!options.curl_correction || rows.empty()) {
+    stats.curl_after = stats.curl_before;
+    return scale;
+  }
+  std::vector<Eigen::Triplet<double>> trip;
+  trip.reserve(3 * rows.size() + 2 * F);
+  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(2 * F);
+  // Row: alpha a_f - beta a_g = beta - alpha.
+  for (const Row& q : rows) {
+    const int i = 2 * q.f + q.cf, j = 2 * q.g + q.cg;
+    trip.emplace_back(i, i, q.alpha * q.alpha);
+    trip.emplace_back(j, j, q.beta * q.beta);
+    trip.emplace_back(std::max(i, j), std::min(i, j), -q.alpha * q.beta);
+    rhs[i] += q.alpha * (q.beta - q.alpha);
+    rhs[j] -= q.beta * (q.beta - q.alpha);
+  }
+  for (auto fh : mesh.faces()) {
+    double perimeter = 0;
+    for (auto h : mesh.fh_range(fh)) perimeter += mesh.calc_edge_length(h);
+    const double l = perimeter / 3 * axes.inv_h[fh.idx()];
+    for (int c = 0; c < 2; ++c) trip.emplace_back(2 * fh.idx() + c, 2 * fh.idx() + c, options.curl_regularization * l * l);
+  }
+  SpMat A(2 * F, 2 * F);
+  A.setFromTriplets(trip.begin(), trip.end());
+  Eigen::CholmodSupernodalLLT<SpMat, Eigen::Lower> solver(A);
+  if (solver.info() != Eigen::Success) throw std::runtime_error("param: curl-correction factorization failed");
+  const Eigen::VectorXd a = solver.solve(rhs);
+  for (int f = 0; f < F; ++f) scale[f] = {std::exp(a[2 * f]), std::exp(a[2 * f + 1])};
+  stats.curl_after = rms(scale);
+  return scale;
+}
+
+// Per halfedge h with a face: s such that face(h)'s coordinates are R^s times the coordinates of
+// the vertex frame of to_vertex(h). Each vertex takes the frame of its first face (the one after
+// the border on border vertices) and walks counterclockwise, adding the matching of each crossed
+// edge. `open` marks the vertices where the walk does not close (field singularities mod 4).
+std::vector<int> corner_turns(const TriMesh& mesh, const std::vector<int>& matching,
+                              std::vector<bool>& open) {
+  std::vector<int> turns(mesh.n_halfedges(), 0);
+  open.assign(mesh.n_vertices(), false);
+  for (auto v : mesh.vertices()) {
+    HalfedgeHandle start;
+    for (auto h : mesh.voh_range(v)) {
+      if (mesh.is_boundary(h)) continue;
+      if (!start.is_valid()) start = h;
+      if (mesh.is_boundary(mesh.opposite_halfedge_handle(h))) {
+        start = h;
+        break;
+      }
+    }
+    if (!start.is_valid()) continue;
+    int s = 0;
+    for (HalfedgeHandle h = start;;) {
+      const auto p = mesh.prev_halfedge_handle(h);  // the halfedge of face(h) into v
+      turns[p.idx()] = s;
+      const auto next = mesh.opposite_halfedge_handle(p);
+      if (mesh.is_boundary(next)) break;
+      s = mod4(s + matching_along(mesh, matching, p));
+      if (next == start) {
+        open[v.idx()] = s != 0;
+        break;
+      }
+      h = next;
+    }
+  }
+  return turns;
+}
+
+}  // namespace
+
+std::vector<int> field_matching(const TriMesh& mesh, const Frames& frames, const DirectionField& field,
+                                double* residual) {
+  // With tau the representative of f carried into g by unfolding across the edge, the field
+  // curvature is kappa_d = theta_g - tau + k pi/2 for an integer k whatever sign convention the
+  // period jump uses; then R^k U_g ~ U_f, i.e. x_g = R^k x_f.
+  std::vector<int> matching(mesh.n_edges(), 0);
+  double worst = 0;
+  for (auto e : mesh.edges()) {
+    if (mesh.is_boundary(e)) continue;
+    const auto h = mesh.halfedge_handle(e, 0);
+    const int f = mesh.face_handle(h).idx(), g = mesh.opposite_face_handle(h).idx();
+    const Vec3 E = edge_vector(mesh, h);
+    const double tau = field.theta[f] - angle_in_face(frames, f, E) + angle_in_face(frames, g, E);
+    const double k = (field_curvature(mesh, frames, field, h) - (field.theta[g] - tau)) / (std::numbers::pi / 2);
+    const double kr = std::round(k);
+    worst = std::max(worst, std::abs(wrap_angle((k - kr) * std::numbers::pi / 2)));
+    matching[e.idx()] = mod4(static_cast<int>(kr));
+  }
+  if (residual) *residual = worst;
+  return matching;
+}
+
+double edge_length_for_quads(const TriMesh& mesh, int target_quads) {
+  if (target_quads <= 0) throw InputError("param: the target number of quads must be positive");
+  double area = 0;
+  for (auto f : mesh.faces()) area += mesh.calc_face_area(f);
+  return std::sqrt(area / target_quads);
+}
+
+Parameterization periodic_parameterization(const TriMesh& mesh, const Frames& frames,
+                                           const DirectionField& field, const PgpOptions& options,
+                                           PgpStats* stats_out) {
+  const int V = mesh.n_vertices(), F = mesh.n_faces();
+  if (!(options.edge_length > 0) || !std::isfinite(options.edge_length))
+    throw InputError("param: the edge length must be positive and finite");
+  if (!options.face_scale.empty() && static_cast<int>(options.face_scale.size()) != F)
+    throw InputError("param: face_scale has " + std::to_string(options.face_scale.size()) + " values for " +
+                     std::to_string(F) + " faces");
+  for (double s : options.face_scale)
+    if (!(s > 0) || !std::isfinite(s)) throw InputError("param: face_scale values must be positive and finite");
+  if (!options.feature_edge.empty() && options.feature_edge.size() != mesh.n_edges())
+    throw InputError("param: feature_edge has " + std::to_string(options.feature_edge.size()) + " values for " +
+                     std::to_string(mesh.n_edges()) + " edges");
+  if (field.N != 4) throw InputError("param: the field must be a 4-field (N = " + std::to_string(field.N) + ")");
+
+  PgpStats stats;
+  stats.faces = F;
+  Progress progress(options.quiet, stats);
+
+  const std::vector<int> matching = field_matching(mesh, frames, field, &stats.matching_residual);
+  const FaceAxes axes = face_axes(mesh, frames, field, options);
+  std::vector<bool> open_vertex;
+  const std::vector<int> turns = corner_turns(mesh, matching, open_vertex);
+  progress.done("matching");
+  const auto scale = curl_scales(mesh, axes, matching, options, stats);
+  progress.done("curl correction");
+
+  // Field-predicted coordinate difference along halfedge h inside its face.
+  auto predicted = [&](HalfedgeHandle h) {
+    const int f = mesh.face_handle(h).idx();
+    const Vec3 E = edge_vector(mesh, h);
+    return UV{OpenMesh::dot(E, axes.U[f]) * axes.inv_h[f] * scale[f][0],
+              OpenMesh::dot(E, axes.V[f]) * axes.inv_h[f] * scale[f][1]};
+  };
+
+  // Held coordinates: on border and feature edges, the face coordinate that is constant along the
+  // edge (the field is aligned with it) is held at an integer; bit c of held[v] is the vertex-frame
+  // component.
+  std::vector<unsigned char> held(V, 0);
+  for (auto h : mesh.halfedges()) {
+    if (mesh.is_boundary(h)) continue;
+    const auto e = mesh.edge_handle(h);
+    if (!mesh.is_boundary(e) && !(options.feature_edge.size() && options.feature_edge[e.idx()])) continue;
+    const UV d = predicted(h);
+    const int c = std::abs(d.u) >= std::abs(d.v) ? 1 : 0;
+    held[mesh.to_vertex_handle(h).idx()] |= 1 << (c ^ (turns[h.idx()] & 1));
+    held[mesh.from_vertex_handle(h).idx()] |= 1 << (c ^ (turns[mesh.prev_halfedge_handle(h).idx()] & 1));
+  }
+  for (int v = 0; v < V; ++v) stats.held_vertices += held[v] != 0;
+
+  // Assembly of the lower triangle of A = L + sigma D + lambda C, edge by edge: the two faces of
+  // an edge each ask Z_b ~ B Z_a (a = from(h0), b = to(h0)), B = R^-s_b E(Delta) R^s_a.
+  const double sigma = options.shift;
+  std::vector<double> degree(V, 0);
+  std::vector<Eigen::Triplet<double>> trip;
+  trip.reserve(8 * mesh.n_edges() + 4 * V);
+  for (auto e : mesh.edges()) {
+    const auto h0 = mesh.halfedge_handle(e, 0);
+    const int a = mesh.from_vertex_handle(h0).idx(), b = mesh.to_vertex_handle(h0).idx();
+    Mat4 K = Mat4::Zero();
+    for (auto h : {h0, mesh.opposite_halfedge_handle(h0)}) {
+      if (mesh.is_boundary(h)) continue;
+      const UV d = predicted(h);
+      const Mat4 B = quarter_turns(-turns[h.idx()]) * phase_shift(d.u, d.v) *
+                     quarter_turns(turns[mesh.prev_halfedge_handle(h).idx()]);  // Z_to ~ B Z_from
+      K += h == h0 ? B : Mat4(B.transpose());
+      degree[a] += 1;
+      degree[b] += 1;
+    }
+    const bool lower = b > a;  // block (b, a) = -K, or its transpose in (a, b)
+    for (int i = 0; i < 4; ++i)
+      for (int j = 0; j < 4; ++j) {
+        if (K(i, j) == 0) continue;
+        if (lower) trip.emplace_back(4 * b + i, 4 * a + j, -K(i, j));
+        else trip.emplace_back(4 * a + j, 4 * b + i, -K(i, j));
+      }
+  }
+  Eigen::VectorXd hold_rhs = Eigen::VectorXd::Zero(4 * V), shift_diag(4 * V);
+  for (int v = 0; v < V; ++v) {
+    const double d = degree[v] > 0 ? degree[v] : 1;  // isolated vertices: a harmless 1
+    for (int k = 0; k < 4; ++k) {
+      const double lambda = (held[v] >> (k / 2) & 1) ? options.hold_weight * d : 0;
+      trip.emplace_back(4 * v + k, 4 * v + k, (degree[v] > 0 ? d : 0) + sigma * d + lambda);
+      shift_diag[4 * v + k] = sigma * d;
+      if (k % 2 == 0) hold_rhs[4 * v + k] = lambda;  // target z = 1: phase 0, an integer coordinate
+    }
+  }
+  SpMat A(4 * V, 4 * V);
+  A.setFromTriplets(trip.begin(), trip.end());
+  trip = {};
+  progress.done("assembly");
+
+  Eigen::CholmodSupernodalLLT<SpMat, Eigen::Lower> solver(A);
+  if (solver.info() != Eigen::Success) throw std::runtime_error("param: PGP factorization failed");
+  progress.done("factorization");
+
+  auto normalize = [&](Eigen::VectorXd& x) {
+    for (int i = 0; i < 2 * V; ++i) {
+      const double n = std::hypot(x[2 * i], x[2 * i + 1]);
+      if (n > 1e-300) x.segment<2>(2 * i) /= n;
+    }
+  };
+  Eigen::VectorXd x(4 * V);
+  for (int v = 0; v < V; ++v) x.segment<4>(4 * v) << 1, 0, 1, 0;
+  for (int it = 0; it < options.iterations; ++it) {
+    x = solver.solve(Eigen::VectorXd(shift_diag.cwiseProduct(x) + hold_rhs));
+    normalize(x);
+  }
+  // Held coordinates exactly at integers, so that the quads follow borders and features exactly.
+  for (int v = 0; v < V; ++v)
+    for (int c = 0; c < 2; ++c)
+      if (held[v] >> c & 1) x.segment<2>(4 * v + 2 * c) << 1, 0;
+  progress.done("inverse iteration");
+
+  // Lifting: per face, the corner phases rotated into the face frame, lifted to reals from corner
+  // 0 along the field-predicted differences (each corner = its phase + an integer).
+  Parameterization param;
+  param.edge_length = options.edge_length;
+  param.halfedge_uv.assign(mesh.n_halfedges(), UV{});
+  param.transition.assign(mesh.n_edges(), Transition{});
+  param.singular.assign(F, false);
+
+  std::vector<bool> singular_vertex = open_vertex;
+  for (const Singularity& s : singularities(mesh, frames, field)) singular_vertex[s.vertex] = true;
+
+  double energy = 0, weight = 0;
+  for (auto fh : mesh.faces()) {
+    const int f = fh.idx();
+    HalfedgeHandle h[3];
+    h[0] = mesh.halfedge_handle(fh);
+    h[1] = mesh.next_halfedge_handle(h[0]);
+    h[2] = mesh.next_halfedge_handle(h[1]);
+    Vec4 P[3];
+    UV phase[3];
+    bool touches_singularity = false;
+    for (int c = 0; c < 3; ++c) {
+      const int v = mesh.to_vertex_handle(h[c]).idx();
+      touches_singularity = touches_singularity || singular_vertex[v];
+      P[c] = quarter_turns(turns[h[c].idx()]) * x.segment<4>(4 * v);
+      phase[c] = UV{std::atan2(P[c][1], P[c][0]) / two_pi, std::atan2(P[c][3], P[c][2]) / two_pi};
+    }
+    // Corner c is reached from corner c-1 along halfedge h[c].
+    const UV d1 = predicted(h[1]), d2 = predicted(h[2]), d0 = predicted(h[0]);
+    const UV d01 = d1, d02{d1.u + d2.u, d1.v + d2.v};
+    UV lifted[3];
+    lifted[0] = phase[0];
+    lifted[1] = UV{phase[1].u - std::round(phase[1].u - phase[0].u - d01.u),
+                   phase[1].v - std::round(phase[1].v - phase[0].v - d01.v)};
+    lifted[2] = UV{phase[2].u - std::round(phase[2].u - phase[0].u - d02.u),
+                   phase[2].v - std::round(phase[2].v - phase[0].v - d02.v)};
+    for (int c = 0; c < 3; ++c) param.halfedge_uv[h[c].idx()] = lifted[c];
+    // Closing edge 2 -> 0: a dislocation of u or v leaves a whole period.
+    const bool open_phase = std::round(lifted[0].u - lifted[2].u - d0.u) != 0 ||
+                            std::round(lifted[0].v - lifted[2].v - d0.v) != 0;
+    const double det = (lifted[1].u - lifted[0].u) * (lifted[2].v - lifted[0].v) -
+                       (lifted[1].v - lifted[0].v) * (lifted[2].u - lifted[0].u);
+    if (touches_singularity) ++stats.field_singular_faces;
+    else if (open_phase) ++stats.phase_singular_faces;
+    else if (!(det > 0)) ++stats.flipped_faces;
+    param.singular[f] = touches_singularity || open_phase || !(det > 0);
+    for (int c = 0; c < 3; ++c) {
+      const UV d = c == 0 ? d0 : c == 1 ? d1 : d2;
+      energy += (P[c] - phase_shift(d.u, d.v) * P[(c + 2) % 3]).squaredNorm();
+      weight += 1;
+    }
+  }
+  stats.energy = weight > 0 ? energy / weight : 0;
+
+  // Transitions: the rotation is the field's matching; the translation rounds the shared corners'
+  // difference (an integer up to rounding, since each corner is its vertex's phases plus an
+  // integer). When the two corners ask for different integers, the two faces lifted the edge
+  // differently (a phase residual near half a period): both faces are flagged singular.
+  for (auto e : mesh.edges()) {
+    if (mesh.is_boundary(e)) continue;
+    const auto h0 = mesh.halfedge_handle(e, 0), h1 = mesh.halfedge_handle(e, 1);
+    Transition& t = param.transition[e.idx()];
+    t.r = matching[e.idx()];
+    auto offset = [&](HalfedgeHandle in_f, HalfedgeHandle in_g) {
+      const UV xf = turn(param.halfedge_uv[in_f.idx()], t.r), xg = param.halfedge_uv[in_g.idx()];
+      return std::array<int, 2>{static_cast<int>(std::lround(xg.u - xf.u)), static_cast<int>(std::lround(xg.v - xf.v))};
+    };
+    t.t = offset(mesh.prev_halfedge_handle(h0), h1);  // from(h0) in f and in g
+    if (t.t != offset(h0, mesh.prev_halfedge_handle(h1)))
+      for (auto h : {h0, h1})
+        if (!param.singular[mesh.face_handle(h).idx()]) {
+          param.singular[mesh.face_handle(h).idx()] = true;
+          ++stats.seam_faces;
+        }
+  }
+  for (int f = 0; f < F; ++f) stats.singular_faces += param.singular[f];
+  progress.done("lifting");
+  if (!options.quiet)
+    std::fprintf(stderr, "[param] %d faces: %d singular (%d at field singularities, %d phase, %d flipped, %d seam)\n",
+                 F, stats.singular_faces, stats.field_singular_faces, stats.phase_singular_faces, stats.flipped_faces,
+                 stats.seam_faces);
+  if (stats_out) *stats_out = std::move(stats);
+  return param;
+}
+
+}  // namespace qr
