@@ -26,6 +26,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <sstream>
 #include <string_view>
 #include <unordered_map>
@@ -71,24 +72,35 @@ std::string describe_point(const Vec3& p) {
 // ---------------------------------------------------------------------------------------------
 // Text parsing
 
-std::string read_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) refuse(path, std::string("cannot open file: ") + std::strerror(errno));
-  std::string bytes;
-  in.seekg(0, std::ios::end);
-  bytes.resize(static_cast<std::size_t>(in.tellg()));
-  in.seekg(0);
-  in.read(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-  if (!in) refuse(path, "cannot read file");
-  return bytes;
-}
+// The whole file, in a buffer that is not zero-filled first (for a 50 MB OBJ that would double
+// the page faults, a good part of the loading time).
+class FileBytes {
+ public:
+  explicit FileBytes(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) refuse(path, std::string("cannot open file: ") + std::strerror(errno));
+    in.seekg(0, std::ios::end);
+    size_ = static_cast<std::size_t>(in.tellg());
+    in.seekg(0);
+    data_ = std::make_unique_for_overwrite<char[]>(size_);
+    in.read(data_.get(), static_cast<std::streamsize>(size_));
+    if (!in) refuse(path, "cannot read file");
+  }
+  std::string_view view() const { return {data_.get(), size_}; }
 
-std::string read_text(const std::string& path) {
-  std::string text = read_bytes(path);
-  if (const auto nul = text.find('\0'); nul != std::string::npos)
+ private:
+  std::unique_ptr<char[]> data_;
+  std::size_t size_ = 0;
+};
+
+FileBytes read_text(const std::string& path) {
+  FileBytes text(path);
+  if (const auto nul = text.view().find('\0'); nul != std::string_view::npos)
     refuse(path, "not a text file (binary data at byte " + std::to_string(nul) + ")");
   return text;
 }
+
+bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v'; }
 
 // Walks a text line by line, with '#' comments removed and surrounding blanks trimmed.
 class Lines {
@@ -102,10 +114,9 @@ class Lines {
       rest_.remove_prefix(std::min(end + 1, rest_.size()));
       ++number_;
       line = line.substr(0, std::min(line.find('#'), line.size()));
-      const std::size_t first = line.find_first_not_of(" \t\r\f\v");
-      if (first == std::string_view::npos) continue;
-      line = line.substr(first, line.find_last_not_of(" \t\r\f\v") + 1 - first);
-      return true;
+      while (!line.empty() && is_blank(line.front())) line.remove_prefix(1);
+      while (!line.empty() && is_blank(line.back())) line.remove_suffix(1);
+      if (!line.empty()) return true;
     }
     return false;
   }
@@ -117,13 +128,14 @@ class Lines {
 };
 
 // Next blank-separated token of `line` (empty at the end), removed from `line`. Line breaks count
-// as blanks, for formats whose body is a plain stream of numbers (PLY).
+// as blanks, for formats whose body is a plain stream of numbers (PLY). (A loop, not
+// find_first_of: that calls memchr on the set of blanks for every character.)
 std::string_view next_token(std::string_view& line) {
-  const std::size_t first = line.find_first_not_of(" \t\n\r\f\v");
-  if (first == std::string_view::npos) return line = {};
-  line.remove_prefix(first);
-  const std::size_t end = std::min(line.find_first_of(" \t\n\r\f\v"), line.size());
-  const std::string_view token = line.substr(0, end);
+  std::size_t first = 0;
+  while (first < line.size() && is_blank(line[first])) ++first;
+  std::size_t end = first;
+  while (end < line.size() && !is_blank(line[end])) ++end;
+  const std::string_view token = line.substr(first, end - first);
   line.remove_prefix(end);
   return token;
 }
@@ -149,6 +161,12 @@ std::string at_line(const Lines& lines) { return "line " + std::to_string(lines.
 // indices; every other statement (vt, vn, g, o, s, usemtl, l, ...) is ignored.
 PolygonSoup parse_obj(const std::string& path, std::string_view text) {
   PolygonSoup soup;
+  // Room for every line to be a vertex and every line a triangle: reserved address space costs
+  // nothing until touched, and saves the copies of growing vectors of millions of elements.
+  const auto n_lines = static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n')) + 1;
+  soup.points.reserve(n_lines);
+  soup.face_start.reserve(n_lines + 1);
+  soup.indices.reserve(3 * n_lines);
   Lines lines(text);
   std::string_view line;
   while (lines.next(line)) {
@@ -245,7 +263,8 @@ class Welder {
 // Binary STL: 80-byte header, uint32 triangle count, then per triangle a normal and three corners
 // (12 little-endian float32) and a 2-byte attribute. Otherwise ASCII: "vertex x y z" lines.
 PolygonSoup parse_stl(const std::string& path) {
-  const std::string bytes = read_bytes(path);
+  const FileBytes file(path);
+  const std::string_view bytes = file.view();
   PolygonSoup soup;
   Welder welder(soup);
   std::uint32_t count = 0;
@@ -259,7 +278,7 @@ PolygonSoup parse_stl(const std::string& path) {
       }
     return soup;
   }
-  if (bytes.compare(0, 5, "solid") != 0 || bytes.find('\0') != std::string::npos)
+  if (bytes.compare(0, 5, "solid") != 0 || bytes.find('\0') != std::string_view::npos)
     refuse(path, "not an STL file (neither ASCII 'solid' nor binary with a matching triangle count)");
   Lines lines(bytes);
   std::string_view line;
@@ -469,13 +488,13 @@ PolygonSoup read_soup(const std::string& path) {
   if (!std::filesystem::exists(status)) refuse(path, "no such file");
   if (std::filesystem::is_directory(status)) refuse(path, "is a directory, not a mesh file");
   const std::string ext = lowercase_extension(path);
-  if (ext == ".obj") return parse_obj(path, read_text(path));
+  if (ext == ".obj") return parse_obj(path, read_text(path).view());
   if (ext == ".off") {
     std::ifstream in(path, std::ios::binary);
     std::string header;
     std::getline(in, header);
     if (header.find("BINARY") != std::string::npos) return read_with_openmesh(path, "binary OFF");
-    return parse_off(path, read_text(path));
+    return parse_off(path, read_text(path).view());
   }
   if (ext == ".ply") {
     std::ifstream in(path, std::ios::binary);
@@ -483,7 +502,7 @@ PolygonSoup read_soup(const std::string& path) {
     std::getline(in, magic);
     std::getline(in, format_line);
     if (magic.rfind("ply", 0) == 0 && format_line.rfind("format ascii", 0) == 0)
-      return parse_ascii_ply(path, read_text(path));
+      return parse_ascii_ply(path, read_text(path).view());
     return read_with_openmesh(path, "PLY");
   }
   if (ext == ".stl") return parse_stl(path);
