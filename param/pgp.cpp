@@ -273,8 +273,8 @@ Parameterization periodic_parameterization(const TriMesh& mesh, const Frames& fr
               OpenMesh::dot(E, axes.V[f]) * axes.inv_h[f] * scale[f][1]};
   };
 
-  // Held coordinates: on border and feature edges, the face coordinate that is constant along the
-  // edge (the field is aligned with it) is held at an integer; bit c of held[v] is the vertex-frame
+  // Held coordinates: on border and feature edges the field follows, the face coordinate that is
+  // constant along the edge is held at an integer; bit c of held[v] is the vertex-frame
   // component.
   std::vector<unsigned char> held(V, 0);
   for (auto h : mesh.halfedges()) {
@@ -282,6 +282,8 @@ Parameterization periodic_parameterization(const TriMesh& mesh, const Frames& fr
     const auto e = mesh.edge_handle(h);
     if (!mesh.is_boundary(e) && !(options.feature_edge.size() && options.feature_edge[e.idx()])) continue;
     const UV d = predicted(h);
+    const double along = std::max(std::abs(d.u), std::abs(d.v)), across = std::min(std::abs(d.u), std::abs(d.v));
+    if (across > options.hold_tolerance * along) continue;  // the field does not follow this edge
     const int c = std::abs(d.u) >= std::abs(d.v) ? 1 : 0;
     held[mesh.to_vertex_handle(h).idx()] |= 1 << (c ^ (turns[h.idx()] & 1));
     held[mesh.from_vertex_handle(h).idx()] |= 1 << (c ^ (turns[mesh.prev_halfedge_handle(h).idx()] & 1));
@@ -340,8 +342,12 @@ Parameterization periodic_parameterization(const TriMesh& mesh, const Frames& fr
       if (n > 1e-300) x.segment<2>(2 * i) /= n;
     }
   };
+  // Start: deterministic pseudo-random phases (a constant start sits near a poor stationary point).
   Eigen::VectorXd x(4 * V);
-  for (int v = 0; v < V; ++v) x.segment<4>(4 * v) << 1, 0, 1, 0;
+  for (int i = 0; i < 2 * V; ++i) {
+    const double angle = two_pi * std::fmod(0.6180339887498949 * (i + 1) * (i + 1), 1.0);
+    x.segment<2>(2 * i) << std::cos(angle), std::sin(angle);
+  }
   for (int it = 0; it < options.iterations; ++it) {
     x = solver.solve(Eigen::VectorXd(shift_diag.cwiseProduct(x) + hold_rhs));
     normalize(x);
@@ -389,9 +395,10 @@ Parameterization periodic_parameterization(const TriMesh& mesh, const Frames& fr
     lifted[2] = UV{phase[2].u - std::round(phase[2].u - phase[0].u - d02.u),
                    phase[2].v - std::round(phase[2].v - phase[0].v - d02.v)};
     for (int c = 0; c < 3; ++c) param.halfedge_uv[h[c].idx()] = lifted[c];
-    // Closing edge 2 -> 0: a dislocation of u or v leaves a whole period.
-    const bool open_phase = std::round(lifted[0].u - lifted[2].u - d0.u) != 0 ||
-                            std::round(lifted[0].v - lifted[2].v - d0.v) != 0;
+    // Corners 1 and 2 were lifted from corner 0; along the remaining edge 1 -> 2 a dislocation of
+    // u or v (the phases winding around a point of the face) leaves a whole period.
+    const bool open_phase = std::round(lifted[2].u - lifted[1].u - d2.u) != 0 ||
+                            std::round(lifted[2].v - lifted[1].v - d2.v) != 0;
     const double det = (lifted[1].u - lifted[0].u) * (lifted[2].v - lifted[0].v) -
                        (lifted[1].v - lifted[0].v) * (lifted[2].u - lifted[0].u);
     if (touches_singularity) ++stats.field_singular_faces;

@@ -34,8 +34,9 @@ struct PgpOptions {
   bool curl_correction = true;     // rescale U and V per face to make the field closer to integrable
   double curl_regularization = 1;  // weight keeping the curl-correction log-scales near 0 and smooth
   double hold_weight = 100;        // weight (relative to the vertex degree) of the held coordinates
-  double shift = 1e-2;             // sigma: step of the inverse iteration (smaller = closer to pure)
-  int iterations = 10;             // inverse-iteration steps on the one factorization
+  double hold_tolerance = 0.18;    // hold only where the edge is within atan(0.18) ~ 10° of the field
+  double shift = 1e-3;             // sigma: step of the inverse iteration (smaller = closer to pure)
+  int iterations = 20;             // inverse-iteration steps on the one factorization
   bool quiet = true;               // no progress on stderr
 };
 
