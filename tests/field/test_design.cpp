@@ -357,3 +357,38 @@ TEST_CASE("inconsistent constraints are refused with a clear message", "[design]
     REQUIRE_THROWS_WITH(design_field(sphere, c), Catch::Contains("unknown vertex 100000"));
   }
 }
+
+TEST_CASE("real meshes from data/: exactly the prescribed singularities", "[design][data]") {
+  // Closed meshes get 4|chi| singularities of index sign(chi)/4 spread over the surface; meshes
+  // with borders get none (their border vertices take what the topology needs).
+  for (const char* name : {"spot_lowres", "bunny_closed_lowres", "decimated_knight", "torus", "eight",
+                           "rocker_arm_1250", "nefertiti_disk", "hand_lowres_open", "chipped_torus", "anchor"}) {
+    INFO(name);
+    const TriMesh mesh = load_mesh(std::string(QR_DATA_DIR) + "/" + name + ".obj");
+    const Topology topo = compute_topology(mesh);
+    REQUIRE(topo.components.size() == 1);
+    const int chi = topo.components[0].euler;
+    DesignConstraints c;
+    if (topo.components[0].borders == 0 && chi != 0) c = with_singularities(4, spread_vertices(mesh, 4 * std::abs(chi)), chi > 0 ? 1 : -1);
+    if (topo.components[0].borders > 0) c.directions.push_back({0, Vec3(1, 0, 0)});
+    const DesignResult r = design_field(mesh, c);
+    require_exact_singularities(mesh, r, c, false);
+    // Principal matching of the output angles sees the same indices wherever the field turns by
+    // less than pi/N per dual edge; coarse real meshes have cone tips (angle defect > 2 rad on
+    // 3 edges) where no field can, and there it reads the defect as a singularity.
+    std::map<int, int> want;
+    for (const auto& s : c.singularities) want[s.vertex] = s.numerator;
+    int invisible = 0;
+    for (const auto& [v, k] : principal_singularities(mesh, r.frames, r.field)) {
+      if (want.count(v) && want[v] == k) continue;
+      double max_turn = 0;
+      for (auto h : mesh.vih_range(mesh.vertex_handle(v))) max_turn = std::max(max_turn, std::abs(field_curvature(mesh, r.frames, r.field, h)));
+      CHECK(max_turn >= std::numbers::pi / 4 - 1e-9);
+      ++invisible;
+    }
+    WARN(name << ": " << invisible << " vertices where principal matching cannot see the field's index");
+    int sum = 0;
+    for (auto v : mesh.vertices()) sum += vertex_index(mesh, r.frames, r.field, v) * !mesh.is_boundary(v);
+    if (topo.components[0].borders == 0) CHECK(sum == 4 * chi);
+  }
+}
