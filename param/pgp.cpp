@@ -1,6 +1,7 @@
 #include "param/pgp.h"
 
 #include <Eigen/CholmodSupport>
+#include <Eigen/IterativeLinearSolvers>
 #include <Eigen/Sparse>
 #include <chrono>
 #include <cmath>
@@ -96,7 +97,8 @@ int matching_along(const TriMesh& mesh, const std::vector<int>& matching, Halfed
 // Curl correction (PGP §4.3, here anisotropic): log-scales (a_u, a_v) per face so that the 1-forms
 // e^a (E . U_f) / h of neighbouring faces agree on their shared edge (a discrete curl-free
 // condition), linearized around a = 0, in least squares with mu (l_f / h)^2 |a|^2 keeping the
-// spacing near h. Returns the per-face factors e^a (all 1 when disabled) and fills the RMS mismatch.
+// spacing near h (solved by conjugate gradients). Returns the per-face factors e^a (all 1 when
+// disabled) and fills the RMS mismatch.
 std::vector<std::array<double, 2>> curl_scales(const TriMesh& mesh, const FaceAxes& axes,
                                                const std::vector<int>& matching,
                                                const PgpOptions& options, PgpStats& stats) {
@@ -162,8 +164,12 @@ std::vector<std::array<double, 2>> curl_scales(const TriMesh& mesh, const FaceAx
   }
   SpMat A(2 * F, 2 * F);
   A.setFromTriplets(trip.begin(), trip.end());
-  Eigen::CholmodSupernodalLLT<SpMat, Eigen::Lower> solver(A);
-  if (solver.info() != Eigen::Success) throw std::runtime_error("param: curl-correction factorization failed");
+  // The regularization makes the system diagonally dominant enough for Jacobi-preconditioned CG,
+  // much cheaper than a factorization of this face graph.
+  Eigen::ConjugateGradient<SpMat, Eigen::Lower> solver;
+  solver.setTolerance(1e-8);
+  solver.setMaxIterations(500);
+  solver.compute(A);
   const Eigen::VectorXd a = solver.solve(rhs);
   for (int f = 0; f < F; ++f) scale[f] = {std::exp(a[2 * f]), std::exp(a[2 * f + 1])};
   stats.curl_after = rms(scale);
