@@ -1,0 +1,478 @@
+#include "field/auto_field.h"
+
+#include "field/constraints_io.h"
+#include "field/curvature.h"
+#include "field/field_io.h"
+#include "field/smooth_field.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <numbers>
+#include <queue>
+#include <set>
+#include <sstream>
+
+namespace qr {
+namespace {
+using json = nlohmann::json;
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+double mean_edge_length(const TriMesh& mesh) {
+  double sum = 0;
+  for (auto e : mesh.edges()) sum += mesh.calc_edge_length(e);
+  return mesh.n_edges() > 0 ? sum / static_cast<double>(mesh.n_edges()) : 1;
+}
+
+// Vertices within graph distance `radius` of `source` (Dijkstra along edges), with distances.
+std::vector<std::pair<int, double>> vertices_within(const TriMesh& mesh, int source, double radius) {
+  std::map<int, double> dist{{source, 0.0}};
+  using Item = std::pair<double, int>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<>> heap;
+  heap.push({0.0, source});
+  std::vector<std::pair<int, double>> out;
+  while (!heap.empty()) {
+    const auto [d, v] = heap.top();
+    heap.pop();
+    if (d > dist[v]) continue;
+    out.push_back({v, d});
+    for (auto w : mesh.vv_range(mesh.vertex_handle(v))) {
+      const double dw = d + (mesh.point(w) - mesh.point(mesh.vertex_handle(v))).norm();
+      if (dw > radius) continue;
+      const auto it = dist.find(w.idx());
+      if (it != dist.end() && it->second <= dw) continue;
+      dist[w.idx()] = dw;
+      heap.push({dw, w.idx()});
+    }
+  }
+  return out;
+}
+
+struct Pair {
+  double distance;
+  int positive, negative;
+  bool operator<(const Pair& o) const {
+    return distance != o.distance ? distance < o.distance : std::pair(positive, negative) < std::pair(o.positive, o.negative);
+  }
+};
+
+// Opposite singularities (numerators k and -k) closer than `radius` along the surface, closest
+// first; each singularity in at most one pair. Removing a pair keeps every component's index sum.
+std::vector<Pair> cancelling_pairs(const TriMesh& mesh, const std::vector<Singularity>& list, double radius) {
+  std::map<int, int> numerator;
+  for (const auto& s : list) numerator[s.vertex] = s.numerator;
+  std::vector<Pair> candidates;
+  for (const auto& s : list) {
+    if (s.numerator <= 0) continue;
+    for (const auto& [v, d] : vertices_within(mesh, s.vertex, radius))
+      if (const auto it = numerator.find(v); it != numerator.end() && it->second == -s.numerator)
+        candidates.push_back({d, s.vertex, v});
+  }
+  std::sort(candidates.begin(), candidates.end());
+  std::set<int> used;
+  std::vector<Pair> chosen;
+  for (const Pair& p : candidates) {
+    if (used.count(p.positive) || used.count(p.negative)) continue;
+    used.insert(p.positive), used.insert(p.negative);
+    chosen.push_back(p);
+  }
+  return chosen;
+}
+
+std::vector<Singularity> principal_singularities(const TriMesh& mesh, const Frames& fr, const std::vector<double>& theta, int N) {
+  const DirectionField pf{N, theta, principal_period_jumps(mesh, fr, theta, N)};
+  return singularities(mesh, fr, pf);
+}
+
+// Angle (radians) from the edge to the nearest of the N field directions in face f.
+double deviation_from_edge(const TriMesh& mesh, const Frames& fr, const DirectionField& field, int f, int e) {
+  const auto h = mesh.halfedge_handle(mesh.edge_handle(e), 0);
+  const Vec3 d = mesh.point(mesh.to_vertex_handle(h)) - mesh.point(mesh.from_vertex_handle(h));
+  return std::abs(wrap_angle(field.N * (angle_in_face(fr, f, d) - field.theta[f]))) / field.N;
+}
+
+// The automatic singularity an edit refers to: the one at the vertex, else the nearest one
+// within `radius` (straight-line distance).
+int singularity_near(const TriMesh& mesh, const std::map<int, AutoSingularity>& set, const VertexRef& ref, double radius) {
+  if (set.count(ref.vertex)) return ref.vertex;
+  const Vec3 p = ref.has_position ? ref.position : mesh.point(mesh.vertex_handle(ref.vertex));
+  int best = -1;
+  double best_d = 0;
+  for (const auto& [v, s] : set)
+    if (const double d = (mesh.point(mesh.vertex_handle(v)) - p).norm(); best < 0 || d < best_d) best = v, best_d = d;
+  if (best < 0 || best_d > radius) {
+    std::ostringstream msg;
+    msg << ref.where << ": no singularity within " << radius << " of vertex " << ref.vertex;
+    if (best >= 0) msg << " (the nearest is at vertex " << best << ", " << best_d << " away)";
+    throw InputError(msg.str());
+  }
+  return best;
+}
+
+void check_interior(const TriMesh& mesh, const VertexRef& ref, bool fill_holes) {
+  if (mesh.is_boundary(mesh.vertex_handle(ref.vertex)) && !fill_holes)
+    throw InputError(ref.where + ": vertex " + std::to_string(ref.vertex) +
+                     " is on a border (border vertices are unconstrained; use fill-holes to constrain them)");
+}
+
+}  // namespace
+
+std::string origin_name(SingularityOrigin origin) {
+  switch (origin) {
+    case SingularityOrigin::automatic: return "auto";
+    case SingularityOrigin::user_added: return "user_added";
+    case SingularityOrigin::moved: return "moved";
+  }
+  return "auto";
+}
+
+AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, const AutoEdits* edits) {
+  AutoFieldResult res;
+  AutoFieldStats& st = res.stats;
+  const int N = opt.N, nf = static_cast<int>(mesh.n_faces());
+  auto t0 = Clock::now();
+  auto lap = [&](const char* stage) {
+    st.times.push_back({stage, seconds_since(t0)});
+    if (!opt.quiet) std::fprintf(stderr, "[auto field] %s %.2f s\n", stage, st.times.back().seconds);
+    t0 = Clock::now();
+  };
+  const Frames fr = compute_frames(mesh);
+  double total_area = 0;
+  for (double a : fr.area) total_area += a;
+
+  // 1. Alignment data. The user's directions replace a feature's on the same face.
+  res.features = detect_features(mesh, N, opt.features);
+  std::vector<DirectionConstraint> hard = res.features.directions;
+  if (edits && !edits->directions.empty()) {
+    std::map<int, Vec3> by_face;
+    for (const auto& d : hard) by_face[d.face] = d.direction;
+    for (const auto& d : edits->directions) by_face[d.face] = d.direction;
+    hard.clear();
+    for (const auto& [f, d] : by_face) hard.push_back({f, d});
+  }
+  st.feature_edges = static_cast<int>(res.features.edges.size());
+  for (int e : res.features.edges) st.border_edges += mesh.is_boundary(mesh.edge_handle(e));
+  st.constrained_faces = static_cast<int>(hard.size());
+  std::vector<double> align_angle, align_weight;
+  if (opt.curvature_alignment) {
+    // a_f = |k1 - k2| times the radius of the sphere of the same area, capped at 1: scale-free,
+    // ~0 on flat and umbilic regions, 1 where the surface is clearly anisotropic.
+    const PrincipalCurvature pc = principal_curvature(mesh, fr, opt.curvature_smoothing);
+    const double radius = std::sqrt(total_area / (4 * std::numbers::pi));
+    align_angle = pc.angle_max;
+    align_weight.resize(nf);
+    for (int f = 0; f < nf; ++f) align_weight[f] = std::min(1.0, std::abs(pc.k1[f] - pc.k2[f]) * radius);
+  }
+  lap("features and curvature");
+
+  // 2. The smoothest aligned field, and its singularities by principal matching.
+  SmoothFieldInput smooth_input{N, align_angle, align_weight, opt.alignment_weight, hard, opt.weights};
+  const SmoothField smooth = smooth_field(mesh, fr, smooth_input);
+  st.smooth_eigenvector = smooth.eigenvector;
+  res.smooth_theta = smooth.theta;
+  res.smooth_singularities = principal_singularities(mesh, fr, smooth.theta, N);
+  st.found = static_cast<int>(res.smooth_singularities.size());
+  lap("smooth field");
+
+  // 3. Clean-up: cancel close opposite pairs.
+  const double scale = opt.target_edge_length > 0 ? opt.target_edge_length : mean_edge_length(mesh);
+  const double cancel_radius = opt.cancel_distance * scale;
+  std::vector<Pair> pairs = cancelling_pairs(mesh, res.smooth_singularities, cancel_radius);
+  std::vector<char> pair_active(pairs.size(), 1);
+  lap("clean-up");
+
+  // 5 (before 4). Edits. The set is keyed by vertex; removals and moves find the singularity at
+  // or near the given vertex, within the larger of the cancel radius and 3 edge lengths.
+  auto build_set = [&]() {
+    std::map<int, AutoSingularity> set;
+    for (const auto& s : res.smooth_singularities) set[s.vertex] = {s, SingularityOrigin::automatic, -1};
+    for (size_t i = 0; i < pairs.size(); ++i)
+      if (pair_active[i]) set.erase(pairs[i].positive), set.erase(pairs[i].negative);
+    st.removed_by_user = 0;
+    if (!edits) return set;
+    const double edit_radius = std::max(cancel_radius, 3 * scale);
+    for (const VertexRef& r : edits->remove) {
+      set.erase(singularity_near(mesh, set, r, edit_radius));
+      ++st.removed_by_user;
+    }
+    for (const auto& m : edits->move) {
+      const int from = singularity_near(mesh, set, m.from, edit_radius);
+      check_interior(mesh, m.to, opt.fill_holes);
+      AutoSingularity s = set.at(from);
+      set.erase(from);
+      if (set.count(m.to.vertex))
+        throw InputError(m.to.where + ": vertex " + std::to_string(m.to.vertex) + " already has a singularity");
+      s.from_vertex = s.origin == SingularityOrigin::moved ? s.from_vertex : from;
+      s.origin = SingularityOrigin::moved;
+      s.singularity.vertex = m.to.vertex;
+      set[m.to.vertex] = s;
+    }
+    for (const auto& a : edits->add) {
+      check_interior(mesh, a.at, opt.fill_holes);
+      set[a.at.vertex] = {{a.at.vertex, a.numerator}, SingularityOrigin::user_added, -1};
+    }
+    return set;
+  };
+
+  // 4. Design with exactly the cleaned (and edited) set. A cancellation the hard directions
+  // cannot do without shows up as a singularity principal matching finds in the designed field
+  // that the design did not prescribe: such pairs are restored and the design redone.
+  DesignOptions dopt;
+  dopt.weights = opt.weights;
+  dopt.fill_holes = opt.fill_holes;
+  dopt.reference_theta = smooth.theta;
+  dopt.quiet = opt.quiet;
+  if (!align_weight.empty()) {
+    dopt.align_theta = align_angle;
+    dopt.align_weight.resize(nf);
+    // The same weights as in smooth_field: |u - q|^2 ~ N^2 (theta - phi)^2, as |u_g - r u_f|^2 ~ N^2 kappa^2.
+    for (int f = 0; f < nf; ++f) dopt.align_weight[f] = opt.alignment_weight / total_area * fr.area[f] * align_weight[f];
+    for (const auto& d : hard) dopt.align_weight[d.face] = 0;
+  }
+  for (int round = 0;; ++round) {
+    const std::map<int, AutoSingularity> set = build_set();
+    res.singularities.clear();
+    res.constraints = DesignConstraints{};
+    res.constraints.N = N;
+    res.constraints.directions = hard;
+    for (const auto& [v, s] : set) {
+      if (s.singularity.numerator == 0) continue;
+      res.singularities.push_back(s);
+      res.constraints.singularities.push_back(s.singularity);
+    }
+    try {
+      res.design = design_field(mesh, res.constraints, dopt);
+    } catch (const InputError& e) {
+      if (!edits) throw;
+      throw InputError(std::string("after the edits: ") + e.what());
+    }
+    const auto designed = singularities(mesh, res.design.frames, res.design.field);
+    const auto principal = principal_singularities(mesh, res.design.frames, res.design.field.theta, N);
+    st.principal_extra.clear();
+    {
+      std::map<int, int> a, b;
+      for (const auto& s : designed) a[s.vertex] = s.numerator;
+      for (const auto& s : principal) b[s.vertex] = s.numerator;
+      for (const auto& [v, k] : b)
+        if (!a.count(v) || a[v] != k) st.principal_extra.push_back({v, k});
+      for (const auto& [v, k] : a)
+        if (!b.count(v)) st.principal_extra.push_back({v, 0});
+      std::sort(st.principal_extra.begin(), st.principal_extra.end(),
+                [](const Singularity& x, const Singularity& y) { return x.vertex < y.vertex; });
+    }
+    st.principal_matches = st.principal_extra.empty();
+    bool restored = false;
+    if (!st.principal_matches && round < 3)
+      for (size_t i = 0; i < pairs.size(); ++i) {
+        if (!pair_active[i]) continue;
+        for (const auto& x : st.principal_extra) {
+          const Vec3 p = mesh.point(mesh.vertex_handle(x.vertex));
+          const double d = std::min((mesh.point(mesh.vertex_handle(pairs[i].positive)) - p).norm(),
+                                    (mesh.point(mesh.vertex_handle(pairs[i].negative)) - p).norm());
+          if (d <= 2 * cancel_radius) {
+            pair_active[i] = 0, restored = true, ++st.restored_pairs;
+            break;
+          }
+        }
+      }
+    if (!restored) break;
+  }
+  st.cancelled.clear();
+  for (size_t i = 0; i < pairs.size(); ++i)
+    if (pair_active[i]) st.cancelled.push_back({pairs[i].positive, pairs[i].negative});
+  st.cancelled_pairs = static_cast<int>(st.cancelled.size());
+  lap("design");
+
+  // Alignment of the final field with every feature edge, in each face beside it.
+  std::vector<char> excused(mesh.n_edges(), 0);
+  for (const auto& c : res.features.conflicts) excused[c.released_edge] = 1;
+  int aligned = 0, aligned_unexcused = 0, unexcused = 0;
+  constexpr double one_degree = std::numbers::pi / 180;
+  for (int e : res.features.edges) {
+    double worst = 0;
+    for (int side = 0; side < 2; ++side) {
+      const auto f = mesh.face_handle(mesh.halfedge_handle(mesh.edge_handle(e), side));
+      if (f.is_valid()) worst = std::max(worst, deviation_from_edge(mesh, res.design.frames, res.design.field, f.idx(), e));
+    }
+    const bool ok = worst <= one_degree;
+    aligned += ok;
+    if (!excused[e]) {
+      ++unexcused, aligned_unexcused += ok;
+      st.max_feature_deviation_deg = std::max(st.max_feature_deviation_deg, worst * 180 / std::numbers::pi);
+    }
+  }
+  if (st.feature_edges > 0) st.aligned_fraction = static_cast<double>(aligned) / st.feature_edges;
+  if (unexcused > 0) st.aligned_fraction_unreleased = static_cast<double>(aligned_unexcused) / unexcused;
+  return res;
+}
+
+bool is_auto_constraints(const std::string& json_text) {
+  const json root = json::parse(json_text, nullptr, false);
+  return root.is_object() && root.contains("auto") && root["auto"] == true;
+}
+
+AutoEdits parse_auto_edits(const std::string& json_text, const std::string& source, const TriMesh& mesh, int* N,
+                           bool N_forced) {
+  json root = json::parse(json_text, nullptr, false);
+  if (root.is_discarded()) {
+    parse_constraints(json_text, source, mesh, *N, N_forced);  // reports the malformed JSON in its words
+    throw InputError(source + ": malformed JSON");
+  }
+  auto fail = [](const std::string& where, const std::string& problem) { throw InputError(where + ": " + problem); };
+  auto check_keys = [&](const json& object, const std::set<std::string>& allowed, const std::string& where) {
+    if (!object.is_object()) fail(where, "expected an object, got " + object.dump());
+    for (const auto& item : object.items())
+      if (!allowed.count(item.key())) fail(where, "unknown key \"" + item.key() + "\"");
+  };
+  check_keys(root, {"auto", "N", "add", "remove", "move", "directions"}, source);
+  if (!root["auto"].is_boolean()) fail(source + ": auto", "expected true or false, got " + root["auto"].dump());
+  // N and directions are read by the constraints reader itself, so they mean the same in both files.
+  json plain = json::object();
+  if (root.contains("N")) plain["N"] = root["N"];
+  if (root.contains("directions")) plain["directions"] = root["directions"];
+  const DesignConstraints base = parse_constraints(plain.dump(), source, mesh, *N, N_forced);
+  *N = base.N;
+  AutoEdits edits;
+  edits.directions = base.directions;
+
+  // Vertex references; positions are snapped together at the end (one AABB tree).
+  std::vector<VertexRef*> by_position;
+  const int nv = static_cast<int>(mesh.n_vertices());
+  auto read_ref = [&](const json& entry, VertexRef& ref, const std::string& where, const std::set<std::string>& keys) {
+    check_keys(entry, keys, where);
+    ref.where = where;
+    if (entry.contains("vertex") == entry.contains("position"))
+      fail(where, entry.contains("vertex") ? "give only one of \"vertex\" or \"position\"" : "missing \"vertex\" or \"position\"");
+    if (entry.contains("vertex")) {
+      const json& v = entry["vertex"];
+      if (!v.is_number_integer()) fail(where + ".vertex", "expected an integer vertex number, got " + v.dump());
+      const long long k = v.get<long long>();
+      if (k < 0 || k >= nv)
+        fail(where + ".vertex", "vertex " + std::to_string(k) + " does not exist (the mesh has " + std::to_string(nv) +
+                                    " vertices, numbered from 0)");
+      ref.vertex = static_cast<int>(k);
+      return;
+    }
+    const json& p = entry["position"];
+    if (!p.is_array() || p.size() != 3 || !p[0].is_number() || !p[1].is_number() || !p[2].is_number())
+      fail(where + ".position", "expected an array of 3 numbers, got " + p.dump());
+    ref.has_position = true;
+    ref.position = Vec3(p[0].get<double>(), p[1].get<double>(), p[2].get<double>());
+    if (!std::isfinite(ref.position.norm())) fail(where + ".position", "a coordinate is not finite");
+    by_position.push_back(&ref);
+  };
+  auto list = [&](const char* key) -> const json& {
+    static const json empty = json::array();
+    if (!root.contains(key)) return empty;
+    if (!root[key].is_array()) fail(source + ": " + key, "expected an array, got " + root[key].dump());
+    return root[key];
+  };
+  const json& add = list("add");
+  const json& remove = list("remove");
+  const json& move = list("move");
+  edits.add.resize(add.size());
+  edits.remove.resize(remove.size());
+  edits.move.resize(move.size());
+  for (size_t i = 0; i < add.size(); ++i) {
+    const std::string where = source + ": add[" + std::to_string(i) + "]";
+    read_ref(add[i], edits.add[i].at, where, {"vertex", "position", "index"});
+    if (!add[i].contains("index")) fail(where, "missing \"index\"");
+    const json& index = add[i]["index"];
+    if (index.is_string()) {
+      edits.add[i].numerator = parse_index(index.get<std::string>(), *N, where + ".index");
+    } else if (index.is_number()) {
+      edits.add[i].numerator = parse_index(index.dump(), *N, where + ".index");
+    } else {
+      fail(where + ".index", "expected a fraction string like \"1/4\" or a number, got " + index.dump());
+    }
+  }
+  for (size_t i = 0; i < remove.size(); ++i)
+    read_ref(remove[i], edits.remove[i], source + ": remove[" + std::to_string(i) + "]", {"vertex", "position"});
+  for (size_t i = 0; i < move.size(); ++i) {
+    const std::string where = source + ": move[" + std::to_string(i) + "]";
+    check_keys(move[i], {"from", "to"}, where);
+    if (!move[i].contains("from")) fail(where, "missing \"from\"");
+    if (!move[i].contains("to")) fail(where, "missing \"to\"");
+    read_ref(move[i]["from"], edits.move[i].from, where + ".from", {"vertex", "position"});
+    read_ref(move[i]["to"], edits.move[i].to, where + ".to", {"vertex", "position"});
+  }
+  std::vector<Vec3> points;
+  for (const VertexRef* r : by_position) points.push_back(r->position);
+  const std::vector<int> snapped = closest_surface_vertices(mesh, points);
+  for (size_t i = 0; i < by_position.size(); ++i) by_position[i]->vertex = snapped[i];
+  return edits;
+}
+
+AutoEdits read_auto_edits(const std::string& path, const TriMesh& mesh, int* N, bool N_forced) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot open the constraints file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_auto_edits(text.str(), path, mesh, N, N_forced);
+}
+
+json auto_field_report(const TriMesh& mesh, const AutoFieldResult& r) {
+  const AutoFieldStats& st = r.stats;
+  const int N = r.constraints.N;
+  auto position = [&](int v) {
+    const auto& p = mesh.point(mesh.vertex_handle(v));
+    return json::array({p[0], p[1], p[2]});
+  };
+  json report;
+  report["features"] = {{"edges", st.feature_edges},
+                        {"border_edges", st.border_edges},
+                        {"constrained_faces", st.constrained_faces},
+                        {"aligned_fraction", st.aligned_fraction},
+                        {"aligned_fraction_outside_conflicts", st.aligned_fraction_unreleased},
+                        {"max_deviation_outside_conflicts_deg", st.max_feature_deviation_deg}};
+  json conflicts = json::array();
+  for (const auto& c : r.features.conflicts) {
+    json entry = {{"kind", c.kind == FeatureConflict::corner ? "corner" : "face"},
+                  {"vertex", c.vertex},
+                  {"position", position(c.vertex)},
+                  {"kept_edge", c.kept_edge},
+                  {"released_edge", c.released_edge},
+                  {"angle_deg", c.angle_deg}};
+    if (c.kind == FeatureConflict::face) entry["face"] = c.face_number;
+    conflicts.push_back(entry);
+  }
+  report["conflicts"] = conflicts;
+  json found = json::array();
+  for (const auto& s : r.smooth_singularities)
+    found.push_back({{"vertex", s.vertex}, {"index", index_string(s.numerator, N)}});
+  report["smooth_field_singularities"] = found;
+  json cancelled = json::array();
+  for (const auto& [a, b] : st.cancelled) cancelled.push_back(json::array({a, b}));
+  report["cancelled_pairs"] = cancelled;
+  report["restored_pairs"] = st.restored_pairs;
+  report["removed_by_user"] = st.removed_by_user;
+  json final_set = json::array();
+  std::map<int, int> histogram;
+  for (const auto& s : r.singularities) {
+    json entry = {{"vertex", s.singularity.vertex},
+                  {"index", index_string(s.singularity.numerator, N)},
+                  {"position", position(s.singularity.vertex)},
+                  {"origin", origin_name(s.origin)}};
+    if (s.origin == SingularityOrigin::moved) entry["from_vertex"] = s.from_vertex;
+    final_set.push_back(entry);
+    ++histogram[s.singularity.numerator];
+  }
+  report["singularities"] = final_set;
+  json hist = json::object();
+  for (const auto& [k, n] : histogram) hist[index_string(k, N)] = n;
+  report["index_histogram"] = hist;
+  report["principal_matching_agrees"] = st.principal_matches;
+  json extra = json::array();
+  for (const auto& s : st.principal_extra) extra.push_back({{"vertex", s.vertex}, {"index", index_string(s.numerator, N)}});
+  report["principal_matching_differs_at"] = extra;
+  report["smooth_field_solve"] = st.smooth_eigenvector ? "smallest eigenvector" : "linear";
+  json times = json::array();
+  for (const auto& t : st.times) times.push_back({{"stage", t.stage}, {"seconds", t.seconds}});
+  report["times"] = times;
+  return report;
+}
+
+}  // namespace qr

@@ -1,0 +1,118 @@
+// Automatic shape-aligned N-fields for unattended remeshing (docs/auto-field.md):
+//  1. alignment data: sharp feature and border edges become hard directions (features.h),
+//     principal curvature directions weighted by anisotropy |k1 - k2| soft alignment (curvature.h);
+//  2. the smoothest aligned field, globally (Knöppel et al. 2013, smooth_field.h), whose
+//     singularities are read off by principal matching;
+//  3. clean-up: opposite singularities closer than a scale cancel in pairs (the index sum stays chi);
+//  4. the cleaned set goes to Zipping and the design algorithm (design.h) with the feature
+//     directions as hard constraints, so the final field has exactly that set;
+//  5. user edits (add, remove, move singularities) are applied on top of the automatic choice.
+#pragma once
+#include "field/design.h"
+#include "field/features.h"
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+namespace qr {
+
+struct AutoFieldOptions {
+  int N = 4;
+  FeatureOptions features;
+  bool curvature_alignment = true;
+  int curvature_smoothing = 5;     // rounds of averaging of the curvature tensor (curvature.h)
+  double alignment_weight = 100;   // lambda of smooth_field.h: follow curvature beyond ~sqrt(A / lambda)
+  double target_edge_length = 0;   // 0 = the mesh's mean edge length
+  double cancel_distance = 2;      // opposite singularities closer than this x target edge length cancel
+  EdgeWeights weights = EdgeWeights::geometric;
+  bool fill_holes = false;
+  bool quiet = true;
+};
+
+// A singularity given by vertex number or by a point (snapped to the closest surface vertex).
+struct VertexRef {
+  int vertex = -1;
+  bool has_position = false;
+  Vec3 position{0, 0, 0};
+  std::string where;  // "edits.json: add[0]", for messages
+};
+
+// User edits on top of the automatic singularities (the user's word wins).
+struct AutoEdits {
+  struct Add {
+    VertexRef at;
+    int numerator = 0;
+  };
+  struct Move {
+    VertexRef from, to;
+  };
+  std::vector<Add> add;
+  std::vector<VertexRef> remove;  // the automatic singularity at (or nearest to) each reference
+  std::vector<Move> move;
+  std::vector<DirectionConstraint> directions;  // extra hard directions; they replace a feature's on the same face
+};
+
+enum class SingularityOrigin { automatic, user_added, moved };
+
+struct AutoSingularity {
+  Singularity singularity;
+  SingularityOrigin origin = SingularityOrigin::automatic;
+  int from_vertex = -1;  // for moved ones: where the automatic choice had it
+};
+
+struct AutoFieldStats {
+  int feature_edges = 0, border_edges = 0, constrained_faces = 0;
+  int found = 0;              // singularities of the smooth field (principal matching)
+  int cancelled_pairs = 0;
+  int restored_pairs = 0;     // cancellations undone because the design could not do without them
+  std::vector<std::pair<int, int>> cancelled;  // vertex pairs (+, -)
+  int removed_by_user = 0;
+  double aligned_fraction = 1;          // feature edges whose field is within 1 degree of the edge
+  double aligned_fraction_unreleased = 1;  // the same, leaving out edges released at conflicting corners
+  double max_feature_deviation_deg = 0;
+  bool smooth_eigenvector = false;
+  bool principal_matches = false;       // principal matching of the output == the designed set
+  std::vector<Singularity> principal_extra;  // if not: the differing vertices (index by principal matching)
+  std::vector<StageTime> times;
+};
+
+struct AutoFieldResult {
+  Features features;
+  std::vector<double> smooth_theta;           // the global field (stage 2)
+  std::vector<Singularity> smooth_singularities;
+  std::vector<AutoSingularity> singularities; // the final set with provenance, in vertex order
+  DesignConstraints constraints;              // what design_field was given
+  DesignResult design;
+  AutoFieldStats stats;
+};
+
+// Runs stages 1-5. Throws InputError on bad edits (unknown vertex, nothing to remove near a
+// point, a border vertex) and, with the field core's message, when the edited set breaks
+// Poincaré–Hopf on a closed component.
+AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& options, const AutoEdits* edits = nullptr);
+
+// True when the JSON text is an object with "auto": true (an edits file rather than a plain
+// constraints file). Malformed JSON gives false (the constraints reader reports it).
+bool is_auto_constraints(const std::string& json_text);
+
+// Parses an edits file: {"auto": true, "N": 4,
+//   "add": [{"vertex": 17, "index": "1/4"}, {"position": [x, y, z], "index": "-1/4"}],
+//   "remove": [{"vertex": 5}, {"position": [x, y, z]}],
+//   "move": [{"from": {"vertex": 5}, "to": {"position": [x, y, z]}}],
+//   "directions": [...as in constraints_io.h...]}
+// Positions snap to the closest surface vertex. N from the file unless N_forced. Strict like
+// constraints_io: unknown keys and wrong types are errors naming the entry.
+AutoEdits parse_auto_edits(const std::string& json_text, const std::string& source, const TriMesh& mesh,
+                           int* N, bool N_forced);
+
+// Same, from a file.
+AutoEdits read_auto_edits(const std::string& path, const TriMesh& mesh, int* N, bool N_forced);
+
+// "auto", "user_added" or "moved".
+std::string origin_name(SingularityOrigin origin);
+
+// The report section of an automatic field (features, conflicts, cancelled pairs, the final
+// singularities with their origin, alignment and timing figures), for field_report's "auto" key.
+nlohmann::json auto_field_report(const TriMesh& mesh, const AutoFieldResult& result);
+
+}  // namespace qr

@@ -1,0 +1,106 @@
+#include "field/features.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace qr {
+
+double dihedral_angle(const TriMesh& mesh, OpenMesh::EdgeHandle e) {
+  if (mesh.is_boundary(e)) return std::numbers::pi;
+  const Vec3 a = mesh.calc_face_normal(mesh.face_handle(mesh.halfedge_handle(e, 0)));
+  const Vec3 b = mesh.calc_face_normal(mesh.face_handle(mesh.halfedge_handle(e, 1)));
+  return std::atan2(OpenMesh::cross(a, b).norm(), OpenMesh::dot(a, b));
+}
+
+Features detect_features(const TriMesh& mesh, int N, const FeatureOptions& options) {
+  Features out;
+  const int ne = static_cast<int>(mesh.n_edges());
+  const double threshold = options.feature_angle_deg * std::numbers::pi / 180;
+  // Strength orders the lines at a corner: borders first, then sharper edges (ties by number).
+  std::vector<double> strength(ne, 0.0);
+  out.is_feature.assign(ne, 0);
+  for (auto e : mesh.edges()) {
+    const bool border = mesh.is_boundary(e);
+    if (border && !options.borders) continue;
+    const double angle = dihedral_angle(mesh, e);
+    if (!border && !(angle > threshold)) continue;
+    out.is_feature[e.idx()] = 1;
+    strength[e.idx()] = border ? 2 * std::numbers::pi : angle;
+    out.edges.push_back(e.idx());
+  }
+  auto stronger = [&](int a, int b) { return strength[a] != strength[b] ? strength[a] > strength[b] : a < b; };
+
+  // Corners: at each vertex, keep the incident feature edges strongest first, releasing any whose
+  // angle to a kept one is not near a multiple of 2pi/N. The angle is taken between the 3D edge
+  // vectors, which at a corner of a flat-sided part equals the angle on the surface.
+  const double period = 2 * std::numbers::pi / N, tolerance = options.corner_tolerance_deg * std::numbers::pi / 180;
+  std::vector<char>& released = out.released;
+  released.assign(ne, 0);
+  for (auto v : mesh.vertices()) {
+    std::vector<int> incident;
+    for (auto e : mesh.ve_range(v))
+      if (out.is_feature[e.idx()]) incident.push_back(e.idx());
+    if (incident.size() < 2) continue;
+    std::sort(incident.begin(), incident.end(), stronger);
+    auto away = [&](int e) {
+      const auto h = mesh.halfedge_handle(mesh.edge_handle(e), 0);
+      const auto from = mesh.from_vertex_handle(h), to = mesh.to_vertex_handle(h);
+      const Vec3 d = from == v ? mesh.point(to) - mesh.point(v) : mesh.point(from) - mesh.point(v);
+      return d / d.norm();
+    };
+    std::vector<int> kept;
+    for (int e : incident) {
+      int clash = -1;
+      double clash_angle = 0;
+      for (int k : kept) {
+        const double angle = std::acos(std::clamp(OpenMesh::dot(away(e), away(k)), -1.0, 1.0));
+        if (std::abs(angle - period * std::round(angle / period)) > tolerance) {
+          clash = k, clash_angle = angle;
+          break;
+        }
+      }
+      if (clash < 0) {
+        kept.push_back(e);
+        continue;
+      }
+      released[e] = 1;
+      out.conflicts.push_back({FeatureConflict::corner, v.idx(), clash, e, -1, clash_angle * 180 / std::numbers::pi});
+    }
+  }
+
+  // Each face beside a feature edge follows its strongest edge that is not released; another
+  // feature edge of the face more than 1 degree off a multiple of 2pi/N is a face conflict.
+  constexpr double exact = std::numbers::pi / 180;
+  auto vector_of = [&](int e) {
+    const auto h = mesh.halfedge_handle(mesh.edge_handle(e), 0);
+    return mesh.point(mesh.to_vertex_handle(h)) - mesh.point(mesh.from_vertex_handle(h));
+  };
+  out.constraining_edge.assign(mesh.n_faces(), -1);
+  for (auto f : mesh.faces()) {
+    int best = -1;
+    for (auto e : mesh.fe_range(f))
+      if (out.is_feature[e.idx()] && !released[e.idx()] && (best < 0 || stronger(e.idx(), best))) best = e.idx();
+    if (best < 0) continue;
+    out.constraining_edge[f.idx()] = best;
+    const Vec3 d = vector_of(best);
+    out.directions.push_back({f.idx(), d});
+    for (auto e : mesh.fe_range(f)) {
+      if (!out.is_feature[e.idx()] || released[e.idx()] || e.idx() == best) continue;
+      const Vec3 o = vector_of(e.idx());
+      const double angle = std::acos(std::clamp(OpenMesh::dot(d, o) / (d.norm() * o.norm()), -1.0, 1.0));
+      if (std::abs(angle - period * std::round(angle / period)) <= exact) continue;
+      // The shared vertex of the two edges.
+      const OpenMesh::HalfedgeHandle hb = mesh.halfedge_handle(mesh.edge_handle(best), 0), he = mesh.halfedge_handle(e, 0);
+      int shared = mesh.from_vertex_handle(hb).idx();
+      if (shared != mesh.from_vertex_handle(he).idx() && shared != mesh.to_vertex_handle(he).idx())
+        shared = mesh.to_vertex_handle(hb).idx();
+      double inner = angle * 180 / std::numbers::pi;
+      inner = std::min(inner, 180 - inner);
+      out.conflicts.push_back({FeatureConflict::face, shared, best, e.idx(), f.idx(), inner});
+    }
+  }
+  return out;
+}
+
+}  // namespace qr

@@ -1,0 +1,172 @@
+#include "field/smooth_field.h"
+
+#include "field/topology.h"
+
+#include <Eigen/CholmodSupport>
+#include <Eigen/Sparse>
+#include <chrono>
+#include <cmath>
+#include <complex>
+#include <stdexcept>
+
+namespace qr {
+namespace {
+using Complex = std::complex<double>;
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// A complex entry h of the Hermitian matrix at (i, j) is the real block [Re h, -Im h; Im h, Re h].
+void add_block(std::vector<Eigen::Triplet<double>>& t, int i, int j, Complex h) {
+  t.emplace_back(2 * i, 2 * j, h.real());
+  t.emplace_back(2 * i, 2 * j + 1, -h.imag());
+  t.emplace_back(2 * i + 1, 2 * j, h.imag());
+  t.emplace_back(2 * i + 1, 2 * j + 1, h.real());
+}
+}  // namespace
+
+SmoothField smooth_field(const TriMesh& mesh, const Frames& fr, const SmoothFieldInput& in) {
+  const int nf = static_cast<int>(mesh.n_faces()), N = in.N;
+  const Topology topo = compute_topology(mesh);
+  double total_area = 0;
+  for (double a : fr.area) total_area += a;
+
+  // Fixed faces and their values.
+  std::vector<Complex> fixed(nf, 0.0);
+  std::vector<int> var(nf, 0);
+  for (const auto& d : in.hard) {
+    const Vec3 t = d.direction - OpenMesh::dot(d.direction, fr.normal[d.face]) * fr.normal[d.face];
+    fixed[d.face] = std::polar(1.0, N * angle_in_face(fr, d.face, t));
+    var[d.face] = -1;
+  }
+  std::vector<double> align(nf, 0.0);
+  if (!in.align_weight.empty())
+    for (int f = 0; f < nf; ++f)
+      if (var[f] == 0 && in.align_weight[f] > 0) align[f] = in.lambda / total_area * fr.area[f] * in.align_weight[f];
+  int n = 0;
+  for (int f = 0; f < nf; ++f) var[f] = var[f] == 0 ? n++ : -1;
+
+  const std::vector<double> w = edge_weights(mesh, in.weights);
+  std::vector<Eigen::Triplet<double>> t;
+  t.reserve(static_cast<size_t>(mesh.n_edges()) * 16 + 2 * n);
+  Eigen::VectorXd b = Eigen::VectorXd::Zero(2 * n);
+  std::vector<double> diag(n, 0.0);
+  auto add_rhs = [&](int i, Complex z) { b[2 * i] += z.real(), b[2 * i + 1] += z.imag(); };
+  for (auto e : mesh.edges()) {
+    if (mesh.is_boundary(e)) continue;
+    const auto h = mesh.halfedge_handle(e, 0);
+    const int f = mesh.face_handle(h).idx(), g = mesh.face_handle(mesh.opposite_halfedge_handle(h)).idx();
+    const int vf = var[f], vg = var[g];
+    const double we = w[e.idx()];
+    const Complex r = std::polar(1.0, -N * fr.kappa0[e.idx()]);
+    // w |u_g - r u_f|^2: H_gg += w, H_ff += w, H_gf -= w r, H_fg -= w conj(r).
+    if (vf >= 0) diag[vf] += we;
+    if (vg >= 0) diag[vg] += we;
+    if (vf >= 0 && vg >= 0) {
+      add_block(t, vg, vf, -we * r);
+      add_block(t, vf, vg, -we * std::conj(r));
+    } else if (vg >= 0) {
+      add_rhs(vg, we * r * fixed[f]);
+    } else if (vf >= 0) {
+      add_rhs(vf, we * std::conj(r) * fixed[g]);
+    }
+  }
+  // A tiny shift keeps the matrix definite on a flat torus (whose parallel field has zero energy);
+  // inverse iteration converges to the same smallest eigenvector.
+  double mean_diag = 0;
+  for (double d : diag) mean_diag += d;
+  mean_diag = n > 0 ? mean_diag / n : 1;
+  std::vector<double> mass(nf, 0.0);  // M: area / mean area
+  for (int f = 0; f < nf; ++f) {
+    if (var[f] < 0) continue;
+    mass[f] = fr.area[f] / total_area * nf;
+    diag[var[f]] += align[f] + 1e-9 * mean_diag * mass[f];
+    if (align[f] > 0) add_rhs(var[f], align[f] * std::polar(1.0, N * in.align_angle[f]));
+  }
+  for (int i = 0; i < n; ++i) add_block(t, i, i, diag[i]);
+
+  SmoothField out;
+  std::vector<Complex> u = fixed;
+  if (n > 0) {
+    auto t0 = Clock::now();
+    Eigen::SparseMatrix<double> H(2 * n, 2 * n);
+    H.setFromTriplets(t.begin(), t.end());
+    Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>> chol;
+    chol.compute(H);
+    if (chol.info() != Eigen::Success) throw std::runtime_error("smooth field: the system is not positive definite");
+    out.seconds_factorize = seconds_since(t0);
+    t0 = Clock::now();
+    Eigen::VectorXd x = chol.solve(b);
+    // Where the alignment binds, |x| ~ 1 (it follows |q| = 1). Where it is weak or absent, x is
+    // small and merely the smoothing of the targets, noise included; there the smoothest field
+    // takes over: the smallest eigenvector y of the same matrix (inverse iteration on the same
+    // factorization), phase-matched to x, is added per component with weight 1 - rms|x|.
+    const int nc = static_cast<int>(topo.components.size());
+    std::vector<double> x_norm2(nc, 0.0), comp_mass(nc, 0.0), gamma(nc, 0.0);
+    for (int f = 0; f < nf; ++f)
+      if (var[f] >= 0) {
+        const int c = topo.face_component[f];
+        x_norm2[c] += mass[f] * x.segment<2>(2 * var[f]).squaredNorm();
+        comp_mass[c] += mass[f];
+      }
+    bool any_eigen = false;
+    for (int c = 0; c < nc; ++c) {
+      gamma[c] = comp_mass[c] > 0 ? std::max(0.0, 1 - std::sqrt(x_norm2[c] / comp_mass[c])) : 0.0;
+      if (gamma[c] < 0.05) gamma[c] = 0;
+      any_eigen = any_eigen || gamma[c] > 0;
+    }
+    if (any_eigen) {
+      out.eigenvector = true;
+      auto in_eigen = [&](int f) { return var[f] >= 0 && gamma[topo.face_component[f]] > 0; };
+      Eigen::VectorXd y = Eigen::VectorXd::Zero(2 * n);
+      for (int f = 0; f < nf; ++f)
+        if (in_eigen(f)) y[2 * var[f]] = 1;
+      auto normalize = [&](Eigen::VectorXd& z) {  // unit mean |z|^2 on each component
+        std::vector<double> norm2(nc, 0.0);
+        for (int f = 0; f < nf; ++f)
+          if (in_eigen(f)) norm2[topo.face_component[f]] += mass[f] * z.segment<2>(2 * var[f]).squaredNorm();
+        for (int f = 0; f < nf; ++f)
+          if (in_eigen(f)) {
+            const int c = topo.face_component[f];
+            z.segment<2>(2 * var[f]) *= std::sqrt(comp_mass[c] / std::max(norm2[c], 1e-300));
+          }
+      };
+      normalize(y);
+      for (int iteration = 0; iteration < 40; ++iteration) {
+        Eigen::VectorXd my = Eigen::VectorXd::Zero(2 * n);
+        for (int f = 0; f < nf; ++f)
+          if (in_eigen(f)) my.segment<2>(2 * var[f]) = mass[f] * y.segment<2>(2 * var[f]);
+        Eigen::VectorXd next = chol.solve(my);
+        normalize(next);
+        const double change = (next - y).norm() / std::max(y.norm(), 1e-300);
+        y = next;
+        if (change < 1e-6) break;
+      }
+      // Phase per component: the rotation of y closest to x, <y, x> / |<y, x>|.
+      std::vector<Complex> overlap(nc, 0.0);
+      for (int f = 0; f < nf; ++f)
+        if (in_eigen(f)) {
+          const Complex yf(y[2 * var[f]], y[2 * var[f] + 1]), xf(x[2 * var[f]], x[2 * var[f] + 1]);
+          overlap[topo.face_component[f]] += mass[f] * std::conj(yf) * xf;
+        }
+      for (int f = 0; f < nf; ++f)
+        if (in_eigen(f)) {
+          const int c = topo.face_component[f];
+          const Complex phase = std::abs(overlap[c]) > 0 ? overlap[c] / std::abs(overlap[c]) : Complex(1.0);
+          const Complex add = gamma[c] * phase * Complex(y[2 * var[f]], y[2 * var[f] + 1]);
+          x[2 * var[f]] += add.real(), x[2 * var[f] + 1] += add.imag();
+        }
+    }
+    for (int f = 0; f < nf; ++f)
+      if (var[f] >= 0) u[f] = Complex(x[2 * var[f]], x[2 * var[f] + 1]);
+    out.seconds_solve = seconds_since(t0);
+  }
+  out.theta.resize(nf);
+  out.magnitude.resize(nf);
+  for (int f = 0; f < nf; ++f) {
+    out.theta[f] = std::arg(u[f]) / N;
+    out.magnitude[f] = std::abs(u[f]);
+  }
+  return out;
+}
+
+}  // namespace qr
