@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <memory>
@@ -309,6 +310,8 @@ std::vector<int> closest_surface_vertices(const TriMesh& mesh, const std::vector
 }
 
 DesignConstraints read_constraints(const std::string& path, const TriMesh& mesh, int N_default, bool N_forced) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw InputError(path + ": is a directory, not a constraints file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path + ": cannot open the constraints file");
   std::ostringstream text;

@@ -234,4 +234,5 @@ TEST_CASE("N must be in 1..12", "[constraints_io]") {
 TEST_CASE("read_constraints names a missing file", "[constraints_io]") {
   CHECK_THROWS_WITH(qr::read_constraints("/nonexistent/c.json", grid(), 4),
                     "/nonexistent/c.json: cannot open the constraints file");
+  CHECK_THROWS_WITH(qr::read_constraints(QR_DATA_DIR, grid(), 4), QR_DATA_DIR ": is a directory, not a constraints file");
 }
