@@ -636,11 +636,10 @@ class Extractor {
     snap_border(target);
     QuadMesh out;
     std::vector<int> index(position_.size(), -1);
-    for (auto& face : faces) {
-      std::vector<int> f;
-      for (int v : face)
-        if (target[v] >= 0) f.push_back(target[v]);
-      for (bool again = true; again;) {  // drop repeated vertices and spikes a-b-a
+    // Drops repeated vertices and spikes a-b-a, then splits a polygon that still visits a vertex
+    // twice into two at that vertex (a face must be a simple loop for OpenSubdiv and OpenMesh).
+    auto clean = [](std::vector<int>& f) {
+      for (bool again = true; again;) {
         again = false;
         for (size_t i = 0; i < f.size() && f.size() > 1; ++i) {
           const size_t n = f.size(), j = (i + 1) % n, k = (i + 2) % n;
@@ -654,7 +653,35 @@ class Extractor {
           }
         }
       }
+    };
+    std::vector<std::vector<int>> work;
+    for (auto it = faces.rbegin(); it != faces.rend(); ++it) {
+      std::vector<int> f;
+      for (int v : *it)
+        if (target[v] >= 0) f.push_back(target[v]);
+      work.push_back(std::move(f));
+    }
+    while (!work.empty()) {
+      std::vector<int> f = std::move(work.back());
+      work.pop_back();
+      clean(f);
       if (f.size() < 3) continue;
+      size_t first = f.size(), second = f.size();
+      for (size_t i = 0; i < f.size() && first == f.size(); ++i)
+        for (size_t j = i + 1; j < f.size(); ++j)
+          if (f[i] == f[j]) {
+            first = i;
+            second = j;
+            break;
+          }
+      if (first < f.size()) {
+        std::vector<int> a(f.begin() + first, f.begin() + second), b(f.begin() + second, f.end());
+        b.insert(b.end(), f.begin(), f.begin() + first);
+        work.push_back(std::move(b));
+        work.push_back(std::move(a));
+        ++stats.split_faces;
+        continue;
+      }
       for (int& v : f) {
         if (index[v] < 0) {
           index[v] = int(out.points.size());

@@ -33,6 +33,7 @@ struct ExtractStats {
   int unmatched_traces = 0;     // traces whose reverse trace did not come back (inconsistent charts)
   int lost_borders = 0;         // input border loops no iso-line crosses (they fall inside one face)
   int open_regions = 0;         // singular regions touching the input border (left as part of it)
+  int split_faces = 0;          // loops visiting a vertex twice, split there into simple polygons
   int perturbation_rounds = 0;  // offsets drawn until no predicate was degenerate
   std::map<int, int> faces_by_size;
 };
