@@ -231,6 +231,10 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
     // The same weights as in smooth_field: |u - q|^2 ~ N^2 (theta - phi)^2, as |u_g - r u_f|^2 ~ N^2 kappa^2.
     for (int f = 0; f < nf; ++f) dopt.align_weight[f] = opt.alignment_weight / total_area * fr.area[f] * align_weight[f];
     for (const auto& d : hard) dopt.align_weight[d.face] = 0;
+    // design_field crashes on a soft alignment with no free face (every face hard): leave it out
+    // when no free face has a weight.
+    if (std::none_of(dopt.align_weight.begin(), dopt.align_weight.end(), [](double a) { return a > 0; }))
+      dopt.align_theta.clear(), dopt.align_weight.clear();
   }
   for (int round = 0;; ++round) {
     const std::map<int, AutoSingularity> set = build_set();

@@ -1,0 +1,236 @@
+// Automatic fields: singularities found on generated and real meshes, features followed, the
+// final field having exactly the reported set (checked again by principal matching of the output
+// angles alone), and the user's edits on top.
+#include <catch2/catch.hpp>
+
+#include "field/auto_field.h"
+#include "field/curvature.h"
+#include "field/smooth_field.h"
+#include "tests/shapes.h"
+
+#include <map>
+#include <numbers>
+#include <string>
+
+using namespace qr;
+
+namespace {
+
+std::map<int, int> as_map(const std::vector<Singularity>& list) {
+  std::map<int, int> m;
+  for (const auto& s : list) m[s.vertex] = s.numerator;
+  return m;
+}
+
+std::map<int, int> reported(const AutoFieldResult& r) {
+  std::map<int, int> m;
+  for (const auto& s : r.singularities) m[s.singularity.vertex] = s.singularity.numerator;
+  return m;
+}
+
+// The final field's singularities by principal matching of its angles only, and by its period jumps.
+void require_exactly_reported(const TriMesh& mesh, const AutoFieldResult& r) {
+  const DirectionField& field = r.design.field;
+  const DirectionField principal{field.N, field.theta, principal_period_jumps(mesh, r.design.frames, field.theta, field.N)};
+  REQUIRE(as_map(singularities(mesh, r.design.frames, principal)) == reported(r));
+  REQUIRE(as_map(singularities(mesh, r.design.frames, field)) == reported(r));
+  REQUIRE(r.stats.principal_matches);
+}
+
+int index_sum(const AutoFieldResult& r) {
+  int sum = 0;
+  for (const auto& s : r.singularities) sum += s.singularity.numerator;
+  return sum;
+}
+
+bool is_corner(const Vec3& p) {
+  return std::abs(std::abs(p[0]) - 0.5) < 1e-9 && std::abs(std::abs(p[1]) - 0.5) < 1e-9 && std::abs(std::abs(p[2]) - 0.5) < 1e-9;
+}
+
+}  // namespace
+
+TEST_CASE("auto field: a cube gets 8 x +1/4 at its corners, aligned with its edges") {
+  const TriMesh mesh = make_cube(6);
+  const AutoFieldResult r = auto_field(mesh, AutoFieldOptions{});
+  REQUIRE(r.singularities.size() == 8);
+  for (const auto& s : r.singularities) {
+    CHECK(s.singularity.numerator == 1);
+    CHECK(s.origin == SingularityOrigin::automatic);
+    CHECK(is_corner(mesh.point(mesh.vertex_handle(s.singularity.vertex))));
+  }
+  CHECK(r.stats.feature_edges == 12 * 6);
+  CHECK(r.features.conflicts.empty());
+  CHECK(r.stats.aligned_fraction == 1.0);
+  require_exactly_reported(mesh, r);
+}
+
+TEST_CASE("auto field: a torus and a sphere") {
+  SECTION("torus: no singularity") {
+    const TriMesh mesh = make_torus(48, 24, 2, 0.7);
+    const AutoFieldResult r = auto_field(mesh, AutoFieldOptions{});
+    CHECK(r.stats.feature_edges == 0);
+    CHECK(r.singularities.empty());
+    require_exactly_reported(mesh, r);
+  }
+  SECTION("sphere: nothing to align to, the smoothest field's 8 x +1/4") {
+    const TriMesh mesh = make_sphere(3);
+    const AutoFieldResult r = auto_field(mesh, AutoFieldOptions{});
+    CHECK(r.stats.smooth_eigenvector);
+    REQUIRE(r.singularities.size() == 8);
+    for (const auto& s : r.singularities) CHECK(s.singularity.numerator == 1);
+    require_exactly_reported(mesh, r);
+  }
+}
+
+TEST_CASE("auto field: CAD parts follow their feature edges") {
+  for (const char* name : {"fandisk.obj", "cube_meshed.obj", "joint.obj"}) {
+    INFO(name);
+    const TriMesh mesh = load_mesh(std::string(QR_DATA_DIR) + "/" + name);
+    const AutoFieldResult r = auto_field(mesh, AutoFieldOptions{});
+    CHECK(r.stats.feature_edges > 0);
+    // Every feature edge not released at a reported conflict is followed within 1 degree.
+    CHECK(r.stats.aligned_fraction_unreleased == 1.0);
+    CHECK(r.stats.max_feature_deviation_deg <= 1.0);
+    CHECK(index_sum(r) == 4 * r.design.topology.components[0].euler);
+    require_exactly_reported(mesh, r);
+  }
+}
+
+TEST_CASE("auto field: feature corners that a cross field cannot follow are reported") {
+  // A flat 45-degree wedge: its two straight border edges meet at 45 degrees.
+  std::vector<Vec3> points{{0, 0, 0}};
+  std::vector<std::array<int, 3>> triangles;
+  const int n = 6;
+  for (int i = 0; i <= n; ++i) {
+    const double a = std::numbers::pi / 4 * i / n;
+    points.push_back({std::cos(a), std::sin(a), 0});
+  }
+  for (int i = 0; i < n; ++i) triangles.push_back({0, i + 1, i + 2});
+  const TriMesh mesh = mesh_from_triangles(points, triangles);
+  const Features features = detect_features(mesh, 4);
+  bool corner_at_apex = false;
+  for (const auto& c : features.conflicts) corner_at_apex = corner_at_apex || (c.kind == FeatureConflict::corner && c.vertex == 0);
+  CHECK(corner_at_apex);
+  const AutoFieldResult r = auto_field(mesh, AutoFieldOptions{});
+  CHECK(r.stats.aligned_fraction < 1.0);
+  CHECK(r.stats.aligned_fraction_unreleased == 1.0);
+}
+
+TEST_CASE("auto field: principal curvature directions of a cylinder") {
+  const TriMesh mesh = make_cylinder(32, 8, 1, 2);
+  const Frames fr = compute_frames(mesh);
+  const PrincipalCurvature pc = principal_curvature(mesh, fr, 2);
+  for (auto f : mesh.faces()) {
+    // One principal direction is the axis (z); the anisotropy is about 1 / radius.
+    const Vec3 d = direction_in_face(fr, f.idx(), pc.angle_max[f.idx()]);
+    CHECK(std::min(std::abs(d[2]), std::sqrt(1 - d[2] * d[2])) < 0.1);
+    CHECK(std::abs(pc.k1[f.idx()] - pc.k2[f.idx()]) == Approx(1.0).epsilon(0.1));
+  }
+}
+
+TEST_CASE("auto field: the global solve reproduces a parallel field on a flat grid") {
+  const TriMesh mesh = make_grid(8, 8, 1, 1);
+  const Frames fr = compute_frames(mesh);
+  std::vector<double> angle(mesh.n_faces()), weight(mesh.n_faces(), 1.0);
+  for (auto f : mesh.faces()) angle[f.idx()] = angle_in_face(fr, f.idx(), Vec3(1, 0.3, 0));
+  const SmoothField s = smooth_field(mesh, fr, SmoothFieldInput{4, angle, weight, 1.0, {}, EdgeWeights::geometric});
+  for (auto f : mesh.faces()) CHECK(std::abs(wrap_angle(4 * (s.theta[f.idx()] - angle[f.idx()]))) < 1e-9);
+}
+
+TEST_CASE("auto field: editing the automatic choice") {
+  const TriMesh mesh = make_cube(6);
+  const AutoFieldResult base = auto_field(mesh, AutoFieldOptions{});
+  REQUIRE(base.singularities.size() == 8);
+  const int corner = base.singularities[0].singularity.vertex;
+  // An interior vertex of a side, far from the corners.
+  int centre = -1;
+  for (auto v : mesh.vertices())
+    if (const Vec3 p = mesh.point(v); std::abs(p[2] - 0.5) < 1e-9 && std::abs(p[0]) < 1e-9 && std::abs(p[1]) < 1e-9) centre = v.idx();
+  REQUIRE(centre >= 0);
+
+  SECTION("add a +1/4, -1/4 pair on a side") {
+    int N = 4;
+    const int other = centre + 2;  // two vertices along the same side row
+    const std::string json = R"({"auto": true, "add": [{"vertex": )" + std::to_string(centre) + R"(, "index": "1/4"},
+                                 {"vertex": )" + std::to_string(other) + R"(, "index": -0.25}]})";
+    const AutoEdits edits = parse_auto_edits(json, "edits.json", mesh, &N, false);
+    const AutoFieldResult r = auto_field(mesh, AutoFieldOptions{}, &edits);
+    REQUIRE(r.singularities.size() == 10);
+    CHECK(reported(r).at(centre) == 1);
+    CHECK(reported(r).at(other) == -1);
+    int user = 0;
+    for (const auto& s : r.singularities) user += s.origin == SingularityOrigin::user_added;
+    CHECK(user == 2);
+    require_exactly_reported(mesh, r);
+  }
+  SECTION("removing one singularity breaks the index sum: the field core's message") {
+    int N = 4;
+    const std::string json = R"({"auto": true, "remove": [{"vertex": )" + std::to_string(corner) + "}]}";
+    const AutoEdits edits = parse_auto_edits(json, "edits.json", mesh, &N, false);
+    try {
+      auto_field(mesh, AutoFieldOptions{}, &edits);
+      FAIL("no error");
+    } catch (const InputError& e) {
+      const std::string what = e.what();
+      CHECK(what.find("after the edits") != std::string::npos);
+      CHECK(what.find("sum to 7/4 but its Euler characteristic is 2") != std::string::npos);
+    }
+  }
+  SECTION("bad edits are named") {
+    int N = 4;
+    CHECK_THROWS_WITH(parse_auto_edits(R"({"auto": true, "add": [{"vertex": 3}]})", "e.json", mesh, &N, false),
+                      Catch::Contains("e.json: add[0]: missing \"index\""));
+    CHECK_THROWS_WITH(parse_auto_edits(R"({"auto": true, "tweak": 1})", "e.json", mesh, &N, false),
+                      Catch::Contains("unknown key \"tweak\""));
+    CHECK_THROWS_WITH(parse_auto_edits(R"({"auto": true, "add": [{"vertex": 3, "index": "1/3"}]})", "e.json", mesh, &N, false),
+                      Catch::Contains("not a multiple of 1/4"));
+    const AutoEdits far = parse_auto_edits(R"({"auto": true, "remove": [{"vertex": )" + std::to_string(centre) + "}]}",
+                                           "e.json", mesh, &N, false);
+    CHECK_THROWS_WITH(auto_field(mesh, AutoFieldOptions{}, &far), Catch::Contains("e.json: remove[0]: no singularity within"));
+    CHECK(is_auto_constraints(R"({"auto": true})"));
+    CHECK_FALSE(is_auto_constraints(R"({"singularities": []})"));
+  }
+}
+
+TEST_CASE("auto field: moving a singularity, by position") {
+  // On a sphere (nothing to align to) a singularity can go anywhere; on the cube the corner
+  // constraints would force it back (principal matching would then disagree, and say so).
+  const TriMesh mesh = make_sphere(3);
+  const AutoFieldResult base = auto_field(mesh, AutoFieldOptions{});
+  REQUIRE(base.singularities.size() == 8);
+  const int from = base.singularities[0].singularity.vertex;
+  // A vertex two rings away from it and from every other singularity.
+  int to = -1;
+  for (auto v : mesh.vv_range(mesh.vertex_handle(from)))
+    for (auto w : mesh.vv_range(v))
+      if (to < 0 && !reported(base).count(w.idx()) && w.idx() != from &&
+          (mesh.point(w) - mesh.point(mesh.vertex_handle(from))).norm() > 0.25)
+        to = w.idx();
+  REQUIRE(to >= 0);
+  const Vec3 p = mesh.point(mesh.vertex_handle(from)) * 1.02, q = mesh.point(mesh.vertex_handle(to)) * 0.99;
+  auto vec = [](const Vec3& x) { return "[" + std::to_string(x[0]) + "," + std::to_string(x[1]) + "," + std::to_string(x[2]) + "]"; };
+  int N = 4;
+  const AutoEdits edits = parse_auto_edits(R"({"auto": true, "move": [{"from": {"position": )" + vec(p) +
+                                               R"(}, "to": {"position": )" + vec(q) + "}}]}",
+                                           "edits.json", mesh, &N, false);
+  const AutoFieldResult r = auto_field(mesh, AutoFieldOptions{}, &edits);
+  REQUIRE(r.singularities.size() == 8);
+  CHECK(reported(r).count(to) == 1);
+  CHECK(reported(r).count(from) == 0);
+  for (const auto& s : r.singularities) {
+    CHECK(s.origin == (s.singularity.vertex == to ? SingularityOrigin::moved : SingularityOrigin::automatic));
+    if (s.origin == SingularityOrigin::moved) CHECK(s.from_vertex == from);
+  }
+  require_exactly_reported(mesh, r);
+}
+
+TEST_CASE("auto field: closed and bordered real meshes keep Poincare-Hopf and the reported set") {
+  for (const char* name : {"torus.obj", "bunny_closed_lowres.obj", "hand_lowres_open.obj", "eight.obj"}) {
+    INFO(name);
+    const TriMesh mesh = load_mesh(std::string(QR_DATA_DIR) + "/" + name);
+    const AutoFieldResult r = auto_field(mesh, AutoFieldOptions{});
+    const Component& c = r.design.topology.components[0];
+    if (c.borders == 0) CHECK(index_sum(r) == 4 * c.euler);
+    require_exactly_reported(mesh, r);
+  }
+}
