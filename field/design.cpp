@@ -126,19 +126,24 @@ Solution two_pass_solve(const TriMesh& mesh, const std::vector<double>& w, const
   const Eigen::VectorXd r_k = -(QtW * be);
   if (!diag_weight.empty()) {
     // Soft alignment: + sum_f a_f (theta_f - target_f)^2.
-    Eigen::VectorXd diag = Eigen::VectorXd::Zero(n_vars);
+    std::vector<Eigen::Triplet<double>> dt;
     for (size_t f = 0; f < variable_of_face.size(); ++f)
       if (const int v = variable_of_face[f]; v >= 0 && diag_weight[f] > 0) {
-        diag[v] = diag_weight[f];
+        dt.emplace_back(v, v, diag_weight[f]);
         r_theta[v] += diag_weight[f] * diag_target[f];
       }
     SpMat Dg(n_vars, n_vars);
-    Dg = SpMat(diag.asDiagonal());
+    Dg.setFromTriplets(dt.begin(), dt.end());
     L += Dg;
   }
   sol.times.push_back({"assemble", seconds_since(t0)});
   t0 = Clock::now();
   Eigen::CholmodSupernodalLLT<SpMat> chol;
+  // AMD alone: CHOLMOD's default also tries METIS, which costs more than it saves on these
+  // near-planar dual graphs.
+  chol.cholmod().nmethods = 1;
+  chol.cholmod().method[0].ordering = CHOLMOD_AMD;
+  chol.cholmod().postorder = 1;
   if (n_vars > 0) {
     chol.compute(L);
     if (chol.info() != Eigen::Success) throw std::runtime_error("field design: the smoothness system is not positive definite");
