@@ -1,5 +1,6 @@
 // nsymfield: designs an N-symmetry direction field on a triangle mesh (the paper's Alg. 2) from
 // prescribed singularities and directions, and writes it as a .rawfield, OBJ glyphs and a report.
+#include "field/auto_field.h"
 #include "field/constraints_io.h"
 #include "field/design.h"
 #include "field/field_io.h"
@@ -9,6 +10,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <map>
@@ -20,6 +22,9 @@ const char* const kDescription = R"(nsymfield: design a smooth N-symmetry direct
 
 The field has exactly the prescribed singularities; on a closed component their indices must sum
 to the Euler characteristic (Poincare-Hopf) unless a remainder vertex is given to take the rest.
+With --auto (docs/auto-field.md) the singularities are chosen automatically: sharp features
+(--feature-angle) and borders are followed exactly, curvature softly; a constraints file with
+{"auto": true, "add": [...], "remove": [...], "move": [...]} edits that choice.
 
 Formats (docs/formats.md):
   MESH          OBJ, OFF, PLY or STL; polygons are fan-triangulated; vertices and faces are
@@ -100,6 +105,24 @@ int main(int argc, char** argv) {
   app.add_option("--remainder-vertex", remainder_vertices,
                  "vertex (0-based) that takes the Poincare-Hopf remainder on its closed component; repeatable");
   app.add_flag("--quiet", quiet, "no progress on stderr");
+  // Automatic fields (docs/auto-field.md): a constraints file with "auto": true also selects them.
+  bool automatic = false;
+  qr::AutoFieldOptions auto_options;
+  app.add_flag("--auto", automatic,
+               "choose the singularities automatically: feature- and curvature-aligned smoothest field, "
+               "cleaned, then designed with exactly that set; --constraints may edit the choice");
+  app.add_option("--feature-angle", auto_options.features.feature_angle_deg,
+                 "with --auto: edges with a dihedral angle above this (degrees; default 35) are hard features")
+      ->check(CLI::Range(0.0, 180.0));
+  app.add_option("--alignment-weight", auto_options.alignment_weight,
+                 "with --auto: strength of the curvature alignment (0 = smoothest field; default 100)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--cancel-distance", auto_options.cancel_distance,
+                 "with --auto: opposite singularities closer than this many target edge lengths cancel (default 2)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--target-edge-length", auto_options.target_edge_length,
+                 "with --auto: the length the clean-up scale refers to (default: the mean edge length)")
+      ->check(CLI::NonNegativeNumber);
 
   try {
     app.parse(argc, argv);
@@ -123,10 +146,23 @@ int main(int argc, char** argv) {
     progress("load", stage_start);
 
     stage_start = Clock::now();
+    std::string constraints_text;
+    if (!constraints_path.empty()) {
+      std::ifstream in(constraints_path, std::ios::binary);
+      std::ostringstream text;
+      text << in.rdbuf();
+      constraints_text = text.str();
+    }
+    automatic = automatic || (!constraints_path.empty() && qr::is_auto_constraints(constraints_text));
     qr::DesignConstraints constraints;
     constraints.N = N;
-    if (!constraints_path.empty())
+    qr::AutoEdits edits;
+    if (!constraints_path.empty() && automatic)
+      edits = qr::read_auto_edits(constraints_path, mesh, &N, N_option->count() > 0);
+    else if (!constraints_path.empty())
       constraints = qr::read_constraints(constraints_path, mesh, N, N_option->count() > 0);
+    if (automatic && !remainder_vertices.empty())
+      throw qr::InputError("--remainder-vertex cannot be combined with --auto (the automatic set sums to chi)");
     for (const int v : remainder_vertices) {
       if (v < 0 || v >= static_cast<int>(mesh.n_vertices()))
         throw qr::InputError("--remainder-vertex " + std::to_string(v) + ": " + mesh_path + " has " +
@@ -140,10 +176,18 @@ int main(int argc, char** argv) {
     options.weights = weight_name == "uniform" ? qr::EdgeWeights::uniform : qr::EdgeWeights::geometric;
     options.fill_holes = fill_holes;
     options.quiet = quiet;
+    qr::AutoFieldResult automatic_result;
     // design_field's messages say what is inconsistent, not in which input: name the inputs.
     const qr::DesignResult result = [&] {
       try {
-        return qr::design_field(mesh, constraints, options);
+        if (!automatic) return qr::design_field(mesh, constraints, options);
+        auto_options.N = N;
+        auto_options.weights = options.weights;
+        auto_options.fill_holes = fill_holes;
+        auto_options.quiet = quiet;
+        automatic_result = qr::auto_field(mesh, auto_options, constraints_path.empty() ? nullptr : &edits);
+        constraints = automatic_result.constraints;
+        return std::move(automatic_result.design);
       } catch (const qr::InputError& e) {
         const std::string inputs = constraints_path.empty() ? mesh_path : mesh_path + " with " + constraints_path;
         throw qr::InputError(inputs + ": " + e.what());
@@ -157,7 +201,11 @@ int main(int argc, char** argv) {
     stage_start = Clock::now();
     if (!field_path.empty()) qr::write_rawfield(field_path, result.frames, result.field);
     if (!glyphs_path.empty()) qr::write_glyphs(glyphs_path, mesh, result.frames, result.field);
-    if (!report_path.empty()) qr::write_json(report_path, qr::field_report(mesh, result, constraints));
+    if (!report_path.empty()) {
+      nlohmann::json report = qr::field_report(mesh, result, constraints);
+      if (automatic) report["auto"] = qr::auto_field_report(mesh, automatic_result);
+      qr::write_json(report_path, report);
+    }
     if (!field_path.empty() || !glyphs_path.empty() || !report_path.empty()) progress("write", stage_start);
 
     const auto found = qr::singularities(mesh, result.frames, result.field);
@@ -166,6 +214,13 @@ int main(int argc, char** argv) {
             << found.size() << " singularities (" << singularity_summary(found, result.field.N) << "), energy "
             << std::setprecision(6) << result.energy << ", " << std::fixed << std::setprecision(2)
             << seconds_since(start) << " s";
+    if (automatic) {
+      const qr::AutoFieldStats& st = automatic_result.stats;
+      summary << "; auto: " << st.feature_edges << " feature edges (" << std::setprecision(1) << 100 * st.aligned_fraction
+              << "% aligned within 1 deg, " << automatic_result.features.conflicts.size() << " conflicts), "
+              << st.found << " found, " << st.cancelled_pairs << " pairs cancelled"
+              << (st.principal_matches ? "" : ", principal matching DISAGREES (see report)");
+    }
     std::cout << summary.str() << '\n';
   } catch (const qr::InputError& e) {
     std::cerr << "nsymfield: " << one_line(e.what()) << '\n';
