@@ -2,7 +2,10 @@
 
 #include <Eigen/CholmodSupport>
 #include <Eigen/IterativeLinearSolvers>
+#include <Eigen/LU>
+#include <Eigen/SVD>
 #include <Eigen/Sparse>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -176,6 +179,169 @@ std::vector<std::array<double, 2>> curl_scales(const TriMesh& mesh, const FaceAx
   return scale;
 }
 
+// The PGP system A = L + lambda C in 4x4 blocks, one block row per vertex (or, on coarse levels, per
+// cluster of vertices): columns sorted, the diagonal block included. `mass` weighs each row in the
+// shift sigma D of the inverse iteration (the vertex degree, summed over a cluster); `rhs` = lambda c
+// is the pull of the held coordinates. E(x) = x^T A x - 2 rhs^T x.
+struct PhaseSystem {
+  std::vector<std::vector<std::pair<int, Mat4>>> rows;
+  std::vector<double> mass;
+  Eigen::VectorXd rhs;
+};
+
+void merge_row(std::vector<std::pair<int, Mat4>>& row) {
+  std::sort(row.begin(), row.end(), [](const auto& p, const auto& q) { return p.first < q.first; });
+  size_t n = 0;
+  for (size_t k = 0; k < row.size(); ++k) {
+    if (n > 0 && row[n - 1].first == row[k].first) row[n - 1].second += row[k].second;
+    else row[n++] = row[k];
+  }
+  row.resize(n);
+}
+
+// z_u and z_v of every row back to unit modulus (the phases' constraint).
+void normalize_phases(Eigen::VectorXd& x) {
+  for (Eigen::Index i = 0; i < x.size() / 2; ++i) {
+    const double n = std::hypot(x[2 * i], x[2 * i + 1]);
+    if (n > 1e-300) x.segment<2>(2 * i) /= n;
+  }
+}
+
+// One level of the hierarchy: rows paired along their strongest coupling (greedy, in row order),
+// with per fine row the transport T (orthogonal) such that z_fine ~ T z_cluster.
+struct Coarsening {
+  std::vector<int> cluster;
+  std::vector<Mat4> transport;
+  int clusters = 0;
+};
+
+Mat4 orthogonal_part(const Mat4& M) {
+  const Eigen::JacobiSVD<Mat4> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  return svd.matrixU() * svd.matrixV().transpose();
+}
+
+Coarsening pair_rows(const PhaseSystem& A) {
+  const int n = A.rows.size();
+  Coarsening c{std::vector<int>(n, -1), std::vector<Mat4>(n, Mat4::Identity()), 0};
+  for (int i = 0; i < n; ++i) {
+    if (c.cluster[i] >= 0) continue;
+    int best = -1;
+    double strongest = 0;
+    const Mat4* coupling = nullptr;
+    for (const auto& [j, B] : A.rows[i])
+      if (j != i && c.cluster[j] < 0 && B.squaredNorm() > strongest) strongest = B.squaredNorm(), best = j, coupling = &B;
+    c.cluster[i] = c.clusters;
+    // With z_i fixed, the pair's energy is smallest near z_j = -A_ji z_i / A_jj (A_ji = A_ij^T).
+    if (best >= 0) c.cluster[best] = c.clusters, c.transport[best] = orthogonal_part(-coupling->transpose());
+    ++c.clusters;
+  }
+  return c;
+}
+
+// The Galerkin system P^T A P of the coarse level, P = the block prolongation of `c`.
+PhaseSystem restrict_system(const PhaseSystem& A, const Coarsening& c) {
+  PhaseSystem C;
+  C.rows.resize(c.clusters);
+  C.mass.assign(c.clusters, 0);
+  C.rhs = Eigen::VectorXd::Zero(4 * c.clusters);
+  for (size_t i = 0; i < A.rows.size(); ++i) {
+    const int ci = c.cluster[i];
+    const Mat4 Tt = c.transport[i].transpose();
+    C.mass[ci] += A.mass[i];
+    C.rhs.segment<4>(4 * ci) += Tt * A.rhs.segment<4>(4 * i);
+    for (const auto& [j, B] : A.rows[i]) C.rows[ci].push_back({c.cluster[j], Tt * B * c.transport[j]});
+  }
+  for (auto& row : C.rows) merge_row(row);
+  return C;
+}
+
+// x <- normalize((A + sigma D)^-1 (sigma D x + rhs)), `iterations` times on one CHOLMOD
+// factorization (AMD ordering: METIS's tries cost more than they save on these graphs).
+void inverse_iteration(const PhaseSystem& A, double sigma, int iterations, Eigen::VectorXd& x) {
+  const int n = A.rows.size();
+  std::vector<Eigen::Triplet<double>> trip;
+  Eigen::VectorXd shift(4 * n);
+  for (int i = 0; i < n; ++i) {
+    for (int k = 0; k < 4; ++k) shift[4 * i + k] = sigma * A.mass[i];
+    for (const auto& [j, B] : A.rows[i]) {
+      if (j > i) break;
+      for (int r = 0; r < 4; ++r)
+        for (int s = 0; s < (j == i ? r + 1 : 4); ++s)
+          if (B(r, s) != 0 || (j == i && r == s)) trip.emplace_back(4 * i + r, 4 * j + s, B(r, s) + (j == i && r == s ? shift[4 * i + r] : 0));
+    }
+  }
+  SpMat M(4 * n, 4 * n);
+  M.setFromTriplets(trip.begin(), trip.end());
+  Eigen::CholmodSupernodalLLT<SpMat, Eigen::Lower> solver;
+  solver.cholmod().nmethods = 1;
+  solver.cholmod().method[0].ordering = CHOLMOD_AMD;
+  solver.compute(M);
+  if (solver.info() != Eigen::Success) throw std::runtime_error("param: PGP factorization failed");
+  for (int it = 0; it < iterations; ++it) {
+    x = solver.solve(Eigen::VectorXd(shift.cwiseProduct(x) + A.rhs));
+    normalize_phases(x);
+  }
+}
+
+// Gauss–Seidel on the phases: each row in turn takes the minimizer of E with the others fixed,
+// projected back to unit z_u, z_v (Instant Meshes' smoothing, on PGP's energy).
+void smooth_phases(const PhaseSystem& A, int sweeps, Eigen::VectorXd& x) {
+  const int n = A.rows.size();
+  std::vector<Mat4> diagonal_inverse(n);
+  for (int i = 0; i < n; ++i)
+    for (const auto& [j, B] : A.rows[i])
+      if (j == i) diagonal_inverse[i] = B.inverse();
+  for (int sweep = 0; sweep < sweeps; ++sweep)
+    for (int i = 0; i < n; ++i) {
+      Vec4 g = A.rhs.segment<4>(4 * i);
+      for (const auto& [j, B] : A.rows[i])
+        if (j != i) g -= B * x.segment<4>(4 * j);
+      Vec4 z = diagonal_inverse[i] * g;
+      for (int c = 0; c < 2; ++c) {
+        const double m = std::hypot(z[2 * c], z[2 * c + 1]);
+        if (m > 1e-300) z.segment<2>(2 * c) /= m;
+        else z.segment<2>(2 * c) = x.segment<2>(4 * i + 2 * c);
+      }
+      x.segment<4>(4 * i) = z;
+    }
+}
+
+// The phases minimizing E on unit z_u, z_v: pair rows into a hierarchy down to
+// `options.coarse_vertices` rows, solve the coarsest by inverse iteration from a deterministic
+// pseudo-random start, then carry the phases up level by level (z_fine = T z_cluster) and smooth
+// them with Gauss–Seidel. Small meshes are the coarsest level: plain inverse iteration.
+Eigen::VectorXd solve_phases(PhaseSystem fine, const PgpOptions& options, Progress& progress) {
+  std::vector<PhaseSystem> levels;
+  std::vector<Coarsening> maps;
+  levels.push_back(std::move(fine));
+  while (static_cast<int>(levels.back().rows.size()) > options.coarse_vertices) {
+    Coarsening c = pair_rows(levels.back());
+    if (c.clusters > 0.9 * levels.back().rows.size()) break;  // nothing left to pair
+    levels.push_back(restrict_system(levels.back(), c));
+    maps.push_back(std::move(c));
+  }
+  progress.done("hierarchy");
+  const int n = levels.back().rows.size();
+  // Start: deterministic pseudo-random phases (a constant start sits near a poor stationary point).
+  Eigen::VectorXd x(4 * n);
+  for (int i = 0; i < 2 * n; ++i) {
+    const double angle = two_pi * std::fmod(0.6180339887498949 * (i + 1) * (i + 1), 1.0);
+    x.segment<2>(2 * i) << std::cos(angle), std::sin(angle);
+  }
+  inverse_iteration(levels.back(), options.shift, options.iterations, x);
+  progress.done("coarse solve");
+  for (int l = static_cast<int>(maps.size()) - 1; l >= 0; --l) {
+    const Coarsening& c = maps[l];
+    Eigen::VectorXd y(4 * c.cluster.size());
+    for (size_t i = 0; i < c.cluster.size(); ++i) y.segment<4>(4 * i) = c.transport[i] * x.segment<4>(4 * c.cluster[i]);
+    normalize_phases(y);
+    smooth_phases(levels[l], options.sweeps, y);
+    x = std::move(y);
+    levels.pop_back();
+  }
+  return x;
+}
+
 // Per halfedge h with a face: s such that face(h)'s coordinates are R^s times the coordinates of
 // the vertex frame of to_vertex(h). Each vertex takes the frame of its first face (the one after
 // the border on border vertices) and walks counterclockwise, adding the matching of each crossed
@@ -296,12 +462,12 @@ Parameterization periodic_parameterization(const TriMesh& mesh, const Frames& fr
   }
   for (int v = 0; v < V; ++v) stats.held_vertices += held[v] != 0;
 
-  // Assembly of the lower triangle of A = L + sigma D + lambda C, edge by edge: the two faces of
-  // an edge each ask Z_b ~ B Z_a (a = from(h0), b = to(h0)), B = R^-s_b E(Delta) R^s_a.
-  const double sigma = options.shift;
-  std::vector<double> degree(V, 0);
-  std::vector<Eigen::Triplet<double>> trip;
-  trip.reserve(8 * mesh.n_edges() + 4 * V);
+  // Assembly of A = L + lambda C, edge by edge: the two faces of an edge each ask Z_b ~ B Z_a
+  // (a = from(h0), b = to(h0)), B = R^-s_b E(Delta) R^s_a.
+  PhaseSystem system;
+  system.rows.resize(V);
+  system.mass.assign(V, 0);
+  system.rhs = Eigen::VectorXd::Zero(4 * V);
   for (auto e : mesh.edges()) {
     const auto h0 = mesh.halfedge_handle(e, 0);
     const int a = mesh.from_vertex_handle(h0).idx(), b = mesh.to_vertex_handle(h0).idx();
@@ -312,57 +478,31 @@ Parameterization periodic_parameterization(const TriMesh& mesh, const Frames& fr
       const Mat4 B = quarter_turns(-turns[h.idx()]) * phase_shift(d.u, d.v) *
                      quarter_turns(turns[mesh.prev_halfedge_handle(h).idx()]);  // Z_to ~ B Z_from
       K += h == h0 ? B : Mat4(B.transpose());
-      degree[a] += 1;
-      degree[b] += 1;
+      system.mass[a] += 1;
+      system.mass[b] += 1;
     }
-    const bool lower = b > a;  // block (b, a) = -K, or its transpose in (a, b)
-    for (int i = 0; i < 4; ++i)
-      for (int j = 0; j < 4; ++j) {
-        if (K(i, j) == 0) continue;
-        if (lower) trip.emplace_back(4 * b + i, 4 * a + j, -K(i, j));
-        else trip.emplace_back(4 * a + j, 4 * b + i, -K(i, j));
-      }
+    system.rows[b].push_back({a, -K});
+    system.rows[a].push_back({b, -K.transpose()});
   }
-  Eigen::VectorXd hold_rhs = Eigen::VectorXd::Zero(4 * V), shift_diag(4 * V);
   for (int v = 0; v < V; ++v) {
-    const double d = degree[v] > 0 ? degree[v] : 1;  // isolated vertices: a harmless 1
+    Mat4 D = Mat4::Identity() * system.mass[v];
     for (int k = 0; k < 4; ++k) {
-      const double lambda = (held[v] >> (k / 2) & 1) ? options.hold_weight * d : 0;
-      trip.emplace_back(4 * v + k, 4 * v + k, (degree[v] > 0 ? d : 0) + sigma * d + lambda);
-      shift_diag[4 * v + k] = sigma * d;
-      if (k % 2 == 0) hold_rhs[4 * v + k] = lambda;  // target z = 1: phase 0, an integer coordinate
+      const double lambda = (held[v] >> (k / 2) & 1) ? options.hold_weight * std::max(system.mass[v], 1.0) : 0;
+      D(k, k) += lambda;
+      if (k % 2 == 0) system.rhs[4 * v + k] = lambda;  // target z = 1: phase 0, an integer coordinate
     }
+    if (system.mass[v] == 0) system.mass[v] = 1;  // isolated vertices: a harmless shift
+    system.rows[v].push_back({v, D});
+    merge_row(system.rows[v]);
   }
-  SpMat A(4 * V, 4 * V);
-  A.setFromTriplets(trip.begin(), trip.end());
-  trip = {};
   progress.done("assembly");
 
-  Eigen::CholmodSupernodalLLT<SpMat, Eigen::Lower> solver(A);
-  if (solver.info() != Eigen::Success) throw std::runtime_error("param: PGP factorization failed");
-  progress.done("factorization");
-
-  auto normalize = [&](Eigen::VectorXd& x) {
-    for (int i = 0; i < 2 * V; ++i) {
-      const double n = std::hypot(x[2 * i], x[2 * i + 1]);
-      if (n > 1e-300) x.segment<2>(2 * i) /= n;
-    }
-  };
-  // Start: deterministic pseudo-random phases (a constant start sits near a poor stationary point).
-  Eigen::VectorXd x(4 * V);
-  for (int i = 0; i < 2 * V; ++i) {
-    const double angle = two_pi * std::fmod(0.6180339887498949 * (i + 1) * (i + 1), 1.0);
-    x.segment<2>(2 * i) << std::cos(angle), std::sin(angle);
-  }
-  for (int it = 0; it < options.iterations; ++it) {
-    x = solver.solve(Eigen::VectorXd(shift_diag.cwiseProduct(x) + hold_rhs));
-    normalize(x);
-  }
+  Eigen::VectorXd x = solve_phases(std::move(system), options, progress);
   // Held coordinates exactly at integers, so that the quads follow borders and features exactly.
   for (int v = 0; v < V; ++v)
     for (int c = 0; c < 2; ++c)
       if (held[v] >> c & 1) x.segment<2>(4 * v + 2 * c) << 1, 0;
-  progress.done("inverse iteration");
+  progress.done("phases");
 
   // Lifting: per face, the corner phases rotated into the face frame, lifted to reals from corner
   // 0 along the field-predicted differences (each corner = its phase + an integer).

@@ -12,12 +12,14 @@
 // The quarter-turn transitions make E real-quadratic (not complex-linear): 4 real unknowns per
 // vertex, a positive-semidefinite connection Laplacian L.
 //
-// Solver: one CHOLMOD factorization of L + sigma D + lambda C (D = diagonal of L, C = the held
-// border/feature coordinates), then a few steps of inverse iteration with per-vertex
-// renormalization, x <- normalize((L + sigma D + lambda C)^-1 (sigma D x + lambda c)). This is
-// the smallest-eigenvector problem of PGP (no vertex is locked; the solution is defined up to a
-// global translation) made well posed for the degenerate u/v eigenspaces of a nearly decoupled
-// field, and it becomes least squares with fixed values where borders hold a coordinate.
+// Solver: the smallest-eigenvector problem of PGP on unit phases (no vertex is locked; the
+// solution is defined up to a global translation), by a multiresolution scheme: vertices are
+// paired along their strongest coupling into a hierarchy (Galerkin coarse systems P^T A P with
+// the field's transport in P), the coarsest level is solved by inverse iteration with per-vertex
+// renormalization, x <- normalize((A + sigma D)^-1 (sigma D x + lambda c)) on one CHOLMOD
+// factorization (A = L + lambda C, D = vertex degrees, C = held border/feature coordinates), and the
+// phases are carried up and smoothed by Gauss-Seidel on unit z_u, z_v at each finer level. Meshes
+// with at most `coarse_vertices` vertices are solved by the inverse iteration alone.
 // See docs/param.md for the details, the singular-triangle rules and the measured figures.
 #pragma once
 #include "field/design.h"
@@ -36,7 +38,9 @@ struct PgpOptions {
   double hold_weight = 100;        // weight (relative to the vertex degree) of the held coordinates
   double hold_tolerance = 0.18;    // hold only where the edge is within atan(0.18) ~ 10° of the field
   double shift = 1e-3;             // sigma: step of the inverse iteration (smaller = closer to pure)
-  int iterations = 20;             // inverse-iteration steps on the one factorization
+  int iterations = 20;             // inverse-iteration steps on the coarsest level's factorization
+  int coarse_vertices = 20000;     // the hierarchy stops at this many rows (smaller meshes: no hierarchy)
+  int sweeps = 10;                 // Gauss-Seidel sweeps per finer level
   bool quiet = true;               // no progress on stderr
 };
 
