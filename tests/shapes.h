@@ -12,6 +12,7 @@
 //   make_cylinder                    0     0      2
 #pragma once
 #include "field/mesh.h"
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <map>
@@ -248,6 +249,40 @@ inline TriMesh make_cylinder(int n_around, int n_height, double radius, double h
   for (int j = 0; j < n_height; ++j)
     for (int i = 0; i < n_around; ++i) shape_detail::add_quad(triangles, at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1));
   return mesh_from_triangles(points, triangles);
+}
+
+// Farthest-point samples from vertex 0 (Euclidean): well-spread vertices for prescribed
+// singularities in tests and benchmarks.
+inline std::vector<int> spread_vertices(const TriMesh& mesh, int count) {
+  std::vector<int> chosen{0};
+  std::vector<double> dist(mesh.n_vertices(), 1e300);
+  while (static_cast<int>(chosen.size()) < count) {
+    const Vec3 p = mesh.point(mesh.vertex_handle(chosen.back()));
+    for (auto v : mesh.vertices()) dist[v.idx()] = std::min(dist[v.idx()], (mesh.point(v) - p).norm());
+    chosen.push_back(static_cast<int>(std::max_element(dist.begin(), dist.end()) - dist.begin()));
+  }
+  return chosen;
+}
+
+// Midpoint subdivision: every triangle split into 4 (faces x 4), for meshes at larger scale.
+inline TriMesh subdivide(const TriMesh& in) {
+  TriMesh out;
+  for (auto v : in.vertices()) out.add_vertex(in.point(v));
+  std::vector<OpenMesh::VertexHandle> mid(in.n_edges());
+  for (auto e : in.edges()) {
+    auto h = in.halfedge_handle(e, 0);
+    mid[e.idx()] = out.add_vertex(0.5 * (in.point(in.from_vertex_handle(h)) + in.point(in.to_vertex_handle(h))));
+  }
+  for (auto f : in.faces()) {
+    OpenMesh::VertexHandle c[3], m[3];
+    int i = 0;
+    for (auto h : in.fh_range(f)) c[i] = in.from_vertex_handle(h), m[i] = mid[in.edge_handle(h).idx()], ++i;
+    out.add_face(c[0], m[0], m[2]);
+    out.add_face(m[0], c[1], m[1]);
+    out.add_face(m[2], m[1], c[2]);
+    out.add_face(m[0], m[1], m[2]);
+  }
+  return out;
 }
 
 }  // namespace qr

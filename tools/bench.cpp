@@ -4,6 +4,7 @@
 //   bench [--subdivide K] MESH...      (K midpoint subdivisions: faces x 4^K)
 #include "field/design.h"
 #include "field/field_io.h"
+#include "tests/shapes.h"
 
 #include <CLI/CLI.hpp>
 #include <Eigen/CholmodSupport>
@@ -21,38 +22,6 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
-
-TriMesh subdivide(const TriMesh& in) {
-  TriMesh out;
-  for (auto v : in.vertices()) out.add_vertex(in.point(v));
-  std::vector<OpenMesh::VertexHandle> mid(in.n_edges());
-  for (auto e : in.edges()) {
-    auto h = in.halfedge_handle(e, 0);
-    mid[e.idx()] = out.add_vertex(0.5 * (in.point(in.from_vertex_handle(h)) + in.point(in.to_vertex_handle(h))));
-  }
-  for (auto f : in.faces()) {
-    OpenMesh::VertexHandle c[3], m[3];
-    int i = 0;
-    for (auto h : in.fh_range(f)) c[i] = in.from_vertex_handle(h), m[i] = mid[in.edge_handle(h).idx()], ++i;
-    out.add_face(c[0], m[0], m[2]);
-    out.add_face(m[0], c[1], m[1]);
-    out.add_face(m[2], m[1], c[2]);
-    out.add_face(m[0], m[1], m[2]);
-  }
-  return out;
-}
-
-// Farthest-point samples: where the benchmark puts the singularities a closed mesh needs.
-std::vector<int> spread_vertices(const TriMesh& mesh, int count) {
-  std::vector<int> chosen{0};
-  std::vector<double> dist(mesh.n_vertices(), 1e300);
-  while (static_cast<int>(chosen.size()) < count) {
-    const Vec3 p = mesh.point(mesh.vertex_handle(chosen.back()));
-    for (auto v : mesh.vertices()) dist[v.idx()] = std::min(dist[v.idx()], (mesh.point(v) - p).norm());
-    chosen.push_back(static_cast<int>(std::max_element(dist.begin(), dist.end()) - dist.begin()));
-  }
-  return chosen;
-}
 
 double plain_factorization_seconds(const TriMesh& mesh) {
   std::vector<Eigen::Triplet<double>> t;

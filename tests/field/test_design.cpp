@@ -37,18 +37,6 @@ int nearest_vertex(const TriMesh& mesh, const Vec3& p) {
   return best;
 }
 
-// Vertices far apart from each other (farthest-point sampling from vertex 0).
-std::vector<int> spread_vertices(const TriMesh& mesh, int count) {
-  std::vector<int> chosen{0};
-  std::vector<double> dist(mesh.n_vertices(), 1e300);
-  while (static_cast<int>(chosen.size()) < count) {
-    const Vec3 p = mesh.point(mesh.vertex_handle(chosen.back()));
-    for (auto v : mesh.vertices()) dist[v.idx()] = std::min(dist[v.idx()], (mesh.point(v) - p).norm());
-    chosen.push_back(static_cast<int>(std::max_element(dist.begin(), dist.end()) - dist.begin()));
-  }
-  return chosen;
-}
-
 // Laplacian smoothing: rounds the corners of generated polycubes so curvature spreads out.
 TriMesh smoothed(TriMesh mesh, int iterations) {
   for (int it = 0; it < iterations; ++it) {
