@@ -39,19 +39,6 @@ namespace {
   throw InputError(path + ": " + problem);
 }
 
-// Faces as read: face f is indices[face_start[f], face_start[f + 1]), 0-based vertex numbers that
-// may still be out of range or repeated (checked later, so that the message can say so).
-struct PolygonSoup {
-  std::vector<Vec3> points;
-  std::vector<std::size_t> face_start{0};
-  std::vector<long long> indices;
-
-  int n_faces() const { return static_cast<int>(face_start.size()) - 1; }
-  int face_size(int f) const { return static_cast<int>(face_start[f + 1] - face_start[f]); }
-  long long corner(int f, int k) const { return indices[face_start[f] + k]; }
-  void end_face() { face_start.push_back(indices.size()); }
-};
-
 // "face 3 (vertices 0 1 2)": a face as the user can find it in the file, 0-based (a long polygon
 // is cut short, to keep the message one readable line).
 std::string describe_face(const PolygonSoup& soup, int f) {
@@ -690,8 +677,13 @@ TriMesh build_mesh(const std::string& path, const PolygonSoup& soup, const Trian
 
 }  // namespace
 
+PolygonSoup read_polygon_soup(const std::string& path) { return read_soup(path); }
+
 TriMesh load_mesh(const std::string& path, const LoadOptions& options) {
-  const PolygonSoup soup = read_soup(path);
+  return mesh_from_soup(path, read_soup(path), options);
+}
+
+TriMesh mesh_from_soup(const std::string& path, const PolygonSoup& soup, const LoadOptions& options) {
   if (soup.n_faces() == 0)
     refuse(path, "empty mesh: no faces (" + std::to_string(soup.points.size()) + " vertices)");
   check_points(path, soup);

@@ -3,6 +3,7 @@
 #include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace qr {
 
@@ -18,6 +19,19 @@ struct InputError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// Faces as read: face f is indices[face_start[f], face_start[f + 1]), 0-based vertex numbers that
+// may still be out of range or repeated (checked later, so that the message can say so).
+struct PolygonSoup {
+  std::vector<Vec3> points;
+  std::vector<std::size_t> face_start{0};
+  std::vector<long long> indices;
+
+  int n_faces() const { return static_cast<int>(face_start.size()) - 1; }
+  int face_size(int f) const { return static_cast<int>(face_start[f + 1] - face_start[f]); }
+  long long corner(int f, int k) const { return indices[face_start[f] + k]; }
+  void end_face() { face_start.push_back(indices.size()); }
+};
+
 struct LoadOptions {
   bool allow_zero_area = false;  // keep faces of zero area instead of refusing them
 };
@@ -31,5 +45,14 @@ struct LoadOptions {
 // diagonal^2, unless allowed), non-manifold or inconsistently oriented edges and non-manifold
 // vertices (naming the file face, 0-based, and its vertices). See docs/mesh-input.md.
 TriMesh load_mesh(const std::string& path, const LoadOptions& options = {});
+
+// The file as read, unchecked (load_mesh's first half): points and polygons in file order, indices
+// 0-based, possibly out of range or repeated; coordinates possibly non-finite. Throws InputError
+// only for what cannot be read at all (missing file, unknown extension, unparsable text, ...).
+PolygonSoup read_polygon_soup(const std::string& path);
+
+// load_mesh's second half: checks `soup` and builds the mesh, refusing with the same messages
+// (prefixed by `path`, which only names the source).
+TriMesh mesh_from_soup(const std::string& path, const PolygonSoup& soup, const LoadOptions& options = {});
 
 }  // namespace qr
