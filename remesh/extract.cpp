@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <stdexcept>
 
 namespace qr {
@@ -55,6 +56,7 @@ GridMap power(const GridMap& m, int k) {
 constexpr double kLattice = 1073741824.0;  // 2^30
 constexpr double kMaxCoordinate = 2097152.0;  // 2^21
 constexpr int kMaxRounds = 16;
+constexpr int kMaxGrowth = 32;  // rounds of growing singular regions into disks
 
 std::uint64_t mix(std::uint64_t x) {  // splitmix64
   x += 0x9e3779b97f4a7c15ULL;
@@ -121,7 +123,10 @@ struct HalfEdge {
 
 class Extractor {
  public:
-  Extractor(const TriMesh& mesh, const Parameterization& param) : mesh_(mesh), param_(param) {
+  // `polygon_regions`: ids of the singular regions to close by one polygon through their cuts.
+  Extractor(const TriMesh& mesh, const Parameterization& param, const ExtractOptions& options,
+            const std::vector<bool>& polygon_regions)
+      : mesh_(mesh), param_(param), options_(options), polygon_regions_(polygon_regions) {
     if (param.halfedge_uv.size() != mesh.n_halfedges() || param.transition.size() != mesh.n_edges() ||
         param.singular.size() != mesh.n_faces())
       throw std::invalid_argument("extract_quads: parameterization sizes do not match the mesh");
@@ -134,7 +139,10 @@ class Extractor {
     int round = 0;
     for (;; ++round) {
       if (round == kMaxRounds) throw std::runtime_error("extract_quads: degenerate predicates persist");
-      while (sanitize(round)) {
+      for (int growth = 0;; ++growth) {
+        while (sanitize(round)) {
+        }
+        if (growth == kMaxGrowth || !grow_regions(stats)) break;
       }
       if (find_grid_points()) break;
     }
@@ -150,6 +158,8 @@ class Extractor {
  private:
   const TriMesh& mesh_;
   const Parameterization& param_;
+  const ExtractOptions& options_;
+  const std::vector<bool>& polygon_regions_;
   std::vector<bool> valid_;
   std::vector<P2> uv_;  // per halfedge of a valid face: lattice coordinates of its to-vertex
   std::vector<std::vector<std::pair<P2, int>>> face_points_;  // integer points inside each face
@@ -263,6 +273,133 @@ class Extractor {
     return changed;
   }
 
+  // Singular faces sharing a vertex form one region (so the non-singular faces around any vertex
+  // form one fan). Region ids follow the smallest face index: deterministic.
+  std::vector<int> region_of_faces(int* count) const {
+    std::vector<int> of_face(mesh_.n_faces(), -1);
+    int id = 0;
+    for (auto f : mesh_.faces()) {
+      if (valid(f) || of_face[f.idx()] >= 0) continue;
+      std::vector<FH> stack{f};
+      of_face[f.idx()] = id;
+      while (!stack.empty()) {
+        const FH g = stack.back();
+        stack.pop_back();
+        for (auto v : mesh_.fv_range(g))
+          for (auto n : mesh_.vf_range(v))
+            if (!valid(n) && of_face[n.idx()] < 0) {
+              of_face[n.idx()] = id;
+              stack.push_back(n);
+            }
+      }
+      ++id;
+    }
+    *count = id;
+    return of_face;
+  }
+
+  // Makes singular every face around the vertices of a region that is not a topological disk
+  // (Euler characteristic V - E + F != 1, or a vertex whose region faces are not one fan), so that
+  // closing the region by a disk keeps the surface's topology. Regions on the input border are
+  // left alone (they become part of the output border). True if a face changed.
+  bool grow_regions(ExtractStats& stats) {
+    int count = 0;
+    const auto of_face = region_of_faces(&count);
+    std::vector<int> vertices(count, 0), edges(count, 0), faces(count, 0);
+    std::vector<bool> open(count, false);
+    for (auto f : mesh_.faces())
+      if (of_face[f.idx()] >= 0) ++faces[of_face[f.idx()]];
+    for (auto e : mesh_.edges()) {
+      const FH a = mesh_.face_handle(mesh_.halfedge_handle(e, 0)), b = mesh_.face_handle(mesh_.halfedge_handle(e, 1));
+      const int r = a.is_valid() && of_face[a.idx()] >= 0 ? of_face[a.idx()] : b.is_valid() ? of_face[b.idx()] : -1;
+      if (r >= 0) ++edges[r];
+    }
+    for (auto v : mesh_.vertices()) {
+      int region = -1;
+      for (auto f : mesh_.vf_range(v))
+        if (!valid(f)) region = of_face[f.idx()];
+      if (region < 0) continue;
+      ++vertices[region];
+      if (mesh_.is_boundary(v)) open[region] = true;
+    }
+    bool changed = false;
+    auto make_singular = [&](FH f) {
+      if (valid(f)) {
+        valid_[f.idx()] = false;
+        ++stats.grown_faces;
+        changed = true;
+      }
+    };
+    // A vertex where a region's faces form several fans (a pinch): its whole star joins the region.
+    for (auto v : mesh_.vertices()) {
+      if (mesh_.is_boundary(v)) continue;
+      const auto out = outgoing_ccw(v);
+      const int n = int(out.size());
+      int runs = 0;
+      for (int k = 0; k < n; ++k)
+        runs += !valid(mesh_.face_handle(out[k])) && valid(mesh_.face_handle(out[(k + n - 1) % n]));
+      if (runs > 1)
+        for (auto f : mesh_.vf_range(v)) make_singular(f);
+    }
+    if (changed) return true;
+    // A region with holes: the non-singular pieces it alone surrounds are filled, all but the
+    // largest piece around it; a region around a handle (nothing to fill) grows by its vertex stars.
+    std::vector<int> piece(mesh_.n_faces(), -1), piece_size;
+    std::vector<std::vector<int>> piece_regions;
+    std::vector<bool> piece_open;
+    for (auto f : mesh_.faces()) {
+      if (!valid(f) || piece[f.idx()] >= 0) continue;
+      const int id = int(piece_size.size());
+      piece_size.push_back(0);
+      piece_regions.emplace_back();
+      piece_open.push_back(false);
+      std::vector<FH> stack{f};
+      piece[f.idx()] = id;
+      while (!stack.empty()) {
+        const FH g = stack.back();
+        stack.pop_back();
+        ++piece_size[id];
+        for (auto h : mesh_.fh_range(g)) {
+          const FH o = mesh_.face_handle(mesh_.opposite_halfedge_handle(h));
+          if (!o.is_valid()) piece_open[id] = true;
+          else if (!valid(o)) piece_regions[id].push_back(of_face[o.idx()]);
+          else if (piece[o.idx()] < 0) {
+            piece[o.idx()] = id;
+            stack.push_back(o);
+          }
+        }
+      }
+      auto& pr = piece_regions[id];
+      std::sort(pr.begin(), pr.end());
+      pr.erase(std::unique(pr.begin(), pr.end()), pr.end());
+    }
+    for (int r = 0; r < count; ++r) {
+      if (open[r] || vertices[r] - edges[r] + faces[r] == 1) continue;
+      int largest = -1;
+      std::vector<int> enclosed;
+      for (int id = 0; id < int(piece_size.size()); ++id) {
+        const auto& pr = piece_regions[id];
+        if (!std::binary_search(pr.begin(), pr.end(), r)) continue;
+        if (largest < 0 || piece_size[id] > piece_size[largest]) largest = id;
+        if (pr.size() == 1 && !piece_open[id]) enclosed.push_back(id);
+      }
+      bool filled = false;
+      for (int id : enclosed)
+        if (id != largest) {
+          for (auto f : mesh_.faces())
+            if (piece[f.idx()] == id) make_singular(f);
+          filled = true;
+        }
+      if (filled) continue;
+      for (auto f : mesh_.faces()) {
+        if (of_face[f.idx()] != r) continue;
+        for (auto v : mesh_.fv_range(f))
+          for (auto n : mesh_.vf_range(v)) make_singular(n);
+      }
+    }
+    return changed;
+  }
+
   std::array<P2, 3> corners(FH f) const {
     const HH h0 = mesh_.halfedge_handle(f), h1 = mesh_.next_halfedge_handle(h0),
              h2 = mesh_.next_halfedge_handle(h1);
@@ -365,10 +502,13 @@ class Extractor {
     return int(cuts_.size()) - 1;
   }
 
-  int add_vertex(const Vec3& p, VertexType t) {
+  int add_vertex(const Vec3& p, VertexType t, int region = -1) {
     position_.push_back(p);
     type_.push_back(t);
     slots_.emplace_back();
+    region_of_vertex_.resize(position_.size(), -1);
+    region_of_vertex_.back() = region;
+    kept_cut_.resize(position_.size(), false);
     return int(position_.size()) - 1;
   }
 
@@ -456,6 +596,7 @@ class Extractor {
     for (auto& list : cuts_on)
       std::sort(list.begin(), list.end(), [&](int a, int b) { return cuts_[a].t < cuts_[b].t; });
     const auto regions = singular_regions(stats);
+    region_singularities_ = regions.singularities;
     for (const auto& loop : boundary_loops()) {
       int borders = 0;
       for (HH bh : loop) borders += mesh_.is_boundary(bh);
@@ -499,63 +640,84 @@ class Extractor {
     border_chains_.push_back(std::move(chain));
   }
 
-  // Per singular face: its region (edge-connected singular faces) and per region the centre point.
+  // Per singular face its region; per region the candidate places of its new vertices: the field
+  // singularities inside it, else its inner vertices (all faces singular), else all its vertices.
   struct Regions {
     std::vector<int> of_face;
-    std::vector<Vec3> centre;
+    std::vector<std::vector<int>> places;
+    std::vector<int> singularities;  // count per region
   };
   Regions singular_regions(ExtractStats& stats) const {
     Regions r;
-    r.of_face.assign(mesh_.n_faces(), -1);
-    std::vector<Vec3> sum_inner, sum_faces;
-    std::vector<int> n_inner, n_faces;
-    for (auto f : mesh_.faces()) {
-      if (valid(f) || r.of_face[f.idx()] >= 0) continue;
-      const int id = int(sum_faces.size());
-      sum_inner.push_back(Vec3(0, 0, 0));
-      sum_faces.push_back(Vec3(0, 0, 0));
-      n_inner.push_back(0);
-      n_faces.push_back(0);
-      std::vector<FH> stack{f};
-      r.of_face[f.idx()] = id;
-      while (!stack.empty()) {
-        const FH g = stack.back();
-        stack.pop_back();
-        sum_faces[id] += mesh_.calc_face_centroid(g);
-        ++n_faces[id];
-        for (auto h : mesh_.fh_range(g)) {
-          const FH n = mesh_.face_handle(mesh_.opposite_halfedge_handle(h));
-          if (n.is_valid() && !valid(n) && r.of_face[n.idx()] < 0) {
-            r.of_face[n.idx()] = id;
-            stack.push_back(n);
-          }
-        }
-      }
-    }
-    for (auto v : mesh_.vertices()) {
-      if (mesh_.is_boundary(v)) continue;
-      int region = -2;
+    int count = 0;
+    r.of_face = region_of_faces(&count);
+    std::vector<std::vector<int>> inner(count), touching(count);
+    r.places.assign(count, {});
+    r.singularities.assign(count, 0);
+    auto region_of = [&](VH v) {
+      int region = -1;
+      bool all = true;
       for (auto f : mesh_.vf_range(v)) {
-        const int id = valid(f) ? -1 : r.of_face[f.idx()];
-        region = region == -2 || region == id ? id : -1;
+        if (!valid(f)) region = r.of_face[f.idx()];
+        all = all && !valid(f);
       }
-      if (region >= 0) {
-        sum_inner[region] += mesh_.point(v);
-        ++n_inner[region];
-      }
+      return std::pair(region, all && !mesh_.is_boundary(v));
+    };
+    for (auto v : mesh_.vertices()) {
+      const auto [region, all] = region_of(v);
+      if (region < 0) continue;
+      touching[region].push_back(v.idx());
+      if (all) inner[region].push_back(v.idx());
     }
-    for (size_t id = 0; id < sum_faces.size(); ++id)
-      r.centre.push_back(n_inner[id] ? sum_inner[id] / n_inner[id] : sum_faces[id] / n_faces[id]);
-    stats.singular_regions = int(sum_faces.size());
+    for (const Singularity& s : options_.singularities) {
+      if (s.vertex < 0 || s.vertex >= int(mesh_.n_vertices()) || s.numerator == 0) continue;
+      const int region = region_of(VH(s.vertex)).first;
+      if (region < 0) continue;
+      r.places[region].push_back(s.vertex);
+      ++r.singularities[region];
+    }
+    for (int id = 0; id < count; ++id) {
+      if (r.places[id].empty()) r.places[id] = inner[id].empty() ? touching[id] : inner[id];
+      std::sort(r.places[id].begin(), r.places[id].end());
+      stats.singularity_regions += r.singularities[id] > 0;
+      stats.multi_singularity_regions += r.singularities[id] > 1;
+      stats.dislocation_regions += r.singularities[id] == 0;
+    }
+    stats.singular_regions = count;
     return r;
   }
 
-  // Joins the iso-lines entering a singular region: pairs that continue each other in the chart
-  // unrolled along the boundary (up to one turn of its monodromy) become one edge; the others meet
-  // at one new vertex, in the order they reach the boundary.
+  std::vector<int> region_of_vertex_;  // per vertex made for a singular region: its id, else -1
+  std::vector<bool> kept_cut_;         // hole cuts kept as vertices (polygon closing)
+
+  // Joins the iso-lines entering a singular region (a disk: one boundary loop). Pairs that continue
+  // each other in the chart unrolled along the boundary (up to one turn of its monodromy) become
+  // one edge, provided it crosses no join taken before (chords of the disk must not cross); the
+  // joins cut the disk into parts, and the other iso-lines of each part meet at one new vertex, in
+  // the order they reach the boundary. A region marked in `polygon_regions_` is instead closed by
+  // one polygon through all its cuts, in boundary order.
   void close_hole(const std::vector<HH>& loop, const std::vector<LoopCut>& cuts, const Regions& regions,
                   ExtractStats& stats) {
     if (cuts.empty()) return;
+    const int region = regions.of_face[mesh_.face_handle(loop[0]).idx()];
+    std::vector<int> vertex(cuts.size());
+    for (size_t a = 0; a < cuts.size(); ++a) {
+      Cut& c = cuts_[cuts[a].cut];
+      c.vertex = vertex[a] = add_vertex(c.position, VertexType::hole_cut, region);
+      add_edge(c.grid_vertex, c.dir, c.vertex, 0);
+    }
+    const size_t n = cuts.size();
+    if (region < int(polygon_regions_.size()) && polygon_regions_[region]) {
+      // Keys at a cut, counterclockwise: the iso-line (0), forward along the loop (1), backward (2).
+      ++stats.polygon_regions;
+      if (n == 2) add_edge(vertex[0], 1, vertex[1], 1);
+      if (n < 3) return;
+      for (size_t a = 0; a < n; ++a) {
+        kept_cut_[vertex[a]] = true;
+        add_edge(vertex[a], 1, vertex[(a + 1) % n], 2);
+      }
+      return;
+    }
     std::vector<GridMap> chart(loop.size());  // from face(opposite(loop[i]))'s chart to the first one's
     GridMap from_first;
     bool unrolled = true;
@@ -570,33 +732,62 @@ class Extractor {
     };
     std::vector<Port> ports;
     for (const auto& lc : cuts) {
-      Cut& c = cuts_[lc.cut];
-      c.vertex = add_vertex(c.position, VertexType::hole_cut);
-      add_edge(c.grid_vertex, c.dir, c.vertex, 0);
+      const Cut& c = cuts_[lc.cut];
       ports.push_back({apply(chart[lc.bh_index], c.point), apply_dir(chart[lc.bh_index], c.chart_dir)});
     }
-    std::vector<bool> matched(cuts.size(), false);
-    for (size_t a = 0; a < cuts.size() && unrolled; ++a)
-      for (size_t b = a + 1; b < cuts.size() && !matched[a]; ++b) {
+    std::vector<bool> matched(n, false);
+    std::vector<std::pair<size_t, size_t>> joins;
+    auto crosses = [&](size_t a, size_t b) {  // chords (a, b), a < b, of the cyclic order
+      for (const auto& [c, d] : joins)
+        if ((a < c && c < b) != (a < d && d < b)) return true;
+      return false;
+    };
+    for (size_t a = 0; a < n && unrolled; ++a)
+      for (size_t b = a + 1; b < n && !matched[a]; ++b) {
         if (matched[b]) continue;
         for (int k = -1; k <= 1; ++k) {
           const GridMap m = power(monodromy, k);
           if (apply(m, ports[b].p) == ports[a].p + step(ports[a].d) &&
               apply_dir(m, ports[b].d) == ((ports[a].d + 2) & 3)) {
+            if (crosses(a, b)) {
+              ++stats.crossing_joins;
+              break;
+            }
             matched[a] = matched[b] = true;
-            add_edge(cuts_[cuts[a].cut].vertex, 1, cuts_[cuts[b].cut].vertex, 1);
+            joins.push_back({a, b});
+            add_edge(vertex[a], 1, vertex[b], 1);
             ++stats.through_edges;
             break;
           }
         }
       }
-    std::vector<int> rest;
-    for (size_t a = 0; a < cuts.size(); ++a)
-      if (!matched[a]) rest.push_back(cuts_[cuts[a].cut].vertex);
-    if (rest.empty()) return;
-    const int region = regions.of_face[mesh_.face_handle(loop[0]).idx()];
-    const int centre = add_vertex(regions.centre[region], VertexType::center);
-    for (size_t k = 0; k < rest.size(); ++k) add_edge(rest[k], 1, centre, int(k));
+    // The part of the disk a cut lies in: the set of joins it lies strictly inside.
+    std::map<std::vector<bool>, std::vector<size_t>> parts;
+    for (size_t a = 0; a < n; ++a) {
+      if (matched[a]) continue;
+      std::vector<bool> inside;
+      for (const auto& [c, d] : joins) inside.push_back(c < a && a < d);
+      parts[inside].push_back(a);
+    }
+    std::vector<int> used;
+    for (const auto& [key, part] : parts) {
+      if (part.size() < 2) continue;  // a single iso-line ending: dropped with its spike
+      if (part.size() == 2) {
+        add_edge(vertex[part[0]], 1, vertex[part[1]], 1);
+        continue;
+      }
+      Vec3 mean(0, 0, 0);
+      for (size_t a : part) mean += cuts_[cuts[a].cut].position;
+      mean /= double(part.size());
+      int best = -1;
+      for (int v : regions.places[region])
+        if (std::find(used.begin(), used.end(), v) == used.end() &&
+            (best < 0 || (mesh_.point(VH(v)) - mean).sqrnorm() < (mesh_.point(VH(best)) - mean).sqrnorm()))
+          best = v;
+      if (best >= 0) used.push_back(best);
+      const int centre = add_vertex(best >= 0 ? mesh_.point(VH(best)) : mean, VertexType::center, region);
+      for (size_t k = 0; k < part.size(); ++k) add_edge(vertex[part[k]], 1, centre, int(k));
+    }
   }
 
   // Faces are the loops of "turn left at each vertex"; then vertices that only relay an iso-line
@@ -630,7 +821,8 @@ class Extractor {
 
     std::vector<int> target(position_.size());
     for (int v = 0; v < int(target.size()); ++v) {
-      const bool relay = type_[v] == VertexType::hole_cut || (type_[v] == VertexType::center && slots_[v].size() < 3);
+      const bool relay = (type_[v] == VertexType::hole_cut && !kept_cut_[v]) ||
+                         (type_[v] == VertexType::center && slots_[v].size() < 3);
       target[v] = relay ? -1 : v;
     }
     snap_border(target);
@@ -686,6 +878,7 @@ class Extractor {
         if (index[v] < 0) {
           index[v] = int(out.points.size());
           out.points.push_back(position_[v]);
+          output_region.push_back(cause(v));
           if (type_[v] == VertexType::border_cut || on_border_[v]) ++stats.border_vertices;
           if (type_[v] == VertexType::center) ++stats.singular_vertices;
         }
@@ -698,6 +891,22 @@ class Extractor {
   }
 
   std::vector<bool> on_border_;
+
+ public:
+  std::vector<int> output_region;          // per output vertex: the singular region it was made for or next to, else -1
+  std::vector<int> region_singularities_;  // per region: field singularities inside
+
+ private:
+  // The region a vertex belongs to (centres, kept cuts) or whose boundary one of its iso-lines
+  // reaches (grid vertices), else -1.
+  int cause(int v) const {
+    if (v >= int(traces_.size())) return v < int(region_of_vertex_.size()) ? region_of_vertex_[v] : -1;
+    for (const TraceEnd& e : traces_[v])
+      if (e.kind == TraceEnd::crossing && cuts_[e.cut].vertex >= 0 && cuts_[e.cut].vertex < int(region_of_vertex_.size()) &&
+          region_of_vertex_[cuts_[e.cut].vertex] >= 0)
+        return region_of_vertex_[cuts_[e.cut].vertex];
+    return -1;
+  }
 
   // A border cut less than 0.3 grid units from its grid point is merged into it, and so are the
   // corners between two cuts merged into the same grid point; the grid point moves to the nearest
@@ -738,10 +947,106 @@ class Extractor {
 
 }  // namespace
 
-QuadMesh extract_quads(const TriMesh& mesh, const Parameterization& param, ExtractStats* stats) {
-  ExtractStats local;
-  QuadMesh out = Extractor(mesh, param).run(stats ? *stats : local);
+namespace {
+
+struct Validation {
+  int euler = 0, nonmanifold_edges = 0;
+  std::vector<int> bad_vertices;  // on a non-manifold edge, or whose faces form more than one fan
+};
+
+// Euler characteristic and manifoldness of a polygon mesh: each undirected edge in at most two
+// faces and each directed edge in at most one (consistent orientation); around each vertex the
+// corners (previous, next neighbour) link into a single fan.
+Validation validate(const QuadMesh& q) {
+  Validation r;
+  std::map<std::pair<int, int>, int> directed;
+  for (const auto& f : q.faces)
+    for (size_t i = 0; i < f.size(); ++i) ++directed[{f[i], f[(i + 1) % f.size()]}];
+  std::vector<bool> bad(q.points.size(), false), used(q.points.size(), false);
+  int edges = 0;
+  for (const auto& [e, count] : directed) {
+    const auto back = directed.find({e.second, e.first});
+    const int twin = back == directed.end() ? 0 : back->second;
+    if (e.first < e.second || twin == 0) ++edges;
+    if (count > 1 || twin > 1) {
+      ++r.nonmanifold_edges;
+      bad[e.first] = bad[e.second] = true;
+    }
+  }
+  // Fans: per vertex, union-find over its neighbours joined by each corner.
+  std::vector<std::vector<std::pair<int, int>>> corners(q.points.size());
+  for (const auto& f : q.faces)
+    for (size_t i = 0; i < f.size(); ++i) {
+      const size_t n = f.size();
+      corners[f[i]].push_back({f[(i + n - 1) % n], f[(i + 1) % n]});
+      used[f[i]] = true;
+    }
+  for (size_t v = 0; v < corners.size(); ++v) {
+    std::map<int, int> parent;
+    std::function<int(int)> root = [&](int x) { return parent[x] == x ? x : parent[x] = root(parent[x]); };
+    for (const auto& [a, b] : corners[v]) {
+      parent.try_emplace(a, a);
+      parent.try_emplace(b, b);
+    }
+    for (const auto& [a, b] : corners[v]) parent[root(a)] = root(b);
+    int roots = 0;
+    for (const auto& [x, p] : parent) roots += root(x) == x;
+    if (roots > 1) bad[v] = true;
+  }
+  for (size_t v = 0; v < bad.size(); ++v)
+    if (bad[v]) r.bad_vertices.push_back(int(v));
+  r.euler = int(std::count(used.begin(), used.end(), true)) - edges + int(q.faces.size());
+  return r;
+}
+
+}  // namespace
+
+QuadMesh extract_quads(const TriMesh& mesh, const Parameterization& param, const ExtractOptions& options,
+                       ExtractStats* stats) {
+  const int input_euler = int(mesh.n_vertices()) - int(mesh.n_edges()) + int(mesh.n_faces());
+  std::vector<bool> polygon_regions;
+  QuadMesh out;
+  // Attempt 0: joins and fans everywhere; 1: polygons in the regions next to failing vertices
+  // (or everywhere if none is to blame); 2: polygons everywhere.
+  for (int attempt = 0;; ++attempt) {
+    ExtractStats s;
+    Extractor extractor(mesh, param, options, polygon_regions);
+    out = extractor.run(s);
+    const Validation v = validate(out);
+    s.input_euler = input_euler;
+    s.output_euler = v.euler;
+    s.nonmanifold_edges = v.nonmanifold_edges;
+    s.nonmanifold_vertices = int(v.bad_vertices.size());
+    s.valid = v.bad_vertices.empty() && v.euler == input_euler;
+    const int regions = int(extractor.region_singularities_.size());
+    std::map<int, int> valence;  // faces per vertex (the valence of an interior vertex)
+    for (const auto& f : out.faces)
+      for (int x : f) ++valence[x];
+    for (const auto& [x, count] : valence) {
+      const int region = extractor.output_region[x];
+      if (count == 4 || region < 0) continue;
+      ++(extractor.region_singularities_[region] > 0 ? s.singularity_irregular : s.dislocation_irregular);
+    }
+    if (stats) *stats = s;
+    if (s.valid || attempt == 2) break;
+    std::vector<bool> next(regions, attempt == 1);
+    bool blamed = false;
+    for (int x : v.bad_vertices)
+      for (const auto& f : out.faces)
+        if (std::find(f.begin(), f.end(), x) != f.end())
+          for (int y : f)
+            if (extractor.output_region[y] >= 0) {
+              blamed = true;
+              next[extractor.output_region[y]] = true;
+            }
+    if (!blamed) next.assign(regions, true);
+    polygon_regions = next;
+  }
   return out;
+}
+
+QuadMesh extract_quads(const TriMesh& mesh, const Parameterization& param, ExtractStats* stats) {
+  return extract_quads(mesh, param, ExtractOptions{}, stats);
 }
 
 }  // namespace qr

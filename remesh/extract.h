@@ -17,10 +17,18 @@
 #pragma once
 #include "field/mesh.h"
 #include "param/parameterization.h"
+#include "field/field.h"
 #include "remesh/quad_mesh.h"
 #include <map>
+#include <vector>
 
 namespace qr {
+
+struct ExtractOptions {
+  // The field's singularities (vertex, index numerator / 4), optional. A singular region holding
+  // exactly one of them gets its vertex there; regions holding none are counted as dislocations.
+  std::vector<Singularity> singularities;
+};
 
 struct ExtractStats {
   int singular_faces = 0;       // given singular, plus faces found folded or inconsistent
@@ -35,12 +43,33 @@ struct ExtractStats {
   int open_regions = 0;         // singular regions touching the input border (left as part of it)
   int split_faces = 0;          // loops visiting a vertex twice, split there into simple polygons
   int perturbation_rounds = 0;  // offsets drawn until no predicate was degenerate
+  int grown_faces = 0;          // faces made singular so that every singular region is a disk
+  int crossing_joins = 0;       // straight-through joins refused because they crossed another one
+  int singularity_regions = 0;  // singular regions holding at least one field singularity
+  int multi_singularity_regions = 0;  // ... holding two or more
+  int dislocation_regions = 0;  // singular regions holding none (an iso-line that ends: PGP dislocation)
+  int singularity_irregular = 0;   // irregular output vertices made in regions with a field singularity
+  int dislocation_irregular = 0;   // irregular output vertices made in dislocation regions
+  int polygon_regions = 0;      // regions closed by one polygon through their cuts (fallback)
+  int input_euler = 0, output_euler = 0;
+  int nonmanifold_vertices = 0, nonmanifold_edges = 0;  // of the output (0 unless all fallbacks failed)
+  bool valid = false;           // output manifold with the input's Euler characteristic
   std::map<int, int> faces_by_size;
 };
 
 // Extracts the polygon mesh of the integer iso-lines of `param` on `mesh`. Output vertices lie on
 // the input surface (barycentric interpolation of the integer point in its face; border vertices
 // on the border edges); faces are oriented like the input. `stats` may be null.
+//
+// Each singular region is first grown (by whole vertex stars) until it is a topological disk; its
+// iso-lines are joined straight through when they continue each other and no two joins cross, the
+// others meet at one vertex per part of the region the joins leave (at the field singularity when
+// the region holds exactly one). The output is then validated (every edge in at most two faces,
+// consistently oriented, every vertex star a single fan, Euler characteristic equal to the
+// input's); regions around failing vertices, then all regions, are closed instead by one polygon
+// through their cuts, which keeps a disk a disk. `stats->valid` tells whether validation passed.
+QuadMesh extract_quads(const TriMesh& mesh, const Parameterization& param, const ExtractOptions& options,
+                       ExtractStats* stats);
 QuadMesh extract_quads(const TriMesh& mesh, const Parameterization& param, ExtractStats* stats);
 
 }  // namespace qr
