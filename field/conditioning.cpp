@@ -1,0 +1,342 @@
+// Input conditioning with CGAL's Polygon Mesh Processing. The steps, each counted in the report:
+//   soup:  merge duplicate points, simplify polygons with repeated vertices, split pinched
+//          polygons, remove polygons of < 3 vertices and duplicate polygons, remove isolated
+//          points, orient (cutting non-manifold edges and vertices apart);
+//   mesh:  triangulate polygons, split remaining non-manifold vertices, remove exactly degenerate
+//          faces, drop tiny components, remesh coarse or badly shaped components isotropically.
+// The soup steps only run when load_mesh's checks refuse the input: a clean file keeps its vertex
+// numbers (constraint files refer to them) unless components are dropped or remeshed.
+// The result is always passed through load_mesh's own checks (mesh_from_soup), so "conditioned"
+// means exactly "accepted by the loader".
+#include "field/conditioning.h"
+
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Polygon_mesh_processing/bbox.h>
+#include <CGAL/Polygon_mesh_processing/connected_components.h>
+#include <CGAL/Polygon_mesh_processing/detect_features.h>
+#include <CGAL/Polygon_mesh_processing/manifoldness.h>
+#include <CGAL/Polygon_mesh_processing/measure.h>
+#include <CGAL/Polygon_mesh_processing/orient_polygon_soup.h>
+#include <CGAL/Polygon_mesh_processing/polygon_soup_to_polygon_mesh.h>
+#include <CGAL/Polygon_mesh_processing/remesh.h>
+#include <CGAL/Polygon_mesh_processing/repair_degeneracies.h>
+#include <CGAL/Polygon_mesh_processing/repair_polygon_soup.h>
+#include <CGAL/Polygon_mesh_processing/triangulate_faces.h>
+#include <CGAL/Surface_mesh.h>
+
+#include <algorithm>
+#include <cmath>
+#include <optional>
+#include <set>
+#include <utility>
+
+namespace qr {
+namespace {
+
+namespace PMP = CGAL::Polygon_mesh_processing;
+using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
+using Point = Kernel::Point_3;
+using Surface = CGAL::Surface_mesh<Point>;
+using Polygon = std::vector<std::size_t>;
+
+void note(ConditioningReport& report, const std::string& key, long long count, const std::string& detail) {
+  if (count > 0) report.changes.push_back({key, count, detail});
+}
+
+// Faults no repair can honestly undo: the loader's message for them stands.
+void refuse_unrepairable(const std::string& path, const PolygonSoup& soup) {
+  bool finite = true;
+  for (const Vec3& p : soup.points) finite = finite && std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
+  if (soup.n_faces() == 0 || !finite) mesh_from_soup(path, soup);  // throws: those are its first checks
+  const long long n = static_cast<long long>(soup.points.size());
+  for (int f = 0; f < soup.n_faces(); ++f)
+    for (int k = 0; k < soup.face_size(f); ++k)
+      if (const long long v = soup.corner(f, k); v < 0 || v >= n)
+        throw InputError(path + ": face " + std::to_string(f) + " refers to vertex " + std::to_string(v) +
+                         (n ? ", but vertices are 0.." + std::to_string(n - 1) : ", but there are no vertices") +
+                         " (not repaired: the file is corrupt)");
+}
+
+// Counts what orient_polygon_soup does (it copies its visitor, hence the pointer).
+struct OrientationCounts {
+  std::set<std::pair<std::size_t, std::size_t>> non_manifold_edges;
+  long long non_manifold_vertices = 0, duplicated_vertices = 0, reversed = 0;
+};
+struct OrientationVisitor : PMP::Default_orientation_visitor {
+  OrientationCounts* counts;
+  explicit OrientationVisitor(OrientationCounts* c) : counts(c) {}
+  void non_manifold_edge(std::size_t a, std::size_t b, std::size_t) {
+    counts->non_manifold_edges.insert(std::minmax(a, b));
+  }
+  void non_manifold_vertex(std::size_t, std::size_t) { ++counts->non_manifold_vertices; }
+  void duplicated_vertex(std::size_t, std::size_t) { ++counts->duplicated_vertices; }
+  void polygon_orientation_reversed(std::size_t) { ++counts->reversed; }
+};
+
+// The soup repairs, then the mesh. The per-step functions simplify_polygons_, split_pinched_ and
+// remove_invalid_polygons_in_polygon_soup are the steps of repair_polygon_soup (CGAL 5.5, namespace
+// internal), called one by one so that each can be counted.
+Surface repair_soup(const PolygonSoup& soup, ConditioningReport& report) {
+  std::vector<Point> points;
+  points.reserve(soup.points.size());
+  for (const Vec3& p : soup.points) points.emplace_back(p[0], p[1], p[2]);
+  std::vector<Polygon> polygons(soup.n_faces());
+  for (int f = 0; f < soup.n_faces(); ++f)
+    for (int k = 0; k < soup.face_size(f); ++k) polygons[f].push_back(static_cast<std::size_t>(soup.corner(f, k)));
+
+  const Kernel traits;
+  const std::size_t isolated_before = [&] {
+    std::vector<bool> used(points.size(), false);
+    for (const Polygon& polygon : polygons)
+      for (std::size_t v : polygon) used[v] = true;
+    return static_cast<std::size_t>(std::count(used.begin(), used.end(), false));
+  }();
+  note(report, "duplicate_vertices_merged", PMP::merge_duplicate_points_in_polygon_soup(points, polygons),
+       "vertices at the same position as an earlier one, merged into it");
+  note(report, "faces_with_repeated_vertices_simplified",
+       PMP::internal::simplify_polygons_in_polygon_soup(points, polygons, traits),
+       "faces using a vertex twice in a row, the repetition removed");
+  note(report, "pinched_faces_split", PMP::internal::split_pinched_polygons_in_polygon_soup(points, polygons, traits),
+       "faces passing twice through a vertex, split there");
+  note(report, "degenerate_faces_removed", PMP::internal::remove_invalid_polygons_in_polygon_soup(points, polygons),
+       "faces with fewer than 3 distinct vertices, removed");
+  note(report, "duplicate_faces_removed", PMP::merge_duplicate_polygons_in_polygon_soup(points, polygons),
+       "faces with the same vertices as another (either orientation), removed");
+  const std::size_t isolated = PMP::remove_isolated_points_in_polygon_soup(points, polygons);
+  note(report, "isolated_vertices_removed", static_cast<long long>(isolated),
+       "vertices used by no face (" + std::to_string(isolated_before) + " in the file, the rest left by merging)");
+
+  OrientationCounts counts;
+  PMP::orient_polygon_soup(points, polygons, CGAL::parameters::visitor(OrientationVisitor(&counts)));
+  note(report, "faces_reoriented", counts.reversed, "faces reversed to agree with their neighbours");
+  note(report, "non_manifold_edges_cut", static_cast<long long>(counts.non_manifold_edges.size()),
+       "edges with more than 2 faces (or 2 faces in the same direction), cut apart");
+  note(report, "non_manifold_vertices_split", counts.non_manifold_vertices,
+       "vertices whose faces form several fans, split into one vertex per fan (" +
+           std::to_string(counts.duplicated_vertices) + " vertices added)");
+
+  Surface surface;
+  PMP::polygon_soup_to_polygon_mesh(points, polygons, surface);
+  long long polygons_left = 0;
+  for (auto f : surface.faces()) polygons_left += surface.degree(f) > 3;
+  PMP::triangulate_faces(surface);
+  note(report, "polygons_triangulated", polygons_left, "faces of more than 3 vertices, triangulated (CDT)");
+  return surface;
+}
+
+// Exactly degenerate triangles (collinear corners) are collapsed or flipped away; that can pinch a
+// vertex, hence the second split.
+void repair_mesh(Surface& surface, ConditioningReport& report) {
+  long long split = static_cast<long long>(PMP::duplicate_non_manifold_vertices(surface));
+  const long long before = surface.number_of_faces();
+  PMP::remove_degenerate_faces(surface);
+  surface.collect_garbage();
+  note(report, "collinear_faces_removed", before - static_cast<long long>(surface.number_of_faces()),
+       "faces with collinear corners, collapsed (faces removed)");
+  split += static_cast<long long>(PMP::duplicate_non_manifold_vertices(surface));
+  note(report, "pinched_vertices_split", split, "non-manifold vertices of the mesh, split");
+}
+
+Surface surface_of(const TriMesh& mesh) {
+  Surface surface;
+  std::vector<Surface::Vertex_index> v;
+  v.reserve(mesh.n_vertices());
+  for (auto vh : mesh.vertices()) {
+    const Vec3& p = mesh.point(vh);
+    v.push_back(surface.add_vertex(Point(p[0], p[1], p[2])));
+  }
+  for (auto fh : mesh.faces()) {
+    auto it = mesh.cfv_iter(fh);
+    const int a = (it++)->idx(), b = (it++)->idx(), c = it->idx();
+    surface.add_face(v[a], v[b], v[c]);
+  }
+  return surface;
+}
+
+PolygonSoup soup_of(const Surface& surface) {
+  PolygonSoup soup;
+  for (auto v : surface.vertices()) {
+    const Point& p = surface.point(v);
+    soup.points.emplace_back(p.x(), p.y(), p.z());
+  }
+  for (auto f : surface.faces()) {
+    for (auto v : CGAL::vertices_around_face(surface.halfedge(f), surface)) soup.indices.push_back(v.idx());
+    soup.end_face();
+  }
+  return soup;
+}
+
+double total_area(const Surface& surface) { return PMP::area(surface); }
+
+// Drops the components below the area threshold; returns the component of every kept face.
+Surface::Property_map<Surface::Face_index, std::size_t> drop_tiny_components(
+    Surface& surface, const ConditioningOptions& options, ConditioningReport& report) {
+  auto component = surface.add_property_map<Surface::Face_index, std::size_t>("f:component", 0).first;
+  const std::size_t n = PMP::connected_components(surface, component);
+  std::vector<double> area(n, 0);
+  for (auto f : surface.faces()) area[component[f]] += PMP::face_area(f, surface);
+  double total = 0;
+  for (double a : area) total += a;
+  std::vector<std::size_t> tiny;
+  long long faces_dropped = 0;
+  for (std::size_t c = 0; c < n; ++c)
+    if (area[c] < options.min_component_area_fraction * total) tiny.push_back(c);
+  if (!tiny.empty()) {
+    for (auto f : surface.faces()) faces_dropped += std::binary_search(tiny.begin(), tiny.end(), component[f]);
+    PMP::remove_connected_components(surface, tiny, component);
+    surface.collect_garbage();
+    note(report, "tiny_components_dropped", static_cast<long long>(tiny.size()),
+         std::to_string(faces_dropped) + " faces in components of less than " +
+             std::to_string(options.min_component_area_fraction) + " of the total area");
+    PMP::connected_components(surface, component);
+  }
+  report.components = static_cast<int>(n - tiny.size());
+  return component;
+}
+
+double angle_deg(const Point& a, const Point& b, const Point& c) {  // at a
+  const Kernel::Vector_3 u = b - a, v = c - a;
+  const double d = std::sqrt(u.squared_length() * v.squared_length());
+  return d > 0 ? std::acos(std::clamp(u * v / d, -1.0, 1.0)) * 180 / M_PI : 0;
+}
+
+// Why component c should be remeshed ("" if it should not).
+std::string remesh_reason(const Surface& surface, const std::vector<Surface::Face_index>& faces, double h,
+                          double zero_area, const ConditioningOptions& options) {
+  double edge_sum = 0;
+  long long edges = 0, bad = 0, tiny = 0;
+  for (auto f : faces) {
+    std::array<Point, 3> p;
+    int k = 0;
+    for (auto v : CGAL::vertices_around_face(surface.halfedge(f), surface)) p[k++] = surface.point(v);
+    for (int i = 0; i < 3; ++i) edge_sum += std::sqrt(CGAL::squared_distance(p[i], p[(i + 1) % 3])), ++edges;
+    const double smallest = std::min({angle_deg(p[0], p[1], p[2]), angle_deg(p[1], p[2], p[0]), angle_deg(p[2], p[0], p[1])});
+    bad += smallest < options.bad_angle_deg;
+    tiny += 2 * std::sqrt(CGAL::squared_area(p[0], p[1], p[2])) <= zero_area;
+  }
+  const double mean_edge = edge_sum / std::max(edges, 1LL);
+  if (tiny > 0) return std::to_string(tiny) + " faces of zero area";
+  if (mean_edge > options.coarse_factor * h)
+    return "mean edge " + std::to_string(mean_edge) + " > " + std::to_string(options.coarse_factor) + " h";
+  if (bad > options.bad_shape_fraction * static_cast<double>(faces.size()))
+    return std::to_string(bad) + " of " + std::to_string(faces.size()) + " faces with an angle below " +
+           std::to_string(options.bad_angle_deg) + " deg";
+  return {};
+}
+
+// Isotropic remeshing of every component that needs it, keeping border and sharp edges as
+// polylines (split, never moved off) and their corners (vertices on != 2 kept edges) fixed.
+void remesh_components(Surface& surface, Surface::Property_map<Surface::Face_index, std::size_t> component,
+                       const ConditioningOptions& options, ConditioningReport& report) {
+  const double h = options.quad_edge_length > 0
+                       ? options.quad_edge_length
+                       : options.target_quads > 0 ? std::sqrt(total_area(surface) / options.target_quads) : 0;
+  if (!(h > 0) || !std::isfinite(h) || surface.number_of_faces() == 0) return;
+  const CGAL::Bbox_3 box = PMP::bbox(surface);
+  const double diagonal2 = CGAL::square(box.xmax() - box.xmin()) + CGAL::square(box.ymax() - box.ymin()) +
+                           CGAL::square(box.zmax() - box.zmin());
+  const double zero_area = 2e-12 * diagonal2;  // the loader's tolerance, on twice the area
+
+  std::size_t n = 0;
+  for (auto f : surface.faces()) n = std::max(n, component[f] + 1);
+  std::vector<std::vector<Surface::Face_index>> faces(n);
+  for (auto f : surface.faces()) faces[component[f]].push_back(f);
+  std::vector<std::size_t> chosen;
+  std::string reasons;
+  for (std::size_t c = 0; c < n; ++c)
+    if (const std::string why = remesh_reason(surface, faces[c], h, zero_area, options); !why.empty()) {
+      chosen.push_back(c);
+      if (chosen.size() <= 3) reasons += (reasons.empty() ? "" : "; ") + why;
+    }
+  if (chosen.empty()) return;
+
+  auto constrained = surface.add_property_map<Surface::Edge_index, bool>("e:constrained", false).first;
+  PMP::detect_sharp_edges(surface, options.feature_angle_deg, constrained);
+  for (auto e : surface.edges())
+    if (surface.is_border(e)) constrained[e] = true;
+  auto corner = surface.add_property_map<Surface::Vertex_index, bool>("v:corner", false).first;
+  for (auto v : surface.vertices()) {
+    int kept = 0;
+    for (auto hh : CGAL::halfedges_around_target(v, surface)) kept += constrained[surface.edge(hh)];
+    corner[v] = kept != 0 && kept != 2;
+  }
+  const double length = options.remesh_edge_ratio * h;
+  std::vector<Surface::Face_index> patch;
+  for (std::size_t c : chosen) patch.insert(patch.end(), faces[c].begin(), faces[c].end());
+  const long long before = static_cast<long long>(patch.size());
+  PMP::isotropic_remeshing(patch, length, surface,
+                           CGAL::parameters::number_of_iterations(options.remesh_iterations)
+                               .edge_is_constrained_map(constrained)
+                               .vertex_is_constrained_map(corner)
+                               .protect_constraints(false));
+  surface.remove_property_map(constrained);
+  surface.remove_property_map(corner);
+  surface.collect_garbage();
+  report.remesh_edge_length = length;
+  note(report, "components_remeshed", static_cast<long long>(chosen.size()),
+       std::to_string(before) + " faces remeshed isotropically to edge length " + std::to_string(length) +
+           " (h = " + std::to_string(h) + "): " + reasons + (chosen.size() > 3 ? "; ..." : ""));
+}
+
+}  // namespace
+
+long long ConditioningReport::count(const std::string& key) const {
+  for (const Change& c : changes)
+    if (c.key == key) return c.count;
+  return 0;
+}
+
+nlohmann::json to_json(const ConditioningReport& report) {
+  nlohmann::json changes = nlohmann::json::array();
+  for (const auto& c : report.changes) changes.push_back({{"key", c.key}, {"count", c.count}, {"detail", c.detail}});
+  return {{"changed", report.changed()},
+          {"input", {{"vertices", report.input_vertices}, {"faces", report.input_faces}}},
+          {"output", {{"vertices", report.output_vertices}, {"faces", report.output_faces}}},
+          {"components", report.components},
+          {"renumbered", report.renumbered},
+          {"remesh_edge_length", report.remesh_edge_length},
+          {"changes", changes}};
+}
+
+ConditionedMesh condition_soup(const std::string& path, const PolygonSoup& soup, const ConditioningOptions& options) {
+  ConditionedMesh result;
+  ConditioningReport& report = result.report;
+  report.input_vertices = static_cast<int>(soup.points.size());
+  report.input_faces = soup.n_faces();
+  auto finish = [&](TriMesh mesh) {
+    report.output_vertices = static_cast<int>(mesh.n_vertices());
+    report.output_faces = static_cast<int>(mesh.n_faces());
+    result.mesh = std::move(mesh);
+    return std::move(result);
+  };
+  if (options.strict) {
+    TriMesh mesh = mesh_from_soup(path, soup);
+    report.components = -1;  // not computed
+    return finish(std::move(mesh));
+  }
+  refuse_unrepairable(path, soup);
+
+  std::optional<TriMesh> as_loaded;
+  try {
+    as_loaded = mesh_from_soup(path, soup);
+  } catch (const InputError&) {
+  }
+  Surface surface;
+  if (as_loaded) {
+    surface = surface_of(*as_loaded);
+  } else {
+    surface = repair_soup(soup, report);
+    repair_mesh(surface, report);
+  }
+  auto component = drop_tiny_components(surface, options, report);
+  remesh_components(surface, component, options, report);
+  if (as_loaded && !report.changed()) return finish(std::move(*as_loaded));
+  report.renumbered = true;
+  return finish(mesh_from_soup(path + " (after conditioning)", soup_of(surface)));
+}
+
+ConditionedMesh load_and_condition(const std::string& path, const ConditioningOptions& options) {
+  return condition_soup(path, read_polygon_soup(path), options);
+}
+
+}  // namespace qr

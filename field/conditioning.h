@@ -1,0 +1,78 @@
+// Input conditioning: turns a dirty polygon soup (duplicate vertices, degenerate or duplicate
+// faces, inconsistent orientation, non-manifold edges and vertices, tiny stray components, coarse
+// or badly shaped triangles) into a mesh load_mesh would accept, and lists everything it changed.
+// The repairs are CGAL's Polygon Mesh Processing (repair_polygon_soup, orient_polygon_soup,
+// duplicate_non_manifold_vertices, remove_degenerate_faces, isotropic_remeshing); see
+// docs/conditioning.md.
+#pragma once
+#include "field/mesh.h"
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+namespace qr {
+
+struct ConditioningOptions {
+  // Refuse, with load_mesh's message, any input that would need a repair (nothing is dropped or
+  // remeshed either: the result is exactly load_mesh's).
+  bool strict = false;
+  // A connected component whose area is below this fraction of the total area is dropped.
+  double min_component_area_fraction = 1e-3;
+  // The quad edge length h the pipeline aims for. 0: sqrt(area / target_quads) of the repaired
+  // mesh when target_quads > 0 (as param's edge_length_for_quads), else unknown: no remeshing.
+  double quad_edge_length = 0;
+  int target_quads = 0;
+  // Remeshing target: triangle edge length = remesh_edge_ratio * h (the parameterization wants
+  // several triangles per quad).
+  double remesh_edge_ratio = 0.5;
+  // A component is remeshed when its mean edge length exceeds coarse_factor * h ("much coarser"),
+  // or when more than bad_shape_fraction of its triangles have an angle below bad_angle_deg.
+  double coarse_factor = 1.0;
+  double bad_angle_deg = 5;
+  double bad_shape_fraction = 0.05;
+  // Interior edges with a dihedral angle above this, and border edges, are kept by the remeshing
+  // (as polylines: they may be split, never moved off).
+  double feature_angle_deg = 35;
+  int remesh_iterations = 3;
+};
+
+// What conditioning changed. Each change has a stable key (e.g. "duplicate_vertices_merged"), a
+// count and a one-line detail; changes are listed in the order the steps ran.
+struct ConditioningReport {
+  struct Change {
+    std::string key;
+    long long count = 0;
+    std::string detail;
+  };
+  int input_vertices = 0, input_faces = 0;    // as in the file (faces before triangulation)
+  int output_vertices = 0, output_faces = 0;  // triangles
+  int components = 0;                         // kept connected components
+  bool renumbered = false;  // vertex and face numbers are no longer those of the file
+  double remesh_edge_length = 0;  // triangle edge length used where remeshed (0: none)
+  std::vector<Change> changes;
+
+  bool changed() const { return !changes.empty(); }
+  long long count(const std::string& key) const;  // 0 when `key` is not among the changes
+};
+
+nlohmann::json to_json(const ConditioningReport& report);
+
+struct ConditionedMesh {
+  TriMesh mesh;
+  ConditioningReport report;
+};
+
+// Reads `path` as a raw polygon soup (read_polygon_soup), repairs it and returns the mesh with the
+// report. A mesh that loads as it is, and needs neither dropping nor remeshing, is returned exactly
+// as load_mesh returns it (vertex numbers of the file, isolated vertices kept). Always refused, with
+// load_mesh's message: unreadable files, no faces, non-finite coordinates, out-of-range indices. With
+// options.strict every input load_mesh refuses is refused. The result passes load_mesh's checks
+// (manifold, consistently oriented, no zero-area face); should a repair fall short, InputError names
+// the file "(after conditioning)" and the remaining fault.
+ConditionedMesh load_and_condition(const std::string& path, const ConditioningOptions& options = {});
+
+// Same, on a soup already read; `path` only names it in messages.
+ConditionedMesh condition_soup(const std::string& path, const PolygonSoup& soup,
+                               const ConditioningOptions& options = {});
+
+}  // namespace qr

@@ -1,0 +1,179 @@
+// Conditioning: dirty meshes come out as meshes load_mesh accepts (checked by writing them and
+// loading them again), with counts of what was repaired; unrepairable faults and --strict refuse
+// with the loader's own message; clean meshes come out untouched.
+#include "field/conditioning.h"
+#include <catch2/catch.hpp>
+#include <cstdio>
+#include <fstream>
+#include <string>
+
+namespace {
+
+std::string bad_input(const std::string& name) { return std::string(QR_TESTS_DIR) + "/bad_inputs/" + name; }
+std::string data(const std::string& name) { return std::string(QR_DATA_DIR) + "/" + name; }
+
+std::string load_refusal(const std::string& path) {
+  try {
+    qr::load_mesh(path);
+  } catch (const qr::InputError& e) {
+    return e.what();
+  }
+  return "loaded";
+}
+
+std::string conditioning_refusal(const std::string& path, const qr::ConditioningOptions& options = {}) {
+  try {
+    qr::load_and_condition(path, options);
+  } catch (const qr::InputError& e) {
+    return e.what();
+  }
+  return "conditioned";
+}
+
+// Writes `mesh` as OBJ and loads it back with the strict loader (which throws if it is not valid).
+qr::TriMesh reloaded(const qr::TriMesh& mesh) {
+  const std::string path = std::string(QR_BUILD_DIR) + "/tests/conditioned_tmp.obj";
+  {
+    std::ofstream out(path);
+    out.precision(17);
+    for (auto v : mesh.vertices()) out << "v " << mesh.point(v)[0] << " " << mesh.point(v)[1] << " " << mesh.point(v)[2] << "\n";
+    for (auto f : mesh.faces()) {
+      out << "f";
+      for (auto v : mesh.fv_range(f)) out << " " << v.idx() + 1;
+      out << "\n";
+    }
+  }
+  qr::TriMesh again = qr::load_mesh(path);
+  std::remove(path.c_str());
+  return again;
+}
+
+// Conditions `path` (which the loader refuses) and checks the result loads.
+qr::ConditioningReport repaired(const std::string& path, const qr::ConditioningOptions& options = {}) {
+  REQUIRE(load_refusal(path) != "loaded");
+  const qr::ConditionedMesh c = qr::load_and_condition(path, options);
+  CHECK(c.report.changed());
+  CHECK(c.report.renumbered);
+  const qr::TriMesh again = reloaded(c.mesh);
+  CHECK(again.n_faces() == c.mesh.n_faces());
+  CHECK(c.report.output_faces == static_cast<int>(c.mesh.n_faces()));
+  CHECK(c.report.output_vertices == static_cast<int>(c.mesh.n_vertices()));
+  return c.report;
+}
+
+double volume(const qr::TriMesh& mesh) {
+  double v = 0;
+  for (auto f : mesh.faces()) {
+    auto it = mesh.cfv_iter(f);
+    const qr::Vec3 a = mesh.point(*it++), b = mesh.point(*it++), c = mesh.point(*it);
+    v += dot(a, cross(b, c)) / 6;
+  }
+  return v;
+}
+
+}  // namespace
+
+TEST_CASE("the deliberately bad meshes of data/ are repaired", "[conditioning]") {
+  SECTION("suzanne: non-manifold edge") {
+    const auto r = repaired(data("suzanne.obj"));
+    CHECK(r.count("non_manifold_edges_cut") >= 1);
+  }
+  SECTION("oblong: misoriented faces") {
+    const auto r = repaired(data("oblong_misoriented.obj"));
+    CHECK(r.count("faces_reoriented") >= 1);
+    CHECK(r.input_faces == r.output_faces);
+  }
+  SECTION("degenerate triangles") {
+    const auto r = repaired(data("degenerate_tris.obj"));
+    CHECK(r.count("collinear_faces_removed") >= 1);
+  }
+}
+
+TEST_CASE("the bad inputs' repairable faults are repaired and counted", "[conditioning]") {
+  CHECK(repaired(bad_input("duplicate_face.obj")).count("duplicate_faces_removed") == 1);
+  CHECK(repaired(bad_input("bowtie.obj")).count("non_manifold_vertices_split") == 1);
+  CHECK(repaired(bad_input("pinched.obj")).count("non_manifold_vertices_split") == 1);
+  CHECK(repaired(bad_input("nonmanifold_edge.obj")).count("non_manifold_edges_cut") == 1);
+  CHECK(repaired(bad_input("nonmanifold.ply")).changed());
+  CHECK(repaired(bad_input("inconsistent_orientation.obj")).count("faces_reoriented") == 1);
+  CHECK(repaired(bad_input("zero_area.obj")).count("collinear_faces_removed") == 1);
+  CHECK(repaired(bad_input("repeated_index.obj")).changed());
+  CHECK(repaired(bad_input("repeated_index_binary.ply")).changed());
+  CHECK(repaired(bad_input("two_vertex_face.obj")).count("degenerate_faces_removed") == 1);
+  CHECK(repaired(bad_input("degenerate_binary.stl")).changed());
+  const auto tiny = repaired(bad_input("tiny_face.obj"));
+  CHECK(tiny.count("tiny_components_dropped") == 1);
+  CHECK(tiny.components == 1);
+}
+
+TEST_CASE("unrepairable faults and strict mode refuse with the loader's message", "[conditioning]") {
+  for (const char* name : {"nan.obj", "inf.obj", "nan.off", "nan_binary.stl", "nan.ply", "nan_binary.ply",
+                           "empty.obj", "only_vertices.obj", "garbage.obj", "truncated.off", "mesh.xyz"})
+    CHECK(conditioning_refusal(bad_input(name)) == load_refusal(bad_input(name)));
+  CHECK_THAT(conditioning_refusal(bad_input("out_of_range.obj")),
+             Catch::Matchers::Contains("face 1 refers to vertex 8, but vertices are 0..2"));
+  qr::ConditioningOptions strict;
+  strict.strict = true;
+  for (const char* name : {"duplicate_face.obj", "bowtie.obj", "nonmanifold_edge.obj", "zero_area.obj",
+                           "inconsistent_orientation.obj", "tiny_face.obj"})
+    CHECK(conditioning_refusal(bad_input(name), strict) == load_refusal(bad_input(name)));
+  CHECK(conditioning_refusal(data("suzanne.obj"), strict) == load_refusal(data("suzanne.obj")));
+  CHECK(!qr::load_and_condition(data("torus.obj"), strict).report.changed());
+}
+
+TEST_CASE("clean meshes come out exactly as load_mesh reads them", "[conditioning]") {
+  for (const std::string& path : {data("torus.obj"), data("fandisk.obj"), bad_input("isolated_vertices.obj"),
+                                 bad_input("components.obj"), bad_input("polygons.obj")}) {
+    const qr::TriMesh loaded = qr::load_mesh(path);
+    const qr::ConditionedMesh c = qr::load_and_condition(path);
+    CHECK(!c.report.changed());
+    CHECK(!c.report.renumbered);
+    REQUIRE(c.mesh.n_vertices() == loaded.n_vertices());
+    REQUIRE(c.mesh.n_faces() == loaded.n_faces());
+    for (auto v : loaded.vertices()) CHECK(c.mesh.point(v) == loaded.point(v));
+  }
+}
+
+TEST_CASE("coarse components are remeshed to the quad size, keeping sharp edges and borders", "[conditioning]") {
+  qr::ConditioningOptions options;
+  options.quad_edge_length = 0.2;
+  const qr::ConditionedMesh c = qr::load_and_condition(bad_input("tetrahedron.off"), options);
+  CHECK(c.report.count("components_remeshed") == 1);
+  CHECK(c.report.remesh_edge_length == Approx(0.1));
+  CHECK(c.mesh.n_faces() > 100);
+  reloaded(c.mesh);
+  // Sharp edges kept: the volume is the tetrahedron's, and its corners are still vertices.
+  const qr::TriMesh tet = qr::load_mesh(bad_input("tetrahedron.off"));
+  CHECK(std::abs(volume(c.mesh)) == Approx(std::abs(volume(tet))).epsilon(1e-9));
+  for (auto corner : tet.vertices()) {
+    bool found = false;
+    for (auto v : c.mesh.vertices()) found = found || (c.mesh.point(v) - tet.point(corner)).norm() < 1e-12;
+    CHECK(found);
+  }
+  // A border stays where it was: the open hand keeps its border length.
+  const qr::TriMesh hand = qr::load_mesh(data("hand_lowres_open.obj"));
+  auto border_length = [](const qr::TriMesh& m) {
+    double l = 0;
+    for (auto e : m.edges())
+      if (m.is_boundary(e)) l += m.calc_edge_length(e);
+    return l;
+  };
+  qr::ConditioningOptions coarse;
+  coarse.target_quads = 20000;
+  const qr::ConditionedMesh h = qr::load_and_condition(data("hand_lowres_open.obj"), coarse);
+  CHECK(h.report.count("components_remeshed") == 1);
+  CHECK(border_length(h.mesh) == Approx(border_length(hand)).epsilon(1e-9));
+  // Deterministic.
+  const qr::ConditionedMesh again = qr::load_and_condition(data("hand_lowres_open.obj"), coarse);
+  CHECK(again.mesh.n_faces() == h.mesh.n_faces());
+  CHECK(to_json(again.report) == to_json(h.report));
+}
+
+TEST_CASE("the report converts to JSON", "[conditioning]") {
+  const nlohmann::json j = to_json(qr::load_and_condition(data("suzanne.obj")).report);
+  CHECK(j["changed"] == true);
+  CHECK(j["renumbered"] == true);
+  CHECK(j["changes"].is_array());
+  CHECK(j["changes"][0].contains("key"));
+  CHECK(j["output"]["faces"].get<int>() > 0);
+}
