@@ -1,0 +1,251 @@
+// The quadremesh program end to end: a manifold polygon mesh with the input's chi on the torus and
+// the cube, the report's contents, byte-identical reruns, and one-line errors with exit 1 (2 for
+// usage) that leave nothing behind.
+#include <OpenMesh/Core/IO/MeshIO.hh>
+#include <OpenMesh/Core/Mesh/PolyMesh_ArrayKernelT.hh>
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kProgram = QR_BUILD_DIR "/quadremesh";
+const std::string kData = QR_DATA_DIR;
+
+std::string contents(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+std::string quoted(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+struct Run {
+  int exit_code = -1;
+  std::string out, err;
+};
+
+// A scratch directory per test case; runs the program with `arguments` (already quoted) from it.
+struct Sandbox {
+  fs::path dir;
+  explicit Sandbox(const std::string& name)
+      : dir(fs::temp_directory_path() / ("qr_test_quadremesh_" + name + "_" + std::to_string(::getpid()))) {
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+  }
+  ~Sandbox() { fs::remove_all(dir); }
+  std::string operator/(const std::string& file) const { return (dir / file).string(); }
+
+  Run run(const std::string& arguments) const {
+    const std::string command = "cd " + quoted(dir.string()) + " && " + quoted(kProgram) + " " + arguments + " > " +
+                                quoted(*this / "stdout.txt") + " 2> " + quoted(*this / "stderr.txt");
+    const int status = std::system(command.c_str());
+    Run result;
+    result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    result.out = contents(dir / "stdout.txt");
+    result.err = contents(dir / "stderr.txt");
+    fs::remove(dir / "stdout.txt");
+    fs::remove(dir / "stderr.txt");
+    return result;
+  }
+
+  std::vector<std::string> files() const {
+    std::vector<std::string> names;
+    for (const auto& entry : fs::directory_iterator(dir)) names.push_back(entry.path().filename().string());
+    std::sort(names.begin(), names.end());
+    return names;
+  }
+};
+
+// Exit code and a single "quadremesh: ..." line on stderr that contains `part`.
+void check_fails(const Run& run, const std::string& part, int exit_code = 1) {
+  INFO("stderr: " << run.err);
+  CHECK(run.exit_code == exit_code);
+  CHECK(run.err.rfind("quadremesh: ", 0) == 0);
+  CHECK(std::count(run.err.begin(), run.err.end(), '\n') == 1);
+  CHECK(run.err.find(part) != std::string::npos);
+  CHECK(run.out.empty());
+}
+
+struct ReadBack {
+  int faces_in_file = 0;  // "f" lines
+  int vertices = 0, edges = 0, faces = 0, quads = 0;
+  bool manifold = true;
+};
+
+// Reads an OBJ back with OpenMesh's PolyMesh (which refuses faces it cannot attach manifoldly:
+// then fewer faces than the file's) and checks the vertex neighbourhoods.
+ReadBack read_back(const std::string& path) {
+  ReadBack r;
+  std::istringstream lines(contents(path));
+  for (std::string line; std::getline(lines, line);)
+    if (line.rfind("f ", 0) == 0) ++r.faces_in_file;
+  OpenMesh::PolyMesh_ArrayKernelT<> mesh;
+  OpenMesh::IO::Options options;
+  REQUIRE(OpenMesh::IO::read_mesh(mesh, path, options));
+  r.vertices = static_cast<int>(mesh.n_vertices());
+  r.edges = static_cast<int>(mesh.n_edges());
+  r.faces = static_cast<int>(mesh.n_faces());
+  for (const auto f : mesh.faces()) r.quads += mesh.valence(f) == 4;
+  for (const auto v : mesh.vertices()) r.manifold = r.manifold && mesh.is_manifold(v) && !mesh.is_isolated(v);
+  return r;
+}
+
+// Runs on `mesh_name` from data/ and checks the output mesh and the report against the input's chi.
+void check_remesh(const std::string& mesh_name, int faces, int euler, int genus, double max_hausdorff) {
+  REQUIRE(fs::exists(kProgram));
+  Sandbox box(mesh_name);
+  const std::string mesh = kData + "/" + mesh_name + ".obj";
+  const Run run = box.run(quoted(mesh) + " out.obj --faces " + std::to_string(faces) +
+                          " --report r.json --preview p.obj --param-obj uv.obj --glyphs g.obj");
+  INFO("stderr: " << run.err);
+  REQUIRE(run.exit_code == 0);
+  CHECK(box.files() == std::vector<std::string>{"g.obj", "out.obj", "p.obj", "r.json", "uv.obj"});
+  for (const char* stage : {"load", "field", "param", "extract", "smooth", "subdivision", "metrics", "write"})
+    CHECK(run.err.find(std::string("[quadremesh] ") + stage + " ") != std::string::npos);
+  CHECK(std::count(run.out.begin(), run.out.end(), '\n') == 1);
+  CHECK(run.out.find(" quads, ") != std::string::npos);
+  CHECK(run.out.find("% of bbox diagonal") != std::string::npos);
+
+  const ReadBack out = read_back(box / "out.obj");
+  CHECK(out.faces == out.faces_in_file);
+  CHECK(out.manifold);
+  CHECK(out.vertices - out.edges + out.faces == euler);
+  CHECK(out.quads >= 0.9 * out.faces);
+
+  const auto report = nlohmann::json::parse(contents(box.dir / "r.json"));
+  CHECK(report["topology"]["input"]["euler"] == euler);
+  CHECK(report["topology"]["input"]["genus"] == genus);
+  CHECK(report["topology"]["output"]["euler"] == euler);
+  CHECK(report["topology"]["output"]["genus"] == genus);
+  CHECK(report["topology"]["output"]["components"] == 1);
+  CHECK(report["face_count"]["requested"] == faces);
+  CHECK(report["face_count"]["obtained"] == out.faces);
+  CHECK(report["face_count"]["quads"] == out.quads);
+  // Obtained within a factor 1.5 of the request.
+  CHECK(out.faces > faces / 1.5);
+  CHECK(out.faces < faces * 1.5);
+  int by_size = 0;
+  for (const auto& [size, n] : report["faces_by_size"].items()) by_size += n.get<int>();
+  CHECK(by_size == out.faces);
+  // The field's singularities sum to chi (Poincare-Hopf).
+  int numerators = 0;
+  for (const auto& s : report["singularities"]) {
+    const std::string index = s["index"];
+    numerators += index == "1" ? 4 : index == "-1" ? -4 : index == "1/2" ? 2 : index == "-1/2" ? -2
+                : index == "1/4" ? 1 : index == "-1/4" ? -1 : index == "3/4" ? 3 : index == "-3/4" ? -3 : 1000;
+  }
+  CHECK(numerators == 4 * euler);
+  const auto& d = report["distances_percent_of_diagonal"];
+  CHECK(d["hausdorff"].get<double>() < max_hausdorff);
+  CHECK(d["hausdorff"].get<double>() >= d["mean_quads_to_input"].get<double>());
+  CHECK(d["mean_input_to_quads"].get<double>() >= 0);
+  CHECK(report["subdivision"]["valid"] == true);
+  CHECK(d["opensubdiv_limit_to_input"].get<double>() < 2 * max_hausdorff);
+  CHECK(report["pgp"]["singular_faces"].get<int>() >= 0);
+  CHECK(report["stage_times"].size() == 8);
+  CHECK(report["field"]["singularities"].size() == report["singularities"].size());
+
+  // The preview is the refinement at the default 2 levels: a k-gon gives k quads, then 4 each.
+  const ReadBack preview = read_back(box / "p.obj");
+  int corners = 0;
+  for (const auto& [size, n] : report["faces_by_size"].items()) corners += std::stoi(size) * n.get<int>();
+  CHECK(preview.faces == preview.quads);
+  CHECK(preview.faces == 4 * corners);
+}
+
+}  // namespace
+
+TEST_CASE("quadremesh: torus", "[quadremesh]") { check_remesh("torus", 800, 0, 1, 2.0); }
+
+TEST_CASE("quadremesh: cube", "[quadremesh]") { check_remesh("cube_meshed", 600, 2, 0, 2.0); }
+
+TEST_CASE("quadremesh: same input and options give the same bytes; --quiet", "[quadremesh]") {
+  REQUIRE(fs::exists(kProgram));
+  Sandbox box("determinism");
+  const std::string mesh = quoted(kData + "/torus.obj");
+  const Run first = box.run(mesh + " a.obj --faces 400 --quiet");
+  const Run second = box.run(mesh + " b.off --faces 400 --quiet");
+  const Run third = box.run(mesh + " c.obj --faces 400 --quiet");
+  REQUIRE(first.exit_code == 0);
+  REQUIRE(second.exit_code == 0);
+  REQUIRE(third.exit_code == 0);
+  CHECK(first.err.empty());  // 400 quads: h above 2 mesh edges, no warning
+  CHECK(contents(box.dir / "a.obj") == contents(box.dir / "c.obj"));
+  CHECK(contents(box.dir / "a.obj").size() > 1000);
+  CHECK(contents(box.dir / "b.off").rfind("OFF", 0) == 0);
+}
+
+TEST_CASE("quadremesh: bad input is one line, exit 1, nothing written", "[quadremesh]") {
+  REQUIRE(fs::exists(kProgram));
+  Sandbox box("errors");
+  const std::string torus = kData + "/torus.obj";
+  fs::copy_file(torus, box.dir / "in.obj");
+  const std::string original = contents(box.dir / "in.obj");
+  fs::create_symlink(box.dir / "in.obj", box.dir / "link.obj");
+
+  check_fails(box.run("missing.obj out.obj --quiet"), "missing.obj");
+  // The input as output, directly, through ./, an absolute path or a symlink: refused before any work.
+  check_fails(box.run("in.obj in.obj --quiet"), "in.obj");
+  check_fails(box.run("in.obj ./in.obj"), "input");
+  check_fails(box.run("in.obj " + quoted(box / "in.obj")), "input");
+  check_fails(box.run("link.obj in.obj"), "input");
+  check_fails(box.run("in.obj link.obj"), "input");
+  check_fails(box.run("in.obj out.obj --report in.obj"), "input");
+  CHECK(contents(box.dir / "in.obj") == original);
+  // Missing output directory, for the mesh and for the other outputs.
+  check_fails(box.run("in.obj no/dir/out.obj"), "no/dir/out.obj");
+  check_fails(box.run("in.obj out.obj --report no/dir/r.json"), "no/dir/r.json");
+  check_fails(box.run("in.obj out.stl"), "out.stl");
+  check_fails(box.run("in.obj out.obj --report out.obj"), "out.obj");
+  // A bad constraints file, and one for another N.
+  std::ofstream(box.dir / "bad.json") << R"({"auto": true, "add": [{"vertex": 99999999, "index": "1/4"}]})";
+  check_fails(box.run("in.obj out.obj --quiet --constraints bad.json"), "bad.json");
+  std::ofstream(box.dir / "n2.json") << R"({"N": 2, "singularities": []})";
+  check_fails(box.run("in.obj out.obj --quiet --constraints n2.json"), "N = 4");
+  check_fails(box.run("in.obj out.obj --quiet --constraints none.json"), "none.json");
+  // Without --quiet the error is still one line after the progress lines.
+  const Run loud = box.run("in.obj out.obj --constraints bad.json");
+  CHECK(loud.exit_code == 1);
+  CHECK(loud.err.find("[quadremesh] load ") == 0);
+  CHECK(loud.err.find("\nquadremesh: ") != std::string::npos);
+
+  CHECK(box.files() == std::vector<std::string>{"bad.json", "in.obj", "link.obj", "n2.json"});
+}
+
+TEST_CASE("quadremesh: usage errors exit 2, --help exits 0", "[quadremesh]") {
+  REQUIRE(fs::exists(kProgram));
+  Sandbox box("usage");
+  const std::string torus = quoted(kData + "/torus.obj");
+  check_fails(box.run(""), "INPUT", 2);
+  check_fails(box.run(torus), "OUTPUT", 2);
+  check_fails(box.run(torus + " o.obj --faces 0"), "", 2);
+  check_fails(box.run(torus + " o.obj --edge-length -1"), "", 2);
+  check_fails(box.run(torus + " o.obj --faces 100 --edge-length 0.1"), "", 2);
+  check_fails(box.run(torus + " o.obj --levels 9"), "", 2);
+  check_fails(box.run(torus + " o.obj --frobnicate"), "--frobnicate", 2);
+  const Run help = box.run("--help");
+  CHECK(help.exit_code == 0);
+  for (const char* option : {"--faces", "default 2000", "--edge-length", "--constraints", "--feature-angle",
+                             "--fill-holes", "--preview", "--levels", "--report", "--param-obj", "--glyphs",
+                             "--no-smoothing", "--quiet", "OpenSubdiv"})
+    CHECK(help.out.find(option) != std::string::npos);
+  CHECK(box.files().empty());
+}

@@ -1,0 +1,544 @@
+// quadremesh: remeshes a triangle mesh into quads, unattended. The pipeline of the whole project:
+// load_mesh -> automatic 4-field (field/auto_field.h) -> periodic global parameterization
+// (param/pgp.h) -> quad extraction (remesh/extract.h) -> projection onto the input and tangential
+// smoothing (remesh/project.h) -> OpenSubdiv topology check and limit surface (remesh/subdivision.h)
+// -> metrics (remesh/metrics.h) -> OBJ/OFF/PLY written atomically (remesh/quad_io.h).
+#include "field/auto_field.h"
+#include "field/constraints_io.h"
+#include "field/design.h"
+#include "field/field_io.h"
+#include "field/report.h"
+#include "field/topology.h"
+#include "param/param_obj.h"
+#include "param/pgp.h"
+#include "remesh/extract.h"
+#include "remesh/metrics.h"
+#include "remesh/project.h"
+#include "remesh/quad_io.h"
+#include "remesh/subdivision.h"
+
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <optional>
+#include <sstream>
+
+namespace {
+
+constexpr int kDefaultQuads = 2000;
+constexpr double kMaxQuads = 2e7;       // larger requests are refused before any work (memory)
+constexpr double kNyquistEdges = 2;     // PGP aliases when h is below this many mesh edge lengths
+constexpr int kSmoothingRounds = 5;
+
+const char* const kDescription = R"(quadremesh: remesh a triangle mesh into a quad mesh, unattended.
+
+Pipeline: automatic cross field (aligned to sharp features, borders and principal curvature, its
+singularities chosen and cleaned automatically) -> periodic global parameterization (PGP) with grid
+spacing h -> extraction of the integer iso-lines as polygons -> projection onto the input and
+tangential smoothing -> OpenSubdiv (Catmull-Clark) topology check -> OUTPUT.
+
+Size: --faces N asks for about N quads (default 2000), --edge-length h for quads of side h in model
+units. PGP needs h >= ~2 mesh edge lengths; a finer request is run but warned about (expect
+dislocations, triangles and pentagons): refine the input first.
+
+Formats:
+  INPUT          OBJ, OFF, PLY or STL triangle (or polygon, fan-triangulated) mesh; must be manifold.
+  OUTPUT         .obj, .off or .ply polygon mesh (mostly quads), by extension. Never the input file.
+  --constraints  JSON. With "auto": true, edits of the automatic singularities
+                   {"auto": true, "add": [{"vertex": 17, "index": "1/4"}], "remove": [{"vertex": 5}],
+                    "move": [{"from": {"vertex": 5}, "to": {"position": [x, y, z]}}], "directions": [...]}
+                 otherwise a full nsymfield constraints file (singularities, directions) that replaces
+                 the automatic choice. N must be 4.
+  --preview      OBJ/OFF/PLY of the Catmull-Clark refinement (--levels times, default 2) of OUTPUT.
+  --param-obj    the input with the (u, v) of the parameterization per face corner (grid texture).
+  --glyphs       OBJ of the cross field as line glyphs and singularity crosses.
+  --report       JSON: stage times, faces by size, irregular vertices by valence, singularities,
+                 topology (chi, genus, borders, components) of input and output, distances,
+                 OpenSubdiv check and limit distance, PGP and extraction figures, requested vs.
+                 obtained face count.
+
+Progress goes to stderr ("[quadremesh] field 0.41 s"; --quiet silences it; warnings stay), a
+one-line summary to stdout. Errors: one line "quadremesh: ..." on stderr, exit 1 (2 for usage
+errors), and no output is left behind. A mesh OpenSubdiv rejects (non-manifold polygons) is still
+written, with a warning and "subdivision": {"valid": false} in the report, and exit 0 (the preview
+is then not written); only an unusable result (no faces at all) is an error.
+)";
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+std::string one_line(std::string text) {
+  for (char& c : text)
+    if (c == '\n' || c == '\r') c = ' ';
+  while (!text.empty() && text.back() == ' ') text.pop_back();
+  return text;
+}
+
+std::string fixed(double value, int digits) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(digits) << value;
+  return s.str();
+}
+
+// Outputs are checked before the (long) pipeline, so a typo in a path fails at once: the directory
+// must exist, no output may be the input (compared as files: ./, symlinks and hard links too), and
+// no two outputs may be the same file.
+void check_outputs(const std::string& input, const std::vector<std::pair<std::string, std::string>>& outputs) {
+  namespace fs = std::filesystem;
+  std::vector<fs::path> seen;
+  for (const auto& [option, path] : outputs) {
+    if (path.empty()) continue;
+    std::error_code ec;
+    const fs::path parent = fs::path(path).parent_path();
+    if (!parent.empty() && !fs::is_directory(parent, ec))
+      throw qr::InputError("cannot write " + path + ": directory does not exist");
+    if (fs::is_directory(path, ec)) throw qr::InputError("cannot write " + path + ": it is a directory");
+    const bool is_input = fs::exists(path, ec) ? fs::equivalent(input, path, ec)
+                                               : fs::weakly_canonical(input, ec) == fs::weakly_canonical(path, ec);
+    if (is_input) throw qr::InputError(path + ": " + option + " is the input file; refusing to overwrite it");
+    const fs::path canonical = fs::weakly_canonical(path, ec);
+    for (const fs::path& other : seen)
+      if (other == canonical) throw qr::InputError(path + ": given for two outputs (" + option + " and another)");
+    seen.push_back(canonical);
+  }
+}
+
+double surface_area(const qr::TriMesh& mesh) {
+  double area = 0;
+  for (const auto f : mesh.faces()) area += mesh.calc_face_area(f);
+  return area;
+}
+
+double mean_edge_length(const qr::TriMesh& mesh) {
+  double sum = 0;
+  for (const auto e : mesh.edges()) sum += mesh.calc_edge_length(e);
+  return mesh.n_edges() ? sum / double(mesh.n_edges()) : 0;
+}
+
+double bbox_diagonal(const qr::TriMesh& mesh) {
+  qr::Vec3 lo(1e300, 1e300, 1e300), hi(-1e300, -1e300, -1e300);
+  for (const auto v : mesh.vertices()) {
+    lo.minimize(mesh.point(v));
+    hi.maximize(mesh.point(v));
+  }
+  return (hi - lo).norm();
+}
+
+// Mean distance of `points` to the surface of `tree`, in % of `diagonal`.
+double mean_distance_percent(const std::vector<qr::Vec3>& points, const qr::SurfaceTree& tree, double diagonal) {
+  if (points.empty() || diagonal <= 0) return 0;
+  double sum = 0;
+  for (const auto& p : points) sum += tree.distance(p);
+  return 100 * sum / double(points.size()) / diagonal;
+}
+
+// Per quad vertex: whether it lies on a sharp feature edge of the input (within `tolerance`),
+// looking at the feature edges around the closest input triangle's corners.
+std::vector<bool> on_features(const qr::QuadMesh& quads, const qr::TriMesh& mesh, const qr::SurfaceTree& tree,
+                              const std::vector<char>& is_feature, double tolerance) {
+  std::vector<bool> result(quads.points.size(), false);
+  for (size_t i = 0; i < quads.points.size(); ++i) {
+    const qr::Vec3& p = quads.points[i];
+    int triangle = -1;
+    tree.closest_point(p, &triangle);
+    if (triangle < 0) continue;
+    for (const auto corner : mesh.fv_range(mesh.face_handle(triangle)))
+      for (const auto e : mesh.ve_range(corner)) {
+        if (!is_feature[e.idx()]) continue;
+        const qr::Vec3 a = mesh.point(e.v0()), b = mesh.point(e.v1());
+        const double t = std::clamp((p - a).dot(b - a) / std::max((b - a).sqrnorm(), 1e-300), 0.0, 1.0);
+        if ((a + (b - a) * t - p).norm() <= tolerance) result[i] = true;
+      }
+  }
+  return result;
+}
+
+// Tangential smoothing that keeps the vertices on sharp features where extraction put them (on
+// the crease): smooth_on_surface moves every interior vertex towards its neighbours' centroid,
+// which would cut the crease; here the feature vertices go back after each round.
+void smooth_keeping_features(qr::QuadMesh& quads, const qr::SurfaceTree& tree, const std::vector<bool>& fixed,
+                             int rounds) {
+  const std::vector<qr::Vec3> held = quads.points;
+  for (int round = 0; round < rounds; ++round) {
+    qr::smooth_on_surface(quads, tree, 1);
+    for (size_t i = 0; i < fixed.size(); ++i)
+      if (fixed[i]) quads.points[i] = held[i];
+  }
+}
+
+// The quads' vertices and face centres (the samples of the mean quads -> input distance).
+std::vector<qr::Vec3> quad_samples(const qr::QuadMesh& quads) {
+  std::vector<qr::Vec3> samples = quads.points;
+  for (const auto& face : quads.faces) {
+    qr::Vec3 c(0, 0, 0);
+    for (const int v : face) c += quads.points[v];
+    samples.push_back(c / double(face.size()));
+  }
+  return samples;
+}
+
+nlohmann::json input_topology(const qr::Topology& topology) {
+  int euler = 0, genus = 0, borders = 0;
+  for (const qr::Component& c : topology.components) {
+    euler += c.euler;
+    genus += c.genus;
+    borders += c.borders;
+  }
+  return {{"euler", euler}, {"genus", genus}, {"borders", borders},
+          {"components", topology.components.size()}};
+}
+
+nlohmann::json output_topology(const qr::QuadMetrics& m) {
+  return {{"euler", m.euler}, {"genus", m.genus}, {"borders", m.borders}, {"components", m.components}};
+}
+
+// Valence -> count of the vertices that are irregular (interior != 4, border not 2 or 3).
+nlohmann::json irregular_by_valence(const std::map<int, int>& valences, bool border) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [valence, n] : valences)
+    if (border ? (valence != 2 && valence != 3) : valence != 4) j[std::to_string(valence)] = n;
+  return j;
+}
+
+// "8 x +1/4, 2 x -1/4" (or "none").
+std::string singularity_summary(const std::vector<qr::Singularity>& list, int N) {
+  std::map<int, int> count;
+  for (const auto& s : list) ++count[s.numerator];
+  std::string text;
+  for (const auto& [numerator, n] : count)
+    text += (text.empty() ? "" : ", ") + std::to_string(n) + " x " + (numerator > 0 ? "+" : "") +
+            qr::index_string(numerator, N);
+  return text.empty() ? "none" : text;
+}
+
+nlohmann::json times_json(const std::vector<qr::StageTime>& times) {
+  nlohmann::json j = nlohmann::json::array();
+  for (const auto& t : times) j.push_back({{"stage", t.stage}, {"seconds", t.seconds}});
+  return j;
+}
+
+nlohmann::json pgp_json(const qr::PgpStats& s) {
+  return {{"faces", s.faces},
+          {"singular_faces", s.singular_faces},
+          {"field_singular_faces", s.field_singular_faces},
+          {"phase_singular_faces", s.phase_singular_faces},
+          {"flipped_faces", s.flipped_faces},
+          {"seam_faces", s.seam_faces},
+          {"held_vertices", s.held_vertices},
+          {"matching_residual", s.matching_residual},
+          {"energy", s.energy},
+          {"curl_before", s.curl_before},
+          {"curl_after", s.curl_after},
+          {"times", times_json(s.times)}};
+}
+
+nlohmann::json extract_json(const qr::ExtractStats& s) {
+  return {{"singular_faces", s.singular_faces},
+          {"added_singular_faces", s.added_singular_faces},
+          {"grid_vertices", s.grid_vertices},
+          {"border_vertices", s.border_vertices},
+          {"singular_regions", s.singular_regions},
+          {"singular_vertices", s.singular_vertices},
+          {"through_edges", s.through_edges},
+          {"unmatched_traces", s.unmatched_traces},
+          {"lost_borders", s.lost_borders},
+          {"open_regions", s.open_regions},
+          {"split_faces", s.split_faces},
+          {"perturbation_rounds", s.perturbation_rounds}};
+}
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw qr::InputError(path + ": cannot open the constraints file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+// Files written so far by this run, removed again if a later write fails (no partial output).
+struct WrittenFiles {
+  std::vector<std::string> paths;
+  bool done = false;
+  ~WrittenFiles() {
+    if (done) return;
+    std::error_code ec;
+    for (const auto& p : paths) std::filesystem::remove(p, ec);
+  }
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app(kDescription, "quadremesh");
+  std::string input_path, output_path, constraints_path, preview_path, report_path, param_obj_path, glyphs_path;
+  int target_faces = kDefaultQuads, levels = 2;
+  double edge_length = 0;
+  bool no_smoothing = false, quiet = false;
+  qr::AutoFieldOptions auto_options;
+
+  app.add_option("INPUT", input_path, "input triangle mesh (OBJ, OFF, PLY, STL)")->required();
+  app.add_option("OUTPUT", output_path, "output polygon mesh (.obj, .off, .ply)")->required();
+  auto* faces_option = app.add_option("--faces", target_faces,
+                                      "target number of quads (default " + std::to_string(kDefaultQuads) + ")")
+                           ->check(CLI::Range(1, static_cast<int>(kMaxQuads)));
+  auto* length_option = app.add_option("--edge-length", edge_length, "target quad edge length h in model units")
+                            ->check(CLI::PositiveNumber);
+  faces_option->excludes(length_option);
+  app.add_option("--constraints", constraints_path,
+                 "JSON: edits of the automatic singularities (\"auto\": true) or a full constraints file");
+  app.add_option("--feature-angle", auto_options.features.feature_angle_deg,
+                 "edges with a dihedral angle above this (degrees; default 35) are sharp features the quads follow")
+      ->check(CLI::Range(0.0, 180.0));
+  app.add_flag("--fill-holes", auto_options.fill_holes,
+               "treat each border loop as a filled hole: border vertices may carry singularities' index");
+  app.add_option("--preview", preview_path, "write the Catmull-Clark refinement of the output (OBJ/OFF/PLY)");
+  app.add_option("--levels", levels, "refinement levels of --preview and of the limit-distance check (1..4; default 2)")
+      ->check(CLI::Range(1, 4));
+  app.add_option("--report", report_path, "write a JSON report");
+  app.add_option("--param-obj", param_obj_path, "write the input with the parameterization's (u, v) per corner (OBJ)");
+  app.add_option("--glyphs", glyphs_path, "write the cross field as OBJ line glyphs");
+  app.add_flag("--no-smoothing", no_smoothing, "only project the extracted vertices, no tangential smoothing");
+  app.add_flag("--quiet", quiet, "no progress on stderr (warnings are still printed)");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help
+    std::cerr << "quadremesh: " << one_line(e.what()) << " (see --help)\n";
+    return 2;
+  }
+
+  const auto start = Clock::now();
+  std::vector<qr::StageTime> stage_times;
+  auto stage_start = Clock::now();
+  // Ends a stage: records its time and prints "[quadremesh] stage 0.41 s (detail)".
+  auto finish_stage = [&](const std::string& stage, const std::string& detail = "") {
+    const double seconds = seconds_since(stage_start);
+    stage_times.push_back({stage, seconds});
+    if (!quiet)
+      std::cerr << "[quadremesh] " << stage << ' ' << fixed(seconds, 2) << " s"
+                << (detail.empty() ? "" : " (" + detail + ")") << '\n';
+    stage_start = Clock::now();
+  };
+  auto warn = [](const std::string& message) { std::cerr << "quadremesh: warning: " << message << '\n'; };
+
+  WrittenFiles written;
+  try {
+    qr::check_output_path(input_path, output_path);  // the input itself, and the output format
+    if (!preview_path.empty()) qr::check_output_path(input_path, preview_path);
+    check_outputs(input_path, {{"OUTPUT", output_path},
+                               {"--preview", preview_path},
+                               {"--report", report_path},
+                               {"--param-obj", param_obj_path},
+                               {"--glyphs", glyphs_path}});
+
+    const qr::TriMesh mesh = qr::load_mesh(input_path);
+    const qr::Topology topology = qr::compute_topology(mesh);
+    finish_stage("load", std::to_string(mesh.n_vertices()) + " vertices, " + std::to_string(mesh.n_faces()) + " faces");
+
+    // Size: h, and the number of quads it should give.
+    const double area = surface_area(mesh), mean_edge = mean_edge_length(mesh), diagonal = bbox_diagonal(mesh);
+    const double h = length_option->count() ? edge_length : qr::edge_length_for_quads(mesh, target_faces);
+    const double expected_faces = area / (h * h);
+    if (expected_faces > kMaxQuads)
+      throw qr::InputError("--edge-length " + fixed(h, 6) + " gives about " + fixed(expected_faces, 0) +
+                           " quads on " + input_path + "; refusing more than " + fixed(kMaxQuads, 0));
+    // Field: the automatic choice, edited by an "auto" constraints file; a plain constraints file
+    // replaces the automatic choice (nsymfield's format). Quads need N = 4.
+    constexpr int N = 4;
+    qr::AutoFieldResult automatic;
+    qr::DesignConstraints constraints;
+    const bool is_automatic = constraints_path.empty() || qr::is_auto_constraints(read_text(constraints_path));
+    const qr::DesignResult design = [&] {
+      try {
+        int file_N = N;
+        if (!is_automatic) {
+          constraints = qr::read_constraints(constraints_path, mesh, N, false);
+          file_N = constraints.N;
+        }
+        qr::AutoEdits edits;
+        if (is_automatic && !constraints_path.empty()) edits = qr::read_auto_edits(constraints_path, mesh, &file_N, false);
+        if (file_N != N)
+          throw qr::InputError(constraints_path + ": \"N\": " + std::to_string(file_N) +
+                               ": quad remeshing needs a cross field, N = 4");
+        if (!is_automatic) {
+          qr::DesignOptions options;
+          options.fill_holes = auto_options.fill_holes;
+          options.weights = auto_options.weights;
+          return qr::design_field(mesh, constraints, options);
+        }
+        auto_options.N = N;
+        automatic = qr::auto_field(mesh, auto_options, constraints_path.empty() ? nullptr : &edits);
+        constraints = automatic.constraints;
+        return std::move(automatic.design);
+      } catch (const qr::InputError& e) {
+        // The field core names what is inconsistent, not in which input: name the inputs.
+        const std::string inputs = constraints_path.empty() ? input_path : input_path + " with " + constraints_path;
+        const std::string message = e.what();
+        const bool named = message.rfind(input_path, 0) == 0 ||
+                           (!constraints_path.empty() && message.rfind(constraints_path, 0) == 0);
+        throw qr::InputError(named ? message : inputs + ": " + message);
+      }
+    }();
+    const std::vector<qr::Singularity> found = qr::singularities(mesh, design.frames, design.field);
+    finish_stage("field", std::to_string(found.size()) + " singularities: " + singularity_summary(found, N));
+
+    // Warned only once the field is made, so that an error in the inputs stays the only line.
+    if (h < kNyquistEdges * mean_edge)
+      warn("h = " + fixed(h, 6) + " is below " + fixed(kNyquistEdges, 0) + " mean edge lengths of " + input_path +
+           " (" + fixed(mean_edge, 6) + "): the parameterization aliases at that size; expect many non-quads. "
+           "At most about " + fixed(area / std::pow(kNyquistEdges * mean_edge, 2), 0) +
+           " quads are safe without refining the input");
+
+    // Parameterization. Sharp features are held on integer iso-lines where the field follows them.
+    const qr::Features features =
+        is_automatic ? automatic.features : qr::detect_features(mesh, N, auto_options.features);
+    qr::PgpOptions pgp_options;
+    pgp_options.edge_length = h;
+    pgp_options.feature_edge.assign(features.is_feature.begin(), features.is_feature.end());
+    pgp_options.quiet = true;
+    qr::PgpStats pgp;
+    const qr::Parameterization param =
+        qr::periodic_parameterization(mesh, design.frames, design.field, pgp_options, &pgp);
+    finish_stage("param", "h = " + fixed(h, 6) + ", " + std::to_string(pgp.singular_faces) + " singular faces");
+
+    qr::ExtractStats extraction;
+    qr::QuadMesh quads = qr::extract_quads(mesh, param, &extraction);
+    if (quads.faces.empty())
+      throw qr::InputError(input_path + ": no faces extracted at h = " + fixed(h, 6) +
+                           " (the surface is too small for that grid spacing: ask for more --faces)");
+    finish_stage("extract", std::to_string(quads.faces.size()) + " faces");
+
+    const qr::SurfaceTree input_tree(mesh);
+    qr::project_onto(quads, input_tree);
+    int feature_vertices = 0;
+    if (!no_smoothing) {
+      const std::vector<bool> fixed = on_features(quads, mesh, input_tree, features.is_feature, 1e-6 * diagonal);
+      feature_vertices = static_cast<int>(std::count(fixed.begin(), fixed.end(), true));
+      smooth_keeping_features(quads, input_tree, fixed, kSmoothingRounds);
+    }
+    finish_stage(no_smoothing ? "project" : "smooth",
+                 no_smoothing ? "" : std::to_string(feature_vertices) + " vertices held on sharp features");
+
+    const qr::Subdivision subdivision = qr::subdivide(quads, levels);
+    const bool subdivision_valid = subdivision.check.valid;
+    const double limit_distance =
+        subdivision_valid ? qr::max_distance_percent(subdivision.limit_points, mesh) : 0;
+    finish_stage("subdivision", subdivision_valid ? "OpenSubdiv accepts, limit distance " +
+                                                        fixed(limit_distance, 3) + "% of diagonal"
+                                                  : "OpenSubdiv REJECTS: " + subdivision.check.message);
+    if (!subdivision_valid)
+      warn("OpenSubdiv rejects the quad mesh of " + input_path + " (" + one_line(subdivision.check.message) +
+           "); it is written anyway" + (preview_path.empty() ? "" : ", the preview is not"));
+
+    const qr::QuadMetrics metrics = qr::quad_metrics(quads, &mesh);
+    const qr::SurfaceTree quad_tree(quads);
+    std::vector<qr::Vec3> input_points;
+    for (const auto v : mesh.vertices()) input_points.push_back(mesh.point(v));
+    const double mean_quads_to_input = mean_distance_percent(quad_samples(quads), input_tree, diagonal);
+    const double mean_input_to_quads = mean_distance_percent(input_points, quad_tree, diagonal);
+    finish_stage("metrics");
+
+    const int detached = qr::write_quad_mesh(output_path, quads);
+    written.paths.push_back(output_path);
+    if (detached > 0)
+      warn(std::to_string(detached) + " faces of the output could not be attached manifoldly and are written on "
+           "their own vertices");
+    if (!preview_path.empty() && subdivision_valid) {
+      qr::write_quad_mesh(preview_path, subdivision.refined);
+      written.paths.push_back(preview_path);
+    }
+    if (!param_obj_path.empty()) {
+      qr::write_param_obj(param_obj_path, mesh, param);
+      written.paths.push_back(param_obj_path);
+    }
+    if (!glyphs_path.empty()) {
+      qr::write_glyphs(glyphs_path, mesh, design.frames, design.field);
+      written.paths.push_back(glyphs_path);
+    }
+    finish_stage("write");
+
+    const int quad_count = metrics.faces_by_size.count(4) ? metrics.faces_by_size.at(4) : 0;
+    const int other_faces = metrics.faces - quad_count;
+    const int irregular = metrics.irregular_interior + metrics.irregular_border;
+    const double hausdorff = std::max(metrics.quads_to_input, metrics.input_to_quads);
+    const double total = seconds_since(start);
+
+    if (!report_path.empty()) {
+      nlohmann::json report;
+      report["input"] = input_path;
+      report["output"] = output_path;
+      report["options"] = {{"faces", faces_option->count() ? nlohmann::json(target_faces) : nlohmann::json()},
+                           {"edge_length", length_option->count() ? nlohmann::json(edge_length) : nlohmann::json()},
+                           {"feature_angle_deg", auto_options.features.feature_angle_deg},
+                           {"fill_holes", auto_options.fill_holes},
+                           {"smoothing", no_smoothing ? 0 : kSmoothingRounds},
+                           {"levels", levels},
+                           {"constraints", constraints_path}};
+      report["face_count"] = {{"requested", faces_option->count() || !length_option->count()
+                                                ? nlohmann::json(target_faces) : nlohmann::json()},
+                              {"expected", std::lround(expected_faces)},
+                              {"obtained", metrics.faces},
+                              {"quads", quad_count}};
+      report["edge_length"] = {{"h", h}, {"input_mean_edge", mean_edge},
+                               {"h_over_mean_edge", mean_edge > 0 ? h / mean_edge : 0}};
+      report["faces_by_size"] = to_json(metrics)["faces_by_size"];
+      report["irregular_vertices"] = {{"interior", metrics.irregular_interior},
+                                      {"border", metrics.irregular_border},
+                                      {"interior_by_valence", irregular_by_valence(metrics.interior_valence, false)},
+                                      {"border_by_valence", irregular_by_valence(metrics.border_valence, true)}};
+      nlohmann::json singular = nlohmann::json::array();
+      for (const auto& s : found) singular.push_back({{"vertex", s.vertex}, {"index", qr::index_string(s.numerator, N)}});
+      report["singularities"] = singular;
+      report["topology"] = {{"input", input_topology(topology)}, {"output", output_topology(metrics)}};
+      report["distances_percent_of_diagonal"] = {{"hausdorff", hausdorff},
+                                                 {"hausdorff_quads_to_input", metrics.quads_to_input},
+                                                 {"hausdorff_input_to_quads", metrics.input_to_quads},
+                                                 {"mean_quads_to_input", mean_quads_to_input},
+                                                 {"mean_input_to_quads", mean_input_to_quads},
+                                                 {"opensubdiv_limit_to_input",
+                                                  subdivision_valid ? nlohmann::json(limit_distance) : nlohmann::json()}};
+      report["subdivision"] = {{"valid", subdivision_valid},
+                               {"message", subdivision.check.message},
+                               {"nonmanifold_edges", subdivision.check.nonmanifold_edges},
+                               {"nonmanifold_vertices", subdivision.check.nonmanifold_vertices},
+                               {"levels", levels},
+                               {"preview", subdivision_valid && !preview_path.empty() ? preview_path : ""}};
+      report["pgp"] = pgp_json(pgp);
+      report["extract"] = extract_json(extraction);
+      report["quad_metrics"] = to_json(metrics);
+      report["detached_faces"] = detached;
+      report["feature_vertices"] = feature_vertices;
+      nlohmann::json field = qr::field_report(mesh, design, constraints);
+      if (is_automatic) field["auto"] = qr::auto_field_report(mesh, automatic);
+      report["field"] = field;
+      report["stage_times"] = times_json(stage_times);
+      report["total_seconds"] = total;
+      qr::write_json(report_path, report);
+      written.paths.push_back(report_path);
+    }
+    written.done = true;
+
+    std::cout << "quadremesh: " << input_path << " -> " << output_path << ": " << quad_count << " quads, "
+              << other_faces << " other faces, " << irregular << " irregular vertices, Hausdorff "
+              << fixed(hausdorff, 3) << "% of bbox diagonal, " << fixed(total, 2) << " s"
+              << (subdivision_valid ? "" : " (OpenSubdiv rejects it)") << '\n';
+  } catch (const qr::InputError& e) {
+    std::cerr << "quadremesh: " << one_line(e.what()) << '\n';
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "quadremesh: internal error: " << one_line(e.what()) << '\n';
+    return 1;
+  }
+  return 0;
+}
