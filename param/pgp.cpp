@@ -180,24 +180,17 @@ std::vector<std::array<double, 2>> curl_scales(const TriMesh& mesh, const FaceAx
 }
 
 // The PGP system A = L + lambda C in 4x4 blocks, one block row per vertex (or, on coarse levels, per
-// cluster of vertices): columns sorted, the diagonal block included. `mass` weighs each row in the
-// shift sigma D of the inverse iteration (the vertex degree, summed over a cluster); `rhs` = lambda c
-// is the pull of the held coordinates. E(x) = x^T A x - 2 rhs^T x.
+// cluster of vertices), stored flat: row i holds (column[k], block[k]) for k in [start[i],
+// start[i + 1]), the diagonal block included. `mass` weighs each row in the shift sigma D of the
+// inverse iteration (the vertex degree, summed over a cluster); `rhs` = lambda c is the pull of the
+// held coordinates. E(x) = x^T A x - 2 rhs^T x.
 struct PhaseSystem {
-  std::vector<std::vector<std::pair<int, Mat4>>> rows;
+  std::vector<int> start, column;
+  std::vector<Mat4> block;
   std::vector<double> mass;
   Eigen::VectorXd rhs;
+  int rows() const { return static_cast<int>(mass.size()); }
 };
-
-void merge_row(std::vector<std::pair<int, Mat4>>& row) {
-  std::sort(row.begin(), row.end(), [](const auto& p, const auto& q) { return p.first < q.first; });
-  size_t n = 0;
-  for (size_t k = 0; k < row.size(); ++k) {
-    if (n > 0 && row[n - 1].first == row[k].first) row[n - 1].second += row[k].second;
-    else row[n++] = row[k];
-  }
-  row.resize(n);
-}
 
 // z_u and z_v of every row back to unit modulus (the phases' constraint).
 void normalize_phases(Eigen::VectorXd& x) {
@@ -221,15 +214,18 @@ Mat4 orthogonal_part(const Mat4& M) {
 }
 
 Coarsening pair_rows(const PhaseSystem& A) {
-  const int n = A.rows.size();
+  const int n = A.rows();
   Coarsening c{std::vector<int>(n, -1), std::vector<Mat4>(n, Mat4::Identity()), 0};
   for (int i = 0; i < n; ++i) {
     if (c.cluster[i] >= 0) continue;
     int best = -1;
     double strongest = 0;
     const Mat4* coupling = nullptr;
-    for (const auto& [j, B] : A.rows[i])
-      if (j != i && c.cluster[j] < 0 && B.squaredNorm() > strongest) strongest = B.squaredNorm(), best = j, coupling = &B;
+    for (int k = A.start[i]; k < A.start[i + 1]; ++k) {
+      const int j = A.column[k];
+      if (j != i && c.cluster[j] < 0 && A.block[k].squaredNorm() > strongest)
+        strongest = A.block[k].squaredNorm(), best = j, coupling = &A.block[k];
+    }
     c.cluster[i] = c.clusters;
     // With z_i fixed, the pair's energy is smallest near z_j = -A_ji z_i / A_jj (A_ji = A_ij^T).
     if (best >= 0) c.cluster[best] = c.clusters, c.transport[best] = orthogonal_part(-coupling->transpose());
@@ -240,31 +236,54 @@ Coarsening pair_rows(const PhaseSystem& A) {
 
 // The Galerkin system P^T A P of the coarse level, P = the block prolongation of `c`.
 PhaseSystem restrict_system(const PhaseSystem& A, const Coarsening& c) {
+  const int n = A.rows();
+  // Members of each cluster, in row order (a counting sort).
+  std::vector<int> first(c.clusters + 1, 0), members(n);
+  for (int i = 0; i < n; ++i) ++first[c.cluster[i] + 1];
+  for (int k = 0; k < c.clusters; ++k) first[k + 1] += first[k];
+  std::vector<int> fill(first.begin(), first.end() - 1);
+  for (int i = 0; i < n; ++i) members[fill[c.cluster[i]]++] = i;
+
   PhaseSystem C;
-  C.rows.resize(c.clusters);
+  C.start.reserve(c.clusters + 1);
+  C.column.reserve(A.column.size());
+  C.block.reserve(A.block.size());
   C.mass.assign(c.clusters, 0);
   C.rhs = Eigen::VectorXd::Zero(4 * c.clusters);
-  for (size_t i = 0; i < A.rows.size(); ++i) {
-    const int ci = c.cluster[i];
-    const Mat4 Tt = c.transport[i].transpose();
-    C.mass[ci] += A.mass[i];
-    C.rhs.segment<4>(4 * ci) += Tt * A.rhs.segment<4>(4 * i);
-    for (const auto& [j, B] : A.rows[i]) C.rows[ci].push_back({c.cluster[j], Tt * B * c.transport[j]});
+  std::vector<std::pair<int, Mat4>> row;
+  for (int ci = 0; ci < c.clusters; ++ci) {
+    row.clear();
+    for (int m = first[ci]; m < first[ci + 1]; ++m) {
+      const int i = members[m];
+      const Mat4 Tt = c.transport[i].transpose();
+      C.mass[ci] += A.mass[i];
+      C.rhs.segment<4>(4 * ci) += Tt * A.rhs.segment<4>(4 * i);
+      for (int k = A.start[i]; k < A.start[i + 1]; ++k)
+        row.push_back({c.cluster[A.column[k]], Tt * A.block[k] * c.transport[A.column[k]]});
+    }
+    std::sort(row.begin(), row.end(), [](const auto& p, const auto& q) { return p.first < q.first; });
+    C.start.push_back(C.column.size());
+    for (size_t k = 0; k < row.size(); ++k) {
+      if (k > 0 && row[k - 1].first == row[k].first) C.block.back() += row[k].second;
+      else C.column.push_back(row[k].first), C.block.push_back(row[k].second);
+    }
   }
-  for (auto& row : C.rows) merge_row(row);
+  C.start.push_back(C.column.size());
   return C;
 }
 
 // x <- normalize((A + sigma D)^-1 (sigma D x + rhs)), `iterations` times on one CHOLMOD
 // factorization (AMD ordering: METIS's tries cost more than they save on these graphs).
 void inverse_iteration(const PhaseSystem& A, double sigma, int iterations, Eigen::VectorXd& x) {
-  const int n = A.rows.size();
+  const int n = A.rows();
   std::vector<Eigen::Triplet<double>> trip;
   Eigen::VectorXd shift(4 * n);
   for (int i = 0; i < n; ++i) {
     for (int k = 0; k < 4; ++k) shift[4 * i + k] = sigma * A.mass[i];
-    for (const auto& [j, B] : A.rows[i]) {
-      if (j > i) break;
+    for (int k = A.start[i]; k < A.start[i + 1]; ++k) {
+      const int j = A.column[k];
+      const Mat4& B = A.block[k];
+      if (j > i) continue;
       for (int r = 0; r < 4; ++r)
         for (int s = 0; s < (j == i ? r + 1 : 4); ++s)
           if (B(r, s) != 0 || (j == i && r == s)) trip.emplace_back(4 * i + r, 4 * j + s, B(r, s) + (j == i && r == s ? shift[4 * i + r] : 0));
@@ -286,16 +305,16 @@ void inverse_iteration(const PhaseSystem& A, double sigma, int iterations, Eigen
 // Gauss–Seidel on the phases: each row in turn takes the minimizer of E with the others fixed,
 // projected back to unit z_u, z_v (Instant Meshes' smoothing, on PGP's energy).
 void smooth_phases(const PhaseSystem& A, int sweeps, Eigen::VectorXd& x) {
-  const int n = A.rows.size();
+  const int n = A.rows();
   std::vector<Mat4> diagonal_inverse(n);
   for (int i = 0; i < n; ++i)
-    for (const auto& [j, B] : A.rows[i])
-      if (j == i) diagonal_inverse[i] = B.inverse();
+    for (int k = A.start[i]; k < A.start[i + 1]; ++k)
+      if (A.column[k] == i) diagonal_inverse[i] = A.block[k].inverse();
   for (int sweep = 0; sweep < sweeps; ++sweep)
     for (int i = 0; i < n; ++i) {
       Vec4 g = A.rhs.segment<4>(4 * i);
-      for (const auto& [j, B] : A.rows[i])
-        if (j != i) g -= B * x.segment<4>(4 * j);
+      for (int k = A.start[i]; k < A.start[i + 1]; ++k)
+        if (A.column[k] != i) g -= A.block[k] * x.segment<4>(4 * A.column[k]);
       Vec4 z = diagonal_inverse[i] * g;
       for (int c = 0; c < 2; ++c) {
         const double m = std::hypot(z[2 * c], z[2 * c + 1]);
@@ -314,14 +333,14 @@ Eigen::VectorXd solve_phases(PhaseSystem fine, const PgpOptions& options, Progre
   std::vector<PhaseSystem> levels;
   std::vector<Coarsening> maps;
   levels.push_back(std::move(fine));
-  while (static_cast<int>(levels.back().rows.size()) > options.coarse_vertices) {
+  while (static_cast<int>(levels.back().rows()) > options.coarse_vertices) {
     Coarsening c = pair_rows(levels.back());
-    if (c.clusters > 0.9 * levels.back().rows.size()) break;  // nothing left to pair
+    if (c.clusters > 0.9 * levels.back().rows()) break;  // nothing left to pair
     levels.push_back(restrict_system(levels.back(), c));
     maps.push_back(std::move(c));
   }
   progress.done("hierarchy");
-  const int n = levels.back().rows.size();
+  const int n = levels.back().rows();
   // Start: deterministic pseudo-random phases (a constant start sits near a poor stationary point).
   Eigen::VectorXd x(4 * n);
   for (int i = 0; i < 2 * n; ++i) {
@@ -464,10 +483,21 @@ Parameterization periodic_parameterization(const TriMesh& mesh, const Frames& fr
 
   // Assembly of A = L + lambda C, edge by edge: the two faces of an edge each ask Z_b ~ B Z_a
   // (a = from(h0), b = to(h0)), B = R^-s_b E(Delta) R^s_a.
+  // Row v: the diagonal block first, then one block per incident edge.
   PhaseSystem system;
-  system.rows.resize(V);
+  system.start.assign(V + 1, 0);
+  for (auto e : mesh.edges()) {
+    const auto h0 = mesh.halfedge_handle(e, 0);
+    ++system.start[mesh.from_vertex_handle(h0).idx() + 1];
+    ++system.start[mesh.to_vertex_handle(h0).idx() + 1];
+  }
+  for (int v = 0; v < V; ++v) system.start[v + 1] += system.start[v] + 1;
+  system.column.resize(system.start[V]);
+  system.block.resize(system.start[V]);
   system.mass.assign(V, 0);
   system.rhs = Eigen::VectorXd::Zero(4 * V);
+  std::vector<int> fill(system.start.begin(), system.start.end() - 1);
+  for (int v = 0; v < V; ++v) ++fill[v];
   for (auto e : mesh.edges()) {
     const auto h0 = mesh.halfedge_handle(e, 0);
     const int a = mesh.from_vertex_handle(h0).idx(), b = mesh.to_vertex_handle(h0).idx();
@@ -481,8 +511,8 @@ Parameterization periodic_parameterization(const TriMesh& mesh, const Frames& fr
       system.mass[a] += 1;
       system.mass[b] += 1;
     }
-    system.rows[b].push_back({a, -K});
-    system.rows[a].push_back({b, -K.transpose()});
+    system.column[fill[b]] = a, system.block[fill[b]++] = -K;
+    system.column[fill[a]] = b, system.block[fill[a]++] = -K.transpose();
   }
   for (int v = 0; v < V; ++v) {
     Mat4 D = Mat4::Identity() * system.mass[v];
@@ -492,8 +522,7 @@ Parameterization periodic_parameterization(const TriMesh& mesh, const Frames& fr
       if (k % 2 == 0) system.rhs[4 * v + k] = lambda;  // target z = 1: phase 0, an integer coordinate
     }
     if (system.mass[v] == 0) system.mass[v] = 1;  // isolated vertices: a harmless shift
-    system.rows[v].push_back({v, D});
-    merge_row(system.rows[v]);
+    system.column[system.start[v]] = v, system.block[system.start[v]] = D;
   }
   progress.done("assembly");
 

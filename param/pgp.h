@@ -39,7 +39,7 @@ struct PgpOptions {
   double hold_tolerance = 0.18;    // hold only where the edge is within atan(0.18) ~ 10° of the field
   double shift = 1e-3;             // sigma: step of the inverse iteration (smaller = closer to pure)
   int iterations = 20;             // inverse-iteration steps on the coarsest level's factorization
-  int coarse_vertices = 20000;     // the hierarchy stops at this many rows (smaller meshes: no hierarchy)
+  int coarse_vertices = 5000;      // the hierarchy stops at this many rows (smaller meshes: no hierarchy)
   int sweeps = 10;                 // Gauss-Seidel sweeps per finer level
   bool quiet = true;               // no progress on stderr
 };

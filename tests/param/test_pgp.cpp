@@ -29,24 +29,6 @@ DirectionField field_along(const TriMesh& mesh, const Frames& frames, Direction 
 
 double distance_to_integer(double x) { return std::abs(x - std::round(x)); }
 
-// Vertices farthest from each other (deterministic farthest-point sampling on vertex positions).
-std::vector<int> spread_vertices(const TriMesh& mesh, int count) {
-  std::vector<double> d(mesh.n_vertices(), 1e300);
-  std::vector<int> chosen;
-  int next = 0;
-  for (int k = 0; k < count; ++k) {
-    chosen.push_back(next);
-    const Vec3 p = mesh.point(mesh.vertex_handle(next));
-    int best = 0;
-    for (auto v : mesh.vertices()) {
-      d[v.idx()] = std::min(d[v.idx()], (mesh.point(v) - p).sqrnorm());
-      if (d[v.idx()] > d[best]) best = v.idx();
-    }
-    next = best;
-  }
-  return chosen;
-}
-
 struct Run {
   Parameterization param;
   PgpStats stats;
@@ -147,6 +129,8 @@ TEST_CASE("torus, field along the major circles: a seamless grid with integer pe
   REQUIRE(singularities(mesh, frames, field).empty());
   PgpOptions options;
   options.edge_length = 2 * std::numbers::pi / 8;  // 8 periods around the tube, 4 edges each
+  // The direct solve (3072 vertices), and the multiresolution one down to 200 rows (5 levels).
+  options.coarse_vertices = GENERATE(5000, 200);
   PgpStats stats;
   const Parameterization param = periodic_parameterization(mesh, frames, field, options, &stats);
   const ParamQuality q = measure_parameterization(mesh, frames, field, param);
@@ -185,7 +169,7 @@ TEST_CASE("torus, field along the major circles: a seamless grid with integer pe
   // Around the hole: between the inner (radius 2) and outer (radius 4) circles' periods.
   CHECK(std::abs(std::round(major.u)) >= 16);
   CHECK(std::abs(std::round(major.u)) <= 32);
-  report("torus 96x32", mesh, Run{param, stats, q});
+  report("torus 96x32, coarsest " + std::to_string(options.coarse_vertices), mesh, Run{param, stats, q});
 }
 
 TEST_CASE("cube with +1/4 at the corners: no flips outside the singular triangles", "[param]") {
@@ -222,7 +206,8 @@ TEST_CASE("real meshes from data/: few singular and flipped triangles", "[param]
                           Case{"spot_lowres.obj", 8, 160}, Case{"bunny_closed_lowres.obj", 8, 350});
   const TriMesh mesh = load_mesh(std::string(QR_DATA_DIR) + "/" + c.file);
   DesignConstraints constraints;
-  for (int v : spread_vertices(mesh, c.singularities)) constraints.singularities.push_back({v, 1});
+  if (c.singularities > 0)  // spread_vertices (tests/shapes.h) always returns vertex 0
+    for (int v : spread_vertices(mesh, c.singularities)) constraints.singularities.push_back({v, 1});
   const DesignResult design = design_field(mesh, constraints);
   const double h = edge_length_for_quads(mesh, c.quads);
   const Run run = parameterize(mesh, design, h);
