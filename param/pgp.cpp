@@ -150,20 +150,16 @@ std::vector<std::array<double, 2>> curl_scales(const TriMesh& mesh, const FaceAx
   std::vector<Eigen::Triplet<double>> trip;
   trip.reserve(3 * rows.size() + 2 * F);
   Eigen::VectorXd rhs = Eigen::VectorXd::Zero(2 * F);
-  // Row: alpha a_f - beta a_g = beta - alpha.
+  // Row: the mismatch alpha e^{d/2} - beta e^{-d/2}, d = a_f - a_g, linearized: it depends on
+  // scale differences only, so a uniform shrink of the field (spacing drifting up) gains nothing.
   for (const Row& q : rows) {
     const int i = 2 * q.f + q.cf, j = 2 * q.g + q.cg;
-    trip.emplace_back(i, i, q.alpha * q.alpha);
-    trip.emplace_back(j, j, q.beta * q.beta);
-    trip.emplace_back(std::max(i, j), std::min(i, j), -q.alpha * q.beta);
-    rhs[i] += q.alpha * (q.beta - q.alpha);
-    rhs[j] -= q.beta * (q.beta - q.alpha);
-  }
-  for (auto fh : mesh.faces()) {
-    double perimeter = 0;
-    for (auto h : mesh.fh_range(fh)) perimeter += mesh.calc_edge_length(h);
-    const double l = perimeter / 3 * axes.inv_h[fh.idx()];
-    for (int c = 0; c < 2; ++c) trip.emplace_back(2 * fh.idx() + c, 2 * fh.idx() + c, options.curl_regularization * l * l);
+    const double c = (q.alpha + q.beta) / 2, r = q.beta - q.alpha;
+    trip.emplace_back(i, i, c * c);
+    trip.emplace_back(j, j, c * c);
+    trip.emplace_back(std::max(i, j), std::min(i, j), -c * c);
+    rhs[i] += c * r;
+    rhs[j] -= c * r;
   }
   SpMat A(2 * F, 2 * F);
   A.setFromTriplets(trip.begin(), trip.end());
@@ -173,8 +169,18 @@ std::vector<std::array<double, 2>> curl_scales(const TriMesh& mesh, const FaceAx
   solver.setTolerance(1e-8);
   solver.setMaxIterations(500);
   solver.compute(A);
-  const Eigen::VectorXd a = solver.solve(rhs);
-  for (int f = 0; f < F; ++f) scale[f] = {std::exp(a[2 * f]), std::exp(a[2 * f + 1])};
+  Eigen::VectorXd a = solver.solve(rhs);
+  // Spacing kept within the band: the log-scales are shrunk as a whole until 99 % of them are in it
+  // (a smooth profile; clipping alone would make steps), the rest clipped. Beyond the band, the
+  // field's non-integrability is left to dislocations.
+  const double limit = std::log1p(options.curl_scale_limit);
+  std::vector<double> magnitude(2 * F);
+  for (int i = 0; i < 2 * F; ++i) magnitude[i] = std::abs(a[i]);
+  std::nth_element(magnitude.begin(), magnitude.begin() + (2 * F - 1) * 99 / 100, magnitude.end());
+  const double p99 = magnitude[(2 * F - 1) * 99 / 100];
+  if (p99 > limit) a *= limit / p99;
+  for (int f = 0; f < F; ++f)
+    scale[f] = {std::exp(std::clamp(a[2 * f], -limit, limit)), std::exp(std::clamp(a[2 * f + 1], -limit, limit))};
   stats.curl_after = rms(scale);
   return scale;
 }
