@@ -143,8 +143,14 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
   double total_area = 0;
   for (double a : fr.area) total_area += a;
 
+  // The scale of the output: singularity pairs closer than a few quads cancel, feature lines
+  // shorter than a few quads are not followed.
+  const double scale = opt.target_edge_length > 0 ? opt.target_edge_length : mean_edge_length(mesh);
+
   // 1. Alignment data. The user's directions replace a feature's on the same face.
-  res.features = detect_features(mesh, N, opt.features);
+  FeatureOptions feature_options = opt.features;
+  if (feature_options.min_line_length <= 0) feature_options.min_line_length = 3 * scale;
+  res.features = detect_features(mesh, N, feature_options);
   std::vector<DirectionConstraint> hard = res.features.directions;
   if (edits && !edits->directions.empty()) {
     std::map<int, Vec3> by_face;
@@ -178,7 +184,6 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
   lap("smooth field");
 
   // 3. Clean-up: cancel close opposite pairs.
-  const double scale = opt.target_edge_length > 0 ? opt.target_edge_length : mean_edge_length(mesh);
   const double cancel_radius = opt.cancel_distance * scale;
   std::vector<Pair> pairs = cancelling_pairs(mesh, res.smooth_singularities, cancel_radius);
   std::vector<char> pair_active(pairs.size(), 1);

@@ -19,15 +19,63 @@ Features detect_features(const TriMesh& mesh, int N, const FeatureOptions& optio
   const double threshold = options.feature_angle_deg * std::numbers::pi / 180;
   // Strength orders the lines at a corner: borders first, then sharper edges (ties by number).
   std::vector<double> strength(ne, 0.0);
-  out.is_feature.assign(ne, 0);
+  std::vector<char> sharp(ne, 0);
   for (auto e : mesh.edges()) {
     const bool border = mesh.is_boundary(e);
     if (border && !options.borders) continue;
     const double angle = dihedral_angle(mesh, e);
     if (!border && !(angle > threshold)) continue;
-    out.is_feature[e.idx()] = 1;
+    sharp[e.idx()] = 1;
     strength[e.idx()] = border ? 2 * std::numbers::pi : angle;
-    out.edges.push_back(e.idx());
+  }
+  // Lines: sharp edges meeting at a vertex belong to one line when they continue each other within
+  // line_turn_deg of straight (union-find over edges).
+  std::vector<int> parent(ne);
+  for (int e = 0; e < ne; ++e) parent[e] = e;
+  auto root = [&](int e) {
+    while (parent[e] != e) e = parent[e] = parent[parent[e]];
+    return e;
+  };
+  const double straight = std::cos(options.line_turn_deg * std::numbers::pi / 180);
+  for (auto v : mesh.vertices()) {
+    std::vector<std::pair<int, Vec3>> incident;  // sharp edges at v, unit vectors away from v
+    for (auto h : mesh.voh_range(v))
+      if (sharp[mesh.edge_handle(h).idx()]) {
+        const Vec3 d = mesh.point(mesh.to_vertex_handle(h)) - mesh.point(v);
+        incident.push_back({mesh.edge_handle(h).idx(), d / d.norm()});
+      }
+    for (size_t i = 0; i < incident.size(); ++i)
+      for (size_t j = i + 1; j < incident.size(); ++j)
+        if (-OpenMesh::dot(incident[i].second, incident[j].second) >= straight)
+          parent[root(incident[i].first)] = root(incident[j].first);
+  }
+  std::vector<int> line_size(ne, 0);
+  std::vector<double> line_length(ne, 0.0);
+  for (auto e : mesh.edges())
+    if (sharp[e.idx()]) ++line_size[root(e.idx())], line_length[root(e.idx())] += mesh.calc_edge_length(e);
+  const double strong = options.strong_angle_deg * std::numbers::pi / 180;
+  // Surroundings of an interior edge: the other edges of its two faces, off its line.
+  auto surroundings = [&](OpenMesh::EdgeHandle e) {
+    double sum = 0;
+    int count = 0;
+    for (int side = 0; side < 2; ++side)
+      for (auto o : mesh.fe_range(mesh.face_handle(mesh.halfedge_handle(e, side))))
+        if (o != e && !(sharp[o.idx()] && root(o.idx()) == root(e.idx())))
+          sum += mesh.is_boundary(o) ? 0.0 : dihedral_angle(mesh, o), ++count;
+    return count > 0 ? sum / count : 0.0;
+  };
+  out.is_feature.assign(ne, 0);
+  for (auto e : mesh.edges()) {
+    const int i = e.idx();
+    if (!sharp[i]) continue;
+    if (!mesh.is_boundary(e)) {
+      if (!(strength[i] > strong) &&
+          (line_size[root(i)] < options.min_line_edges || line_length[root(i)] < options.min_line_length))
+        continue;
+      if (strength[i] < options.contrast * surroundings(e)) continue;
+    }
+    out.is_feature[i] = 1;
+    out.edges.push_back(i);
   }
   auto stronger = [&](int a, int b) { return strength[a] != strength[b] ? strength[a] > strength[b] : a < b; };
 

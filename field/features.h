@@ -1,5 +1,11 @@
 // Sharp features as hard direction constraints: edges whose dihedral angle exceeds a threshold, and
-// border edges, constrain the faces beside them to follow the edge. Where feature lines meet at an
+// border edges, constrain the faces beside them to follow the edge. On organic and scanned meshes
+// many edges exceed a moderate threshold as isolated noise (a coarse cow at 35 degrees: 182 edges,
+// a 100k-face scan: 5746); a feature line, unlike noise, continues, so an edge below the strong
+// angle counts only as part of a line of at least `min_line_edges` sharp edges that continue each
+// other nearly straight. And a crease, unlike a strongly curved region of a coarse mesh (a horn's
+// tip), is sharp relative to its surroundings: its dihedral angle must be at least `contrast` times
+// the mean of the other edges of its two faces that are not on its line. Where feature lines meet at an
 // angle far from a multiple of 90 degrees (a cross field cannot follow both), the weaker line gives
 // up its constraint on the faces at that corner, and the corner is reported.
 #pragma once
@@ -10,6 +16,11 @@ namespace qr {
 
 struct FeatureOptions {
   double feature_angle_deg = 35;    // an interior edge is sharp when its dihedral angle exceeds this
+  double strong_angle_deg = 60;     // ... and a feature by itself when it exceeds this
+  int min_line_edges = 3;           // below the strong angle: the edge's line has at least this many edges
+  double line_turn_deg = 45;        // sharp edges at a vertex continue one line when they turn less than this
+  double min_line_length = 0;       // below the strong angle: the line is at least this long (model units; auto_field: 3 target edge lengths)
+  double contrast = 2;              // an interior feature edge is this many times sharper than its surroundings
   bool borders = true;              // border edges are features
   double corner_tolerance_deg = 20; // lines meeting within this of a multiple of 360/N degrees agree
 };
@@ -39,7 +50,8 @@ struct Features {
 // Dihedral angle of interior edge e (0 = flat), in radians; pi for a border edge.
 double dihedral_angle(const TriMesh& mesh, OpenMesh::EdgeHandle e);
 
-// Finds the feature edges and the direction constraints they give (one per face beside a feature
+// Finds the feature edges (borders; interior edges sharper than the feature angle that are either
+// sharper than the strong angle or on a line of min_line_edges sharp edges) and the direction constraints they give (one per face beside a feature
 // edge, along the strongest such edge of the face that is not released at a corner). N is the
 // symmetry order the constraints are for (features agree modulo 360/N degrees).
 Features detect_features(const TriMesh& mesh, int N, const FeatureOptions& options = {});
