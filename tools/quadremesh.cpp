@@ -254,7 +254,18 @@ nlohmann::json extract_json(const qr::ExtractStats& s) {
           {"lost_borders", s.lost_borders},
           {"open_regions", s.open_regions},
           {"split_faces", s.split_faces},
-          {"perturbation_rounds", s.perturbation_rounds}};
+          {"perturbation_rounds", s.perturbation_rounds},
+          {"grown_faces", s.grown_faces},
+          {"crossing_joins", s.crossing_joins},
+          {"singularity_regions", s.singularity_regions},
+          {"multi_singularity_regions", s.multi_singularity_regions},
+          {"dislocation_regions", s.dislocation_regions},
+          {"singularity_irregular", s.singularity_irregular},
+          {"dislocation_irregular", s.dislocation_irregular},
+          {"polygon_regions", s.polygon_regions},
+          {"nonmanifold_vertices", s.nonmanifold_vertices},
+          {"nonmanifold_edges", s.nonmanifold_edges},
+          {"valid", s.valid}};
 }
 
 std::string read_text(const std::string& path) {
@@ -300,7 +311,7 @@ int main(int argc, char** argv) {
                  "edges with a dihedral angle above this (degrees; default 35) are sharp features the quads follow")
       ->check(CLI::Range(0.0, 180.0));
   app.add_flag("--fill-holes", auto_options.fill_holes,
-               "treat each border loop as a filled hole: border vertices may carry singularities' index");
+               "treat each border loop as a filled hole when designing the field (a hole then takes an index like a singularity)");
   app.add_option("--preview", preview_path, "write the Catmull-Clark refinement of the output (OBJ/OFF/PLY)");
   app.add_option("--levels", levels, "refinement levels of --preview and of the limit-distance check (1..4; default 2)")
       ->check(CLI::Range(1, 4));
@@ -413,11 +424,23 @@ int main(int argc, char** argv) {
     finish_stage("param", "h = " + fixed(h, 6) + ", " + std::to_string(pgp.singular_faces) + " singular faces");
 
     qr::ExtractStats extraction;
-    qr::QuadMesh quads = qr::extract_quads(mesh, param, &extraction);
+    qr::ExtractOptions extract_options;
+    extract_options.singularities = found;  // a singular region holding one gets its vertex there
+    qr::QuadMesh quads = qr::extract_quads(mesh, param, extract_options, &extraction);
     if (quads.faces.empty())
       throw qr::InputError(input_path + ": no faces extracted at h = " + fixed(h, 6) +
-                           " (the surface is too small for that grid spacing: ask for more --faces)");
-    finish_stage("extract", std::to_string(quads.faces.size()) + " faces");
+                           (h < kNyquistEdges * mean_edge
+                                ? " (every face came out singular: the mesh is too coarse for that spacing; ask for "
+                                  "at most about " + fixed(area / std::pow(kNyquistEdges * mean_edge, 2), 0) +
+                                  " quads or refine the input)"
+                                : " (the surface is small for that spacing: ask for more --faces)"));
+    if (!extraction.valid)
+      warn("the quad mesh of " + input_path + " is not a manifold with the input's Euler characteristic (" +
+           std::to_string(extraction.input_euler) + " -> " + std::to_string(extraction.output_euler) +
+           "); it is written anyway, see the report");
+    finish_stage("extract", std::to_string(quads.faces.size()) + " faces, " +
+                                std::to_string(extraction.dislocation_regions) + " dislocation regions" +
+                                (extraction.valid ? "" : ", NOT manifold with the input's chi"));
 
     const qr::SurfaceTree input_tree(mesh);
     qr::project_onto(quads, input_tree);
