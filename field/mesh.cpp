@@ -490,6 +490,10 @@ PolygonSoup read_soup(const std::string& path) {
     std::getline(in, format_line);
     if (magic.rfind("ply", 0) == 0 && format_line.rfind("format ascii", 0) == 0)
       return parse_ascii_ply(path, read_text(path).view());
+    // OpenMesh's PLY reader loops forever on a header without end_header (found by fuzzing).
+    bool header_ends = false;
+    for (std::string line; !header_ends && std::getline(in, line);) header_ends = line.rfind("end_header", 0) == 0;
+    if (magic.rfind("ply", 0) == 0 && !header_ends) refuse(path, "PLY header has no end_header");
     return read_with_openmesh(path, "PLY");
   }
   if (ext == ".stl") return parse_stl(path);

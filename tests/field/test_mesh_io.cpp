@@ -56,6 +56,7 @@ TEST_CASE("missing, unreadable and unknown files are refused", "[mesh_io]") {
   CHECK_THAT(refusal(bad_input("garbage.stl")), Contains("not an STL file"));
   CHECK_THAT(refusal(bad_input("garbage.ply")), Contains("cannot read as PLY"));
   CHECK_THAT(refusal(bad_input("truncated.off")), Contains("file ends after 2 of 4 faces"));
+  CHECK_THAT(refusal(bad_input("ply_binary_no_end_header.ply")), Contains("PLY header has no end_header"));  // once a hang
   CHECK_THAT(refusal(bad_input("truncated.ply")), Contains("cannot read face 0 (file ends early"));
   CHECK_THAT(refusal(bad_input("bad_number.obj")), Contains("line 2: cannot read the coordinates of vertex 1"));
 }
