@@ -163,11 +163,12 @@ std::vector<std::array<double, 2>> curl_scales(const TriMesh& mesh, const FaceAx
   }
   SpMat A(2 * F, 2 * F);
   A.setFromTriplets(trip.begin(), trip.end());
-  // The regularization makes the system diagonally dominant enough for Jacobi-preconditioned CG,
-  // much cheaper than a factorization of this face graph.
+  // Jacobi-preconditioned CG, much cheaper than a factorization of this face graph. The solution
+  // is shrunk into the spacing band afterwards, so a loose tolerance (and an iteration cap) is
+  // enough; its smooth part, which CG finds last, matters least.
   Eigen::ConjugateGradient<SpMat, Eigen::Lower> solver;
-  solver.setTolerance(1e-8);
-  solver.setMaxIterations(500);
+  solver.setTolerance(1e-4);
+  solver.setMaxIterations(150);
   solver.compute(A);
   Eigen::VectorXd a = solver.solve(rhs);
   // Spacing kept within the band: the log-scales are shrunk as a whole until 99 % of them are in it

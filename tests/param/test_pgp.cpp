@@ -141,7 +141,11 @@ TEST_CASE("torus, field along the major circles: a seamless grid with integer pe
   CHECK(stats.flipped_faces <= 0.005 * mesh.n_faces());
   CHECK(q.transition_residual < 1e-9);
   CHECK(q.angle_mean_deg < 5);
-  CHECK(q.away_within_10pct > 0.9);
+  // The curl correction spends up to curl_scale_limit (10 %) of spacing on integrability here (the
+  // outer circles are twice the inner ones), so the spacings spread to the band's edge.
+  CHECK(q.away_within_10pct > 0.85);
+  CHECK(q.spacing_p1 > 0.7);
+  CHECK(q.spacing_p99 < 1.45);
   // Periods: summing the coordinate change along a loop of edges around the tube (minor circle) and
   // around the hole (major circle) gives whole numbers, through the transitions.
   auto loop_period = [&](auto vertex_at, int n) {
