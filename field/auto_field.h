@@ -21,7 +21,10 @@ struct AutoFieldOptions {
   FeatureOptions features;
   bool curvature_alignment = true;
   int curvature_smoothing = 5;     // rounds of averaging of the curvature tensor (curvature.h)
-  double alignment_weight = 100;   // lambda of smooth_field.h: follow curvature beyond ~sqrt(A / lambda)
+  // lambda of smooth_field.h: follow curvature beyond ~sqrt(A / lambda). 10 keeps the field mostly
+  // the smoothest one (Knöppel's "s"-like trade-off): at 100 curvature noise of organic meshes
+  // added singularities (spot 52 -> 60, skull_lowres 92 -> 96, nefertiti 172 -> 184).
+  double alignment_weight = 10;
   double target_edge_length = 0;   // 0 = the mesh's mean edge length
   double cancel_distance = 2;      // opposite singularities closer than this x target edge length cancel
   EdgeWeights weights = EdgeWeights::geometric;

@@ -69,8 +69,9 @@ Features detect_features(const TriMesh& mesh, int N, const FeatureOptions& optio
     const int i = e.idx();
     if (!sharp[i]) continue;
     if (!mesh.is_boundary(e)) {
-      if (!(strength[i] > strong) &&
-          (line_size[root(i)] < options.min_line_edges || line_length[root(i)] < options.min_line_length))
+      // Strong edges need half the line (a fold of a scan is one or two edges long).
+      const double part = strength[i] > strong ? 0.5 : 1.0;
+      if (line_size[root(i)] < part * options.min_line_edges || line_length[root(i)] < part * options.min_line_length)
         continue;
       if (strength[i] < options.contrast * surroundings(e)) continue;
     }

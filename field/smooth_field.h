@@ -29,6 +29,8 @@ struct SmoothField {
   std::vector<double> theta;      // per face, theta_f = arg(u_f) / N
   std::vector<double> magnitude;  // per face |u_f| (small near singularities)
   bool eigenvector = false;       // the smallest eigenvector was blended in (weak or no alignment)
+  int eigen_iterations = 0;       // inverse iteration steps until the Rayleigh quotient settled
+  double eigenvalue = 0;          // its Rayleigh quotient (mass: face area / mean face area)
   double seconds_factorize = 0, seconds_solve = 0;
 };
 

@@ -234,3 +234,30 @@ TEST_CASE("auto field: closed and bordered real meshes keep Poincare-Hopf and th
     require_exactly_reported(mesh, r);
   }
 }
+
+TEST_CASE("auto field: the smoothest field (no alignment) is the connection Laplacian's lowest mode") {
+  SECTION("flat grid: a parallel field, zero energy") {
+    const TriMesh mesh = make_grid(8, 8, 1, 1);
+    const Frames fr = compute_frames(mesh);
+    const SmoothField s = smooth_field(mesh, fr, SmoothFieldInput{4, {}, {}, 0.0, {}, EdgeWeights::geometric});
+    REQUIRE(s.eigenvector);
+    CHECK(std::abs(s.eigenvalue) < 1e-6);
+    const Vec3 d0 = direction_in_face(fr, 0, s.theta[0]);
+    for (auto f : mesh.faces())
+      CHECK(std::abs(wrap_angle(4 * (angle_in_face(fr, f.idx(), d0) - s.theta[f.idx()]))) < 1e-6);
+  }
+  SECTION("sphere: index sum 2 with at most 2 close pairs (the clean-up leaves 8 x +1/4); torus: none") {
+    for (const TriMesh& mesh : {make_sphere(3), make_torus(48, 24, 2, 0.7)}) {
+      const Frames fr = compute_frames(mesh);
+      const SmoothField s = smooth_field(mesh, fr, SmoothFieldInput{4, {}, {}, 0.0, {}, EdgeWeights::geometric});
+      CHECK(s.eigen_iterations < 200);
+      const DirectionField field{4, s.theta, principal_period_jumps(mesh, fr, s.theta, 4)};
+      const auto found = singularities(mesh, fr, field);
+      const bool sphere = compute_topology(mesh).components[0].euler == 2;
+      int sum = 0;
+      for (const auto& x : found) sum += x.numerator;
+      CHECK(sum == (sphere ? 8 : 0));
+      CHECK(found.size() <= (sphere ? 12u : 0u));
+    }
+  }
+}
