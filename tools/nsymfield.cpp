@@ -115,7 +115,7 @@ int main(int argc, char** argv) {
                  "with --auto: edges with a dihedral angle above this (degrees; default 35) are hard features")
       ->check(CLI::Range(0.0, 180.0));
   app.add_option("--alignment-weight", auto_options.alignment_weight,
-                 "with --auto: strength of the curvature alignment (0 = smoothest field; default 100)")
+                 "with --auto: strength of the curvature alignment (0 = smoothest field; default 10)")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--cancel-distance", auto_options.cancel_distance,
                  "with --auto: opposite singularities closer than this many target edge lengths cancel (default 2)")

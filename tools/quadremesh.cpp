@@ -4,6 +4,7 @@
 // smoothing (remesh/project.h) -> OpenSubdiv topology check and limit surface (remesh/subdivision.h)
 // -> metrics (remesh/metrics.h) -> OBJ/OFF/PLY written atomically (remesh/quad_io.h).
 #include "field/auto_field.h"
+#include "field/conditioning.h"
 #include "field/constraints_io.h"
 #include "field/design.h"
 #include "field/field_io.h"
@@ -294,7 +295,7 @@ int main(int argc, char** argv) {
   std::string input_path, output_path, constraints_path, preview_path, report_path, param_obj_path, glyphs_path;
   int target_faces = kDefaultQuads, levels = 2;
   double edge_length = 0;
-  bool no_smoothing = false, quiet = false;
+  bool no_smoothing = false, quiet = false, no_conditioning = false, strict = false;
   qr::AutoFieldOptions auto_options;
 
   app.add_option("INPUT", input_path, "input triangle mesh (OBJ, OFF, PLY, STL)")->required();
@@ -318,6 +319,9 @@ int main(int argc, char** argv) {
   app.add_option("--report", report_path, "write a JSON report");
   app.add_option("--param-obj", param_obj_path, "write the input with the parameterization's (u, v) per corner (OBJ)");
   app.add_option("--glyphs", glyphs_path, "write the cross field as OBJ line glyphs");
+  app.add_flag("--no-conditioning", no_conditioning,
+               "read the input as it is (the strict loader), without the conditioning stage");
+  app.add_flag("--strict", strict, "refuse an input that conditioning would repair, instead of repairing it");
   app.add_flag("--no-smoothing", no_smoothing, "only project the extracted vertices, no tangential smoothing");
   app.add_flag("--quiet", quiet, "no progress on stderr (warnings are still printed)");
 
@@ -353,7 +357,33 @@ int main(int argc, char** argv) {
                                {"--param-obj", param_obj_path},
                                {"--glyphs", glyphs_path}});
 
-    const qr::TriMesh mesh = qr::load_mesh(input_path);
+    // Conditioning (field/conditioning.h): repairs, drops tiny components, remeshes components
+    // much coarser than h; --strict and --no-conditioning read the file as the loader does.
+    std::optional<qr::ConditioningReport> conditioning;
+    const qr::TriMesh mesh = [&] {
+      if (no_conditioning) return qr::load_mesh(input_path);
+      qr::ConditioningOptions options;
+      options.strict = strict;
+      options.quad_edge_length = length_option->count() ? edge_length : 0;
+      options.target_quads = length_option->count() ? 0 : target_faces;
+      options.feature_angle_deg = auto_options.features.feature_angle_deg;
+      qr::ConditionedMesh conditioned = qr::load_and_condition(input_path, options);
+      conditioning = conditioned.report;
+      return std::move(conditioned.mesh);
+    }();
+    if (conditioning && !quiet)
+      for (const auto& change : conditioning->changes)
+        std::cerr << "[quadremesh] conditioning: " << change.key << " " << change.count << " (" << change.detail << ")\n";
+    // Vertex and face numbers of a constraints file name elements of the input file; after
+    // conditioning renumbered the mesh they would silently name others, so refuse them.
+    if (conditioning && conditioning->renumbered && !constraints_path.empty()) {
+      std::ifstream in(constraints_path);
+      const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+      for (const char* key : {"\"vertex\"", "\"face\"", "\"remainder_vertex", "\"from\": {\"vertex", "\"to\": {\"vertex"})
+        if (text.find(key) != std::string::npos)
+          throw qr::InputError(constraints_path + ": names vertices or faces by number, but conditioning changed the mesh " +
+                               "(use positions, or --no-conditioning to keep the input's numbering)");
+    }
     const qr::Topology topology = qr::compute_topology(mesh);
     finish_stage("load", std::to_string(mesh.n_vertices()) + " vertices, " + std::to_string(mesh.n_faces()) + " faces");
 
@@ -389,6 +419,7 @@ int main(int argc, char** argv) {
           return qr::design_field(mesh, constraints, options);
         }
         auto_options.N = N;
+        auto_options.target_edge_length = h;  // clean-up scale and feature-line length follow the quads
         automatic = qr::auto_field(mesh, auto_options, constraints_path.empty() ? nullptr : &edits);
         constraints = automatic.constraints;
         return std::move(automatic.design);
@@ -501,12 +532,15 @@ int main(int argc, char** argv) {
       nlohmann::json report;
       report["input"] = input_path;
       report["output"] = output_path;
+      report["conditioning"] = conditioning ? to_json(*conditioning) : nlohmann::json();
       report["options"] = {{"faces", faces_option->count() ? nlohmann::json(target_faces) : nlohmann::json()},
                            {"edge_length", length_option->count() ? nlohmann::json(edge_length) : nlohmann::json()},
                            {"feature_angle_deg", auto_options.features.feature_angle_deg},
                            {"fill_holes", auto_options.fill_holes},
                            {"smoothing", no_smoothing ? 0 : kSmoothingRounds},
                            {"levels", levels},
+                           {"conditioning", !no_conditioning},
+                           {"strict", strict},
                            {"constraints", constraints_path}};
       report["face_count"] = {{"requested", faces_option->count() || !length_option->count()
                                                 ? nlohmann::json(target_faces) : nlohmann::json()},

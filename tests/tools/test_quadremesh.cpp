@@ -224,7 +224,7 @@ TEST_CASE("quadremesh: bad input is one line, exit 1, nothing written", "[quadre
   // Without --quiet the error is still one line after the progress lines.
   const Run loud = box.run("in.obj out.obj --constraints bad.json");
   CHECK(loud.exit_code == 1);
-  CHECK(loud.err.find("[quadremesh] load ") == 0);
+  CHECK(loud.err.find("[quadremesh] ") == 0);  // progress lines first (conditioning, load, ...)
   CHECK(loud.err.find("\nquadremesh: ") != std::string::npos);
 
   CHECK(box.files() == std::vector<std::string>{"bad.json", "in.obj", "link.obj", "n2.json"});
