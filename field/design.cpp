@@ -91,12 +91,21 @@ struct Solution {
   std::vector<StageTime> times;
 };
 
+// Terms added to (16), per face (empty = none): soft alignment a_f (theta_f - target_f)^2, and the
+// Laplacian smoothing term l_f (sum of w kappa_d over the face's dual edges, outwards)^2 — the
+// discrete Laplacian of the angle, which the paper adds near constrained directions (§5.2).
+struct SoftTerms {
+  std::vector<double> align_weight, align_target, laplacian_weight;
+};
+
 // Minimizes (16) over theta and the integer variables k with the two passes of Alg. 2.
 // Each dual edge e contributes w_e (theta_g - theta_f + gamma q_e·k + b_e)^2.
 Solution two_pass_solve(const TriMesh& mesh, const std::vector<double>& w, const std::vector<double>& b,
                         const std::vector<SparseIntVector>& q, int m, const std::vector<int>& variable_of_face,
-                        int n_vars, const std::vector<double>& fixed_theta, const std::vector<double>& diag_weight,
-                        const std::vector<double>& diag_target, double gamma, bool quiet) {
+                        int n_vars, const std::vector<double>& fixed_theta, const SoftTerms& soft, double gamma,
+                        bool quiet) {
+  const std::vector<double>& diag_weight = soft.align_weight;
+  const std::vector<double>& diag_target = soft.align_target;
   Solution sol;
   auto t0 = Clock::now();
   using SpMat = Eigen::SparseMatrix<double>;
@@ -120,10 +129,32 @@ Solution two_pass_solve(const TriMesh& mesh, const std::vector<double>& w, const
   Q.setFromTriplets(qt.begin(), qt.end());
   const SpMat AtW = A.transpose() * we.asDiagonal(), QtW = Q.transpose() * we.asDiagonal();
   SpMat L = AtW * A;
-  const SpMat B = AtW * Q;
-  const Eigen::MatrixXd D = Eigen::MatrixXd(QtW * Q);
+  SpMat B = AtW * Q;
+  Eigen::MatrixXd D = Eigen::MatrixXd(QtW * Q);
   Eigen::VectorXd r_theta = -(AtW * be);
-  const Eigen::VectorXd r_k = -(QtW * be);
+  Eigen::VectorXd r_k = -(QtW * be);
+  if (!soft.laplacian_weight.empty()) {
+    // Rows: sqrt(l_f) * sum over the face's dual edges of +-w_e (residual of e), outwards from f.
+    std::vector<Eigen::Triplet<double>> st;
+    int rows = 0;
+    for (auto f : mesh.faces()) {
+      const double lf = soft.laplacian_weight[f.idx()];
+      if (!(lf > 0)) continue;
+      for (auto h : mesh.fh_range(f))
+        if (!mesh.is_boundary(mesh.edge_handle(h)))
+          st.emplace_back(rows, mesh.edge_handle(h).idx(), std::sqrt(lf) * ((h.idx() & 1) ? -1.0 : 1.0) * w[mesh.edge_handle(h).idx()]);
+      ++rows;
+    }
+    SpMat S(rows, ne);
+    S.setFromTriplets(st.begin(), st.end());
+    const SpMat SA = S * A, SQ = S * Q;
+    const Eigen::VectorXd sb = S * be;
+    L += SpMat(SA.transpose() * SA);
+    B += SpMat(SA.transpose() * SQ);
+    D += Eigen::MatrixXd(SQ.transpose() * SQ);
+    r_theta -= SA.transpose() * sb;
+    r_k -= SQ.transpose() * sb;
+  }
   if (!diag_weight.empty()) {
     // Soft alignment: + sum_f a_f (theta_f - target_f)^2.
     std::vector<Eigen::Triplet<double>> dt;
@@ -268,8 +299,21 @@ DesignResult design_on(const TriMesh& mesh, const DesignConstraints& cons, const
     for (int f = 0; f < nf; ++f)
       diag_target[f] = opt.align_theta[f] + gamma * std::round((reference[f] - opt.align_theta[f]) / gamma);
   }
-  Solution sol = two_pass_solve(mesh, w, b, q, m, variable_of_face, n_vars, fixed_theta, opt.align_weight,
-                                diag_target, gamma, opt.quiet);
+  SoftTerms soft{opt.align_weight, diag_target, {}};
+  if (opt.constraint_smoothing > 0 && !cons.directions.empty()) {
+    // The Laplacian term on the faces within a few rings of a constrained direction.
+    soft.laplacian_weight.assign(nf, 0.0);
+    std::vector<int> ring;
+    for (const auto& d : cons.directions) ring.push_back(d.face), soft.laplacian_weight[d.face] = opt.constraint_smoothing;
+    for (int r = 0; r < opt.constraint_smoothing_rings; ++r) {
+      std::vector<int> next;
+      for (int f : ring)
+        for (auto g : mesh.ff_range(mesh.face_handle(f)))
+          if (soft.laplacian_weight[g.idx()] == 0) soft.laplacian_weight[g.idx()] = opt.constraint_smoothing, next.push_back(g.idx());
+      ring = std::move(next);
+    }
+  }
+  Solution sol = two_pass_solve(mesh, w, b, q, m, variable_of_face, n_vars, fixed_theta, soft, gamma, opt.quiet);
   res.times.insert(res.times.end(), sol.times.begin(), sol.times.end());
 
   DirectionField& field = res.field;

@@ -31,6 +31,10 @@ struct DesignOptions {
   std::vector<double> reference_theta;
   // Optional soft alignment: per-face target angle (mod 2pi/N) and weight (0 = none).
   std::vector<double> align_theta, align_weight;
+  // The Laplacian smoothing term near constrained directions (§5.2, last paragraph): weight of
+  // (Laplacian of theta)^2 on the faces within `constraint_smoothing_rings` of a constrained face.
+  double constraint_smoothing = 0;
+  int constraint_smoothing_rings = 3;
   bool quiet = true;
 };
 

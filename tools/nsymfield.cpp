@@ -102,6 +102,11 @@ int main(int argc, char** argv) {
                  "(|e|/|e*|, independent of the triangulation density; default)")
       ->check(CLI::IsMember({"uniform", "geometric"}));
   app.add_flag("--fill-holes", fill_holes, "treat each border loop as a filled hole: constrain border vertices too");
+  double constraint_smoothing = 0;
+  app.add_option("--constraint-smoothing", constraint_smoothing,
+                 "weight of the paper's Laplacian smoothing term on the 3 rings of faces around each constrained "
+                 "direction (0 = off, the default; try 1-10)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--remainder-vertex", remainder_vertices,
                  "vertex (0-based) that takes the Poincare-Hopf remainder on its closed component; repeatable");
   app.add_flag("--quiet", quiet, "no progress on stderr");
@@ -175,6 +180,7 @@ int main(int argc, char** argv) {
     qr::DesignOptions options;
     options.weights = weight_name == "uniform" ? qr::EdgeWeights::uniform : qr::EdgeWeights::geometric;
     options.fill_holes = fill_holes;
+    options.constraint_smoothing = constraint_smoothing;
     options.quiet = quiet;
     qr::AutoFieldResult automatic_result;
     // design_field's messages say what is inconsistent, not in which input: name the inputs.

@@ -380,3 +380,34 @@ TEST_CASE("real meshes from data/: exactly the prescribed singularities", "[desi
     if (topo.components[0].borders == 0) CHECK(sum == 4 * chi);
   }
 }
+
+TEST_CASE("the Laplacian smoothing term near constraints keeps every guarantee and smooths there", "[design]") {
+  const TriMesh mesh = make_torus(32, 16, 1.0, 0.4);
+  DesignConstraints c;
+  c.directions = {{10, Vec3(1, 0, 0)}, {700, Vec3(0, 0, 1)}, {900, Vec3(1, 1, 0)}};
+  DesignOptions plain, smooth;
+  smooth.constraint_smoothing = 10;
+  const DesignResult a = design_field(mesh, c, plain), b = design_field(mesh, c, smooth);
+  require_exact_singularities(mesh, b, c, false);
+  // (Laplacian of theta)^2 on the constrained faces. The minimizer of
+  // (16) alone is discrete-harmonic (zero Laplacian) at every free face, so all of it sits on the
+  // constrained faces as a cone; the term spreads that turn over the rings around them.
+  auto laplacian_near = [&](const DesignResult& r) {
+    const auto w = edge_weights(mesh, EdgeWeights::geometric);
+    double sum = 0;
+    for (const auto& d : c.directions) {
+      double div = 0;
+      for (auto h : mesh.fh_range(mesh.face_handle(d.face)))
+        div += w[mesh.edge_handle(h).idx()] * field_curvature(mesh, r.frames, r.field, h);
+      sum += div * div;
+    }
+    return sum;
+  };
+  CHECK(laplacian_near(b) < laplacian_near(a));
+  CHECK(b.energy >= a.energy * (1 - 1e-9));  // (16) alone is minimal without the extra term
+  for (const auto& d : c.directions) {
+    const Vec3 n = b.frames.normal[d.face];
+    const double want = angle_in_face(b.frames, d.face, d.direction - OpenMesh::dot(d.direction, n) * n);
+    CHECK(std::abs(std::remainder(b.field.theta[d.face] - want, two_pi / 4)) < 1e-9);
+  }
+}
