@@ -690,6 +690,9 @@ TriMesh load_mesh(const std::string& path, const LoadOptions& options) {
 TriMesh mesh_from_soup(const std::string& path, const PolygonSoup& soup, const LoadOptions& options) {
   if (soup.n_faces() == 0)
     refuse(path, "empty mesh: no faces (" + std::to_string(soup.points.size()) + " vertices)");
+  if (static_cast<std::size_t>(soup.n_faces()) > options.max_faces)
+    refuse(path, std::to_string(soup.n_faces()) + " faces is more than the limit of " +
+                     std::to_string(options.max_faces) + " faces");
   check_points(path, soup);
   check_face_indices(path, soup);
   const Triangles triangles = triangulate(soup);

@@ -34,6 +34,9 @@ struct PolygonSoup {
 
 struct LoadOptions {
   bool allow_zero_area = false;  // keep faces of zero area instead of refusing them
+  // Larger inputs are refused with a message rather than risking an out-of-memory kill later
+  // (the pipeline needs about 1 KB per face).
+  std::size_t max_faces = 20'000'000;
 };
 
 // Reads OBJ, OFF, PLY or STL (by extension); polygons are fan-triangulated. Vertex and face order

@@ -47,6 +47,12 @@ using Catch::Matchers::Contains;
 
 }  // namespace
 
+TEST_CASE("inputs over the size limit are refused, not loaded", "[mesh_io]") {
+  qr::LoadOptions small;
+  small.max_faces = 100;
+  CHECK_THAT(refusal(data("torus.obj"), small), Contains("4608 faces is more than the limit of 100 faces"));
+}
+
 TEST_CASE("missing, unreadable and unknown files are refused", "[mesh_io]") {
   CHECK_THAT(refusal(bad_input("no_such_file.obj")), Contains("no such file"));
   CHECK_THAT(refusal(bad_input("")), Contains("is a directory"));
