@@ -1,4 +1,5 @@
 #include "remesh/extract.h"
+#include "remesh/quadrangulate.h"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 
@@ -1012,7 +1013,28 @@ QuadMesh extract_quads(const TriMesh& mesh, const Parameterization& param, const
     ExtractStats s;
     Extractor extractor(mesh, param, options, polygon_regions);
     out = extractor.run(s);
-    const Validation v = validate(out);
+    Validation v = validate(out);
+    std::vector<int> region = extractor.output_region;  // per output vertex
+    if (options.quadrangulate && v.bad_vertices.empty() && v.euler == input_euler) {
+      // Local re-quadrangulation keeps a manifold with the same chi by construction; checked anyway.
+      QuadMesh improved = out;
+      QuadrangulateStats qs;
+      const std::vector<int> index = improve_quads(improved, &qs);
+      const Validation w = validate(improved);
+      if (w.bad_vertices.empty() && w.euler == input_euler) {
+        std::vector<int> moved(improved.points.size(), -1);
+        for (size_t x = 0; x < region.size(); ++x)  // vertices made by the pass (past the old ones) have none
+          if (index[x] >= 0) moved[index[x]] = region[x];
+        region = std::move(moved);
+        out = std::move(improved);
+        v = w;
+        s.faces_by_size.clear();
+        for (const auto& f : out.faces) ++s.faces_by_size[int(f.size())];
+        s.requadrangulated_patches = qs.patches;
+        s.paired_odd_faces = qs.paired_odd_faces;
+        s.split_polygons = qs.split_polygons;
+      }
+    }
     s.input_euler = input_euler;
     s.output_euler = v.euler;
     s.nonmanifold_edges = v.nonmanifold_edges;
@@ -1023,9 +1045,8 @@ QuadMesh extract_quads(const TriMesh& mesh, const Parameterization& param, const
     for (const auto& f : out.faces)
       for (int x : f) ++valence[x];
     for (const auto& [x, count] : valence) {
-      const int region = extractor.output_region[x];
-      if (count == 4 || region < 0) continue;
-      ++(extractor.region_singularities_[region] > 0 ? s.singularity_irregular : s.dislocation_irregular);
+      if (count == 4 || region[x] < 0) continue;
+      ++(extractor.region_singularities_[region[x]] > 0 ? s.singularity_irregular : s.dislocation_irregular);
     }
     if (stats) *stats = s;
     if (s.valid || attempt == 2) break;
@@ -1035,9 +1056,9 @@ QuadMesh extract_quads(const TriMesh& mesh, const Parameterization& param, const
       for (const auto& f : out.faces)
         if (std::find(f.begin(), f.end(), x) != f.end())
           for (int y : f)
-            if (extractor.output_region[y] >= 0) {
+            if (region[y] >= 0) {
               blamed = true;
-              next[extractor.output_region[y]] = true;
+              next[region[y]] = true;
             }
     if (!blamed) next.assign(regions, true);
     polygon_regions = next;

@@ -28,6 +28,9 @@ struct ExtractOptions {
   // The field's singularities (vertex, index numerator / 4), optional. A singular region holding
   // exactly one of them gets its vertex there; regions holding none are counted as dislocations.
   std::vector<Singularity> singularities;
+  // Re-quadrangulate patches around the non-quads of a valid output (remesh/quadrangulate.h):
+  // dislocation pairs of odd faces joined through their strip, large polygons cut into quads.
+  bool quadrangulate = true;
 };
 
 struct ExtractStats {
@@ -51,6 +54,9 @@ struct ExtractStats {
   int singularity_irregular = 0;   // irregular output vertices made in regions with a field singularity
   int dislocation_irregular = 0;   // irregular output vertices made in dislocation regions
   int polygon_regions = 0;      // regions closed by one polygon through their cuts (fallback)
+  int requadrangulated_patches = 0;  // patches of faces replaced by a better quadrangulation
+  int paired_odd_faces = 0;     // odd faces (triangles, pentagons) removed by pairing them through a strip
+  int split_polygons = 0;       // polygons of 6 or more sides cut into quads (at most one triangle)
   int input_euler = 0, output_euler = 0;
   int nonmanifold_vertices = 0, nonmanifold_edges = 0;  // of the output (0 unless all fallbacks failed)
   bool valid = false;           // output manifold with the input's Euler characteristic

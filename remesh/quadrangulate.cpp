@@ -1,0 +1,541 @@
+#include "remesh/quadrangulate.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <set>
+#include <tuple>
+#include <unordered_map>
+
+namespace qr {
+namespace {
+
+constexpr int kFaceWeight = 8;        // a non-quad outweighs the irregular vertices a fix may cost
+constexpr int kMaxPasses = 8;
+constexpr size_t kEnumerate = 14;     // polygons up to this size: every quadrangulation is tried
+constexpr int kStripDepth = 4;        // odd faces are paired through at most this many faces between
+constexpr int kTraceLength = 24;      // faces crossed by a continued iso-line at most
+constexpr size_t kStarFaces = 6;      // vertex stars up to this size are candidate patches
+constexpr int kFoldCost = 3;          // per folded corner, like an irregular vertex
+
+std::uint64_t key(int a, int b) { return (std::uint64_t(std::uint32_t(a)) << 32) | std::uint32_t(b); }
+
+// Cost of a face of n sides: 0 for a quad, one unit per pair of sides beyond (or short of) four.
+int face_cost(size_t n) { return n == 4 ? 0 : kFaceWeight * int((std::abs(int(n) - 4) + 1) / 2); }
+
+// Cost of a vertex in `faces` faces: 0 if regular, else growing with the square of its distance to
+// regular (a valence 3 or 5 costs 5, a valence 2 or 6 costs 12: fixes may not pile up valences).
+int vertex_cost(int faces, bool border) {
+  if (faces == 0) return 0;
+  const int dev = border ? (faces > 2 ? faces - 2 : 0) : std::abs(faces - 4);
+  return dev == 0 ? 0 : 2 + dev + 2 * dev * dev;
+}
+
+class Editor {
+ public:
+  explicit Editor(QuadMesh& m) : mesh_(m), alive_(m.faces.size(), true), faces_of_(m.points.size()) {
+    for (int f = 0; f < int(m.faces.size()); ++f) attach(f);
+  }
+
+  QuadrangulateStats stats;
+
+  void run() {
+    for (int pass = 0; pass < kMaxPasses; ++pass) {
+      bool changed = false;
+      const int n = int(mesh_.faces.size());
+      for (int f = 0; f < n; ++f)
+        if (alive_[f] && mesh_.faces[f].size() != 4) changed = improve_around(f) || changed;
+      if (!changed) break;
+    }
+  }
+
+  std::vector<int> compact() {
+    std::vector<std::vector<int>> faces;
+    for (size_t f = 0; f < mesh_.faces.size(); ++f)
+      if (alive_[f]) faces.push_back(mesh_.faces[f]);
+    std::vector<int> index(mesh_.points.size(), -1);
+    std::vector<Vec3> points;
+    for (size_t v = 0; v < mesh_.points.size(); ++v)
+      if (!faces_of_[v].empty()) {
+        index[v] = int(points.size());
+        points.push_back(mesh_.points[v]);
+      }
+    for (auto& f : faces)
+      for (int& v : f) v = index[v];
+    mesh_.faces = std::move(faces);
+    mesh_.points = std::move(points);
+    return index;
+  }
+
+ private:
+  QuadMesh& mesh_;
+  std::vector<bool> alive_;
+  std::vector<std::vector<int>> faces_of_;     // per vertex: the live faces using it
+  std::unordered_map<std::uint64_t, int> face_of_edge_;  // directed edge -> live face (lookups only)
+
+  void attach(int f) {
+    const auto& p = mesh_.faces[f];
+    for (size_t i = 0; i < p.size(); ++i) {
+      faces_of_[p[i]].push_back(f);
+      face_of_edge_[key(p[i], p[(i + 1) % p.size()])] = f;
+    }
+  }
+  void detach(int f) {
+    const auto& p = mesh_.faces[f];
+    for (size_t i = 0; i < p.size(); ++i) {
+      auto& list = faces_of_[p[i]];
+      list.erase(std::find(list.begin(), list.end(), f));
+      face_of_edge_.erase(key(p[i], p[(i + 1) % p.size()]));
+    }
+    alive_[f] = false;
+  }
+  int face_of(int a, int b) const {
+    const auto it = face_of_edge_.find(key(a, b));
+    return it == face_of_edge_.end() ? -1 : it->second;
+  }
+  bool border(int v) const {
+    for (int f : faces_of_[v]) {
+      const auto& p = mesh_.faces[f];
+      const size_t n = p.size(), i = std::find(p.begin(), p.end(), v) - p.begin();
+      if (face_of(p[(i + 1) % n], v) < 0 || face_of(v, p[(i + n - 1) % n]) < 0) return true;
+    }
+    return false;
+  }
+
+  // Newell normal of a polygon.
+  Vec3 normal(const std::vector<int>& p) const {
+    Vec3 n(0, 0, 0);
+    for (size_t i = 0; i < p.size(); ++i) n += OpenMesh::cross(mesh_.points[p[i]], mesh_.points[p[(i + 1) % p.size()]]);
+    return n;
+  }
+
+  // Shape cost of a polygon: squared corner-angle deviations from the regular polygon's (in units
+  // of a right angle); `folds` counts the corners turning against the reference normal at their vertex.
+  double shape(const std::vector<int>& p, const std::function<Vec3(int)>& reference, int* folds) const {
+    const size_t n = p.size();
+    const double ideal = M_PI * double(n - 2) / double(n);
+    double cost = 0;
+    for (size_t i = 0; i < n; ++i) {
+      const Vec3 x = mesh_.points[p[i]], a = mesh_.points[p[(i + n - 1) % n]] - x, b = mesh_.points[p[(i + 1) % n]] - x;
+      const double la = a.norm(), lb = b.norm();
+      if (la == 0 || lb == 0) {
+        ++*folds;
+        continue;
+      }
+      const double angle = std::acos(std::clamp(OpenMesh::dot(a, b) / (la * lb), -1.0, 1.0));
+      cost += std::pow((angle - ideal) / (M_PI / 2), 2);
+      if (OpenMesh::dot(OpenMesh::cross(b, a), reference(p[i])) <= 0) ++*folds;
+    }
+    return cost;
+  }
+
+  struct Patch {
+    std::vector<int> faces;     // sorted
+    std::vector<int> loop;      // boundary, in the faces' orientation
+    std::vector<int> interior;  // vertices inside (removed by the replacement)
+  };
+
+  // The patch of `faces` if their union is a disk bounded by one simple loop.
+  bool make_patch(std::vector<int> faces, Patch& patch) const {
+    std::sort(faces.begin(), faces.end());
+    faces.erase(std::unique(faces.begin(), faces.end()), faces.end());
+    auto in = [&](int f) { return f >= 0 && std::binary_search(faces.begin(), faces.end(), f); };
+    std::map<int, int> next;  // boundary: from -> to
+    std::set<int> vertices;
+    int edges2 = 0;  // twice the undirected edges (interior ones counted from both sides)
+    for (int f : faces) {
+      const auto& p = mesh_.faces[f];
+      for (size_t i = 0; i < p.size(); ++i) {
+        const int a = p[i], b = p[(i + 1) % p.size()];
+        vertices.insert(a);
+        if (in(face_of(b, a))) {
+          ++edges2;
+          continue;
+        }
+        edges2 += 2;
+        if (!next.emplace(a, b).second) return false;  // the loop would visit a twice
+      }
+    }
+    if (next.empty()) return false;
+    std::vector<int> loop{next.begin()->first};
+    for (int v = next.at(loop[0]); v != loop[0]; v = next.at(v)) {
+      loop.push_back(v);
+      if (loop.size() > next.size() || !next.count(v)) return false;
+    }
+    if (loop.size() != next.size()) return false;
+    if (int(vertices.size()) - edges2 / 2 + int(faces.size()) != 1) return false;
+    patch.faces = std::move(faces);
+    patch.loop = std::move(loop);
+    patch.interior.clear();
+    for (int v : vertices)
+      if (!next.count(v)) patch.interior.push_back(v);
+    return true;
+  }
+
+  struct Choice {
+    int topology = 0;
+    double shape = 0;
+    std::vector<std::vector<int>> faces;
+    bool better(const Choice& o) const { return topology != o.topology ? topology < o.topology : shape < o.shape - 1e-12; }
+  };
+
+  // Best replacement of the patch (its topological cost includes the boundary vertices' new
+  // valences), and the cost of the patch as it is.
+  void evaluate(const Patch& patch, Choice& best, Choice& current) const {
+    const auto& loop = patch.loop;
+    const int m = int(loop.size());
+    std::vector<int> outside(m), inside_now(m);
+    std::vector<bool> on_border(m);
+    for (int i = 0; i < m; ++i) {
+      for (int f : faces_of_[loop[i]]) (std::binary_search(patch.faces.begin(), patch.faces.end(), f) ? inside_now[i] : outside[i])++;
+      on_border[i] = border(loop[i]);
+    }
+    std::map<int, Vec3> reference;  // per vertex: the summed normals of its patch faces
+    for (int f : patch.faces) {
+      const Vec3 n = normal(mesh_.faces[f]);
+      for (int v : mesh_.faces[f]) reference[v] += n;
+    }
+    auto ref = [&](int v) { return reference[v]; };
+    current = {};
+    for (int f : patch.faces) {
+      int folds = 0;
+      current.topology += face_cost(mesh_.faces[f].size());
+      current.shape += shape(mesh_.faces[f], ref, &folds);
+      current.topology += kFoldCost * folds;
+    }
+    for (int i = 0; i < m; ++i) current.topology += vertex_cost(outside[i] + inside_now[i], on_border[i]);
+    for (int v : patch.interior) current.topology += vertex_cost(int(faces_of_[v].size()), border(v));
+
+    // A diagonal may not duplicate an edge of the faces outside the patch (edges inside it vanish).
+    auto in_patch = [&](int f) { return f < 0 || std::binary_search(patch.faces.begin(), patch.faces.end(), f); };
+    auto allowed_diagonal = [&](int i, int j) {
+      return (i + 1) % m == j || (j + 1) % m == i ||
+             (in_patch(face_of(loop[i], loop[j])) && in_patch(face_of(loop[j], loop[i])));
+    };
+
+    std::vector<int> count(m);  // faces of the replacement at each loop vertex
+    std::vector<std::vector<int>> faces;  // as loop indices
+    best = current;
+    best.faces.clear();
+    bool found = false;
+    auto consider = [&]() {
+      Choice c;
+      std::fill(count.begin(), count.end(), 0);
+      for (const auto& f : faces) {
+        c.topology += face_cost(f.size());
+        for (int i : f) ++count[i];
+      }
+      for (int i = 0; i < m; ++i) c.topology += vertex_cost(outside[i] + count[i], on_border[i]);
+      if (found && c.topology > best.topology) return;
+      int folds = 0;
+      for (const auto& f : faces) {
+        std::vector<int> p;
+        for (int i : f) p.push_back(loop[i]);
+        c.shape += shape(p, ref, &folds);
+        c.faces.push_back(std::move(p));
+      }
+      c.topology += kFoldCost * folds;
+      if (!found || c.better(best)) {
+        best = std::move(c);
+        found = true;
+      }
+    };
+
+    // Large polygons: cut off the quad ear (k, k+1, k+2, k+3) whose two middle vertices end up
+    // nearest regular (then the best-shaped one) until kEnumerate sides are left.
+    std::vector<int> rest(m);
+    for (int i = 0; i < m; ++i) rest[i] = i;
+    while (rest.size() > kEnumerate) {
+      const int r = int(rest.size());
+      int pick = -1;
+      std::pair<int, double> pick_cost{0, 0};
+      for (int k = 0; k < r; ++k) {
+        const int a = rest[k], b = rest[(k + 1) % r], c = rest[(k + 2) % r], d = rest[(k + 3) % r];
+        if (!allowed_diagonal(a, d)) continue;
+        int folds = 0;
+        const double angles = shape({loop[a], loop[b], loop[c], loop[d]}, ref, &folds);
+        const std::pair<int, double> cost{vertex_cost(outside[b] + 1, on_border[b]) + vertex_cost(outside[c] + 1, on_border[c]) +
+                                              kFoldCost * folds, angles};
+        if (pick < 0 || cost < pick_cost) {
+          pick = k;
+          pick_cost = cost;
+        }
+      }
+      if (pick < 0) return;
+      faces.push_back({rest[pick], rest[(pick + 1) % r], rest[(pick + 2) % r], rest[(pick + 3) % r]});
+      const int b = rest[(pick + 1) % r], c = rest[(pick + 2) % r];
+      rest.erase(std::remove_if(rest.begin(), rest.end(), [&](int x) { return x == b || x == c; }), rest.end());
+    }
+    // Every quadrangulation (with one triangle if the size is odd) of the rest: the face on the
+    // base (i, j) of a chain of `rest` indices i..j, then the sub-chains.
+    const int triangles = int(rest.size() % 2);
+    std::vector<std::pair<int, int>> pending{{0, int(rest.size()) - 1}};
+    std::function<void(int)> search = [&](int triangles_left) {
+      if (pending.empty()) {
+        consider();
+        return;
+      }
+      const auto [i, j] = pending.back();
+      pending.pop_back();
+      if (j - i == 1) {
+        search(triangles_left);
+      } else {
+        auto ok = [&](int x, int y) { return y - x == 1 || allowed_diagonal(rest[x], rest[y]); };
+        for (int a = i + 1; a < j; ++a) {
+          if (!ok(i, a)) continue;
+          // Triangle (i, a, j).
+          if (triangles_left > 0 && ok(a, j) && ((a - i) % 2 == 1) + ((j - a) % 2 == 1) == 2) {
+            faces.push_back({rest[i], rest[a], rest[j]});
+            pending.push_back({i, a});
+            pending.push_back({a, j});
+            search(triangles_left - 1);
+            pending.pop_back();
+            pending.pop_back();
+            faces.pop_back();
+          }
+          for (int b = a + 1; b < j; ++b) {
+            if (!ok(a, b) || !ok(b, j)) continue;
+            const int odd = ((a - i) % 2 == 0) + ((b - a) % 2 == 0) + ((j - b) % 2 == 0);
+            if (odd > triangles_left) continue;
+            faces.push_back({rest[i], rest[a], rest[b], rest[j]});
+            pending.push_back({i, a});
+            pending.push_back({a, b});
+            pending.push_back({b, j});
+            search(triangles_left);
+            for (int k = 0; k < 3; ++k) pending.pop_back();
+            faces.pop_back();
+          }
+        }
+      }
+      pending.push_back({i, j});
+    };
+    if (rest.size() >= 3) search(triangles);
+    if (!found) best = current, best.faces.clear();
+  }
+
+  bool apply(const Patch& patch, const Choice& choice) {
+    for (int f : patch.faces) detach(f);
+    for (const auto& p : choice.faces) {
+      mesh_.faces.push_back(p);
+      alive_.push_back(true);
+      attach(int(mesh_.faces.size()) - 1);
+    }
+    ++stats.patches;
+    stats.removed_vertices += int(patch.interior.size());
+    return true;
+  }
+
+  // Faces adjacent to f across its edges, in order.
+  std::vector<int> neighbours(int f) const {
+    std::vector<int> out;
+    const auto& p = mesh_.faces[f];
+    for (size_t i = 0; i < p.size(); ++i) {
+      const int g = face_of(p[(i + 1) % p.size()], p[i]);
+      if (g >= 0 && std::find(out.begin(), out.end(), g) == out.end()) out.push_back(g);
+    }
+    return out;
+  }
+
+  // A pentagon whose corner v ends an iso-line (a T-junction: v has three faces) is the end of a
+  // dislocation. The iso-line is continued from v across the pentagon and on straight through quads
+  // (each split in two at the midpoints of the edges crossed) until it reaches a triangle (made a
+  // quad) or another pentagon (made a hexagon, cut into two quads); only v and that far end change
+  // valence. The cheapest such trace from the corners of pentagon f: the faces it replaces, the
+  // new faces, the new points (appended to mesh_.points while the trace is considered).
+  struct Trace {
+    std::vector<int> faces;
+    std::vector<std::vector<int>> polygons;
+    std::vector<Vec3> points;
+    int gain = 0;
+    double shape = 0;
+  };
+
+  // Topological gain and shape of replacing `faces` by `polygons` (new vertices from first_new).
+  std::pair<int, double> replacement(const std::vector<int>& faces, const std::vector<std::vector<int>>& polygons,
+                                     int first_new) const {
+    std::map<int, int> delta;
+    std::map<int, Vec3> reference;
+    int gain = 0;
+    for (int f : faces) {
+      gain += face_cost(mesh_.faces[f].size());
+      const Vec3 n = normal(mesh_.faces[f]);
+      for (int v : mesh_.faces[f]) --delta[v], reference[v] += n;
+    }
+    for (const auto& p : polygons) {
+      gain -= face_cost(p.size());
+      for (int v : p) ++delta[v];
+    }
+    for (const auto& [v, d] : delta) {
+      if (v >= first_new) {
+        gain -= vertex_cost(d, false);
+        continue;
+      }
+      const int now = int(faces_of_[v].size());
+      const bool b = border(v);
+      gain += vertex_cost(now, b) - vertex_cost(now + d, b);
+    }
+    // A new vertex lies on an edge of two replaced faces: its reference is theirs.
+    for (const auto& p : polygons)
+      for (size_t i = 0; i < p.size(); ++i)
+        if (p[i] >= first_new) {
+          for (int v : {p[(i + 1) % p.size()], p[(i + p.size() - 1) % p.size()]})
+            if (v < first_new) reference[p[i]] += reference[v];
+        }
+    int folds = 0;
+    double angles = 0;
+    auto ref = [&](int v) { return reference.count(v) ? reference.at(v) : Vec3(0, 0, 0); };
+    for (const auto& p : polygons) angles += shape(p, ref, &folds);
+    int old_folds = 0;
+    for (int f : faces) shape(mesh_.faces[f], ref, &old_folds);
+    return {gain - kFoldCost * std::max(0, folds - old_folds), angles};
+  }
+
+  bool best_trace(int f, Trace& best) {
+    const std::vector<int> start = mesh_.faces[f];
+    auto at = [](const std::vector<int>& p, size_t i) { return p[i % p.size()]; };
+    bool found = false;
+    auto consider = [&](Trace& t) {
+      const int first_new = int(mesh_.points.size());
+      // The cut of the end face may not duplicate an edge that is not one of the replaced faces'
+      // (the other new edges touch new vertices).
+      for (const auto& p : t.polygons)
+        for (size_t i = 0; i < p.size(); ++i) {
+          const int a = p[i], b = p[(i + 1) % p.size()];
+          if (a >= first_new || b >= first_new) continue;
+          auto replaced = [&](int o) { return o >= 0 && std::find(t.faces.begin(), t.faces.end(), o) != t.faces.end(); };
+          const int ab = face_of(a, b), ba = face_of(b, a);
+          if (!replaced(ab) && !replaced(ba) && (ab >= 0 || ba >= 0)) return;
+        }
+      mesh_.points.insert(mesh_.points.end(), t.points.begin(), t.points.end());
+      faces_of_.resize(mesh_.points.size());
+      std::tie(t.gain, t.shape) = replacement(t.faces, t.polygons, first_new);
+      mesh_.points.resize(first_new);
+      faces_of_.resize(first_new);
+      if (!found || t.gain > best.gain || (t.gain == best.gain && t.shape < best.shape)) {
+        best = t;
+        found = true;
+      }
+    };
+    for (size_t k = 0; k < start.size(); ++k) {
+      const int v = start[k];
+      Trace t;
+      auto midpoint = [&](int a, int b) {
+        t.points.push_back((mesh_.points[a] + mesh_.points[b]) * 0.5);
+        return int(mesh_.points.size() + t.points.size()) - 1;
+      };
+      // In the pentagon (v, p1, x, y, p4): v -> the midpoint m of (x, y), the edge in the current
+      // face's orientation; the face across holds it as (y, x).
+      int x = at(start, k + 2), y = at(start, k + 3), m = midpoint(x, y);
+      t.faces.push_back(f);
+      t.polygons.push_back({v, at(start, k + 1), x, m});
+      t.polygons.push_back({m, y, at(start, k + 4), v});
+      for (int steps = 0; steps < kTraceLength; ++steps) {
+        const int g = face_of(y, x);
+        if (g < 0 || std::find(t.faces.begin(), t.faces.end(), g) != t.faces.end()) break;
+        const auto& p = mesh_.faces[g];
+        const size_t n = p.size(), i = std::find(p.begin(), p.end(), y) - p.begin();  // p[i] = y, p[i+1] = x
+        t.faces.push_back(g);
+        if (n == 3) {  // (y, m, x, z): a quad
+          t.polygons.push_back({y, m, x, at(p, i + 2)});
+          consider(t);
+        } else if (n == 5) {  // the hexagon (y, m, x, a, b, c): each of its three cuts
+          const std::vector<int> h{y, m, x, at(p, i + 2), at(p, i + 3), at(p, i + 4)};
+          for (size_t c = 0; c < 3; ++c) {
+            Trace u = t;
+            u.polygons.push_back({h[c], h[c + 1], h[c + 2], h[c + 3]});
+            u.polygons.push_back({h[c + 3], h[(c + 4) % 6], h[(c + 5) % 6], h[c]});
+            consider(u);
+          }
+        } else if (n == 4) {  // (y, x, a, b): split at the midpoint of (a, b), on across it
+          const int a = at(p, i + 2), b = at(p, i + 3), m2 = midpoint(a, b);
+          t.polygons.push_back({m, x, a, m2});
+          t.polygons.push_back({m2, b, y, m});
+          x = a, y = b, m = m2;
+          continue;
+        }
+        break;
+      }
+    }
+    return found;
+  }
+
+  // Candidate patches around the non-quad f; the best replacement that lowers the cost is applied.
+  bool improve_around(int f) {
+    std::vector<std::vector<int>> candidates{{f}};
+    for (int g : neighbours(f)) candidates.push_back({f, g});
+    for (int v : mesh_.faces[f])
+      if (faces_of_[v].size() <= kStarFaces) candidates.push_back(faces_of_[v]);
+    if (mesh_.faces[f].size() % 2 == 1) {  // strips to the nearest odd faces
+      std::map<int, int> parent{{f, -1}};
+      std::vector<int> layer{f};
+      for (int depth = 0; depth <= kStripDepth && !layer.empty(); ++depth) {
+        std::vector<int> next;
+        for (int g : layer)
+          for (int h : neighbours(g)) {
+            if (parent.count(h)) continue;
+            parent[h] = g;
+            if (mesh_.faces[h].size() % 2 == 1) {
+              std::vector<int> path;
+              for (int x = h; x >= 0; x = parent[x]) path.push_back(x);
+              candidates.push_back(path);
+            } else {
+              next.push_back(h);
+            }
+          }
+        layer = std::move(next);
+      }
+    }
+    Patch best_patch;
+    Choice best;
+    int best_gain = 0;
+    for (const auto& c : candidates) {
+      Patch patch;
+      if (!make_patch(c, patch)) continue;
+      Choice choice, current;
+      evaluate(patch, choice, current);
+      if (choice.faces.empty()) continue;
+      const int gain = current.topology - choice.topology;
+      if (gain > best_gain || (gain == best_gain && gain > 0 && choice.shape < best.shape)) {
+        best_gain = gain;
+        best = std::move(choice);
+        best_patch = std::move(patch);
+      }
+    }
+    Trace trace;
+    const bool tr = mesh_.faces[f].size() == 5 && best_trace(f, trace);
+    if (tr && trace.gain > best_gain) {
+      mesh_.points.insert(mesh_.points.end(), trace.points.begin(), trace.points.end());
+      faces_of_.resize(mesh_.points.size());
+      for (int g : trace.faces) detach(g);
+      for (const auto& p : trace.polygons) {
+        mesh_.faces.push_back(p);
+        alive_.push_back(true);
+        attach(int(mesh_.faces.size()) - 1);
+      }
+      ++stats.traces;
+      stats.paired_odd_faces += 2;
+      return true;
+    }
+    if (best_gain <= 0) return false;
+    int odd_before = 0, odd_after = 0;
+    for (int g : best_patch.faces) odd_before += mesh_.faces[g].size() % 2;
+    for (const auto& p : best.faces) odd_after += p.size() % 2;
+    stats.paired_odd_faces += std::max(0, odd_before - odd_after);
+    if (best_patch.faces.size() == 1 && mesh_.faces[f].size() >= 6) ++stats.split_polygons;
+    return apply(best_patch, best);
+  }
+};
+
+}  // namespace
+
+std::vector<int> improve_quads(QuadMesh& mesh, QuadrangulateStats* stats) {
+  Editor editor(mesh);
+  editor.run();
+  if (stats) *stats = editor.stats;
+  return editor.compact();
+}
+
+}  // namespace qr

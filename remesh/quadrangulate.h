@@ -1,0 +1,31 @@
+// Turning the non-quads of an extracted polygon mesh into quads by local re-quadrangulation.
+//
+// PGP dislocations (an iso-line that ends) leave odd faces — a triangle and a pentagon, often a few
+// quads apart — and failed regions leave large polygons. A patch of faces whose union is a disk
+// (a face alone, two odd faces and the shortest strip of faces joining them, a vertex star) is
+// replaced by the best quadrangulation of its boundary polygon (all quadrangulations enumerated up
+// to 14 sides, larger polygons cut down by quad ears first; an odd polygon keeps one triangle).
+// Best = fewest non-quads, then fewest irregular vertices (valence != 4 inside, != 2, 3 on the
+// border), then no folded corner, then corner angles nearest 90 degrees. A patch is replaced only
+// when the count of non-quads and irregular vertices strictly decreases, and only by diagonals that
+// are not already edges of the mesh, so the mesh stays a manifold with the same Euler characteristic.
+#pragma once
+#include "remesh/quad_mesh.h"
+#include <vector>
+
+namespace qr {
+
+struct QuadrangulateStats {
+  int patches = 0;            // patches replaced
+  int paired_odd_faces = 0;   // odd faces removed by pairing them with another through a strip
+  int traces = 0;             // iso-lines ending at a pentagon continued to a triangle or pentagon
+  int split_polygons = 0;     // faces of 6 or more sides cut into quads (and at most one triangle)
+  int removed_vertices = 0;   // vertices inside replaced patches (a vertex star re-quadrangulated)
+};
+
+// Improves `mesh` in place (it must be a manifold, consistently oriented polygon mesh). Returns the
+// new index of every vertex (-1 for the removed ones): the old ones first, then those the pass
+// made (edge midpoints of continued iso-lines); unused points are dropped.
+std::vector<int> improve_quads(QuadMesh& mesh, QuadrangulateStats* stats = nullptr);
+
+}  // namespace qr

@@ -1,0 +1,115 @@
+// Local re-quadrangulation (remesh/quadrangulate.h) on flat quad grids with planted defects.
+#include "remesh/metrics.h"
+#include "remesh/quadrangulate.h"
+#include "remesh/subdivision.h"
+
+#include <catch2/catch.hpp>
+#include <algorithm>
+
+using namespace qr;
+
+namespace {
+// n x n unit quads in the plane z = 0, counterclockwise about +z; cell (i, j) is face j * n + i.
+QuadMesh grid(int n) {
+  QuadMesh q;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) q.points.push_back(Vec3(i, j, 0));
+  auto id = [n](int i, int j) { return j * (n + 1) + i; };
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) q.faces.push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)});
+  return q;
+}
+
+// Replaces the faces `cells` by `polygons`.
+void replace(QuadMesh& q, std::vector<int> cells, const std::vector<std::vector<int>>& polygons) {
+  std::sort(cells.rbegin(), cells.rend());
+  for (int c : cells) q.faces.erase(q.faces.begin() + c);
+  for (const auto& p : polygons) q.faces.push_back(p);
+}
+
+int non_quads(const QuadMetrics& m) { return m.faces - (m.faces_by_size.count(4) ? m.faces_by_size.at(4) : 0); }
+}  // namespace
+
+TEST_CASE("a triangle next to a pentagon becomes two quads, the grid regular again", "[quadrangulate]") {
+  QuadMesh q = grid(6);
+  const int n = 6;
+  auto id = [n](int i, int j) { return j * (n + 1) + i; };
+  // Cells (2, 3) and (3, 3) form a hexagon a b c d e f; cut it into a pentagon and a triangle.
+  const int a = id(2, 3), b = id(3, 3), c = id(4, 3), d = id(4, 4), e = id(3, 4), f = id(2, 4);
+  replace(q, {3 * n + 2, 3 * n + 3}, {{a, b, c, d, e}, {a, e, f}});
+  const QuadMetrics before = quad_metrics(q);
+  REQUIRE(non_quads(before) == 2);
+  QuadrangulateStats stats;
+  const std::vector<int> index = improve_quads(q, &stats);
+  const QuadMetrics m = quad_metrics(q);
+  CHECK(non_quads(m) == 0);
+  CHECK(m.faces == n * n);
+  CHECK(m.irregular_interior == 0);
+  CHECK(m.euler == 1);
+  CHECK(m.nonmanifold_edges == 0);
+  CHECK(stats.paired_odd_faces == 2);
+  CHECK(index.size() == size_t((n + 1) * (n + 1)));
+  CHECK(check_subdivision_topology(q).valid);
+}
+
+TEST_CASE("a triangle and a pentagon a strip of quads apart are paired through the strip", "[quadrangulate]") {
+  QuadMesh q = grid(8);
+  const int n = 8;
+  auto id = [n](int i, int j) { return j * (n + 1) + i; };
+  // The column of cells (5, 1)..(5, 4) cut along slanted diagonals: a pentagon, a quad, a triangle
+  // and a quad (an iso-line that ends, as PGP dislocations leave them).
+  auto L = [&](int j) { return id(5, j); };
+  auto R = [&](int j) { return id(6, j); };
+  replace(q, {4 * n + 5, 3 * n + 5, 2 * n + 5, 1 * n + 5},
+          {{L(1), R(1), R(2), R(3), L(2)}, {L(2), R(3), R(4), L(3)}, {L(3), R(4), L(4)}, {L(4), R(4), R(5), L(5)}});
+  const QuadMetrics planted = quad_metrics(q);
+  REQUIRE(non_quads(planted) == 2);
+  REQUIRE(planted.euler == 1);
+  REQUIRE(planted.nonmanifold_edges == 0);
+  QuadrangulateStats stats;
+  improve_quads(q, &stats);
+  const QuadMetrics m = quad_metrics(q);
+  CHECK(non_quads(m) == 0);
+  CHECK(m.irregular_interior == 0);
+  CHECK(m.euler == 1);
+  CHECK(m.nonmanifold_edges == 0);
+  CHECK(m.flipped_faces == 0);
+  CHECK(stats.paired_odd_faces == 2);
+  CHECK(check_subdivision_topology(q).valid);
+}
+
+TEST_CASE("large polygons are cut into quads (an odd one keeps one triangle)", "[quadrangulate]") {
+  for (const int hole : {2, 3, 5}) {
+    QuadMesh q = grid(9);
+    const int n = 9;
+    auto id = [n](int i, int j) { return j * (n + 1) + i; };
+    // The block of hole x hole cells at (2, 2) becomes one polygon of 4 * hole sides.
+    std::vector<int> cells, loop;
+    for (int j = 2; j < 2 + hole; ++j)
+      for (int i = 2; i < 2 + hole; ++i) cells.push_back(j * n + i);
+    for (int i = 2; i < 2 + hole; ++i) loop.push_back(id(i, 2));
+    for (int j = 2; j < 2 + hole; ++j) loop.push_back(id(2 + hole, j));
+    for (int i = 2 + hole; i > 2; --i) loop.push_back(id(i, 2 + hole));
+    for (int j = 2 + hole; j > 2; --j) loop.push_back(id(2, j));
+    replace(q, cells, {loop});
+    QuadrangulateStats stats;
+    improve_quads(q, &stats);
+    const QuadMetrics m = quad_metrics(q);
+    INFO("hole " << hole);
+    CHECK(non_quads(m) == 0);
+    CHECK(m.euler == 1);
+    CHECK(m.nonmanifold_edges == 0);
+    CHECK(m.flipped_faces == 0);
+    CHECK(stats.patches >= 1);
+    CHECK(check_subdivision_topology(q).valid);
+  }
+}
+
+TEST_CASE("a regular quad mesh is left unchanged", "[quadrangulate]") {
+  QuadMesh q = grid(5);
+  const QuadMesh before = q;
+  QuadrangulateStats stats;
+  improve_quads(q, &stats);
+  CHECK(stats.patches == 0);
+  CHECK(q.faces == before.faces);
+}
