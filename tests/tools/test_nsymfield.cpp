@@ -1,6 +1,7 @@
 // The nsymfield program end to end: outputs and report on the torus, exit codes and one-line
 // messages naming the file for bad input, and no output left behind by a failed run.
 #include <catch2/catch.hpp>
+#include "tests/tools/program_sandbox.h"
 #include <nlohmann/json.hpp>
 
 #include <sys/wait.h>
@@ -21,66 +22,16 @@ namespace fs = std::filesystem;
 const std::string kProgram = QR_BUILD_DIR "/nsymfield";
 const std::string kData = QR_DATA_DIR;
 
-std::string contents(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+using qr_test::contents;
+using qr_test::quoted;
+using qr_test::Run;
 
-std::string quoted(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-struct Run {
-  int exit_code = -1;
-  std::string out, err;
+struct Sandbox : qr_test::ProgramSandbox {
+  explicit Sandbox(const std::string& name) : ProgramSandbox(kProgram, "nsymfield_" + name) {}
 };
 
-// A scratch directory per test case; runs the program with `arguments` (already quoted) in it.
-struct Sandbox {
-  fs::path dir;
-  explicit Sandbox(const std::string& name)
-      : dir(fs::temp_directory_path() / ("qr_test_nsymfield_" + name + "_" + std::to_string(::getpid()))) {
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-  }
-  ~Sandbox() { fs::remove_all(dir); }
-  std::string operator/(const std::string& file) const { return (dir / file).string(); }
-
-  Run run(const std::string& arguments) const {
-    const std::string command = quoted(kProgram) + " " + arguments + " > " + quoted(*this / "stdout.txt") + " 2> " +
-                                quoted(*this / "stderr.txt");
-    const int status = std::system(command.c_str());
-    Run result;
-    result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    result.out = contents(dir / "stdout.txt");
-    result.err = contents(dir / "stderr.txt");
-    fs::remove(dir / "stdout.txt");
-    fs::remove(dir / "stderr.txt");
-    return result;
-  }
-
-  // Files other than the captured streams.
-  std::vector<std::string> files() const {
-    std::vector<std::string> names;
-    for (const auto& entry : fs::directory_iterator(dir)) names.push_back(entry.path().filename().string());
-    std::sort(names.begin(), names.end());
-    return names;
-  }
-
-  void write(const std::string& file, const std::string& text) const { std::ofstream(dir / file) << text; }
-};
-
-// Exit 1 and a single "nsymfield: ..." line on stderr that contains `part`.
 void check_fails(const Run& run, const std::string& part, int exit_code = 1) {
-  INFO("stderr: " << run.err);
-  CHECK(run.exit_code == exit_code);
-  CHECK(run.err.rfind("nsymfield: ", 0) == 0);
-  CHECK(std::count(run.err.begin(), run.err.end(), '\n') == 1);
-  CHECK(run.err.find(part) != std::string::npos);
+  qr_test::check_fails(run, "nsymfield", part, exit_code);
 }
 
 }  // namespace

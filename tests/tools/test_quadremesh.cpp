@@ -4,6 +4,7 @@
 #include <OpenMesh/Core/IO/MeshIO.hh>
 #include <OpenMesh/Core/Mesh/PolyMesh_ArrayKernelT.hh>
 #include <catch2/catch.hpp>
+#include "tests/tools/program_sandbox.h"
 #include <nlohmann/json.hpp>
 
 #include <sys/wait.h>
@@ -24,64 +25,16 @@ namespace fs = std::filesystem;
 const std::string kProgram = QR_BUILD_DIR "/quadremesh";
 const std::string kData = QR_DATA_DIR;
 
-std::string contents(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+using qr_test::contents;
+using qr_test::quoted;
+using qr_test::Run;
 
-std::string quoted(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-struct Run {
-  int exit_code = -1;
-  std::string out, err;
+struct Sandbox : qr_test::ProgramSandbox {
+  explicit Sandbox(const std::string& name) : ProgramSandbox(kProgram, "quadremesh_" + name) {}
 };
 
-// A scratch directory per test case; runs the program with `arguments` (already quoted) from it.
-struct Sandbox {
-  fs::path dir;
-  explicit Sandbox(const std::string& name)
-      : dir(fs::temp_directory_path() / ("qr_test_quadremesh_" + name + "_" + std::to_string(::getpid()))) {
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-  }
-  ~Sandbox() { fs::remove_all(dir); }
-  std::string operator/(const std::string& file) const { return (dir / file).string(); }
-
-  Run run(const std::string& arguments) const {
-    const std::string command = "cd " + quoted(dir.string()) + " && " + quoted(kProgram) + " " + arguments + " > " +
-                                quoted(*this / "stdout.txt") + " 2> " + quoted(*this / "stderr.txt");
-    const int status = std::system(command.c_str());
-    Run result;
-    result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    result.out = contents(dir / "stdout.txt");
-    result.err = contents(dir / "stderr.txt");
-    fs::remove(dir / "stdout.txt");
-    fs::remove(dir / "stderr.txt");
-    return result;
-  }
-
-  std::vector<std::string> files() const {
-    std::vector<std::string> names;
-    for (const auto& entry : fs::directory_iterator(dir)) names.push_back(entry.path().filename().string());
-    std::sort(names.begin(), names.end());
-    return names;
-  }
-};
-
-// Exit code and a single "quadremesh: ..." line on stderr that contains `part`.
 void check_fails(const Run& run, const std::string& part, int exit_code = 1) {
-  INFO("stderr: " << run.err);
-  CHECK(run.exit_code == exit_code);
-  CHECK(run.err.rfind("quadremesh: ", 0) == 0);
-  CHECK(std::count(run.err.begin(), run.err.end(), '\n') == 1);
-  CHECK(run.err.find(part) != std::string::npos);
-  CHECK(run.out.empty());
+  qr_test::check_fails(run, "quadremesh", part, exit_code);
 }
 
 struct ReadBack {
