@@ -6,6 +6,8 @@
 #include "field/field_io.h"
 #include "field/report.h"
 
+#include "tools/cli_common.h"
+
 #include <CLI/CLI.hpp>
 
 #include <chrono>
@@ -72,13 +74,6 @@ std::string singularity_summary(const std::vector<qr::Singularity>& list, int N)
   return text.empty() ? "none" : text;
 }
 
-std::string one_line(std::string text) {
-  for (char& c : text)
-    if (c == '\n' || c == '\r') c = ' ';
-  while (!text.empty() && text.back() == ' ') text.pop_back();
-  return text;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -129,13 +124,7 @@ int main(int argc, char** argv) {
                  "with --auto: the length the clean-up scale refers to (default: the mean edge length)")
       ->check(CLI::NonNegativeNumber);
 
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    if (e.get_exit_code() == 0) return app.exit(e);  // --help
-    std::cerr << "nsymfield: " << one_line(e.what()) << " (see --help)\n";
-    return 2;
-  }
+  if (const auto stop = qr::parse_command_line(app, argc, argv, "nsymfield")) return *stop;
 
   const auto start = Clock::now();
   auto progress = [&](const std::string& stage, Clock::time_point since) {
@@ -229,10 +218,10 @@ int main(int argc, char** argv) {
     }
     std::cout << summary.str() << '\n';
   } catch (const qr::InputError& e) {
-    std::cerr << "nsymfield: " << one_line(e.what()) << '\n';
+    std::cerr << "nsymfield: " << qr::one_line(e.what()) << '\n';
     return 1;
   } catch (const std::exception& e) {
-    std::cerr << "nsymfield: internal error: " << one_line(e.what()) << '\n';
+    std::cerr << "nsymfield: internal error: " << qr::one_line(e.what()) << '\n';
     return 1;
   }
   return 0;

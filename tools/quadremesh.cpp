@@ -18,6 +18,8 @@
 #include "remesh/quad_io.h"
 #include "remesh/subdivision.h"
 
+#include "tools/cli_common.h"
+
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
@@ -76,13 +78,6 @@ using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
-std::string one_line(std::string text) {
-  for (char& c : text)
-    if (c == '\n' || c == '\r') c = ' ';
-  while (!text.empty() && text.back() == ' ') text.pop_back();
-  return text;
 }
 
 std::string fixed(double value, int digits) {
@@ -325,13 +320,7 @@ int main(int argc, char** argv) {
   app.add_flag("--no-smoothing", no_smoothing, "only project the extracted vertices, no tangential smoothing");
   app.add_flag("--quiet", quiet, "no progress on stderr (warnings are still printed)");
 
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    if (e.get_exit_code() == 0) return app.exit(e);  // --help
-    std::cerr << "quadremesh: " << one_line(e.what()) << " (see --help)\n";
-    return 2;
-  }
+  if (const auto stop = qr::parse_command_line(app, argc, argv, "quadremesh")) return *stop;
 
   const auto start = Clock::now();
   std::vector<qr::StageTime> stage_times;
@@ -492,7 +481,7 @@ int main(int argc, char** argv) {
                                                         fixed(limit_distance, 3) + "% of diagonal"
                                                   : "OpenSubdiv REJECTS: " + subdivision.check.message);
     if (!subdivision_valid)
-      warn("OpenSubdiv rejects the quad mesh of " + input_path + " (" + one_line(subdivision.check.message) +
+      warn("OpenSubdiv rejects the quad mesh of " + input_path + " (" + qr::one_line(subdivision.check.message) +
            "); it is written anyway" + (preview_path.empty() ? "" : ", the preview is not"));
 
     const qr::QuadMetrics metrics = qr::quad_metrics(quads, &mesh);
@@ -591,10 +580,10 @@ int main(int argc, char** argv) {
               << fixed(hausdorff, 3) << "% of bbox diagonal, " << fixed(total, 2) << " s"
               << (subdivision_valid ? "" : " (OpenSubdiv rejects it)") << '\n';
   } catch (const qr::InputError& e) {
-    std::cerr << "quadremesh: " << one_line(e.what()) << '\n';
+    std::cerr << "quadremesh: " << qr::one_line(e.what()) << '\n';
     return 1;
   } catch (const std::exception& e) {
-    std::cerr << "quadremesh: internal error: " << one_line(e.what()) << '\n';
+    std::cerr << "quadremesh: internal error: " << qr::one_line(e.what()) << '\n';
     return 1;
   }
   return 0;

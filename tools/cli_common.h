@@ -1,0 +1,31 @@
+// What the command-line programs share: one-line messages and CLI11 parsing with our exit codes.
+#pragma once
+#include <CLI/CLI.hpp>
+#include <iostream>
+#include <optional>
+#include <string>
+
+namespace qr {
+
+// Messages are one line: newlines become spaces, trailing spaces go.
+inline std::string one_line(std::string text) {
+  for (char& c : text)
+    if (c == '\n' || c == '\r') c = ' ';
+  while (!text.empty() && text.back() == ' ') text.pop_back();
+  return text;
+}
+
+// Parses the command line; returns the exit code when the program must stop: 0 after --help,
+// 2 (with one line "<program>: ... (see --help)") for a usage error.
+inline std::optional<int> parse_command_line(CLI::App& app, int argc, char** argv, const std::string& program) {
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) return app.exit(e);
+    std::cerr << program << ": " << one_line(e.what()) << " (see --help)\n";
+    return 2;
+  }
+  return std::nullopt;
+}
+
+}  // namespace qr
