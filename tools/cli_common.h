@@ -1,6 +1,11 @@
 // What the command-line programs share: one-line messages and CLI11 parsing with our exit codes.
 #pragma once
+#include "field/field.h"
+#include "field/field_io.h"
+
 #include <CLI/CLI.hpp>
+#include <map>
+#include <vector>
 #include <iostream>
 #include <optional>
 #include <string>
@@ -26,6 +31,16 @@ inline std::optional<int> parse_command_line(CLI::App& app, int argc, char** arg
     return 2;
   }
   return std::nullopt;
+}
+
+// "3 x +1/4, 1 x -1/2" (or "none"), from the most negative index up.
+inline std::string singularity_summary(const std::vector<Singularity>& list, int N) {
+  std::map<int, int> count;
+  for (const auto& s : list) ++count[s.numerator];
+  std::string text;
+  for (const auto& [numerator, n] : count)
+    text += (text.empty() ? "" : ", ") + std::to_string(n) + " x " + (numerator > 0 ? "+" : "") + index_string(numerator, N);
+  return text.empty() ? "none" : text;
 }
 
 }  // namespace qr

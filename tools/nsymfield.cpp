@@ -63,17 +63,6 @@ void check_output_directory(const std::string& path) {
     throw qr::InputError("cannot write " + path + ": directory does not exist");
 }
 
-// "3 x +1/4, 1 x -1/2" (or "none"), from the most negative index up.
-std::string singularity_summary(const std::vector<qr::Singularity>& list, int N) {
-  std::map<int, int> count;
-  for (const auto& s : list) ++count[s.numerator];
-  std::string text;
-  for (const auto& [numerator, n] : count)
-    text += (text.empty() ? "" : ", ") + std::to_string(n) + " x " + (numerator > 0 ? "+" : "") +
-            qr::index_string(numerator, N);
-  return text.empty() ? "none" : text;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -206,7 +195,7 @@ int main(int argc, char** argv) {
     const auto found = qr::singularities(mesh, result.frames, result.field);
     std::ostringstream summary;
     summary << "nsymfield: " << mesh_path << ": N = " << result.field.N << ", " << mesh.n_faces() << " faces, "
-            << found.size() << " singularities (" << singularity_summary(found, result.field.N) << "), energy "
+            << found.size() << " singularities (" << qr::singularity_summary(found, result.field.N) << "), energy "
             << std::setprecision(6) << result.energy << ", " << std::fixed << std::setprecision(2)
             << seconds_since(start) << " s";
     if (automatic) {

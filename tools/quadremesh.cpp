@@ -206,17 +206,6 @@ nlohmann::json irregular_by_valence(const std::map<int, int>& valences, bool bor
   return j;
 }
 
-// "8 x +1/4, 2 x -1/4" (or "none").
-std::string singularity_summary(const std::vector<qr::Singularity>& list, int N) {
-  std::map<int, int> count;
-  for (const auto& s : list) ++count[s.numerator];
-  std::string text;
-  for (const auto& [numerator, n] : count)
-    text += (text.empty() ? "" : ", ") + std::to_string(n) + " x " + (numerator > 0 ? "+" : "") +
-            qr::index_string(numerator, N);
-  return text.empty() ? "none" : text;
-}
-
 nlohmann::json times_json(const std::vector<qr::StageTime>& times) {
   nlohmann::json j = nlohmann::json::array();
   for (const auto& t : times) j.push_back({{"stage", t.stage}, {"seconds", t.seconds}});
@@ -422,7 +411,7 @@ int main(int argc, char** argv) {
       }
     }();
     const std::vector<qr::Singularity> found = qr::singularities(mesh, design.frames, design.field);
-    finish_stage("field", std::to_string(found.size()) + " singularities: " + singularity_summary(found, N));
+    finish_stage("field", std::to_string(found.size()) + " singularities: " + qr::singularity_summary(found, N));
 
     // Warned only once the field is made, so that an error in the inputs stays the only line.
     if (h < kNyquistEdges * mean_edge)
