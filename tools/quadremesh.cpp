@@ -1,6 +1,7 @@
 // quadremesh: remeshes a triangle mesh into quads, unattended. The pipeline of the whole project:
-// load_mesh -> automatic 4-field (field/auto_field.h) -> periodic global parameterization
-// (param/pgp.h) -> quad extraction (remesh/extract.h) -> projection onto the input and tangential
+// load_mesh -> automatic 4-field (field/auto_field.h) -> integer-grid map (param/integer_grid_map.h;
+// periodic global parameterization, param/pgp.h, with --param pgp or as the fallback when the
+// integer-grid map's quads fail validation) -> quad extraction (remesh/extract.h) -> projection onto the input and tangential
 // smoothing (remesh/project.h) -> OpenSubdiv topology check and limit surface (remesh/subdivision.h)
 // -> metrics (remesh/metrics.h) -> OBJ/OFF/PLY written atomically (remesh/quad_io.h).
 #include "field/auto_field.h"
@@ -10,6 +11,7 @@
 #include "field/field_io.h"
 #include "field/report.h"
 #include "field/topology.h"
+#include "param/integer_grid_map.h"
 #include "param/param_obj.h"
 #include "param/pgp.h"
 #include "remesh/extract.h"
@@ -43,9 +45,12 @@ constexpr int kSmoothingRounds = 5;
 const char* const kDescription = R"(quadremesh: remesh a triangle mesh into a quad mesh, unattended.
 
 Pipeline: automatic cross field (aligned to sharp features, borders and principal curvature, its
-singularities chosen and cleaned automatically) -> periodic global parameterization (PGP) with grid
-spacing h -> extraction of the integer iso-lines as polygons -> projection onto the input and
-tangential smoothing -> OpenSubdiv (Catmull-Clark) topology check -> OUTPUT.
+singularities chosen and cleaned automatically) -> parameterization with grid spacing h: the
+integer-grid map (--param igm, default: seamless, singularities on grid points, so the irregular
+vertices are the field's singularities) or periodic global parameterization (--param pgp; also the
+automatic fallback when the integer-grid map's quads fail validation) -> extraction of the integer
+iso-lines as polygons -> projection onto the input and tangential smoothing -> OpenSubdiv
+(Catmull-Clark) topology check -> OUTPUT.
 
 Size: --faces N asks for about N quads (default 2000), --edge-length h for quads of side h in model
 units. PGP needs h >= ~2 mesh edge lengths; a finer request is run but warned about (expect
@@ -64,7 +69,7 @@ Formats:
   --glyphs       OBJ of the cross field as line glyphs and singularity crosses.
   --report       JSON: stage times, faces by size, irregular vertices by valence, singularities,
                  topology (chi, genus, borders, components) of input and output, distances,
-                 OpenSubdiv check and limit distance, PGP and extraction figures, requested vs.
+                 OpenSubdiv check and limit distance, parameterization and extraction figures, requested vs.
                  obtained face count.
 
 Progress goes to stderr ("[quadremesh] field 0.41 s"; --quiet silences it; warnings stay), a
@@ -227,6 +232,24 @@ nlohmann::json pgp_json(const qr::PgpStats& s) {
           {"times", times_json(s.times)}};
 }
 
+nlohmann::json igm_json(const qr::IgmStats& s) {
+  return {{"faces", s.faces},
+          {"singular_faces", s.singular_faces},
+          {"field_singular_faces", s.field_singular_faces},
+          {"flipped_faces", s.flipped_faces},
+          {"cut_edges", s.cut_edges},
+          {"singular_vertices", s.singular_vertices},
+          {"held_coordinates", s.held_coordinates},
+          {"integer_variables", s.integer_variables},
+          {"lattice_variables", s.lattice_variables},
+          {"continuous_variables", s.continuous_variables},
+          {"max_rounding_change", s.max_rounding_change},
+          {"energy_relaxed", s.energy_relaxed},
+          {"energy", s.energy},
+          {"matching_residual", s.matching_residual},
+          {"times", times_json(s.times)}};
+}
+
 nlohmann::json extract_json(const qr::ExtractStats& s) {
   return {{"singular_faces", s.singular_faces},
           {"added_singular_faces", s.added_singular_faces},
@@ -280,6 +303,7 @@ int main(int argc, char** argv) {
   int target_faces = kDefaultQuads, levels = 2;
   double edge_length = 0;
   bool no_smoothing = false, quiet = false, no_conditioning = false, strict = false;
+  std::string param_method = "igm";
   qr::AutoFieldOptions auto_options;
 
   app.add_option("INPUT", input_path, "input triangle mesh (OBJ, OFF, PLY, STL)")->required();
@@ -301,6 +325,9 @@ int main(int argc, char** argv) {
   app.add_option("--levels", levels, "refinement levels of --preview and of the limit-distance check (1..4; default 2)")
       ->check(CLI::Range(1, 4));
   app.add_option("--report", report_path, "write a JSON report");
+  app.add_option("--param", param_method,
+                 "parameterization: igm (integer-grid map, default) or pgp (periodic global parameterization)")
+      ->check(CLI::IsMember({"igm", "pgp"}));
   app.add_option("--param-obj", param_obj_path, "write the input with the parameterization's (u, v) per corner (OBJ)");
   app.add_option("--glyphs", glyphs_path, "write the cross field as OBJ line glyphs");
   app.add_flag("--no-conditioning", no_conditioning,
@@ -423,19 +450,56 @@ int main(int argc, char** argv) {
     // Parameterization. Sharp features are held on integer iso-lines where the field follows them.
     const qr::Features features =
         is_automatic ? automatic.features : qr::detect_features(mesh, N, auto_options.features);
-    qr::PgpOptions pgp_options;
-    pgp_options.edge_length = h;
-    pgp_options.feature_edge.assign(features.is_feature.begin(), features.is_feature.end());
-    pgp_options.quiet = true;
-    qr::PgpStats pgp;
-    const qr::Parameterization param =
-        qr::periodic_parameterization(mesh, design.frames, design.field, pgp_options, &pgp);
-    finish_stage("param", "h = " + fixed(h, 6) + ", " + std::to_string(pgp.singular_faces) + " singular faces");
-
-    qr::ExtractStats extraction;
+    // IGM first (unless --param pgp); PGP when IGM fails or its quads fail validation.
+    const std::vector<bool> feature_edge(features.is_feature.begin(), features.is_feature.end());
     qr::ExtractOptions extract_options;
     extract_options.singularities = found;  // a singular region holding one gets its vertex there
-    qr::QuadMesh quads = qr::extract_quads(mesh, param, extract_options, &extraction);
+    std::optional<qr::IgmStats> igm;
+    std::optional<qr::PgpStats> pgp;
+    std::string fallback_reason;
+    qr::Parameterization param;
+    qr::ExtractStats extraction;
+    qr::QuadMesh quads;
+    if (param_method == "igm") {
+      qr::IgmOptions igm_options;
+      igm_options.edge_length = h;
+      igm_options.feature_edge = feature_edge;
+      try {
+        qr::IgmStats stats;
+        param = qr::integer_grid_map(mesh, design.frames, design.field, igm_options, &stats);
+        igm = stats;
+        finish_stage("param", "integer-grid map, h = " + fixed(h, 6) + ", " + std::to_string(stats.singular_faces) +
+                                  " singular faces (" + std::to_string(stats.flipped_faces) + " flipped), " +
+                                  std::to_string(stats.lattice_variables) + " integers rounded");
+        quads = qr::extract_quads(mesh, param, extract_options, &extraction);
+        if (!extraction.valid) fallback_reason = "its quad mesh fails validation";
+      } catch (const std::runtime_error& e) {
+        if (dynamic_cast<const qr::InputError*>(&e)) throw;
+        fallback_reason = qr::one_line(e.what());
+      }
+      if (!fallback_reason.empty())
+        warn("the integer-grid map of " + input_path + " is not usable (" + fallback_reason +
+             "); falling back to periodic global parameterization");
+    }
+    if (param_method == "pgp" || !fallback_reason.empty()) {
+      qr::PgpOptions pgp_options;
+      pgp_options.edge_length = h;
+      pgp_options.feature_edge = feature_edge;
+      pgp_options.quiet = true;
+      qr::PgpStats stats;
+      param = qr::periodic_parameterization(mesh, design.frames, design.field, pgp_options, &stats);
+      pgp = stats;
+      const std::string detail = "PGP, h = " + fixed(h, 6) + ", " + std::to_string(stats.singular_faces) + " singular faces";
+      if (igm) {  // one "param" stage: the integer-grid map, its rejected extraction and PGP
+        stage_times.back().seconds += seconds_since(stage_start);
+        stage_start = Clock::now();
+        if (!quiet) std::cerr << "[quadremesh] param (fallback) " << detail << '\n';
+      } else {
+        finish_stage("param", detail);
+      }
+      extraction = qr::ExtractStats{};
+      quads = qr::extract_quads(mesh, param, extract_options, &extraction);
+    }
     if (quads.faces.empty())
       throw qr::InputError(input_path + ": no faces extracted at h = " + fixed(h, 6) +
                            (h < kNyquistEdges * mean_edge
@@ -519,7 +583,8 @@ int main(int argc, char** argv) {
                            {"levels", levels},
                            {"conditioning", !no_conditioning},
                            {"strict", strict},
-                           {"constraints", constraints_path}};
+                           {"constraints", constraints_path},
+                           {"param", param_method}};
       report["face_count"] = {{"requested", faces_option->count() || !length_option->count()
                                                 ? nlohmann::json(target_faces) : nlohmann::json()},
                               {"expected", std::lround(expected_faces)},
@@ -549,7 +614,15 @@ int main(int argc, char** argv) {
                                {"nonmanifold_vertices", subdivision.check.nonmanifold_vertices},
                                {"levels", levels},
                                {"preview", subdivision_valid && !preview_path.empty() ? preview_path : ""}};
-      report["pgp"] = pgp_json(pgp);
+      nlohmann::json param_report = {{"method", pgp ? "pgp" : "igm"},
+                                      {"requested", param_method},
+                                      {"fallback", fallback_reason.empty() ? nlohmann::json() : nlohmann::json(fallback_reason)},
+                                      {"faces", mesh.n_faces()},
+                                      {"singular_faces", pgp ? pgp->singular_faces : igm->singular_faces}};
+      if (igm) param_report["igm"] = igm_json(*igm);
+      if (pgp) param_report["pgp"] = pgp_json(*pgp);
+      report["param"] = param_report;
+      report["pgp"] = param_report;  // the former name of "param", for existing readers (tools/results.sh)
       report["extract"] = extract_json(extraction);
       report["quad_metrics"] = to_json(metrics);
       report["detached_faces"] = detached;

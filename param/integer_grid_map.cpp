@@ -1,0 +1,607 @@
+#include "param/integer_grid_map.h"
+
+#include "param/pgp.h"
+
+#include <Eigen/CholmodSupport>
+#include <Eigen/Dense>
+#include <Eigen/Sparse>
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <deque>
+#include <map>
+#include <set>
+#include <stdexcept>
+#include <string>
+
+namespace qr {
+namespace {
+
+using OpenMesh::HalfedgeHandle;
+using SpMat = Eigen::SparseMatrix<double>;
+using Triplets = std::vector<Eigen::Triplet<double>>;
+
+int mod4(int k) { return ((k % 4) + 4) % 4; }
+
+// Coordinate c of R^k x as (component of x, sign), R (u, v) = (-v, u).
+std::pair<int, int> turned_component(int k, int c) {
+  switch (mod4(k)) {
+    case 0: return {c, 1};
+    case 1: return c == 0 ? std::pair{1, -1} : std::pair{0, 1};
+    case 2: return {c, -1};
+    default: return c == 0 ? std::pair{1, 1} : std::pair{0, -1};
+  }
+}
+
+UV turn(UV x, int r) {
+  for (int k = 0; k < mod4(r); ++k) x = UV{-x.v, x.u};
+  return x;
+}
+
+// A sparse integer row: variable -> coefficient (ordered, so every loop over it is deterministic).
+using IntRow = std::map<int, long long>;
+
+void add_to(IntRow& row, int variable, long long coefficient) {
+  if (coefficient == 0) return;
+  const auto it = row.emplace(variable, 0).first;
+  if ((it->second += coefficient) == 0) row.erase(it);
+}
+
+// The coordinates of a wedge as an affine map of its vertex's unknowns:
+// x_wedge = R^rot x_vertex + T, T[c] = sum over translation components k of T[c][k] t_k
+// (t_k: component k % 2 of cut edge k / 2's translation).
+struct WedgeMap {
+  int rot = 0;
+  std::array<IntRow, 2> T;
+};
+
+// R^k applied to a wedge map.
+WedgeMap turned(const WedgeMap& w, int k) {
+  WedgeMap out = w;
+  out.rot = mod4(w.rot + k);
+  for (int s = 0; s < mod4(k); ++s) {
+    IntRow minus;
+    for (const auto& [var, a] : out.T[1]) minus[var] = -a;
+    out.T[1] = std::move(out.T[0]);
+    out.T[0] = std::move(minus);
+  }
+  return out;
+}
+
+// Crossing cut edge number `cut` (combed transition y_g = R^r y_f + t) forwards (f -> g) or back.
+WedgeMap crossed(const WedgeMap& w, int cut, int r, bool forward) {
+  if (forward) {
+    WedgeMap out = turned(w, r);
+    add_to(out.T[0], 2 * cut, 1);
+    add_to(out.T[1], 2 * cut + 1, 1);
+    return out;
+  }
+  WedgeMap shifted = w;  // y_f = R^-r (y_g - t)
+  add_to(shifted.T[0], 2 * cut, -1);
+  add_to(shifted.T[1], 2 * cut + 1, -1);
+  return turned(shifted, -r);
+}
+
+// A lattice basis of {z in Z^n : K z = 0} by unimodular column operations (integer Gaussian
+// elimination with Euclid's algorithm on each row: the column of smallest coefficient reduces the
+// others until one column is left, which the row then forces to zero). Columns are sparse; a
+// variable -> columns index finds the columns a row touches. Pivot ties go to the highest column,
+// so that the variables numbered first (singular and held coordinates) stay lattice coordinates.
+std::vector<IntRow> integer_kernel(int n, const std::vector<IntRow>& rows) {
+  std::vector<IntRow> column(n);
+  std::vector<std::set<int>> holding(n);
+  std::vector<bool> live(n, true);
+  for (int k = 0; k < n; ++k) column[k][k] = 1, holding[k].insert(k);
+  auto subtract = [&](int target, int source, long long q) {  // column[target] -= q column[source]
+    for (const auto& [var, a] : IntRow(column[source])) {
+      const bool had = column[target].count(var) > 0;
+      add_to(column[target], var, -q * a);
+      const bool has = column[target].count(var) > 0;
+      if (had && !has) holding[var].erase(target);
+      if (!had && has) holding[var].insert(target);
+      if (has && std::llabs(column[target][var]) > (1LL << 40))
+        throw std::runtime_error("integer grid map: lattice basis coefficients overflow");
+    }
+  };
+  for (const IntRow& row : rows) {
+    IntRow coefficient;  // column -> K_row . column
+    for (const auto& [var, a] : row)
+      for (int col : holding[var]) add_to(coefficient, col, a * column[col].at(var));
+    while (coefficient.size() > 1) {
+      int pivot = -1;
+      for (const auto& [col, c] : coefficient)
+        if (pivot < 0 || std::llabs(c) <= std::llabs(coefficient[pivot])) pivot = col;
+      const long long cp = coefficient[pivot];
+      IntRow next{{pivot, cp}};
+      for (const auto& [col, c] : coefficient) {
+        if (col == pivot) continue;
+        const long long q = c / cp;
+        if (q != 0) subtract(col, pivot, q);
+        if (c - q * cp != 0) next[col] = c - q * cp;
+      }
+      coefficient = std::move(next);
+    }
+    if (coefficient.empty()) continue;  // the row was already implied
+    const int dead = coefficient.begin()->first;
+    for (const auto& [var, a] : column[dead]) holding[var].erase(dead);
+    column[dead].clear();
+    live[dead] = false;
+  }
+  std::vector<IntRow> basis;
+  for (int k = 0; k < n; ++k)
+    if (live[k]) basis.push_back(std::move(column[k]));
+  return basis;
+}
+
+// Greedy rounding of min 1/2 y^T S y - b^T y over integers (MIQ §4.3 on the dense Schur
+// complement): the free variable closest to an integer is fixed there, and the others move to the
+// minimizer given it, y_i += Q_ij / Q_jj (round(y_j) - y_j) with Q = S^-1, which is then updated
+// by Q -= Q_j Q_j^T / Q_jj (the inverse of S restricted to the variables still free).
+std::vector<long long> greedy_rounding(const Eigen::MatrixXd& S, const Eigen::VectorXd& b, Eigen::VectorXd& relaxed,
+                                       double& max_change) {
+  const int m = static_cast<int>(S.rows());
+  Eigen::MatrixXd Q = S.ldlt().solve(Eigen::MatrixXd::Identity(m, m));
+  Eigen::VectorXd y = Q * b;
+  relaxed = y;
+  std::vector<bool> fixed(m, false);
+  std::vector<long long> result(m, 0);
+  max_change = 0;
+  for (int step = 0; step < m; ++step) {
+    int j = -1;
+    double best = 2;
+    for (int i = 0; i < m; ++i)
+      if (!fixed[i] && std::abs(y[i] - std::round(y[i])) < best) best = std::abs(y[i] - std::round(y[i])), j = i;
+    const double target = std::round(y[j]), delta = target - y[j];
+    max_change = std::max(max_change, std::abs(delta));
+    const double qjj = Q(j, j);
+    if (qjj > 1e-300) {
+      const Eigen::VectorXd q = Q.col(j);
+      y += q * (delta / qjj);
+      Q.noalias() -= q * (q.transpose() / qjj);
+    }
+    y[j] = target;
+    fixed[j] = true;
+    result[j] = static_cast<long long>(target);
+  }
+  return result;
+}
+
+Vec3 edge_vector(const TriMesh& mesh, HalfedgeHandle h) {
+  return mesh.point(mesh.to_vertex_handle(h)) - mesh.point(mesh.from_vertex_handle(h));
+}
+
+// The halfedge out of v whose face the counterclockwise walk starts in: after the border on
+// border vertices, else the first one with a face (invalid for isolated vertices).
+HalfedgeHandle walk_start(const TriMesh& mesh, OpenMesh::VertexHandle v) {
+  HalfedgeHandle start;
+  for (auto h : mesh.voh_range(v)) {
+    if (mesh.is_boundary(h)) continue;
+    if (!start.is_valid()) start = h;
+    if (mesh.is_boundary(mesh.opposite_halfedge_handle(h))) return h;
+  }
+  return start;
+}
+
+// Calls visit(p) for each halfedge p of a face pointing into v, counterclockwise from walk_start;
+// the walk then crosses edge(p) from face(p) to face(opposite(p)). Returns true when it closed
+// (interior vertex): the last call crossed back into the first face.
+template <class Visit>
+bool walk_corners(const TriMesh& mesh, OpenMesh::VertexHandle v, Visit visit) {
+  const HalfedgeHandle start = walk_start(mesh, v);
+  if (!start.is_valid()) return false;
+  for (HalfedgeHandle h = start;;) {
+    const auto p = mesh.prev_halfedge_handle(h);
+    const auto next = mesh.opposite_halfedge_handle(p);
+    const bool closes = next == start;
+    visit(p, mesh.is_boundary(next), closes);
+    if (mesh.is_boundary(next)) return false;
+    if (closes) return true;
+    h = next;
+  }
+}
+
+class Timer {
+ public:
+  Timer(bool quiet, IgmStats& stats) : quiet_(quiet), stats_(stats), last_(clock::now()) {}
+  void done(const char* stage) {
+    const auto now = clock::now();
+    const double s = std::chrono::duration<double>(now - last_).count();
+    last_ = now;
+    stats_.times.push_back({stage, s});
+    if (!quiet_) std::fprintf(stderr, "[igm] %-22s %8.3f s\n", stage, s);
+  }
+
+ private:
+  using clock = std::chrono::steady_clock;
+  bool quiet_;
+  IgmStats& stats_;
+  clock::time_point last_;
+};
+
+void check_options(const TriMesh& mesh, const DirectionField& field, const IgmOptions& options) {
+  if (!(options.edge_length > 0) || !std::isfinite(options.edge_length))
+    throw InputError("param: the edge length must be positive and finite");
+  if (!options.face_scale.empty() && options.face_scale.size() != mesh.n_faces())
+    throw InputError("param: face_scale has " + std::to_string(options.face_scale.size()) + " values for " +
+                     std::to_string(mesh.n_faces()) + " faces");
+  for (double s : options.face_scale)
+    if (!(s > 0) || !std::isfinite(s)) throw InputError("param: face_scale values must be positive and finite");
+  if (!options.feature_edge.empty() && options.feature_edge.size() != mesh.n_edges())
+    throw InputError("param: feature_edge has " + std::to_string(options.feature_edge.size()) + " values for " +
+                     std::to_string(mesh.n_edges()) + " edges");
+  if (field.N != 4) throw InputError("param: the field must be a 4-field (N = " + std::to_string(field.N) + ")");
+}
+
+}  // namespace
+
+Parameterization integer_grid_map(const TriMesh& mesh, const Frames& frames, const DirectionField& field,
+                                  const IgmOptions& options, IgmStats* stats_out) {
+  check_options(mesh, field, options);
+  const int V = mesh.n_vertices(), E = mesh.n_edges(), F = mesh.n_faces();
+  IgmStats stats;
+  stats.faces = F;
+  Timer timer(options.quiet, stats);
+
+  // 1. Combing along a dual spanning tree (BFS in face order): combed chart y = R^comb[f] x_f, so
+  // the combed matching r'(e) = r(e) + comb[face(h1)] - comb[face(h0)] is 0 on tree edges.
+  const std::vector<int> matching = field_matching(mesh, frames, field, &stats.matching_residual);
+  std::vector<int> comb(F, -1), roots;
+  std::vector<bool> tree(E, false);
+  for (int f0 = 0; f0 < F; ++f0) {
+    if (comb[f0] >= 0) continue;
+    roots.push_back(f0);
+    comb[f0] = 0;
+    std::deque<int> queue{f0};
+    while (!queue.empty()) {
+      const auto f = mesh.face_handle(queue.front());
+      queue.pop_front();
+      for (auto h : mesh.fh_range(f)) {
+        const auto opposite = mesh.opposite_halfedge_handle(h);
+        if (mesh.is_boundary(opposite)) continue;
+        const int g = mesh.face_handle(opposite).idx();
+        if (comb[g] >= 0) continue;
+        const auto e = mesh.edge_handle(h);
+        const int r = matching[e.idx()];
+        comb[g] = mod4(mesh.halfedge_handle(e, 0) == h ? comb[f.idx()] - r : comb[f.idx()] + r);
+        tree[e.idx()] = true;
+        queue.push_back(g);
+      }
+    }
+  }
+  std::vector<int> combed(E, 0);
+  for (auto e : mesh.edges())
+    if (!mesh.is_boundary(e))
+      combed[e.idx()] = mod4(matching[e.idx()] + comb[mesh.face_handle(mesh.halfedge_handle(e, 1)).idx()] -
+                             comb[mesh.face_handle(mesh.halfedge_handle(e, 0)).idx()]);
+
+  // Singular vertices: the field's, and every interior vertex whose combed holonomy is not 0 mod 4.
+  std::vector<bool> singular(V, false);
+  for (const Singularity& s : singularities(mesh, frames, field)) singular[s.vertex] = true;
+  for (auto v : mesh.vertices()) {
+    int holonomy = 0;
+    const bool closed = walk_corners(mesh, v, [&](HalfedgeHandle p, bool, bool) {
+      const auto e = mesh.edge_handle(p);
+      holonomy += mesh.halfedge_handle(e, 0) == p ? combed[e.idx()] : -combed[e.idx()];
+    });
+    if (closed && mod4(holonomy) != 0) singular[v.idx()] = true;
+  }
+  for (int v = 0; v < V; ++v) stats.singular_vertices += singular[v];
+
+  // 2. Cut graph: interior edges off the tree, pruned of dangling edges at regular interior tips
+  // (their combed matching is 0, the holonomy of a regular vertex being 0).
+  std::vector<bool> cut(E, false);
+  std::vector<int> cut_degree(V, 0);
+  for (auto e : mesh.edges())
+    if (!mesh.is_boundary(e) && !tree[e.idx()]) {
+      cut[e.idx()] = true;
+      ++cut_degree[e.v0().idx()], ++cut_degree[e.v1().idx()];
+    }
+  auto prunable = [&](OpenMesh::VertexHandle v) {
+    return cut_degree[v.idx()] == 1 && !singular[v.idx()] && !mesh.is_boundary(v);
+  };
+  std::deque<int> tips;
+  for (auto v : mesh.vertices())
+    if (prunable(v)) tips.push_back(v.idx());
+  while (!tips.empty()) {
+    const auto v = mesh.vertex_handle(tips.front());
+    tips.pop_front();
+    if (!prunable(v)) continue;
+    for (auto e : mesh.ve_range(v))
+      if (cut[e.idx()]) {
+        cut[e.idx()] = false;
+        const auto w = e.v0() == v ? e.v1() : e.v0();
+        --cut_degree[v.idx()], --cut_degree[w.idx()];
+        if (prunable(w)) tips.push_back(w.idx());
+        break;
+      }
+  }
+  std::vector<int> cut_index(E, -1);
+  int cuts = 0;
+  for (int e = 0; e < E; ++e)
+    if (cut[e]) cut_index[e] = cuts++;
+  stats.cut_edges = cuts;
+
+  // 3. Wedges: each vertex's corners, walked counterclockwise, as affine maps of its unknowns.
+  std::vector<WedgeMap> wedges;
+  std::vector<int> corner_wedge(mesh.n_halfedges(), -1);
+  std::vector<std::pair<int, WedgeMap>> closures;  // interior vertices: the map back to the first wedge
+  for (auto v : mesh.vertices()) {
+    WedgeMap current;
+    int wedge = -1;
+    walk_corners(mesh, v, [&](HalfedgeHandle p, bool border, bool closes) {
+      if (wedge < 0) wedge = static_cast<int>(wedges.size()), wedges.push_back(current);
+      corner_wedge[p.idx()] = wedge;
+      if (border) return;
+      const auto e = mesh.edge_handle(p);
+      if (cut[e.idx()]) {
+        current = crossed(current, cut_index[e.idx()], combed[e.idx()], mesh.halfedge_handle(e, 0) == p);
+        if (!closes) wedge = static_cast<int>(wedges.size()), wedges.push_back(current);
+      } else if (combed[e.idx()] != 0) {
+        throw std::logic_error("integer grid map: a non-cut edge with a non-zero combed matching");
+      }
+      if (closes && (current.rot != 0 || !current.T[0].empty() || !current.T[1].empty()))
+        closures.push_back({v.idx(), current});
+    });
+  }
+
+  // Face targets in the combed chart: R^comb applied to (U, V) / (h s_f), (U, V) -> (-V, U).
+  std::vector<std::array<Vec3, 2>> target(F);
+  for (int f = 0; f < F; ++f) {
+    const double inv_h = 1.0 / (options.edge_length * (options.face_scale.empty() ? 1.0 : options.face_scale[f]));
+    Vec3 U = direction_in_face(frames, f, field.theta[f]) * inv_h;
+    Vec3 W = OpenMesh::cross(frames.normal[f], U);
+    for (int k = 0; k < comb[f]; ++k) std::tie(U, W) = std::pair{-W, U};
+    target[f] = {U, W};
+  }
+
+  // Held coordinates: on border and feature edges the field follows (as PGP's hold_tolerance), the
+  // combed coordinate constant along the edge is an integer at both ends.
+  std::vector<unsigned char> held_slot(2 * V, 0);
+  std::vector<std::pair<HalfedgeHandle, int>> held_edges;  // (halfedge with a face, combed coordinate)
+  for (auto h : mesh.halfedges()) {
+    if (mesh.is_boundary(h)) continue;
+    const auto e = mesh.edge_handle(h);
+    if (!mesh.is_boundary(e) && !(!options.feature_edge.empty() && options.feature_edge[e.idx()])) continue;
+    const int f = mesh.face_handle(h).idx();
+    const Vec3 d = edge_vector(mesh, h);
+    const double du = std::abs(OpenMesh::dot(d, target[f][0])), dv = std::abs(OpenMesh::dot(d, target[f][1]));
+    if (std::min(du, dv) > options.hold_tolerance * std::max(du, dv)) continue;  // the field does not follow it
+    const int c = du >= dv ? 1 : 0;
+    held_edges.push_back({h, c});
+    for (auto p : {h, mesh.prev_halfedge_handle(h)}) {
+      const int slot = turned_component(wedges[corner_wedge[p.idx()]].rot, c).first;
+      held_slot[2 * mesh.to_vertex_handle(p).idx() + slot] = 1;
+    }
+  }
+
+  // 4. Unknowns. Integer variables z: singular and held vertex coordinates (vertex order), then
+  // the two translation components of each cut edge. The other coordinates of vertices with faces
+  // are continuous. Unknown numbers: continuous first, then z (offset by the continuous count).
+  std::vector<int> slot_integer(2 * V, -1), slot_continuous(2 * V, -1);
+  int slots_integer = 0, continuous = 0;
+  for (auto v : mesh.vertices()) {
+    if (!walk_start(mesh, v).is_valid()) continue;
+    for (int c = 0; c < 2; ++c) {
+      const int s = 2 * v.idx() + c;
+      if (singular[v.idx()] || held_slot[s]) slot_integer[s] = slots_integer++;
+      else slot_continuous[s] = continuous++;
+      stats.held_coordinates += held_slot[s];
+    }
+  }
+  const int nz = slots_integer + 2 * cuts;
+  stats.integer_variables = nz;
+  stats.continuous_variables = continuous;
+  const int translation0 = slots_integer;  // z number of translation component 0
+
+  // Coordinate c of a corner (combed chart): sign * slot + sum_k T[c][k] t_k, as (z or continuous
+  // unknown, coefficient) terms for the energy; corner_row adds the same form to a row over z
+  // (constraint rows, whose slots are all integer).
+  struct Term {
+    int unknown;  // < continuous: continuous; else continuous + z
+    double coefficient;
+  };
+  auto corner_terms = [&](HalfedgeHandle p, int c, std::vector<Term>& terms) {
+    terms.clear();
+    const WedgeMap& w = wedges[corner_wedge[p.idx()]];
+    const auto [component, sign] = turned_component(w.rot, c);
+    const int s = 2 * mesh.to_vertex_handle(p).idx() + component;
+    terms.push_back({slot_integer[s] >= 0 ? continuous + slot_integer[s] : slot_continuous[s], double(sign)});
+    for (const auto& [k, a] : w.T[c]) terms.push_back({continuous + translation0 + k, double(a)});
+  };
+  auto corner_row = [&](HalfedgeHandle p, int c, long long factor, IntRow& row) {
+    const WedgeMap& w = wedges[corner_wedge[p.idx()]];
+    const auto [component, sign] = turned_component(w.rot, c);
+    add_to(row, slot_integer[2 * mesh.to_vertex_handle(p).idx() + component], factor * sign);
+    for (const auto& [k, a] : w.T[c]) add_to(row, translation0 + k, factor * a);
+  };
+
+  // Constraint rows over z: each closing walk x_v = R^rot x_v + T, and each held edge.
+  std::vector<IntRow> rows;
+  for (const auto& [v, w] : closures)
+    for (int c = 0; c < 2; ++c) {
+      IntRow row;
+      const auto [component, sign] = turned_component(w.rot, c);
+      if (w.rot != 0) {  // singular: both coordinates are integer
+        add_to(row, slot_integer[2 * v + c], 1);
+        add_to(row, slot_integer[2 * v + component], -sign);
+      }
+      for (const auto& [k, a] : w.T[c]) add_to(row, translation0 + k, -a);
+      if (!row.empty()) rows.push_back(std::move(row));
+    }
+  for (const auto& [h, c] : held_edges) {
+    IntRow row;
+    corner_row(h, c, 1, row);
+    corner_row(mesh.prev_halfedge_handle(h), c, -1, row);
+    if (!row.empty()) rows.push_back(std::move(row));
+  }
+  const std::vector<IntRow> basis = integer_kernel(nz, rows);
+  const int m = static_cast<int>(basis.size());
+  stats.lattice_variables = m;
+  timer.done("cut graph and lattice");
+
+  // 5. Energy (MIQ eq. 3) per face and coordinate: A_f |grad phi - g|^2 with phi linear,
+  // grad phi = sum_i phi_i grad B_i, grad B_i = n x e_i / (2 A_f) (e_i the edge opposite corner i).
+  Triplets cc, cz, zz;
+  Eigen::VectorXd bc = Eigen::VectorXd::Zero(continuous), bz = Eigen::VectorXd::Zero(nz);
+  double constant = 0, diagonal = 0;
+  std::vector<Term> terms[3];
+  for (auto fh : mesh.faces()) {
+    const int f = fh.idx();
+    HalfedgeHandle h[3];
+    h[0] = mesh.halfedge_handle(fh);
+    h[1] = mesh.next_halfedge_handle(h[0]);
+    h[2] = mesh.next_halfedge_handle(h[1]);
+    const double area = frames.area[f];
+    Vec3 grad[3];
+    for (int i = 0; i < 3; ++i) grad[i] = OpenMesh::cross(frames.normal[f], edge_vector(mesh, h[(i + 2) % 3])) / (2 * area);
+    for (int c = 0; c < 2; ++c) {
+      constant += area * target[f][c].sqrnorm();
+      for (int i = 0; i < 3; ++i) corner_terms(h[i], c, terms[i]);
+      for (int i = 0; i < 3; ++i) {
+        const double rhs = area * OpenMesh::dot(grad[i], target[f][c]);
+        for (const Term& a : terms[i]) {
+          if (a.unknown < continuous) bc[a.unknown] += rhs * a.coefficient;
+          else bz[a.unknown - continuous] += rhs * a.coefficient;
+        }
+        for (int j = 0; j < 3; ++j) {
+          const double k = area * OpenMesh::dot(grad[i], grad[j]);
+          if (i == j) diagonal += k;
+          for (const Term& a : terms[i])
+            for (const Term& b : terms[j]) {
+              const double value = k * a.coefficient * b.coefficient;
+              if (a.unknown < continuous && b.unknown < continuous) cc.emplace_back(a.unknown, b.unknown, value);
+              else if (a.unknown < continuous) cz.emplace_back(a.unknown, b.unknown - continuous, value);
+              else if (b.unknown >= continuous) zz.emplace_back(a.unknown - continuous, b.unknown - continuous, value);
+            }
+        }
+      }
+    }
+  }
+  // A soft anchor per component (the root face's first vertex): the relaxed problem is invariant
+  // under translations, which this picks without changing the energy of anything else.
+  const double anchor = 1e-6 * diagonal / std::max(1, V);
+  for (int root : roots) {
+    const int v = mesh.to_vertex_handle(mesh.halfedge_handle(mesh.face_handle(root))).idx();
+    for (int c = 0; c < 2; ++c) {
+      if (slot_continuous[2 * v + c] >= 0) cc.emplace_back(slot_continuous[2 * v + c], slot_continuous[2 * v + c], anchor);
+      else zz.emplace_back(slot_integer[2 * v + c], slot_integer[2 * v + c], anchor);
+    }
+  }
+  SpMat Hcc(continuous, continuous), Hcz(continuous, nz), Hzz(nz, nz), B(nz, m);
+  Hcc.setFromTriplets(cc.begin(), cc.end());
+  Hcz.setFromTriplets(cz.begin(), cz.end());
+  Hzz.setFromTriplets(zz.begin(), zz.end());
+  Triplets bt;
+  for (int j = 0; j < m; ++j)
+    for (const auto& [var, a] : basis[j]) bt.emplace_back(var, j, double(a));
+  B.setFromTriplets(bt.begin(), bt.end());
+  timer.done("assembly");
+
+  // 6. One factorization of the continuous block; Schur complement onto the lattice coordinates y
+  // (z = B y): S = B^T Hzz B - G^T Hcc^-1 G, G = Hcz B, in blocks of 32 right-hand sides.
+  Eigen::CholmodSupernodalLLT<SpMat, Eigen::Lower> solver;
+  solver.cholmod().nmethods = 1;
+  solver.cholmod().method[0].ordering = CHOLMOD_AMD;
+  if (continuous > 0) {
+    solver.compute(Hcc);
+    if (solver.info() != Eigen::Success) throw std::runtime_error("integer grid map: the system is not positive definite");
+  }
+  auto solve = [&](const Eigen::MatrixXd& rhs) {
+    return continuous > 0 ? Eigen::MatrixXd(solver.solve(rhs)) : Eigen::MatrixXd(0, rhs.cols());
+  };
+  const SpMat G = Hcz * B;
+  Eigen::MatrixXd S = Eigen::MatrixXd(SpMat(B.transpose() * Hzz * B));
+  constexpr int block = 32;
+  for (int j0 = 0; j0 < m; j0 += block) {
+    const int nb = std::min(block, m - j0);
+    const Eigen::MatrixXd X = solve(Eigen::MatrixXd(G.middleCols(j0, nb)));
+    S.middleCols(j0, nb) -= G.transpose() * X;
+  }
+  S = 0.5 * (S + S.transpose()).eval();
+  const Eigen::VectorXd x0 = solve(Eigen::MatrixXd(bc)).col(0);
+  const Eigen::VectorXd rhs = B.transpose() * bz - G.transpose() * x0;
+  timer.done("factor and Schur");
+
+  Eigen::VectorXd relaxed;
+  const std::vector<long long> y = greedy_rounding(S, rhs, relaxed, stats.max_rounding_change);
+  timer.done("rounding");
+
+  // Integer values z = B y exactly, then the continuous unknowns given them.
+  std::vector<long long> z(nz, 0);
+  for (int j = 0; j < m; ++j)
+    for (const auto& [var, a] : basis[j]) z[var] += a * y[j];
+  Eigen::VectorXd zd(nz);
+  for (int k = 0; k < nz; ++k) zd[k] = double(z[k]);
+  const Eigen::VectorXd x = solve(Eigen::MatrixXd(bc - Hcz * zd)).col(0);
+  auto energy = [&](const Eigen::VectorXd& xc, const Eigen::VectorXd& zc) {
+    const double e = xc.dot(Hcc * xc) + 2 * xc.dot(Hcz * zc) + zc.dot(Hzz * zc) - 2 * bc.dot(xc) - 2 * bz.dot(zc) + constant;
+    return constant > 0 ? e / constant : 0.0;
+  };
+  {
+    const Eigen::VectorXd zr = B * relaxed;
+    const Eigen::VectorXd xr = solve(Eigen::MatrixXd(bc - Hcz * zr)).col(0);
+    stats.energy_relaxed = energy(xr, zr);
+  }
+  stats.energy = energy(x, zd);
+  timer.done("back-substitution");
+
+  // 7. Output in each face's own field chart: x_f = R^-comb[f] y.
+  Parameterization param;
+  param.edge_length = options.edge_length;
+  param.halfedge_uv.assign(mesh.n_halfedges(), UV{});
+  param.transition.assign(E, Transition{});
+  param.singular.assign(F, false);
+  for (auto fh : mesh.faces()) {
+    const int f = fh.idx();
+    UV corner[3];
+    bool touches = false;
+    int i = 0;
+    for (auto p : mesh.fh_range(fh)) {
+      const WedgeMap& w = wedges[corner_wedge[p.idx()]];
+      const int v = mesh.to_vertex_handle(p).idx();
+      touches = touches || singular[v];
+      double value[2];
+      for (int c = 0; c < 2; ++c) {
+        const auto [component, sign] = turned_component(w.rot, c);
+        const int s = 2 * v + component;
+        long long shift = 0;
+        for (const auto& [k, a] : w.T[c]) shift += a * z[translation0 + k];
+        value[c] = sign * (slot_integer[s] >= 0 ? double(z[slot_integer[s]]) : x[slot_continuous[s]]) + double(shift);
+      }
+      corner[i] = turn(UV{value[0], value[1]}, -comb[f]);
+      param.halfedge_uv[p.idx()] = corner[i++];
+    }
+    const double det = (corner[1].u - corner[0].u) * (corner[2].v - corner[0].v) -
+                       (corner[1].v - corner[0].v) * (corner[2].u - corner[0].u);
+    if (touches) ++stats.field_singular_faces;
+    else if (!(det > 0)) ++stats.flipped_faces;
+    param.singular[f] = touches || !(det > 0);
+    stats.singular_faces += param.singular[f];
+  }
+  // Transitions: r = the field's matching; t = 0 off the cut graph, else the cut edge's combed
+  // translation seen from g's own chart: x_g = R^-comb[g] (R^r' y_f + t') = R^r x_f + R^-comb[g] t'.
+  for (auto e : mesh.edges()) {
+    if (mesh.is_boundary(e)) continue;
+    Transition& t = param.transition[e.idx()];
+    t.r = matching[e.idx()];
+    if (!cut[e.idx()]) continue;
+    const int k = cut_index[e.idx()];
+    const int g = mesh.face_handle(mesh.halfedge_handle(e, 1)).idx();
+    const long long t0 = z[translation0 + 2 * k], t1 = z[translation0 + 2 * k + 1];
+    const UV shift = turn(UV{double(t0), double(t1)}, -comb[g]);
+    t.t = {static_cast<int>(std::lround(shift.u)), static_cast<int>(std::lround(shift.v))};
+  }
+  timer.done("output");
+  if (!options.quiet)
+    std::fprintf(stderr,
+                 "[igm] %d faces: %d cut edges, %d singular vertices, %d held coordinates, %d -> %d integers, "
+                 "max rounding %.3f, energy %.4f -> %.4f, %d singular faces (%d flipped)\n",
+                 F, cuts, stats.singular_vertices, stats.held_coordinates, nz, m, stats.max_rounding_change,
+                 stats.energy_relaxed, stats.energy, stats.singular_faces, stats.flipped_faces);
+  if (stats_out) *stats_out = std::move(stats);
+  return param;
+}
+
+}  // namespace qr

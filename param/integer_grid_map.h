@@ -1,0 +1,64 @@
+// Integer-grid map (Bommes, Zimmer, Kobbelt 2009, "Mixed-Integer Quadrangulation", ACM TOG 28(3))
+// guided by a 4-symmetry direction field: a seamless parameterization whose transitions are exact
+// grid symmetries, whose field singularities sit on integer points and whose borders and held
+// features lie on integer iso-lines, so that the quads' irregular vertices are the field's
+// singularities (no dislocations, unlike PGP).
+//
+// Method (docs/param.md, "Integer-grid map"):
+//  1. the field is combed along a dual spanning tree (BFS from the lowest face of each component):
+//     per face a rotation c_f in Z4 such that the combed matching is 0 across tree edges;
+//  2. cut graph: the interior edges the tree does not cross, pruned of dangling edges whose tip is
+//     an interior vertex that is not singular;
+//  3. unknowns (u, v) per vertex in the chart of its first wedge (corners between cut edges); the
+//     other wedges follow by x_g = R^r x_f + t across cut edges, t in Z^2 per cut edge;
+//  4. energy (MIQ eq. 3): E = sum_f A_f (|grad u - U_f / (h s_f)|^2 + |grad v - V_f / (h s_f)|^2) in
+//     the combed charts;
+//  5. integer variables: the cut edges' translations, the coordinates of singular vertices, the held
+//     coordinates of border and feature vertices; the linear constraints among them (a wedge walk
+//     around each vertex must close; a held coordinate is constant along its edge) are eliminated
+//     exactly by unimodular column operations (a lattice basis of their integer kernel);
+//  6. the continuous unknowns are factored once (CHOLMOD), the Schur complement onto the lattice
+//     coordinates is rounded greedily (MIQ §4.3: the variable closest to an integer first, the others
+//     updated by the rank-1 conditional), then back-substituted.
+#pragma once
+#include "field/design.h"
+#include "param/parameterization.h"
+#include <vector>
+
+namespace qr {
+
+struct IgmOptions {
+  double edge_length = 0;          // target grid spacing h in model units (> 0)
+  std::vector<double> face_scale;  // optional per-face multiplier of h (empty = 1 everywhere)
+  std::vector<bool> feature_edge;  // optional per edge: hard features the quads must follow
+  double hold_tolerance = 0.18;    // hold where the edge is within atan(0.18) ~ 10° of the field (as PGP)
+  bool quiet = true;               // no progress on stderr
+};
+
+struct IgmStats {
+  int faces = 0;
+  int cut_edges = 0;              // edges of the pruned cut graph
+  int singular_vertices = 0;      // field singularities and vertices whose wedge walk does not close
+  int held_coordinates = 0;       // vertex coordinates held at an integer (borders, features)
+  int integer_variables = 0;      // before elimination: 2 per cut edge + singular and held coordinates
+  int lattice_variables = 0;      // after elimination: the integers actually rounded
+  int continuous_variables = 0;
+  int field_singular_faces = 0;   // faces touching a singular vertex (flagged singular)
+  int flipped_faces = 0;          // other faces whose (u, v) triangle has det <= 0 (flagged singular)
+  int singular_faces = 0;         // faces flagged singular in the output
+  double max_rounding_change = 0; // largest |value - round(value)| met by the greedy rounding
+  double energy_relaxed = 0;      // E / sum_f A_f |target|^2 before rounding
+  double energy = 0;              // the same after rounding
+  double matching_residual = 0;   // as PgpStats: convention check of the field's matching
+  std::vector<StageTime> times;
+};
+
+// The integer-grid map of `mesh` by the field (its representative angles and period jumps; N = 4).
+// Output as param/parameterization.h: per-halfedge corner (u, v) in each face's own field chart
+// (units of h), per-edge transitions (r = field_matching, t exact integers), faces touching a
+// singular vertex and flipped faces flagged singular. Throws InputError on a non-positive edge
+// length, option vectors of the wrong size or N != 4.
+Parameterization integer_grid_map(const TriMesh& mesh, const Frames& frames, const DirectionField& field,
+                                  const IgmOptions& options, IgmStats* stats = nullptr);
+
+}  // namespace qr

@@ -1,0 +1,169 @@
+// Integer-grid map: exact grids where the field is integrable, seamless charts with exact integer
+// transitions and periods on a torus, singularities on integer points of the grid.
+#include "field/design.h"
+#include "field/field.h"
+#include "param/integer_grid_map.h"
+#include "param/param_quality.h"
+#include "tests/shapes.h"
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+
+using namespace qr;
+
+namespace {
+
+template <class Direction>
+DirectionField field_along(const TriMesh& mesh, const Frames& frames, Direction direction) {
+  DirectionField field;
+  field.N = 4;
+  for (auto f : mesh.faces()) field.theta.push_back(angle_in_face(frames, f.idx(), direction(mesh.calc_face_centroid(f))));
+  field.period_jump = principal_period_jumps(mesh, frames, field.theta, 4);
+  return field;
+}
+
+double distance_to_integer(double x) { return std::abs(x - std::round(x)); }
+
+void report(const char* name, const IgmStats& s, const ParamQuality& q) {
+  std::printf("%-12s F=%6d cut=%d singular vertices=%d held=%d integers %d -> %d, max rounding %.3f, energy %.4f -> %.4f, "
+              "singular faces %d (flipped %d), angle mean %.2f p99 %.2f, spacing [%.3f, %.3f]\n",
+              name, s.faces, s.cut_edges, s.singular_vertices, s.held_coordinates, s.integer_variables,
+              s.lattice_variables, s.max_rounding_change, s.energy_relaxed, s.energy, s.singular_faces,
+              s.flipped_faces, q.angle_mean_deg, q.angle_p99_deg, q.spacing_p1, q.spacing_p99);
+}
+
+}  // namespace
+
+TEST_CASE("igm: flat square, constant field: the exact grid of spacing h", "[param][igm]") {
+  const TriMesh mesh = make_grid(20, 20, 1.0, 1.0);
+  const Frames frames = compute_frames(mesh);
+  const double angle = GENERATE(0.0, 0.3);  // along the borders (held) or across them (free)
+  const Vec3 dir(std::cos(angle), std::sin(angle), 0), ortho(-dir[1], dir[0], 0);
+  const DirectionField field = field_along(mesh, frames, [&](const Vec3&) { return dir; });
+  IgmOptions options;
+  options.edge_length = 0.1;
+  IgmStats stats;
+  const Parameterization param = integer_grid_map(mesh, frames, field, options, &stats);
+  CHECK(stats.singular_faces == 0);
+  CHECK(stats.energy < 1e-12);
+  const auto h0 = mesh.halfedge_handle(mesh.face_handle(0));
+  const Vec3 p0 = mesh.point(mesh.to_vertex_handle(h0));
+  const UV x0 = param.halfedge_uv[h0.idx()];
+  double worst = 0;
+  for (auto h : mesh.halfedges()) {
+    if (mesh.is_boundary(h)) continue;
+    const Vec3 d = mesh.point(mesh.to_vertex_handle(h)) - p0;
+    const UV x = param.halfedge_uv[h.idx()];
+    worst = std::max({worst, std::abs(x.u - x0.u - OpenMesh::dot(d, dir) / 0.1),
+                      std::abs(x.v - x0.v - OpenMesh::dot(d, ortho) / 0.1)});
+  }
+  CHECK(worst < 1e-6);
+  for (auto e : mesh.edges()) CHECK(param.transition[e.idx()].r == 0);
+  const ParamQuality q = measure_parameterization(mesh, frames, field, param);
+  CHECK(q.transition_residual < 1e-9);
+  CHECK(q.spacing_p1 == Approx(1).epsilon(1e-6));
+  CHECK(q.spacing_p99 == Approx(1).epsilon(1e-6));
+  if (angle == 0.0) {
+    // Borders along the field are held: the grid's origin is an integer point, the borders are the
+    // iso-lines u = 0, 10 and v = 0, 10 exactly.
+    CHECK(stats.held_coordinates == 4 * 19 + 4 * 2);  // the corners hold both coordinates
+    for (auto h : mesh.halfedges()) {
+      if (mesh.is_boundary(h)) continue;
+      const Vec3 p = mesh.point(mesh.to_vertex_handle(h));
+      const UV x = param.halfedge_uv[h.idx()];
+      if (p[0] == 0 || p[0] == 1) CHECK(distance_to_integer(x.u) < 1e-12);
+      if (p[1] == 0 || p[1] == 1) CHECK(distance_to_integer(x.v) < 1e-12);
+    }
+  } else {
+    CHECK(stats.held_coordinates == 0);
+  }
+}
+
+TEST_CASE("igm: torus, field along the principal circles: seamless, exact integer periods, no flips", "[param][igm]") {
+  const TriMesh mesh = make_torus(96, 32, 3.0, 1.0);
+  const Frames frames = compute_frames(mesh);
+  const DirectionField field = field_along(mesh, frames, [](const Vec3& p) { return Vec3(-p[1], p[0], 0); });
+  REQUIRE(singularities(mesh, frames, field).empty());
+  IgmOptions options;
+  options.edge_length = 2 * std::numbers::pi / 8;
+  IgmStats stats;
+  const Parameterization param = integer_grid_map(mesh, frames, field, options, &stats);
+  const ParamQuality q = measure_parameterization(mesh, frames, field, param);
+  report("torus 96x32", stats, q);
+  CHECK(stats.singular_vertices == 0);
+  CHECK(stats.singular_faces == 0);
+  CHECK(stats.flipped_faces == 0);
+  CHECK(q.transition_residual < 1e-9);
+  // Two homology loops, one Z^2 translation each: the only integers left after elimination.
+  CHECK(stats.lattice_variables == 4);
+  // Periods along a loop of edges around the tube and around the hole: the in-face differences
+  // add up to the unwrapped change (the charts differ by translations only, r = 0 here), which must
+  // be the sum of the integer translations crossed.
+  for (auto e : mesh.edges()) REQUIRE(param.transition[e.idx()].r == 0);
+  auto loop_period = [&](auto vertex_at, int n) {
+    UV total;
+    for (int k = 0; k < n; ++k) {
+      const auto h = mesh.find_halfedge(mesh.vertex_handle(vertex_at(k)), mesh.vertex_handle(vertex_at(k + 1)));
+      REQUIRE(h.is_valid());
+      const UV a = param.halfedge_uv[mesh.prev_halfedge_handle(h).idx()], b = param.halfedge_uv[h.idx()];
+      total.u += b.u - a.u, total.v += b.v - a.v;
+    }
+    return total;
+  };
+  const UV minor = loop_period([](int k) { return k % 32; }, 32);
+  const UV major = loop_period([](int k) { return (k % 96) * 32; }, 96);
+  CHECK(distance_to_integer(minor.u) < 1e-9);
+  CHECK(distance_to_integer(minor.v) < 1e-9);
+  CHECK(distance_to_integer(major.u) < 1e-9);
+  CHECK(distance_to_integer(major.v) < 1e-9);
+  CHECK(std::abs(std::round(minor.v)) == 8);
+  CHECK(std::abs(std::round(minor.u)) == 0);
+  CHECK(std::abs(std::round(major.u)) >= 16);
+  CHECK(std::abs(std::round(major.u)) <= 32);
+}
+
+TEST_CASE("igm: cube with +1/4 at the corners: corners on integer points, no flips", "[param][igm]") {
+  const TriMesh mesh = make_cube(12);
+  DesignConstraints constraints;
+  for (auto v : mesh.vertices()) {
+    const Vec3 p = mesh.point(v);
+    if (std::abs(std::abs(p[0]) - 0.5) < 1e-12 && std::abs(std::abs(p[1]) - 0.5) < 1e-12 &&
+        std::abs(std::abs(p[2]) - 0.5) < 1e-12)
+      constraints.singularities.push_back({v.idx(), 1});
+  }
+  REQUIRE(constraints.singularities.size() == 8);
+  const DesignResult design = design_field(mesh, constraints);
+  IgmOptions options;
+  options.edge_length = 1.0 / 6;
+  IgmStats stats;
+  const Parameterization param = integer_grid_map(mesh, design.frames, design.field, options, &stats);
+  const ParamQuality q = measure_parameterization(mesh, design.frames, design.field, param);
+  report("cube 12", stats, q);
+  CHECK(stats.singular_vertices == 8);
+  CHECK(stats.flipped_faces == 0);
+  int corner_faces = 0;
+  for (const Singularity& s : constraints.singularities)
+    for (auto f : mesh.vf_range(mesh.vertex_handle(s.vertex))) (void)f, ++corner_faces;
+  CHECK(stats.field_singular_faces == corner_faces);
+  CHECK(q.transition_residual < 1e-9);
+  CHECK(q.angle_mean_deg < 2);
+  for (const Singularity& s : constraints.singularities)
+    for (auto h : mesh.vih_range(mesh.vertex_handle(s.vertex))) {
+      if (mesh.is_boundary(h)) continue;
+      const UV x = param.halfedge_uv[h.idx()];
+      CHECK(distance_to_integer(x.u) < 1e-12);
+      CHECK(distance_to_integer(x.v) < 1e-12);
+    }
+}
+
+TEST_CASE("igm: bad options are refused", "[param][igm]") {
+  const TriMesh mesh = make_grid(2, 2, 1.0, 1.0);
+  const Frames frames = compute_frames(mesh);
+  const DirectionField field = field_along(mesh, frames, [](const Vec3&) { return Vec3(1, 0, 0); });
+  IgmOptions options;
+  CHECK_THROWS_AS(integer_grid_map(mesh, frames, field, options), InputError);
+  options.edge_length = 0.1;
+  options.feature_edge = {true};
+  CHECK_THROWS_AS(integer_grid_map(mesh, frames, field, options), InputError);
+}
