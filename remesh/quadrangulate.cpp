@@ -21,6 +21,10 @@ constexpr int kTraceLength = 24;      // faces crossed by a continued iso-line a
 constexpr size_t kStarFaces = 6;      // vertex stars up to this size are candidate patches
 constexpr int kFoldCost = 3;          // per folded corner, like an irregular vertex
 
+// Adds n to the sum of vertex v, starting from zero (Vec3's default constructor leaves it
+// uninitialized, which made the choices depend on the heap).
+void accumulate(std::map<int, Vec3>& sums, int v, const Vec3& n) { sums.try_emplace(v, 0.0, 0.0, 0.0).first->second += n; }
+
 std::uint64_t key(int a, int b) { return (std::uint64_t(std::uint32_t(a)) << 32) | std::uint32_t(b); }
 
 // Cost of a face of n sides: 0 for a quad, one unit per pair of sides beyond (or short of) four.
@@ -196,9 +200,9 @@ class Editor {
     std::map<int, Vec3> reference;  // per vertex: the summed normals of its patch faces
     for (int f : patch.faces) {
       const Vec3 n = normal(mesh_.faces[f]);
-      for (int v : mesh_.faces[f]) reference[v] += n;
+      for (int v : mesh_.faces[f]) accumulate(reference, v, n);
     }
-    auto ref = [&](int v) { return reference[v]; };
+    auto ref = [&](int v) { return reference.count(v) ? reference.at(v) : Vec3(0, 0, 0); };
     current = {};
     for (int f : patch.faces) {
       int folds = 0;
@@ -362,7 +366,10 @@ class Editor {
     for (int f : faces) {
       gain += face_cost(mesh_.faces[f].size());
       const Vec3 n = normal(mesh_.faces[f]);
-      for (int v : mesh_.faces[f]) --delta[v], reference[v] += n;
+      for (int v : mesh_.faces[f]) {
+        --delta[v];
+        accumulate(reference, v, n);
+      }
     }
     for (const auto& p : polygons) {
       gain -= face_cost(p.size());
@@ -382,7 +389,7 @@ class Editor {
       for (size_t i = 0; i < p.size(); ++i)
         if (p[i] >= first_new) {
           for (int v : {p[(i + 1) % p.size()], p[(i + p.size() - 1) % p.size()]})
-            if (v < first_new) reference[p[i]] += reference[v];
+            if (v < first_new && reference.count(v)) accumulate(reference, p[i], reference.at(v));
         }
     int folds = 0;
     double angles = 0;
