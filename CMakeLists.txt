@@ -12,9 +12,13 @@ set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
 # Programs land in build/ itself (build/nsymfield, build/quadremesh).
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
+# Sanitizer build (tools/test.sh builds the input paths' tests this way in build-asan/): -O1 with
+# line tables, whatever the build type, and every report fatal. GCC's -Wmaybe-uninitialized gives
+# false positives on instrumented libstdc++ code, so it is off here.
 option(QR_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 if(QR_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -O1 -g1
+                      -Wno-maybe-uninitialized)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -47,3 +51,11 @@ add_subdirectory(param)
 add_subdirectory(remesh)
 add_subdirectory(tools)
 add_subdirectory(tests)
+# The libFuzzer targets driven by tools/fuzz/replay.cpp instead (seeds, then fixed-seed mutations
+# for a bounded time), so that the sanitizer build fuzzes without clang.
+if(QR_SANITIZE)
+  foreach(target fuzz_load_mesh fuzz_constraints)
+    add_executable(replay_${target} tools/fuzz/replay.cpp tools/fuzz/${target}.cpp)
+    target_link_libraries(replay_${target} PRIVATE qr_field)
+  endforeach()
+endif()

@@ -3,7 +3,8 @@
 //          polygons, remove polygons of < 3 vertices and duplicate polygons, remove isolated
 //          points, orient (cutting non-manifold edges and vertices apart);
 //   mesh:  triangulate polygons, split remaining non-manifold vertices, remove exactly degenerate
-//          faces, drop tiny components, remesh coarse or badly shaped components isotropically.
+//          faces, drop junk components (all faces of zero area, or too small for a quad of the
+//          target size), remesh coarse or badly shaped components isotropically.
 // The soup steps only run when load_mesh's checks refuse the input: a clean file keeps its vertex
 // numbers (constraint files refer to them) unless components are dropped or remeshed.
 // The result is always passed through load_mesh's own checks (mesh_from_soup), so "conditioned"
@@ -11,7 +12,6 @@
 #include "field/conditioning.h"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
-#include <CGAL/Polygon_mesh_processing/bbox.h>
 #include <CGAL/Polygon_mesh_processing/connected_components.h>
 #include <CGAL/Polygon_mesh_processing/detect_features.h>
 #include <CGAL/Polygon_mesh_processing/manifoldness.h>
@@ -166,31 +166,75 @@ PolygonSoup soup_of(const Surface& surface) {
   return soup;
 }
 
-double total_area(const Surface& surface) { return PMP::area(surface); }
+// The quad edge length h: given, or sqrt(area / target_quads) as param's edge_length_for_quads; 0
+// when unknown.
+double quad_edge_length(const Surface& surface, const ConditioningOptions& options) {
+  const double h = options.quad_edge_length > 0 ? options.quad_edge_length
+                   : options.target_quads > 0 && surface.number_of_faces() > 0
+                       ? std::sqrt(PMP::area(surface) / options.target_quads)
+                       : 0;
+  return std::isfinite(h) ? h : 0;
+}
 
-// Drops the components below the area threshold; returns the component of every kept face.
-Surface::Property_map<Surface::Face_index, std::size_t> drop_tiny_components(
-    Surface& surface, const ConditioningOptions& options, ConditioningReport& report) {
+// Twice the area at or below which the loader calls a face of zero area (1e-12 x the squared
+// diagonal of the bounding box of the vertices used by faces).
+double zero_area_tolerance(const Surface& surface) {
+  CGAL::Bbox_3 box;
+  for (auto v : surface.vertices())
+    if (!surface.is_isolated(v)) box += surface.point(v).bbox();
+  return 2e-12 * (CGAL::square(box.xmax() - box.xmin()) + CGAL::square(box.ymax() - box.ymin()) +
+                  CGAL::square(box.zmax() - box.zmin()));
+}
+
+double twice_area(const Surface& surface, Surface::Face_index f) {
+  const auto hh = surface.halfedge(f);
+  const Point& a = surface.point(surface.source(hh));
+  const Point& b = surface.point(surface.target(hh));
+  const Point& c = surface.point(surface.target(surface.next(hh)));
+  return 2 * std::sqrt(CGAL::squared_area(a, b, c));
+}
+
+// Drops the junk components: those whose faces all have zero area, and (h known) those of area
+// below options.min_component_quads * h^2. The largest component is always kept (if it is junk,
+// the loader's checks say why). Returns the component of every kept face.
+Surface::Property_map<Surface::Face_index, std::size_t> drop_junk_components(
+    Surface& surface, double h, double zero_area, const ConditioningOptions& options, ConditioningReport& report) {
   auto component = surface.add_property_map<Surface::Face_index, std::size_t>("f:component", 0).first;
   const std::size_t n = PMP::connected_components(surface, component);
   std::vector<double> area(n, 0);
-  for (auto f : surface.faces()) area[component[f]] += PMP::face_area(f, surface);
-  double total = 0;
-  for (double a : area) total += a;
-  std::vector<std::size_t> tiny;
-  long long faces_dropped = 0;
-  for (std::size_t c = 0; c < n; ++c)
-    if (area[c] < options.min_component_area_fraction * total) tiny.push_back(c);
-  if (!tiny.empty()) {
-    for (auto f : surface.faces()) faces_dropped += std::binary_search(tiny.begin(), tiny.end(), component[f]);
-    PMP::remove_connected_components(surface, tiny, component);
+  std::vector<long long> faces(n, 0);
+  std::vector<bool> has_area(n, false);
+  for (auto f : surface.faces()) {
+    const double a2 = twice_area(surface, f);
+    area[component[f]] += a2 / 2;
+    ++faces[component[f]];
+    if (a2 > zero_area) has_area[component[f]] = true;
+  }
+  const double min_area = options.min_component_quads * h * h;
+  const std::size_t largest = static_cast<std::size_t>(std::max_element(area.begin(), area.end()) - area.begin());
+  std::vector<std::size_t> dropped;
+  long long degenerate = 0, degenerate_faces = 0, small = 0, small_faces = 0;
+  for (std::size_t c = 0; c < n; ++c) {
+    if (c == largest || (has_area[c] && area[c] >= min_area)) continue;
+    dropped.push_back(c);
+    if (has_area[c]) {
+      ++small, small_faces += faces[c];
+    } else {
+      ++degenerate, degenerate_faces += faces[c];
+    }
+  }
+  note(report, "degenerate_components_dropped", degenerate,
+       std::to_string(degenerate_faces) + " faces in components whose every face has zero area");
+  note(report, "small_components_dropped", small,
+       std::to_string(small_faces) + " faces in components of area below " +
+           std::to_string(options.min_component_quads) + " h^2 (h = " + std::to_string(h) +
+           "): too small for a quad");
+  if (!dropped.empty()) {
+    PMP::remove_connected_components(surface, dropped, component);
     surface.collect_garbage();
-    note(report, "tiny_components_dropped", static_cast<long long>(tiny.size()),
-         std::to_string(faces_dropped) + " faces in components of less than " +
-             std::to_string(options.min_component_area_fraction) + " of the total area");
     PMP::connected_components(surface, component);
   }
-  report.components = static_cast<int>(n - tiny.size());
+  report.components = static_cast<int>(n - dropped.size());
   return component;
 }
 
@@ -212,7 +256,7 @@ std::string remesh_reason(const Surface& surface, const std::vector<Surface::Fac
     for (int i = 0; i < 3; ++i) edge_sum += std::sqrt(CGAL::squared_distance(p[i], p[(i + 1) % 3])), ++edges;
     const double smallest = std::min({angle_deg(p[0], p[1], p[2]), angle_deg(p[1], p[2], p[0]), angle_deg(p[2], p[0], p[1])});
     bad += smallest < options.bad_angle_deg;
-    tiny += 2 * std::sqrt(CGAL::squared_area(p[0], p[1], p[2])) <= zero_area;
+    tiny += twice_area(surface, f) <= zero_area;
   }
   const double mean_edge = edge_sum / std::max(edges, 1LL);
   if (tiny > 0) return std::to_string(tiny) + " faces of zero area";
@@ -227,15 +271,8 @@ std::string remesh_reason(const Surface& surface, const std::vector<Surface::Fac
 // Isotropic remeshing of every component that needs it, keeping border and sharp edges as
 // polylines (split, never moved off) and their corners (vertices on != 2 kept edges) fixed.
 void remesh_components(Surface& surface, Surface::Property_map<Surface::Face_index, std::size_t> component,
-                       const ConditioningOptions& options, ConditioningReport& report) {
-  const double h = options.quad_edge_length > 0
-                       ? options.quad_edge_length
-                       : options.target_quads > 0 ? std::sqrt(total_area(surface) / options.target_quads) : 0;
-  if (!(h > 0) || !std::isfinite(h) || surface.number_of_faces() == 0) return;
-  const CGAL::Bbox_3 box = PMP::bbox(surface);
-  const double diagonal2 = CGAL::square(box.xmax() - box.xmin()) + CGAL::square(box.ymax() - box.ymin()) +
-                           CGAL::square(box.zmax() - box.zmin());
-  const double zero_area = 2e-12 * diagonal2;  // the loader's tolerance, on twice the area
+                       double h, double zero_area, const ConditioningOptions& options, ConditioningReport& report) {
+  if (!(h > 0) || surface.number_of_faces() == 0) return;
 
   std::size_t n = 0;
   for (auto f : surface.faces()) n = std::max(n, component[f] + 1);
@@ -328,8 +365,11 @@ ConditionedMesh condition_soup(const std::string& path, const PolygonSoup& soup,
     surface = repair_soup(soup, report);
     repair_mesh(surface, report);
   }
-  auto component = drop_tiny_components(surface, options, report);
-  remesh_components(surface, component, options, report);
+  // h and the zero-area tolerance of the repaired mesh as a whole, before anything is dropped.
+  const double h = quad_edge_length(surface, options);
+  const double zero_area = zero_area_tolerance(surface);
+  auto component = drop_junk_components(surface, h, zero_area, options, report);
+  remesh_components(surface, component, h, zero_area, options, report);
   if (as_loaded && !report.changed()) return finish(std::move(*as_loaded));
   report.renumbered = true;
   return finish(mesh_from_soup(path + " (after conditioning)", soup_of(surface)));

@@ -1,5 +1,5 @@
 // Input conditioning: turns a dirty polygon soup (duplicate vertices, degenerate or duplicate
-// faces, inconsistent orientation, non-manifold edges and vertices, tiny stray components, coarse
+// faces, inconsistent orientation, non-manifold edges and vertices, junk components, coarse
 // or badly shaped triangles) into a mesh load_mesh would accept, and lists everything it changed.
 // The repairs are CGAL's Polygon Mesh Processing (repair_polygon_soup, orient_polygon_soup,
 // duplicate_non_manifold_vertices, remove_degenerate_faces, isotropic_remeshing); see
@@ -16,8 +16,11 @@ struct ConditioningOptions {
   // Refuse, with load_mesh's message, any input that would need a repair (nothing is dropped or
   // remeshed either: the result is exactly load_mesh's).
   bool strict = false;
-  // A connected component whose area is below this fraction of the total area is dropped.
-  double min_component_area_fraction = 1e-3;
+  // Components are kept unless they are junk. A component whose faces all have zero area (the
+  // loader's tolerance) is always dropped: nothing of it would survive. With h known (below), a
+  // component of area below min_component_quads * h^2 is dropped too: it cannot hold that many
+  // quads of side h, and the quads would collapse it. 0 keeps every component that has area.
+  double min_component_quads = 1;
   // The quad edge length h the pipeline aims for. 0: sqrt(area / target_quads) of the repaired
   // mesh when target_quads > 0 (as param's edge_length_for_quads), else unknown: no remeshing.
   double quad_edge_length = 0;

@@ -195,7 +195,8 @@ PolygonSoup parse_off(const std::string& path, std::string_view text) {
     refuse(path, at_line(lines) + "cannot read the vertex and face counts");
 
   PolygonSoup soup;
-  soup.points.reserve(static_cast<std::size_t>(std::min(n_vertices, 1LL << 26)));
+  // A vertex line has at least 6 bytes: a huge count in a small file reserves no more than it can hold.
+  soup.points.reserve(static_cast<std::size_t>(std::min(n_vertices, static_cast<long long>(text.size() / 6 + 1))));
   for (long long v = 0; v < n_vertices; ++v) {
     if (!lines.next(line))
       refuse(path, "file ends after " + std::to_string(v) + " of " + std::to_string(n_vertices) + " vertices");
@@ -317,6 +318,9 @@ PolygonSoup parse_ascii_ply(const std::string& path, std::string_view text) {
       elements.back().properties.push_back(p);
     }
   }
+  // An element without properties takes no numbers: reading its count (up to 2^63) of them would hang.
+  for (const Element& e : elements)
+    if (e.count > 0 && e.properties.empty()) refuse(path, "PLY element '" + e.name + "' has no properties");
   // The body: numbers separated by blanks and line breaks, element after element.
   std::string_view body = text.substr(std::min(text.find('\n', text.find("end_header")), text.size()));
   auto number = [&](const std::string& what) {
@@ -324,6 +328,18 @@ PolygonSoup parse_ascii_ply(const std::string& path, std::string_view text) {
     if (!parse_number(next_token(body), value))
       refuse(path, "cannot read " + what + " (file ends early, or not a number)");
     return value;
+  };
+  // List sizes and vertex numbers must be whole numbers that fit (casting anything else is
+  // undefined); a list size also must not be negative.
+  auto integer = [&](const std::string& what, double least) {
+    const double value = number(what);
+    if (!(value >= least && value < 0x1p62) || value != std::floor(value)) {
+      std::ostringstream shown;
+      shown << value;
+      refuse(path, "cannot read " + what + " (" + shown.str() + " is not " +
+                       (least == 0 ? "a list size)" : "a vertex number)"));
+    }
+    return static_cast<long long>(value);
   };
   PolygonSoup soup;
   for (const Element& e : elements)
@@ -337,11 +353,14 @@ PolygonSoup parse_ascii_ply(const std::string& path, std::string_view text) {
           if (e.name == "vertex" && axis >= 0) p[axis] = value;
           continue;
         }
-        const double size = number("the list size of " + what);
+        const long long size = integer("the list size of " + what, 0);
         const bool corners = e.name == "face" && (property.name == "vertex_indices" || property.name == "vertex_index");
-        for (long long k = 0; k < static_cast<long long>(size); ++k) {
-          const double value = number(what);
-          if (corners) soup.indices.push_back(static_cast<long long>(value));
+        for (long long k = 0; k < size; ++k) {
+          if (corners) {
+            soup.indices.push_back(integer(what, -0x1p62));
+          } else {
+            number(what);
+          }
         }
         if (corners) soup.end_face();
       }

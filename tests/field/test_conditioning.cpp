@@ -102,8 +102,47 @@ TEST_CASE("the bad inputs' repairable faults are repaired and counted", "[condit
   CHECK(repaired(bad_input("two_vertex_face.obj")).count("degenerate_faces_removed") == 1);
   CHECK(repaired(bad_input("degenerate_binary.stl")).changed());
   const auto tiny = repaired(bad_input("tiny_face.obj"));
-  CHECK(tiny.count("tiny_components_dropped") == 1);
+  CHECK(tiny.count("degenerate_components_dropped") == 1);
   CHECK(tiny.components == 1);
+}
+
+TEST_CASE("components are kept unless they are degenerate or too small for a quad", "[conditioning]") {
+  // specks.obj: a unit square, a tetrahedron of area 0.095 and a zero-area triangle.
+  auto conditioned = [](double h, double min_quads) {
+    qr::ConditioningOptions options;
+    options.quad_edge_length = h;
+    options.min_component_quads = min_quads;
+    const qr::ConditionedMesh c = qr::load_and_condition(bad_input("specks.obj"), options);
+    CHECK(c.report.count("degenerate_components_dropped") == 1);  // always
+    CHECK(reloaded(c.mesh).n_faces() == c.mesh.n_faces());
+    return c.report;
+  };
+  SECTION("h unknown: only the zero-area speck goes") {
+    const auto r = conditioned(0, 1);
+    CHECK(r.count("small_components_dropped") == 0);
+    CHECK(r.components == 2);
+    CHECK(r.output_faces == 6);
+  }
+  SECTION("quads of side 0.1 fit on the tetrahedron (9.5 h^2): kept") {
+    const auto r = conditioned(0.1, 1);
+    CHECK(r.count("small_components_dropped") == 0);
+    CHECK(r.components == 2);
+  }
+  SECTION("quads of side 0.5 do not (0.38 h^2): dropped") {
+    const auto r = conditioned(0.5, 1);
+    CHECK(r.count("small_components_dropped") == 1);
+    CHECK(r.components == 1);
+  }
+  SECTION("min_component_quads sets the bar; 0 keeps every component with area") {
+    CHECK(conditioned(0.1, 10).count("small_components_dropped") == 1);
+    CHECK(conditioned(0.5, 0).components == 2);
+  }
+  SECTION("the largest component stays, however coarse the quads") {
+    const auto r = conditioned(5, 1);
+    CHECK(r.count("small_components_dropped") == 1);
+    CHECK(r.components == 1);
+    CHECK(r.output_faces > 0);
+  }
 }
 
 TEST_CASE("unrepairable faults and strict mode refuse with the loader's message", "[conditioning]") {

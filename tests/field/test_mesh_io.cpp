@@ -64,6 +64,13 @@ TEST_CASE("missing, unreadable and unknown files are refused", "[mesh_io]") {
   CHECK_THAT(refusal(bad_input("truncated.off")), Contains("file ends after 2 of 4 faces"));
   CHECK_THAT(refusal(bad_input("ply_binary_no_end_header.ply")), Contains("PLY header has no end_header"));  // once a hang
   CHECK_THAT(refusal(bad_input("truncated.ply")), Contains("cannot read face 0 (file ends early"));
+  // Once a hang (9e18 instances of an element that takes no numbers).
+  CHECK_THAT(refusal(bad_input("ply_element_without_properties.ply")),
+             Contains("PLY element 'junk' has no properties"));
+  // Once undefined behaviour (casting 1e300 or -3 to an index or a count).
+  CHECK_THAT(refusal(bad_input("ply_huge_index.ply")), Contains("cannot read face 0 (1e+300 is not a vertex number)"));
+  CHECK_THAT(refusal(bad_input("ply_negative_list_size.ply")),
+             Contains("cannot read the list size of face 0 (-3 is not a list size)"));
   CHECK_THAT(refusal(bad_input("bad_number.obj")), Contains("line 2: cannot read the coordinates of vertex 1"));
 }
 

@@ -1,7 +1,8 @@
 #!/bin/sh
 # Builds the libFuzzer targets with clang (-fsanitize=fuzzer,address,undefined) in build-fuzz/ and
-# runs each for SECONDS (default 60) on a copy of the corpus tests/bad_inputs (new inputs land in
-# build-fuzz/corpus-<target>/, crashes in build-fuzz/crash-*). Exits non-zero on a finding.
+# runs each for SECONDS (default 60) on a copy of the corpus tests/bad_inputs (meshes) or
+# tools/fuzz/seeds (constraints JSON); new inputs land in build-fuzz/corpus-<target>/, crashes in
+# build-fuzz/crash-*. Exits non-zero on a finding.
 #   tools/fuzz/run.sh [seconds]
 set -eu
 seconds=${1:-60}
@@ -21,8 +22,7 @@ for target in fuzz_load_mesh fuzz_constraints; do
       { printf "\\$(printf %o $((48 + b)))"; cat "$f"; } >"$corpus/seed-$(basename "$f")"
     done
   else
-    cp "$root"/tests/bad_inputs/*.json "$corpus"/ 2>/dev/null || true
-    printf '%s' '{"N": 4, "singularities": [{"vertex": 5, "index": "1/4"}], "directions": [{"face": 3, "direction": [1, 0, 0]}, {"position": [1, 1, 0], "direction": [0, 1, 0]}], "remainder_vertex": 12}' >"$corpus/seed.json"
+    cp "$root"/tools/fuzz/seeds/*.json "$corpus"/
   fi
   echo "== $target, $seconds s" >&2
   (cd "$build" && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
