@@ -508,6 +508,7 @@ Parameterization integer_grid_map(const TriMesh& mesh, const Frames& frames, con
     solver.compute(Hcc);
     if (solver.info() != Eigen::Success) throw std::runtime_error("integer grid map: the system is not positive definite");
   }
+  timer.done("factorization");
   auto solve = [&](const Eigen::MatrixXd& rhs) {
     return continuous > 0 ? Eigen::MatrixXd(solver.solve(rhs)) : Eigen::MatrixXd(0, rhs.cols());
   };
@@ -522,7 +523,7 @@ Parameterization integer_grid_map(const TriMesh& mesh, const Frames& frames, con
   S = 0.5 * (S + S.transpose()).eval();
   const Eigen::VectorXd x0 = solve(Eigen::MatrixXd(bc)).col(0);
   const Eigen::VectorXd rhs = B.transpose() * bz - G.transpose() * x0;
-  timer.done("factor and Schur");
+  timer.done("Schur complement");
 
   Eigen::VectorXd relaxed;
   const std::vector<long long> y = greedy_rounding(S, rhs, relaxed, stats.max_rounding_change);
