@@ -6,6 +6,7 @@
 #include "field/smooth_field.h"
 
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -51,33 +52,49 @@ std::vector<std::pair<int, double>> vertices_within(const TriMesh& mesh, int sou
   return out;
 }
 
-struct Pair {
-  double distance;
-  int positive, negative;
-  bool operator<(const Pair& o) const {
-    return distance != o.distance ? distance < o.distance : std::pair(positive, negative) < std::pair(o.positive, o.negative);
+// Singularities whose indices sum to 0 (an opposite pair, or e.g. a +1/2 between two -1/4), all
+// within `radius` along the surface of the first of them.
+struct Cluster {
+  double radius = 0;
+  std::vector<int> vertices;  // increasing
+  bool operator<(const Cluster& o) const {
+    if (radius != o.radius) return radius < o.radius;
+    if (vertices.size() != o.vertices.size()) return vertices.size() < o.vertices.size();
+    return vertices < o.vertices;
   }
 };
 
-// Opposite singularities (numerators k and -k) closer than `radius` along the surface, closest
-// first; each singularity in at most one pair. Removing a pair keeps every component's index sum.
-std::vector<Pair> cancelling_pairs(const TriMesh& mesh, const std::vector<Singularity>& list, double radius) {
-  std::map<int, int> numerator;
-  for (const auto& s : list) numerator[s.vertex] = s.numerator;
-  std::vector<Pair> candidates;
-  for (const auto& s : list) {
-    if (s.numerator <= 0) continue;
-    for (const auto& [v, d] : vertices_within(mesh, s.vertex, radius))
-      if (const auto it = numerator.find(v); it != numerator.end() && it->second == -s.numerator)
-        candidates.push_back({d, s.vertex, v});
+// Disjoint clusters of 2 to 4 of the given singularities (vertex -> numerator) with index sum 0,
+// each within `radius` of one of its members, tightest first (then smallest, then by vertex
+// number). Each singularity's 8 nearest within the radius are considered. Removing a cluster
+// keeps every component's index sum.
+std::vector<Cluster> cancelling_clusters(const TriMesh& mesh, const std::map<int, int>& numerator, double radius) {
+  constexpr size_t kNeighbours = 8;
+  constexpr int kOthers = 3;
+  std::vector<Cluster> candidates;
+  for (const auto& [v, k] : numerator) {
+    std::vector<std::pair<int, double>> near;  // in increasing distance (Dijkstra order)
+    for (const auto& [w, d] : vertices_within(mesh, v, radius))
+      if (w != v && numerator.count(w) && near.size() < kNeighbours) near.push_back({w, d});
+    const int m = static_cast<int>(near.size());
+    for (unsigned mask = 1; mask < (1u << m); ++mask) {
+      if (std::popcount(mask) > kOthers) continue;
+      Cluster c{0, {v}};
+      int sum = k;
+      for (int i = 0; i < m; ++i)
+        if (mask >> i & 1) sum += numerator.at(near[i].first), c.radius = std::max(c.radius, near[i].second), c.vertices.push_back(near[i].first);
+      if (sum != 0) continue;
+      std::sort(c.vertices.begin(), c.vertices.end());
+      candidates.push_back(std::move(c));
+    }
   }
   std::sort(candidates.begin(), candidates.end());
   std::set<int> used;
-  std::vector<Pair> chosen;
-  for (const Pair& p : candidates) {
-    if (used.count(p.positive) || used.count(p.negative)) continue;
-    used.insert(p.positive), used.insert(p.negative);
-    chosen.push_back(p);
+  std::vector<Cluster> chosen;
+  for (Cluster& c : candidates) {
+    if (std::any_of(c.vertices.begin(), c.vertices.end(), [&](int v) { return used.count(v) > 0; })) continue;
+    used.insert(c.vertices.begin(), c.vertices.end());
+    chosen.push_back(std::move(c));
   }
   return chosen;
 }
@@ -150,6 +167,7 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
   // 1. Alignment data. The user's directions replace a feature's on the same face.
   FeatureOptions feature_options = opt.features;
   if (feature_options.min_line_length <= 0) feature_options.min_line_length = 3 * scale;
+  if (feature_options.weak_line_length <= 0) feature_options.weak_line_length = 8 * scale;
   res.features = detect_features(mesh, N, feature_options);
   std::vector<DirectionConstraint> hard = res.features.directions;
   if (edits && !edits->directions.empty()) {
@@ -183,27 +201,44 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
   st.found = static_cast<int>(res.smooth_singularities.size());
   lap("smooth field");
 
-  // 3. Clean-up: cancel close opposite pairs.
+  {
+    const DirectionField principal{N, smooth.theta, principal_period_jumps(mesh, fr, smooth.theta, N)};
+    st.energy_smooth = field_energy(mesh, fr, principal, edge_weights(mesh, opt.weights));
+  }
+
+  // 3. Clean-up: clusters of index sum 0 closer than the cancel radius cancel: the quads could not
+  // resolve them. A singularity at a vertex of a feature-constrained face stays: the feature
+  // directions around it decide its index, the design could not remove it.
   const double cancel_radius = opt.cancel_distance * scale;
-  std::vector<Pair> pairs = cancelling_pairs(mesh, res.smooth_singularities, cancel_radius);
-  std::vector<char> pair_active(pairs.size(), 1);
+  std::vector<char> on_feature(mesh.n_vertices(), 0);
+  for (const auto& d : hard)
+    for (auto v : mesh.fv_range(mesh.face_handle(d.face))) on_feature[v.idx()] = 1;
+  auto cancellable = [&](const std::vector<Singularity>& list) {
+    std::map<int, int> out;
+    for (const auto& s : list)
+      if (!on_feature[s.vertex]) out[s.vertex] = s.numerator;
+    return out;
+  };
+  std::vector<Cluster> clusters = cancelling_clusters(mesh, cancellable(res.smooth_singularities), cancel_radius);
+  std::vector<char> active(clusters.size(), 1);
   lap("clean-up");
 
   // 5 (before 4). Edits. The set is keyed by vertex; removals and moves find the singularity at
   // or near the given vertex, within the larger of the cancel radius and 3 edge lengths.
-  auto build_set = [&]() {
+  auto build_set = [&](const AutoEdits* with) {
     std::map<int, AutoSingularity> set;
     for (const auto& s : res.smooth_singularities) set[s.vertex] = {s, SingularityOrigin::automatic, -1};
-    for (size_t i = 0; i < pairs.size(); ++i)
-      if (pair_active[i]) set.erase(pairs[i].positive), set.erase(pairs[i].negative);
+    for (size_t i = 0; i < clusters.size(); ++i)
+      if (active[i])
+        for (int v : clusters[i].vertices) set.erase(v);
     st.removed_by_user = 0;
-    if (!edits) return set;
+    if (!with) return set;
     const double edit_radius = std::max(cancel_radius, 3 * scale);
-    for (const VertexRef& r : edits->remove) {
+    for (const VertexRef& r : with->remove) {
       set.erase(singularity_near(mesh, set, r, edit_radius));
       ++st.removed_by_user;
     }
-    for (const auto& m : edits->move) {
+    for (const auto& m : with->move) {
       const int from = singularity_near(mesh, set, m.from, edit_radius);
       check_interior(mesh, m.to, opt.fill_holes);
       AutoSingularity s = set.at(from);
@@ -215,16 +250,14 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
       s.singularity.vertex = m.to.vertex;
       set[m.to.vertex] = s;
     }
-    for (const auto& a : edits->add) {
+    for (const auto& a : with->add) {
       check_interior(mesh, a.at, opt.fill_holes);
       set[a.at.vertex] = {{a.at.vertex, a.numerator}, SingularityOrigin::user_added, -1};
     }
     return set;
   };
 
-  // 4. Design with exactly the cleaned (and edited) set. A cancellation the hard directions
-  // cannot do without shows up as a singularity principal matching finds in the designed field
-  // that the design did not prescribe: such pairs are restored and the design redone.
+  // 4. Design with exactly the cleaned (and edited) set.
   DesignOptions dopt;
   dopt.weights = opt.weights;
   dopt.fill_holes = opt.fill_holes;
@@ -241,58 +274,98 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
     if (std::none_of(dopt.align_weight.begin(), dopt.align_weight.end(), [](double a) { return a > 0; }))
       dopt.align_theta.clear(), dopt.align_weight.clear();
   }
-  for (int round = 0;; ++round) {
-    const std::map<int, AutoSingularity> set = build_set();
-    res.singularities.clear();
-    res.constraints = DesignConstraints{};
-    res.constraints.N = N;
-    res.constraints.directions = hard;
-    for (const auto& [v, s] : set) {
-      if (s.singularity.numerator == 0) continue;
-      res.singularities.push_back(s);
-      res.constraints.singularities.push_back(s.singularity);
-    }
-    try {
-      res.design = design_field(mesh, res.constraints, dopt);
-    } catch (const InputError& e) {
-      if (!edits) throw;
-      throw InputError(std::string("after the edits: ") + e.what());
-    }
-    const auto designed = singularities(mesh, res.design.frames, res.design.field);
-    const auto principal = principal_singularities(mesh, res.design.frames, res.design.field.theta, N);
-    st.principal_extra.clear();
-    {
+  // Designs the current set and checks it by principal matching of the output angles alone. A
+  // cancellation the design cannot do without shows up as a singularity there that the design did
+  // not prescribe: the cancelled cluster with a member nearest to it (within its radius, at least
+  // one target edge length) is restored and the design redone, at most 3 times.
+  auto design_checked = [&](const AutoEdits* with) {
+    for (int round = 0;; ++round) {
+      const std::map<int, AutoSingularity> set = build_set(with);
+      res.singularities.clear();
+      res.constraints = DesignConstraints{};
+      res.constraints.N = N;
+      res.constraints.directions = hard;
+      for (const auto& [v, s] : set) {
+        if (s.singularity.numerator == 0) continue;
+        res.singularities.push_back(s);
+        res.constraints.singularities.push_back(s.singularity);
+      }
+      try {
+        res.design = design_field(mesh, res.constraints, dopt);
+      } catch (const InputError& e) {
+        if (!with) throw;
+        throw InputError(std::string("after the edits: ") + e.what());
+      }
+      const auto designed = singularities(mesh, res.design.frames, res.design.field);
+      const auto principal = principal_singularities(mesh, res.design.frames, res.design.field.theta, N);
       std::map<int, int> a, b;
-      for (const auto& s : designed) a[s.vertex] = s.numerator;
-      for (const auto& s : principal) b[s.vertex] = s.numerator;
+      for (const auto& x : designed) a[x.vertex] = x.numerator;
+      for (const auto& x : principal) b[x.vertex] = x.numerator;
+      st.principal_extra.clear();
       for (const auto& [v, k] : b)
         if (!a.count(v) || a[v] != k) st.principal_extra.push_back({v, k});
       for (const auto& [v, k] : a)
         if (!b.count(v)) st.principal_extra.push_back({v, 0});
       std::sort(st.principal_extra.begin(), st.principal_extra.end(),
                 [](const Singularity& x, const Singularity& y) { return x.vertex < y.vertex; });
-    }
-    st.principal_matches = st.principal_extra.empty();
-    bool restored = false;
-    if (!st.principal_matches && round < 3)
-      for (size_t i = 0; i < pairs.size(); ++i) {
-        if (!pair_active[i]) continue;
-        for (const auto& x : st.principal_extra) {
-          const Vec3 p = mesh.point(mesh.vertex_handle(x.vertex));
-          const double d = std::min((mesh.point(mesh.vertex_handle(pairs[i].positive)) - p).norm(),
-                                    (mesh.point(mesh.vertex_handle(pairs[i].negative)) - p).norm());
-          if (d <= 2 * cancel_radius) {
-            pair_active[i] = 0, restored = true, ++st.restored_pairs;
-            break;
-          }
+      st.principal_matches = st.principal_extra.empty();
+      if (st.principal_matches || round == 3) return;
+      bool restored = false;
+      for (const auto& x : st.principal_extra) {
+        const Vec3 p = mesh.point(mesh.vertex_handle(x.vertex));
+        int best = -1;
+        double best_d = 0;
+        for (size_t i = 0; i < clusters.size(); ++i) {
+          if (!active[i]) continue;
+          for (int v : clusters[i].vertices)
+            if (const double d = (mesh.point(mesh.vertex_handle(v)) - p).norm();
+                d <= std::max(clusters[i].radius, scale) && (best < 0 || d < best_d))
+              best = static_cast<int>(i), best_d = d;
         }
+        if (best >= 0) active[best] = 0, restored = true, ++st.restored_clusters;
       }
-    if (!restored) break;
+      if (!restored) return;
+    }
+  };
+  design_checked(nullptr);
+  st.energy_close = res.design.energy;
+
+  // Wider clusters, the radius doubling at each stage, cancel too while the smoothness energy of
+  // the design does not grow by more than the tolerance: Knöppel's smoothest field lets |u| vary
+  // and so places pairs a unit-length field does without (a thin torus: 4 pairs across the tube,
+  // design energy 13.1 with them, 5.1 without), and a short protrusion is better flowed over than
+  // capped by +1/4s ringed by -1/4s. A stage that does not pay is undone and ends the search.
+  for (int stage = 1; stage <= opt.cancel_stages; ++stage) {
+    std::map<int, int> remaining;
+    for (const auto& s : res.singularities) remaining[s.singularity.vertex] = s.singularity.numerator;
+    for (const auto& s : res.singularities)
+      if (on_feature[s.singularity.vertex]) remaining.erase(s.singularity.vertex);
+    const std::vector<Cluster> wider = cancelling_clusters(mesh, remaining, cancel_radius * std::pow(2.0, stage));
+    if (wider.empty()) continue;
+    const AutoFieldResult kept_result = res;
+    const AutoFieldStats kept_stats = st;
+    const size_t kept_clusters = clusters.size();
+    const std::vector<char> kept_active = active;
+    const double energy = res.design.energy;
+    const bool matched = st.principal_matches;
+    clusters.insert(clusters.end(), wider.begin(), wider.end());
+    active.resize(clusters.size(), 1);
+    design_checked(nullptr);
+    if (res.design.energy <= energy * (1 + opt.cancel_energy_tolerance) && (st.principal_matches || !matched)) {
+      ++st.cancel_stages_accepted;
+      continue;
+    }
+    res = kept_result;
+    st = kept_stats;
+    clusters.resize(kept_clusters);
+    active = kept_active;
+    break;
   }
+  if (edits) design_checked(edits);
   st.cancelled.clear();
-  for (size_t i = 0; i < pairs.size(); ++i)
-    if (pair_active[i]) st.cancelled.push_back({pairs[i].positive, pairs[i].negative});
-  st.cancelled_pairs = static_cast<int>(st.cancelled.size());
+  for (size_t i = 0; i < clusters.size(); ++i)
+    if (active[i]) st.cancelled.push_back(clusters[i].vertices);
+  st.cancelled_clusters = static_cast<int>(st.cancelled.size());
   lap("design");
 
   // Alignment of the final field with every feature edge, in each face beside it.
@@ -454,9 +527,11 @@ json auto_field_report(const TriMesh& mesh, const AutoFieldResult& r) {
     found.push_back({{"vertex", s.vertex}, {"index", index_string(s.numerator, N)}});
   report["smooth_field_singularities"] = found;
   json cancelled = json::array();
-  for (const auto& [a, b] : st.cancelled) cancelled.push_back(json::array({a, b}));
-  report["cancelled_pairs"] = cancelled;
-  report["restored_pairs"] = st.restored_pairs;
+  for (const auto& c : st.cancelled) cancelled.push_back(c);
+  report["cancelled_clusters"] = cancelled;
+  report["restored_clusters"] = st.restored_clusters;
+  report["cancel_stages_accepted"] = st.cancel_stages_accepted;
+  report["energy"] = {{"smooth_field", st.energy_smooth}, {"close_clusters_cancelled", st.energy_close}, {"final", r.design.energy}};
   report["removed_by_user"] = st.removed_by_user;
   json final_set = json::array();
   std::map<int, int> histogram;

@@ -26,7 +26,11 @@ struct AutoFieldOptions {
   // added singularities (spot 52 -> 60, skull_lowres 92 -> 96, nefertiti 172 -> 184).
   double alignment_weight = 10;
   double target_edge_length = 0;   // 0 = the mesh's mean edge length
-  double cancel_distance = 2;      // opposite singularities closer than this x target edge length cancel
+  double cancel_distance = 2;      // clusters of index sum 0 within this x target edge length cancel
+  // Stages of wider clusters (radius x2 each) that cancel while the design's smoothness energy
+  // grows by at most cancel_energy_tolerance (relative) per stage.
+  int cancel_stages = 3;
+  double cancel_energy_tolerance = 0.2;
   EdgeWeights weights = EdgeWeights::geometric;
   bool fill_holes = false;
   bool quiet = true;
@@ -66,9 +70,12 @@ struct AutoSingularity {
 struct AutoFieldStats {
   int feature_edges = 0, border_edges = 0, constrained_faces = 0;
   int found = 0;              // singularities of the smooth field (principal matching)
-  int cancelled_pairs = 0;
-  int restored_pairs = 0;     // cancellations undone because the design could not do without them
-  std::vector<std::pair<int, int>> cancelled;  // vertex pairs (+, -)
+  int cancelled_clusters = 0;
+  int restored_clusters = 0;  // cancellations undone because the design could not do without them
+  int cancel_stages_accepted = 0;              // wider stages whose energy stayed within the tolerance
+  std::vector<std::vector<int>> cancelled;     // vertices of each cancelled cluster (index sum 0)
+  double energy_smooth = 0;   // smoothness energy (16) of the smooth field under principal matching
+  double energy_close = 0;    // of the design once the clusters within the cancel radius are gone
   int removed_by_user = 0;
   double aligned_fraction = 1;          // feature edges whose field is within 1 degree of the edge
   double aligned_fraction_unreleased = 1;  // the same, leaving out edges released at conflicting corners

@@ -50,9 +50,13 @@ Features detect_features(const TriMesh& mesh, int N, const FeatureOptions& optio
           parent[root(incident[i].first)] = root(incident[j].first);
   }
   std::vector<int> line_size(ne, 0);
-  std::vector<double> line_length(ne, 0.0);
+  std::vector<double> line_length(ne, 0.0), line_strength(ne, 0.0);
   for (auto e : mesh.edges())
-    if (sharp[e.idx()]) ++line_size[root(e.idx())], line_length[root(e.idx())] += mesh.calc_edge_length(e);
+    if (sharp[e.idx()]) {
+      const int r = root(e.idx());
+      ++line_size[r], line_length[r] += mesh.calc_edge_length(e);
+      line_strength[r] = std::max(line_strength[r], strength[e.idx()]);
+    }
   const double strong = options.strong_angle_deg * std::numbers::pi / 180;
   // Surroundings of an interior edge: the other edges of its two faces, off its line.
   auto surroundings = [&](OpenMesh::EdgeHandle e) {
@@ -71,8 +75,9 @@ Features detect_features(const TriMesh& mesh, int N, const FeatureOptions& optio
     if (!mesh.is_boundary(e)) {
       // Strong edges need half the line (a fold of a scan is one or two edges long).
       const double part = strength[i] > strong ? 0.5 : 1.0;
-      if (line_size[root(i)] < part * options.min_line_edges || line_length[root(i)] < part * options.min_line_length)
-        continue;
+      const int r = root(i);
+      if (line_size[r] < part * options.min_line_edges || line_length[r] < part * options.min_line_length) continue;
+      if (line_strength[r] <= strong && line_length[r] < options.weak_line_length) continue;
       if (strength[i] < options.contrast * surroundings(e)) continue;
     }
     out.is_feature[i] = 1;

@@ -19,7 +19,12 @@ struct FeatureOptions {
   double strong_angle_deg = 60;     // ... and a feature by itself when it exceeds this
   int min_line_edges = 3;           // below the strong angle: the edge's line has at least this many edges
   double line_turn_deg = 45;        // sharp edges at a vertex continue one line when they turn less than this
-  double min_line_length = 0;       // below the strong angle: the line is at least this long (model units; auto_field: 3 target edge lengths)
+  double min_line_length = 0;       // the line is at least this long (model units; auto_field: 3 target edge lengths); half for strong edges
+  // A line all of whose edges are below the strong angle is at least this long (auto_field: 8 target
+  // edge lengths): on scans and on refined coarse organic meshes such lines are the facets' and the
+  // scanner's folds (nefertiti at 5k quads: 315 of 728 feature edges), while a CAD part's weak
+  // creases are long (fandisk keeps all 17).
+  double weak_line_length = 0;
   double contrast = 2;              // an interior feature edge is this many times sharper than its surroundings
   bool borders = true;              // border edges are features
   double corner_tolerance_deg = 20; // lines meeting within this of a multiple of 360/N degrees agree

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <complex>
+#include <Eigen/Eigenvalues>
 #include <stdexcept>
 
 namespace qr {
@@ -21,6 +22,55 @@ void add_block(std::vector<Eigen::Triplet<double>>& t, int i, int j, Complex h) 
   t.emplace_back(2 * i, 2 * j + 1, -h.imag());
   t.emplace_back(2 * i + 1, 2 * j, h.imag());
   t.emplace_back(2 * i + 1, 2 * j + 1, h.real());
+}
+
+using Cholesky = Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>>;
+
+struct LowestMode {
+  Eigen::VectorXd vector;  // unit M-norm
+  double eigenvalue = 0;   // of H y = lambda M y
+  int solves = 0;
+};
+
+// The lowest mode of H y = lambda M y (M diagonal, given as `mass`) in the span of `start`'s
+// Krylov space: Lanczos on H^-1 M in the M inner product, with full reorthogonalization,
+// restarted from the best Ritz vector every kSteps solves, until the Ritz pair's residual is below
+// 1e-8 of its value. Plain inverse iteration converges at the rate lambda1 / lambda2, which on a
+// remeshed torus (nearly degenerate lowest modes) was still far off after 200 solves and left
+// 4 spurious singularity pairs; Lanczos converges there in a few dozen.
+LowestMode lowest_mode(const Cholesky& chol, const Eigen::VectorXd& mass, const Eigen::VectorXd& start) {
+  constexpr int kSteps = 16, kCycles = 30;
+  constexpr double kTolerance = 1e-8;
+  auto inner = [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b) { return a.dot(mass.cwiseProduct(b)); };
+  LowestMode out;
+  out.vector = start / std::sqrt(inner(start, start));
+  for (int cycle = 0; cycle < kCycles; ++cycle) {
+    std::vector<Eigen::VectorXd> basis{out.vector};
+    Eigen::MatrixXd T = Eigen::MatrixXd::Zero(kSteps, kSteps);
+    int steps = 0;
+    double beta = 0;
+    for (int j = 0; j < kSteps; ++j) {
+      Eigen::VectorXd w = chol.solve(mass.cwiseProduct(basis[j]));
+      ++out.solves;
+      T(j, j) = inner(w, basis[j]);
+      for (int pass = 0; pass < 2; ++pass)
+        for (const Eigen::VectorXd& q : basis) w -= inner(w, q) * q;
+      beta = std::sqrt(inner(w, w));
+      steps = j + 1;
+      if (beta <= 1e-14 * std::abs(T(j, j)) || j + 1 == kSteps) break;  // invariant subspace, or cycle done
+      T(j, j + 1) = T(j + 1, j) = beta;
+      basis.push_back(w / beta);
+    }
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> ritz(T.topLeftCorner(steps, steps));
+    const double theta = ritz.eigenvalues()[steps - 1];  // largest of H^-1 M: the lowest lambda
+    const Eigen::VectorXd s = ritz.eigenvectors().col(steps - 1);
+    Eigen::VectorXd y = Eigen::VectorXd::Zero(start.size());
+    for (int i = 0; i < steps; ++i) y += s[i] * basis[i];
+    out.vector = y / std::sqrt(inner(y, y));
+    out.eigenvalue = 1 / theta;
+    if (beta * std::abs(s[steps - 1]) <= kTolerance * theta) break;
+  }
+  return out;
 }
 }  // namespace
 
@@ -71,7 +121,7 @@ SmoothField smooth_field(const TriMesh& mesh, const Frames& fr, const SmoothFiel
     }
   }
   // A tiny shift keeps the matrix definite on a flat torus (whose parallel field has zero energy);
-  // inverse iteration converges to the same smallest eigenvector.
+  // the Lanczos iteration converges to the same smallest eigenvector.
   double mean_diag = 0;
   for (double d : diag) mean_diag += d;
   mean_diag = n > 0 ? mean_diag / n : 1;
@@ -83,6 +133,9 @@ SmoothField smooth_field(const TriMesh& mesh, const Frames& fr, const SmoothFiel
     if (align[f] > 0) add_rhs(var[f], align[f] * std::polar(1.0, N * in.align_angle[f]));
   }
   for (int i = 0; i < n; ++i) add_block(t, i, i, diag[i]);
+  Eigen::VectorXd mass_diagonal(2 * n);
+  for (int f = 0; f < nf; ++f)
+    if (var[f] >= 0) mass_diagonal[2 * var[f]] = mass_diagonal[2 * var[f] + 1] = mass[f];
 
   SmoothField out;
   std::vector<Complex> u = fixed;
@@ -90,7 +143,7 @@ SmoothField smooth_field(const TriMesh& mesh, const Frames& fr, const SmoothFiel
     auto t0 = Clock::now();
     Eigen::SparseMatrix<double> H(2 * n, 2 * n);
     H.setFromTriplets(t.begin(), t.end());
-    Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>> chol;
+    Cholesky chol;
     chol.compute(H);
     if (chol.info() != Eigen::Success) throw std::runtime_error("smooth field: the system is not positive definite");
     out.seconds_factorize = seconds_since(t0);
@@ -98,7 +151,7 @@ SmoothField smooth_field(const TriMesh& mesh, const Frames& fr, const SmoothFiel
     Eigen::VectorXd x = chol.solve(b);
     // Where the alignment binds, |x| ~ 1 (it follows |q| = 1). Where it is weak or absent, x is
     // small and merely the smoothing of the targets, noise included; there the smoothest field
-    // takes over: the smallest eigenvector y of the same matrix (inverse iteration on the same
+    // takes over: the smallest eigenvector y of the same matrix (Lanczos on the same
     // factorization), phase-matched to x, is added per component with weight 1 - rms|x|.
     const int nc = static_cast<int>(topo.components.size());
     std::vector<double> x_norm2(nc, 0.0), comp_mass(nc, 0.0), gamma(nc, 0.0);
@@ -117,42 +170,24 @@ SmoothField smooth_field(const TriMesh& mesh, const Frames& fr, const SmoothFiel
     if (any_eigen) {
       out.eigenvector = true;
       auto in_eigen = [&](int f) { return var[f] >= 0 && gamma[topo.face_component[f]] > 0; };
+      // The matrix is block diagonal by component: the lowest mode of each component is found on
+      // vectors supported on it. The start is the linear solution (it already leans towards the
+      // smooth modes the alignment favours), or a constant where that is zero.
       Eigen::VectorXd y = Eigen::VectorXd::Zero(2 * n);
-      for (int f = 0; f < nf; ++f)
-        if (in_eigen(f)) y[2 * var[f]] = 1;
-      auto normalize = [&](Eigen::VectorXd& z) {  // unit mean |z|^2 on each component
-        std::vector<double> norm2(nc, 0.0);
+      for (int c = 0; c < nc; ++c) {
+        if (gamma[c] <= 0) continue;
+        Eigen::VectorXd start = Eigen::VectorXd::Zero(2 * n);
         for (int f = 0; f < nf; ++f)
-          if (in_eigen(f)) norm2[topo.face_component[f]] += mass[f] * z.segment<2>(2 * var[f]).squaredNorm();
-        for (int f = 0; f < nf; ++f)
-          if (in_eigen(f)) {
-            const int c = topo.face_component[f];
-            z.segment<2>(2 * var[f]) *= std::sqrt(comp_mass[c] / std::max(norm2[c], 1e-300));
-          }
-      };
-      normalize(y);
-      // Inverse iteration for A y = lambda M y until the Rayleigh quotient y^T H y / y^T M y settles
-      // (relative change below 1e-10; each step is one back-substitution). Measured: 40 steps were
-      // already converged on spot (54 singularities at 40 and at 2000 steps), so the number of
-      // singularities is the smoothest field's own, not an artefact of the iteration.
-      auto mass_times = [&](const Eigen::VectorXd& z) {
-        Eigen::VectorXd mz = Eigen::VectorXd::Zero(2 * n);
-        for (int f = 0; f < nf; ++f)
-          if (in_eigen(f)) mz.segment<2>(2 * var[f]) = mass[f] * z.segment<2>(2 * var[f]);
-        return mz;
-      };
-      double quotient = 0;
-      for (int iteration = 0; iteration < 200; ++iteration) {
-        Eigen::VectorXd next = chol.solve(mass_times(y));
-        normalize(next);
-        y = next;
-        const double q = y.dot(H * y) / std::max(y.dot(mass_times(y)), 1e-300);
-        out.eigen_iterations = iteration + 1;
-        const bool settled = iteration > 0 && std::abs(q - quotient) <= 1e-10 * std::abs(q);
-        quotient = q;
-        if (settled) break;
+          if (var[f] >= 0 && topo.face_component[f] == c) start.segment<2>(2 * var[f]) = x.segment<2>(2 * var[f]);
+        if (x_norm2[c] <= 0)
+          for (int f = 0; f < nf; ++f)
+            if (var[f] >= 0 && topo.face_component[f] == c) start[2 * var[f]] = 1;
+        const LowestMode mode = lowest_mode(chol, mass_diagonal, start);
+        out.eigen_iterations += mode.solves;
+        out.eigenvalue = std::max(out.eigenvalue, mode.eigenvalue);
+        // Unit mean |y|^2 on the component (the alignment's targets have |q| = 1).
+        y += std::sqrt(comp_mass[c]) * mode.vector;
       }
-      out.eigenvalue = quotient;
       // Phase per component: the rotation of y closest to x, <y, x> / |<y, x>|.
       std::vector<Complex> overlap(nc, 0.0);
       for (int f = 0; f < nf; ++f)

@@ -8,7 +8,7 @@
 // its weight, A the total area (so lambda is scale-free: the field follows q over lengths beyond
 // about sqrt(A / lambda)). Hard directions fix u_f. The minimizer x has |x| ~ 1 where the
 // alignment binds; where it is weak (or absent: then x = 0) the smoothest field takes over: the
-// smallest eigenvector of the same matrix (|u| = 1 on average; inverse iteration on the same
+// smallest eigenvector of the same matrix (|u| = 1 on average; restarted Lanczos on the same
 // factorization), phase-matched to x, is added with weight 1 - rms|x| per component. The result's singularities are where |u| vanishes, read off by principal
 // matching of theta_f = arg(u_f) / N.
 #pragma once
@@ -29,7 +29,7 @@ struct SmoothField {
   std::vector<double> theta;      // per face, theta_f = arg(u_f) / N
   std::vector<double> magnitude;  // per face |u_f| (small near singularities)
   bool eigenvector = false;       // the smallest eigenvector was blended in (weak or no alignment)
-  int eigen_iterations = 0;       // inverse iteration steps until the Rayleigh quotient settled
+  int eigen_iterations = 0;       // back-substitutions of the Lanczos iteration until its residual was small
   double eigenvalue = 0;          // its Rayleigh quotient (mass: face area / mean face area)
   double seconds_factorize = 0, seconds_solve = 0;
 };

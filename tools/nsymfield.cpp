@@ -202,7 +202,7 @@ int main(int argc, char** argv) {
       const qr::AutoFieldStats& st = automatic_result.stats;
       summary << "; auto: " << st.feature_edges << " feature edges (" << std::setprecision(1) << 100 * st.aligned_fraction
               << "% aligned within 1 deg, " << automatic_result.features.conflicts.size() << " conflicts), "
-              << st.found << " found, " << st.cancelled_pairs << " pairs cancelled"
+              << st.found << " found, " << st.cancelled_clusters << " clusters cancelled"
               << (st.principal_matches ? "" : ", principal matching DISAGREES (see report)");
     }
     std::cout << summary.str() << '\n';

@@ -246,7 +246,9 @@ TEST_CASE("auto field: the smoothest field (no alignment) is the connection Lapl
     for (auto f : mesh.faces())
       CHECK(std::abs(wrap_angle(4 * (angle_in_face(fr, f.idx(), d0) - s.theta[f.idx()]))) < 1e-6);
   }
-  SECTION("sphere: index sum 2 with at most 2 close pairs (the clean-up leaves 8 x +1/4); torus: none") {
+  SECTION("sphere: index sum 2 with at most 2 close pairs (the clean-up leaves 8 x +1/4); torus: index sum 0") {
+    // Knöppel's lowest mode lets |u| vary: on a thin torus it has opposite pairs across the tube
+    // (the automatic field cancels them: "a torus and a sphere" above).
     for (const TriMesh& mesh : {make_sphere(3), make_torus(48, 24, 2, 0.7)}) {
       const Frames fr = compute_frames(mesh);
       const SmoothField s = smooth_field(mesh, fr, SmoothFieldInput{4, {}, {}, 0.0, {}, EdgeWeights::geometric});
@@ -257,7 +259,7 @@ TEST_CASE("auto field: the smoothest field (no alignment) is the connection Lapl
       int sum = 0;
       for (const auto& x : found) sum += x.numerator;
       CHECK(sum == (sphere ? 8 : 0));
-      CHECK(found.size() <= (sphere ? 12u : 0u));
+      if (sphere) CHECK(found.size() <= 12u);
     }
   }
 }
