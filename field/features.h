@@ -18,7 +18,8 @@ struct FeatureOptions {
   double feature_angle_deg = 35;    // an interior edge is sharp when its dihedral angle exceeds this
   double strong_angle_deg = 60;     // ... and a feature by itself when it exceeds this
   int min_line_edges = 3;           // below the strong angle: the edge's line has at least this many edges
-  double line_turn_deg = 45;        // sharp edges at a vertex continue one line when they turn less than this
+  double line_turn_deg = 20;        // sharp edges at a vertex continue one line when they turn less than this (45: the
+                                    // zigzag folds of scans made lines whose faces forced singularity pairs; nefertiti 120 -> 46)
   double min_line_length = 0;       // the line is at least this long (model units; auto_field: 3 target edge lengths); half for strong edges
   // A line all of whose edges are below the strong angle is at least this long (auto_field: 8 target
   // edge lengths): on scans and on refined coarse organic meshes such lines are the facets' and the

@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 
 #include "field/auto_field.h"
+#include "field/conditioning.h"
 #include "field/curvature.h"
 #include "field/smooth_field.h"
 #include "tests/shapes.h"
@@ -41,6 +42,13 @@ int index_sum(const AutoFieldResult& r) {
   int sum = 0;
   for (const auto& s : r.singularities) sum += s.singularity.numerator;
   return sum;
+}
+
+// The quad edge length h for about `quads` quads (as the remesher's edge_length_for_quads).
+double quad_size(const TriMesh& mesh, int quads) {
+  double area = 0;
+  for (auto f : mesh.faces()) area += mesh.calc_face_area(f);
+  return std::sqrt(area / quads);
 }
 
 bool is_corner(const Vec3& p) {
@@ -262,4 +270,40 @@ TEST_CASE("auto field: the smoothest field (no alignment) is the connection Lapl
       if (sphere) CHECK(found.size() <= 12u);
     }
   }
+}
+
+TEST_CASE("auto field: a remeshed torus gets no singularity") {
+  // Conditioning remeshes data/torus.obj (4.6k faces) to ~24k faces for 2000 quads; the smoothest
+  // field there has 4 opposite pairs across the tube (Knöppel's energy lets |u| vary), which only the
+  // energy-tested wider clean-up removes.
+  const TriMesh input = load_mesh(std::string(QR_DATA_DIR) + "/torus.obj");
+  ConditioningOptions conditioning;
+  conditioning.quad_edge_length = quad_size(input, 2000);
+  const TriMesh mesh = load_and_condition(std::string(QR_DATA_DIR) + "/torus.obj", conditioning).mesh;
+  REQUIRE(mesh.n_faces() > 2 * input.n_faces());
+  AutoFieldOptions options;
+  options.target_edge_length = conditioning.quad_edge_length;
+  const AutoFieldResult r = auto_field(mesh, options);
+  CHECK(r.stats.found > 0);
+  CHECK(r.singularities.empty());
+  CHECK(r.design.energy < r.stats.energy_close);
+  require_exactly_reported(mesh, r);
+}
+
+TEST_CASE("auto field: an organic mesh at the quads' scale, at two resolutions") {
+  const TriMesh coarse = load_mesh(std::string(QR_DATA_DIR) + "/spot_lowres.obj");
+  AutoFieldOptions options;
+  options.target_edge_length = quad_size(coarse, 2000);
+  const AutoFieldResult r = auto_field(coarse, options);
+  // Before the cluster clean-up: 59 (QuadriFlow leaves 78 irregular vertices on spot at 10k quads).
+  CHECK(r.singularities.size() <= 40);
+  CHECK(index_sum(r) == 8);
+  require_exactly_reported(coarse, r);
+  // The same surface with 4x the faces, its field alone (no features: on a refined faceted mesh the
+  // facets' edges become long lines, see docs/auto-field.md): about the same count.
+  options.features.feature_angle_deg = 180;
+  const TriMesh fine = subdivide(coarse);
+  const size_t a = auto_field(coarse, options).singularities.size(), b = auto_field(fine, options).singularities.size();
+  CHECK(a <= 40);
+  CHECK(std::abs(static_cast<int>(a) - static_cast<int>(b)) <= 5);
 }
