@@ -27,6 +27,7 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <set>
 #include <sstream>
 #include <string_view>
 #include <unordered_map>
@@ -479,6 +480,50 @@ PolygonSoup read_with_openmesh(const std::string& path, const std::string& forma
   return soup;
 }
 
+// OpenMesh's binary PLY reader trusts the header: it loops forever when end_header is missing and
+// corrupts its heap on an unknown property type (both found by fuzzing). So only a well-formed
+// header reaches it: "ply", a binary format line, then comment, obj_info, element and property
+// lines (known types, element counts that are numbers) up to end_header.
+void check_binary_ply_header(const std::string& path, std::string_view magic, std::string_view format_line,
+                             std::istream& rest) {
+  auto is = [](std::string_view line, std::initializer_list<std::string_view> tokens) {
+    for (std::string_view token : tokens)
+      if (next_token(line) != token) return false;
+    return next_token(line).empty();
+  };
+  if (!is(magic, {"ply"})) refuse(path, "cannot read as PLY (the first line is not 'ply')");
+  if (!is(format_line, {"format", "binary_little_endian", "1.0"}) && !is(format_line, {"format", "binary_big_endian", "1.0"}))
+    refuse(path, "cannot read as PLY (line 2 is not 'format ascii|binary_little_endian|binary_big_endian 1.0')");
+  static const std::set<std::string_view> types = {"char",  "uchar",  "short",   "ushort",  "int",     "uint",
+                                                   "float", "double", "int8",    "uint8",   "int16",   "uint16",
+                                                   "int32", "uint32", "float32", "float64"};
+  bool element = false;
+  int number = 2;
+  for (std::string text; std::getline(rest, text);) {
+    std::string_view line = text;
+    const std::string problem = "cannot read as PLY (header line " + std::to_string(++number) + ": ";
+    const std::string_view keyword = next_token(line);
+    if (keyword == "end_header" && next_token(line).empty()) return;
+    if (keyword == "comment" || keyword == "obj_info") continue;
+    if (keyword == "element") {
+      long long count = 0;
+      if (next_token(line).empty() || !parse_number(next_token(line), count) || count < 0 || !next_token(line).empty())
+        refuse(path, problem + "not 'element NAME COUNT')");
+      element = true;
+    } else if (keyword == "property") {
+      if (!element) refuse(path, problem + "a property before any element)");
+      std::string_view type = next_token(line);
+      if (type == "list" && !types.count(next_token(line))) refuse(path, problem + "unknown list size type)");
+      if (type == "list") type = next_token(line);
+      if (!types.count(type) || next_token(line).empty() || !next_token(line).empty())
+        refuse(path, problem + "not 'property TYPE NAME' with a known TYPE)");
+    } else {
+      refuse(path, problem + "unknown keyword)");
+    }
+  }
+  refuse(path, "PLY header has no end_header");
+}
+
 // ---------------------------------------------------------------------------------------------
 // Dispatch by extension
 
@@ -509,10 +554,7 @@ PolygonSoup read_soup(const std::string& path) {
     std::getline(in, format_line);
     if (magic.rfind("ply", 0) == 0 && format_line.rfind("format ascii", 0) == 0)
       return parse_ascii_ply(path, read_text(path).view());
-    // OpenMesh's PLY reader loops forever on a header without end_header (found by fuzzing).
-    bool header_ends = false;
-    for (std::string line; !header_ends && std::getline(in, line);) header_ends = line.rfind("end_header", 0) == 0;
-    if (magic.rfind("ply", 0) == 0 && !header_ends) refuse(path, "PLY header has no end_header");
+    check_binary_ply_header(path, magic, format_line, in);
     return read_with_openmesh(path, "PLY");
   }
   if (ext == ".stl") return parse_stl(path);

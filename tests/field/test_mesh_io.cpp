@@ -63,6 +63,9 @@ TEST_CASE("missing, unreadable and unknown files are refused", "[mesh_io]") {
   CHECK_THAT(refusal(bad_input("garbage.ply")), Contains("cannot read as PLY"));
   CHECK_THAT(refusal(bad_input("truncated.off")), Contains("file ends after 2 of 4 faces"));
   CHECK_THAT(refusal(bad_input("ply_binary_no_end_header.ply")), Contains("PLY header has no end_header"));  // once a hang
+  // Once a heap corruption in OpenMesh's reader (found by fuzzing).
+  CHECK_THAT(refusal(bad_input("ply_binary_unknown_type.ply")),
+             Contains("cannot read as PLY (header line 8: not 'property TYPE NAME' with a known TYPE)"));
   CHECK_THAT(refusal(bad_input("truncated.ply")), Contains("cannot read face 0 (file ends early"));
   // Once a hang (9e18 instances of an element that takes no numbers).
   CHECK_THAT(refusal(bad_input("ply_element_without_properties.ply")),
