@@ -32,6 +32,7 @@ struct IgmOptions {
   std::vector<double> face_scale;  // optional per-face multiplier of h (empty = 1 everywhere)
   std::vector<bool> feature_edge;  // optional per edge: hard features the quads must follow
   double hold_tolerance = 0.18;    // hold where the edge is within atan(0.18) ~ 10° of the field (as PGP)
+  double max_relaxed_energy = 0.25;  // above this (relative) relaxed energy the field is not integrable: throw
   bool quiet = true;               // no progress on stderr
 };
 
@@ -57,7 +58,8 @@ struct IgmStats {
 // Output as param/parameterization.h: per-halfedge corner (u, v) in each face's own field chart
 // (units of h), per-edge transitions (r = field_matching, t exact integers), faces touching a
 // singular vertex and flipped faces flagged singular. Throws InputError on a non-positive edge
-// length, option vectors of the wrong size or N != 4.
+// length, option vectors of the wrong size or N != 4; std::runtime_error when the field admits no
+// seamless grid (relaxed energy above max_relaxed_energy) or the system is not positive definite.
 Parameterization integer_grid_map(const TriMesh& mesh, const Frames& frames, const DirectionField& field,
                                   const IgmOptions& options, IgmStats* stats = nullptr);
 
