@@ -162,7 +162,8 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
 
   // The scale of the output: singularity pairs closer than a few quads cancel, feature lines
   // shorter than a few quads are not followed.
-  const double scale = opt.target_edge_length > 0 ? opt.target_edge_length : mean_edge_length(mesh);
+  const double mean_edge = mean_edge_length(mesh);
+  const double scale = opt.target_edge_length > 0 ? opt.target_edge_length : mean_edge;
 
   // 1. Alignment data. The user's directions replace a feature's on the same face.
   FeatureOptions feature_options = opt.features;
@@ -184,7 +185,10 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
   if (opt.curvature_alignment) {
     // a_f = |k1 - k2| times the radius of the sphere of the same area, capped at 1: scale-free,
     // ~0 on flat and umbilic regions, 1 where the surface is clearly anisotropic.
-    const PrincipalCurvature pc = principal_curvature(mesh, fr, opt.curvature_smoothing);
+    // Each round spreads the tensor by about an edge, k rounds by sqrt(k) edges: (h / edge)^2
+    // rounds smooth it at the quads' scale, where a direction is worth following.
+    const int rounds = std::max(opt.curvature_smoothing, static_cast<int>(std::min(200.0, std::ceil(std::pow(scale / mean_edge, 2)))));
+    const PrincipalCurvature pc = principal_curvature(mesh, fr, rounds);
     const double radius = std::sqrt(total_area / (4 * std::numbers::pi));
     align_angle = pc.angle_max;
     align_weight.resize(nf);

@@ -20,7 +20,8 @@ struct AutoFieldOptions {
   int N = 4;
   FeatureOptions features;
   bool curvature_alignment = true;
-  int curvature_smoothing = 5;     // rounds of averaging of the curvature tensor (curvature.h)
+  int curvature_smoothing = 5;     // at least this many rounds of averaging of the curvature tensor (curvature.h),
+                                   // and (target edge length / mean edge length)^2 (at most 200)
   // lambda of smooth_field.h: follow curvature beyond ~sqrt(A / lambda). 10 keeps the field mostly
   // the smoothest one (Knöppel's "s"-like trade-off): at 100 curvature noise of organic meshes
   // added singularities (spot 52 -> 60, skull_lowres 92 -> 96, nefertiti 172 -> 184).

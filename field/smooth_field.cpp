@@ -33,42 +33,52 @@ struct LowestMode {
 };
 
 // The lowest mode of H y = lambda M y (M diagonal, given as `mass`) in the span of `start`'s
-// Krylov space: Lanczos on H^-1 M in the M inner product, with full reorthogonalization,
-// restarted from the best Ritz vector every kSteps solves, until the Ritz pair's residual is below
-// 1e-8 of its value. Plain inverse iteration converges at the rate lambda1 / lambda2, which on a
-// remeshed torus (nearly degenerate lowest modes) was still far off after 200 solves and left
-// 4 spurious singularity pairs; Lanczos converges there in a few dozen.
+// Krylov space: Lanczos on H^-1 M in the M inner product, with full reorthogonalization, restarted
+// from the best Ritz vector every kSteps solves, until the Ritz pair's residual is below 1e-4 of
+// its value (checked after every solve), then two inverse-iteration steps. Plain inverse iteration
+// converges at the rate lambda1 / lambda2, which on a remeshed torus (nearly degenerate lowest
+// modes) was still far off after 200 solves; Lanczos converges there in 30. The M-norm residual
+// says little about tiny faces: their values stay noisy (armadillo at 1e-6 without the final
+// steps: 430 singularities instead of 170), and the inverse-iteration steps damp that noise by
+// the ratio of the lowest to the high eigenvalues.
 LowestMode lowest_mode(const Cholesky& chol, const Eigen::VectorXd& mass, const Eigen::VectorXd& start) {
-  constexpr int kSteps = 16, kCycles = 30;
-  constexpr double kTolerance = 1e-8;
+  constexpr int kSteps = 16, kCycles = 30, kPolish = 2;
+  constexpr double kTolerance = 1e-4;
   auto inner = [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b) { return a.dot(mass.cwiseProduct(b)); };
   LowestMode out;
+  auto inverse_step = [&](const Eigen::VectorXd& q) {
+    ++out.solves;
+    return Eigen::VectorXd(chol.solve(mass.cwiseProduct(q)));
+  };
   out.vector = start / std::sqrt(inner(start, start));
-  for (int cycle = 0; cycle < kCycles; ++cycle) {
+  bool converged = false;
+  for (int cycle = 0; cycle < kCycles && !converged; ++cycle) {
     std::vector<Eigen::VectorXd> basis{out.vector};
     Eigen::MatrixXd T = Eigen::MatrixXd::Zero(kSteps, kSteps);
-    int steps = 0;
-    double beta = 0;
     for (int j = 0; j < kSteps; ++j) {
-      Eigen::VectorXd w = chol.solve(mass.cwiseProduct(basis[j]));
-      ++out.solves;
+      Eigen::VectorXd w = inverse_step(basis[j]);
       T(j, j) = inner(w, basis[j]);
       for (int pass = 0; pass < 2; ++pass)
         for (const Eigen::VectorXd& q : basis) w -= inner(w, q) * q;
-      beta = std::sqrt(inner(w, w));
-      steps = j + 1;
-      if (beta <= 1e-14 * std::abs(T(j, j)) || j + 1 == kSteps) break;  // invariant subspace, or cycle done
+      const double beta = std::sqrt(inner(w, w));
+      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> ritz(T.topLeftCorner(j + 1, j + 1));
+      const double theta = ritz.eigenvalues()[j];  // largest of H^-1 M: the lowest lambda
+      const Eigen::VectorXd s = ritz.eigenvectors().col(j);
+      converged = beta * std::abs(s[j]) <= kTolerance * theta || beta <= 1e-14 * theta;  // or an invariant subspace
+      if (converged || j + 1 == kSteps) {
+        Eigen::VectorXd y = Eigen::VectorXd::Zero(start.size());
+        for (int i = 0; i <= j; ++i) y += s[i] * basis[i];
+        out.vector = y / std::sqrt(inner(y, y));
+        out.eigenvalue = 1 / theta;
+        break;
+      }
       T(j, j + 1) = T(j + 1, j) = beta;
       basis.push_back(w / beta);
     }
-    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> ritz(T.topLeftCorner(steps, steps));
-    const double theta = ritz.eigenvalues()[steps - 1];  // largest of H^-1 M: the lowest lambda
-    const Eigen::VectorXd s = ritz.eigenvectors().col(steps - 1);
-    Eigen::VectorXd y = Eigen::VectorXd::Zero(start.size());
-    for (int i = 0; i < steps; ++i) y += s[i] * basis[i];
-    out.vector = y / std::sqrt(inner(y, y));
-    out.eigenvalue = 1 / theta;
-    if (beta * std::abs(s[steps - 1]) <= kTolerance * theta) break;
+  }
+  for (int k = 0; k < kPolish; ++k) {
+    const Eigen::VectorXd w = inverse_step(out.vector);
+    out.vector = w / std::sqrt(inner(w, w));
   }
   return out;
 }
