@@ -549,7 +549,7 @@ Parameterization integer_grid_map(const TriMesh& mesh, const Frames& frames, con
   // quarter or half turn around a torus without singular vertices) admits no seamless grid: the
   // lattice then forces a period to 0 and the relaxed map collapses (energy ~0.5, half the target).
   if (stats.energy_relaxed > options.max_relaxed_energy)
-    throw std::runtime_error("the field admits no seamless grid (relaxed energy " +
+    throw NotIntegrable("the field admits no seamless grid (relaxed energy " +
                              std::to_string(stats.energy_relaxed) +
                              " of the target's: its rotation along some loop of the surface needs singularities it does not have)");
   stats.energy = energy(x, zd);

@@ -23,6 +23,7 @@
 #pragma once
 #include "field/design.h"
 #include "param/parameterization.h"
+#include <stdexcept>
 #include <vector>
 
 namespace qr {
@@ -54,12 +55,19 @@ struct IgmStats {
   std::vector<StageTime> times;
 };
 
+// Thrown when the field admits no seamless grid at all (see IgmOptions::max_relaxed_energy): not an
+// error of the input, a property of the field (PGP's dislocations are then the only way).
+struct NotIntegrable : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
 // The integer-grid map of `mesh` by the field (its representative angles and period jumps; N = 4).
 // Output as param/parameterization.h: per-halfedge corner (u, v) in each face's own field chart
 // (units of h), per-edge transitions (r = field_matching, t exact integers), faces touching a
 // singular vertex and flipped faces flagged singular. Throws InputError on a non-positive edge
-// length, option vectors of the wrong size or N != 4; std::runtime_error when the field admits no
-// seamless grid (relaxed energy above max_relaxed_energy) or the system is not positive definite.
+// length, option vectors of the wrong size or N != 4; NotIntegrable when the field admits no
+// seamless grid (relaxed energy above max_relaxed_energy); std::runtime_error when the system is
+// not positive definite.
 Parameterization integer_grid_map(const TriMesh& mesh, const Frames& frames, const DirectionField& field,
                                   const IgmOptions& options, IgmStats* stats = nullptr);
 

@@ -473,13 +473,19 @@ int main(int argc, char** argv) {
                                   std::to_string(stats.lattice_variables) + " integers rounded");
         quads = qr::extract_quads(mesh, param, extract_options, &extraction);
         if (!extraction.valid) fallback_reason = "its quad mesh fails validation";
+      } catch (const qr::NotIntegrable& e) {
+        // A property of the field, not a failure: PGP's dislocations are the only way (reported, no warning).
+        fallback_reason = qr::one_line(e.what());
+        if (!quiet) std::cerr << "[quadremesh] param: " << fallback_reason << ": periodic global parameterization instead\n";
       } catch (const std::runtime_error& e) {
         if (dynamic_cast<const qr::InputError*>(&e)) throw;
         fallback_reason = qr::one_line(e.what());
-      }
-      if (!fallback_reason.empty())
-        warn("the integer-grid map of " + input_path + " is not usable (" + fallback_reason +
+        warn("the integer-grid map of " + input_path + " failed (" + fallback_reason +
              "); falling back to periodic global parameterization");
+      }
+      if (!fallback_reason.empty() && igm && !extraction.valid)
+        warn("the integer-grid map's quad mesh of " + input_path +
+             " fails validation; falling back to periodic global parameterization");
     }
     if (param_method == "pgp" || !fallback_reason.empty()) {
       qr::PgpOptions pgp_options;
