@@ -1,5 +1,6 @@
 #include "remesh/extract.h"
 #include "remesh/quadrangulate.h"
+#include "field/topology.h"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 
@@ -7,6 +8,8 @@
 #include <cmath>
 #include <cstdint>
 #include <functional>
+#include <numeric>
+#include <set>
 #include <stdexcept>
 
 namespace qr {
@@ -299,15 +302,27 @@ class Extractor {
     return of_face;
   }
 
+  // Per region: the input's border loops it surrounds (every face around their vertices is the
+  // region's; then they are all one region's, regions being vertex-connected).
+  std::vector<int> surrounded_holes(const std::vector<int>& of_face, int count) const {
+    std::vector<int> holes(count, 0);
+    for (const auto& loop : input_border_loops()) {
+      bool inside = true;
+      for (HH bh : loop)
+        for (auto f : mesh_.vf_range(mesh_.to_vertex_handle(bh))) inside = inside && !valid(f);
+      if (inside) ++holes[of_face[mesh_.face_handle(mesh_.opposite_halfedge_handle(loop[0])).idx()]];
+    }
+    return holes;
+  }
+
   // Makes singular every face around the vertices of a region that is not a topological disk
-  // (Euler characteristic V - E + F != 1, or a vertex whose region faces are not one fan), so that
-  // closing the region by a disk keeps the surface's topology. Regions on the input border are
-  // left alone (they become part of the output border). True if a face changed.
+  // (Euler characteristic V - E + F != 1, holes it surrounds counted as filled, or a vertex whose
+  // region faces are not one fan), so that closing the region by a disk (with those holes kept)
+  // keeps the surface's topology, on the border as inside. True if a face changed.
   bool grow_regions(ExtractStats& stats) {
     int count = 0;
     const auto of_face = region_of_faces(&count);
     std::vector<int> vertices(count, 0), edges(count, 0), faces(count, 0);
-    std::vector<bool> open(count, false);
     for (auto f : mesh_.faces())
       if (of_face[f.idx()] >= 0) ++faces[of_face[f.idx()]];
     for (auto e : mesh_.edges()) {
@@ -321,8 +336,9 @@ class Extractor {
         if (!valid(f)) region = of_face[f.idx()];
       if (region < 0) continue;
       ++vertices[region];
-      if (mesh_.is_boundary(v)) open[region] = true;
     }
+    // Holes a region surrounds are kept as holes of the polygon closing it: part of the disk.
+    const std::vector<int> holes = surrounded_holes(of_face, count);
     bool changed = false;
     auto make_singular = [&](FH f) {
       if (valid(f)) {
@@ -332,13 +348,15 @@ class Extractor {
       }
     };
     // A vertex where a region's faces form several fans (a pinch): its whole star joins the region.
+    // Around a border vertex the fan is open (from its first face to its last).
     for (auto v : mesh_.vertices()) {
-      if (mesh_.is_boundary(v)) continue;
-      const auto out = outgoing_ccw(v);
+      const bool border = mesh_.is_boundary(v);
+      const auto out = border ? border_fan(v) : outgoing_ccw(v);
       const int n = int(out.size());
       int runs = 0;
-      for (int k = 0; k < n; ++k)
-        runs += !valid(mesh_.face_handle(out[k])) && valid(mesh_.face_handle(out[(k + n - 1) % n]));
+      for (int k = border; k < n; ++k)
+        runs += !valid(mesh_.face_handle(out[k])) &&
+                ((border && k == 1) || valid(mesh_.face_handle(out[(k + n - 1) % n])));
       if (runs > 1)
         for (auto f : mesh_.vf_range(v)) make_singular(f);
     }
@@ -375,7 +393,7 @@ class Extractor {
       pr.erase(std::unique(pr.begin(), pr.end()), pr.end());
     }
     for (int r = 0; r < count; ++r) {
-      if (open[r] || vertices[r] - edges[r] + faces[r] == 1) continue;
+      if (vertices[r] - edges[r] + faces[r] + holes[r] == 1) continue;
       int largest = -1;
       std::vector<int> enclosed;
       for (int id = 0; id < int(piece_size.size()); ++id) {
@@ -586,10 +604,14 @@ class Extractor {
     int bh_index;  // position of the cut's halfedge in its loop
   };
   struct ChainVertex {
-    int vertex;
-    int cut;  // -1 for an input border corner
+    int vertex = -1;
+    int cut = -1;         // the cut, or -1 for the input vertex at the end of loop[at]
+    int at = -1;
+    bool corner = false;  // an input vertex kept for the border's shape only (may merge into a grid point)
   };
-  std::vector<std::vector<ChainVertex>> border_chains_;  // output vertices along each border loop
+  std::vector<std::vector<ChainVertex>> border_chains_;  // output vertices along each input border loop
+  std::vector<int> chain_vertex_of_;                      // per input vertex: the chain vertex made there, else -1
+  std::vector<std::vector<HH>> ring_holes_;               // input border loops no iso-line or region reaches
 
   void close_boundaries(ExtractStats& stats) {
     std::vector<std::vector<int>> cuts_on(mesh_.n_halfedges());
@@ -598,20 +620,59 @@ class Extractor {
       std::sort(list.begin(), list.end(), [&](int a, int b) { return cuts_[a].t < cuts_[b].t; });
     const auto regions = singular_regions(stats);
     region_singularities_ = regions.singularities;
+    chain_vertex_of_.assign(mesh_.n_vertices(), -1);
+    for (const auto& loop : input_border_loops()) close_border(loop, cuts_on);
     for (const auto& loop : boundary_loops()) {
       int borders = 0;
       for (HH bh : loop) borders += mesh_.is_boundary(bh);
+      if (borders > 0) {
+        close_arcs(loop, cuts_on, regions);
+        continue;
+      }
       std::vector<LoopCut> cuts;
       for (int i = 0; i < int(loop.size()); ++i)
         for (int c : cuts_on[loop[i].idx()]) cuts.push_back({c, i});
-      if (borders > 0) {
-        if (borders < int(loop.size())) ++stats.open_regions;
-        if (cuts.empty()) ++stats.lost_borders;
-        else close_border(loop, cuts_on);
-      } else {
-        close_hole(loop, cuts, regions, stats);
-      }
+      close_hole(loop, cuts, regions, stats);
     }
+  }
+
+  // The input's border loops, each as its border halfedges in order (the outside on their left).
+  std::vector<std::vector<HH>> input_border_loops() const {
+    std::vector<bool> seen(mesh_.n_halfedges(), false);
+    std::vector<std::vector<HH>> loops;
+    for (auto h : mesh_.halfedges()) {
+      if (!mesh_.is_boundary(h) || seen[h.idx()]) continue;
+      std::vector<HH> loop;
+      for (HH cur = h; !seen[cur.idx()]; cur = mesh_.next_halfedge_handle(cur)) {
+        seen[cur.idx()] = true;
+        loop.push_back(cur);
+      }
+      loops.push_back(std::move(loop));
+    }
+    return loops;
+  }
+
+  // Outgoing halfedges of a border vertex counterclockwise, from its outgoing border halfedge:
+  // [0] forward along the border, [1] backward, then the interior edges; face(out[k]) lies between
+  // out[k] and out[k + 1].
+  std::vector<HH> border_fan(VH v) const {
+    std::vector<HH> out = outgoing_ccw(v);
+    const auto b = std::find_if(out.begin(), out.end(), [&](HH h) { return mesh_.is_boundary(h); });
+    std::rotate(out.begin(), b, out.end());
+    return out;
+  }
+
+  // Position of the outgoing halfedge h in border_fan(from(h)): its counterclockwise key there.
+  int fan_key(HH h) const {
+    const auto out = border_fan(mesh_.from_vertex_handle(h));
+    return int(std::find(out.begin(), out.end(), h) - out.begin());
+  }
+
+  // A border vertex both singular and non-singular faces touch: singular arcs end there.
+  bool transition(VH v) const {
+    bool singular = false, regular = false;
+    for (auto f : mesh_.vf_range(v)) (valid(f) ? regular : singular) = true;
+    return singular && regular;
   }
 
   // A border vertex where the border turns by more than 30 degrees is kept as an output vertex.
@@ -623,21 +684,60 @@ class Extractor {
     return OpenMesh::dot(a, b) < std::cos(M_PI / 6) * a.norm() * b.norm();
   }
 
-  // The chain of a border loop: its cuts and corners in order. Outgoing halfedges of a chain
-  // vertex, counterclockwise: forward along the border (the surface on its left), the iso-line
-  // (cuts only), backward (the outside on its left, not part of any face).
+  // The chain of an input border loop, which becomes an output border loop: the cuts of the
+  // iso-lines crossing it, the input vertices where singular regions meet it (their arcs end
+  // there), its corners, and along stretches next to singular faces an input vertex about every
+  // h, so that the polygon closing the region follows the border. At least three vertices, so the
+  // loop stays a hole. A loop nothing reaches (a hole smaller than a cell, or inside a singular
+  // region) is left to `frame_holes`. Outgoing halfedges, counterclockwise: backward along the
+  // border (key 0), the iso-line (cuts) or the arcs (input vertices, by their place in the fan),
+  // forward (the outside on its left, part of no face).
   void close_border(const std::vector<HH>& loop, const std::vector<std::vector<int>>& cuts_on) {
-    std::vector<ChainVertex> chain;
-    for (HH bh : loop) {
-      for (int c : cuts_on[bh.idx()]) {
-        Cut& cut = cuts_[c];
-        cut.vertex = add_vertex(cut.position, VertexType::border_cut);
-        add_edge(cut.grid_vertex, cut.dir, cut.vertex, 1);
-        chain.push_back({cut.vertex, c});
-      }
-      if (border_corner(bh)) chain.push_back({add_vertex(mesh_.point(mesh_.to_vertex_handle(bh)), VertexType::border_cut), -1});
+    const int n = int(loop.size());
+    bool reached = false;
+    for (HH bh : loop) reached = reached || !cuts_on[bh.idx()].empty() || transition(mesh_.to_vertex_handle(bh));
+    if (!reached) {
+      ring_holes_.push_back(loop);
+      return;
     }
-    for (size_t k = 0; k < chain.size(); ++k) add_edge(chain[k].vertex, 2, chain[(k + 1) % chain.size()].vertex, 0, true);
+    auto singular_side = [&](HH bh) { return !valid(mesh_.face_handle(mesh_.opposite_halfedge_handle(bh))); };
+    std::vector<bool> forced(n, false);
+    std::vector<ChainVertex> chain;
+    for (int pass = 0; pass < 2; ++pass) {
+      chain.clear();
+      double run = 0;  // length along the border since the last chain vertex
+      for (int i = 0; i < n; ++i) {
+        const HH bh = loop[i];
+        const VH to = mesh_.to_vertex_handle(bh);
+        run += mesh_.calc_edge_length(bh);
+        if (!singular_side(bh))
+          for (int c : cuts_on[bh.idx()]) {
+            chain.push_back({-1, c, -1, false});
+            run = 0;
+          }
+        const bool stretch = singular_side(bh) && singular_side(loop[(i + 1) % n]);
+        const bool corner = border_corner(bh) || forced[i] || (stretch && run >= param_.edge_length);
+        if (transition(to) || corner) {
+          chain.push_back({-1, -1, i, !transition(to)});
+          run = 0;
+        }
+      }
+      if (chain.size() >= 3) break;
+      for (int k = 0; k < 3; ++k) forced[k * n / 3] = true;
+    }
+    for (ChainVertex& c : chain) {
+      if (c.cut >= 0) {
+        Cut& cut = cuts_[c.cut];
+        c.vertex = cut.vertex = add_vertex(cut.position, VertexType::border_cut);
+        add_edge(cut.grid_vertex, cut.dir, cut.vertex, 1);
+      } else {
+        const VH v = mesh_.to_vertex_handle(loop[c.at]);
+        c.vertex = chain_vertex_of_[v.idx()] = add_vertex(mesh_.point(v), VertexType::border_cut);
+      }
+    }
+    const int forward = int(mesh_.n_halfedges());  // above every fan position
+    for (size_t k = 0; k < chain.size(); ++k)
+      add_edge(chain[k].vertex, forward, chain[(k + 1) % chain.size()].vertex, 0, true);
     border_chains_.push_back(std::move(chain));
   }
 
@@ -647,6 +747,7 @@ class Extractor {
     std::vector<int> of_face;
     std::vector<std::vector<int>> places;
     std::vector<int> singularities;  // count per region
+    std::vector<int> holes;          // input border loops inside each region (see surrounded_holes)
   };
   Regions singular_regions(ExtractStats& stats) const {
     Regions r;
@@ -655,6 +756,7 @@ class Extractor {
     std::vector<std::vector<int>> inner(count), touching(count);
     r.places.assign(count, {});
     r.singularities.assign(count, 0);
+    r.holes = surrounded_holes(r.of_face, count);
     auto region_of = [&](VH v) {
       int region = -1;
       bool all = true;
@@ -664,12 +766,15 @@ class Extractor {
       }
       return std::pair(region, all && !mesh_.is_boundary(v));
     };
+    std::vector<bool> open(count, false);
     for (auto v : mesh_.vertices()) {
       const auto [region, all] = region_of(v);
       if (region < 0) continue;
       touching[region].push_back(v.idx());
       if (all) inner[region].push_back(v.idx());
+      if (mesh_.is_boundary(v)) open[region] = true;
     }
+    stats.open_regions = int(std::count(open.begin(), open.end(), true));
     for (const Singularity& s : options_.singularities) {
       if (s.vertex < 0 || s.vertex >= int(mesh_.n_vertices()) || s.numerator == 0) continue;
       const int region = region_of(VH(s.vertex)).first;
@@ -695,8 +800,9 @@ class Extractor {
   // each other in the chart unrolled along the boundary (up to one turn of its monodromy) become
   // one edge, provided it crosses no join taken before (chords of the disk must not cross); the
   // joins cut the disk into parts, and the other iso-lines of each part meet at one new vertex, in
-  // the order they reach the boundary. A region marked in `polygon_regions_` is instead closed by
-  // one polygon through all its cuts, in boundary order.
+  // the order they reach the boundary. A region marked in `polygon_regions_`, or around a hole of
+  // the input (kept inside by `frame_holes`), is instead closed by one polygon through all its
+  // cuts, in boundary order.
   void close_hole(const std::vector<HH>& loop, const std::vector<LoopCut>& cuts, const Regions& regions,
                   ExtractStats& stats) {
     if (cuts.empty()) return;
@@ -708,7 +814,8 @@ class Extractor {
       add_edge(c.grid_vertex, c.dir, c.vertex, 0);
     }
     const size_t n = cuts.size();
-    if (region < int(polygon_regions_.size()) && polygon_regions_[region]) {
+    // Joins and centres would cross a hole the region surrounds: a polygon keeps it inside.
+    if ((region < int(polygon_regions_.size()) && polygon_regions_[region]) || regions.holes[region] > 0) {
       // Keys at a cut, counterclockwise: the iso-line (0), forward along the loop (1), backward (2).
       ++stats.polygon_regions;
       if (n == 2) add_edge(vertex[0], 1, vertex[1], 1);
@@ -788,6 +895,40 @@ class Extractor {
       if (best >= 0) used.push_back(best);
       const int centre = add_vertex(best >= 0 ? mesh_.point(VH(best)) : mean, VertexType::center, region);
       for (size_t k = 0; k < part.size(); ++k) add_edge(vertex[part[k]], 1, centre, int(k));
+    }
+  }
+
+  // The singular arcs of a boundary loop that also runs along the input border: each arc (a run of
+  // halfedges of singular faces) goes from one border vertex to another through the cuts of the
+  // iso-lines entering the region there. Joined by edges, arcs and the border stretches between
+  // them bound the polygons that close the singular regions touching the border (a region that is
+  // a disk gives one polygon); keys at a cut: the iso-line (0), forward (1), backward (2).
+  void close_arcs(const std::vector<HH>& loop, const std::vector<std::vector<int>>& cuts_on, const Regions& regions) {
+    const int n = int(loop.size());
+    int start = 0;
+    while (!mesh_.is_boundary(loop[start])) ++start;
+    for (int k = 1; k <= n; ++k) {
+      const int i0 = (start + k) % n;
+      if (mesh_.is_boundary(loop[i0]) || !mesh_.is_boundary(loop[(i0 + n - 1) % n])) continue;
+      int i1 = i0;
+      while (!mesh_.is_boundary(loop[(i1 + 1) % n])) i1 = (i1 + 1) % n;
+      const VH first = mesh_.from_vertex_handle(loop[i0]), last = mesh_.to_vertex_handle(loop[i1]);
+      const int region = regions.of_face[mesh_.face_handle(loop[i0]).idx()];
+      int from = chain_vertex_of_[first.idx()], from_key = fan_key(loop[i0]);
+      for (int i = i0;; i = (i + 1) % n) {
+        for (int c : cuts_on[loop[i].idx()]) {
+          Cut& cut = cuts_[c];
+          cut.vertex = add_vertex(cut.position, VertexType::hole_cut, region);
+          kept_cut_[cut.vertex] = true;
+          add_edge(cut.grid_vertex, cut.dir, cut.vertex, 0);
+          add_edge(from, from_key, cut.vertex, 2);
+          from = cut.vertex;
+          from_key = 1;
+        }
+        if (i == i1) break;
+      }
+      const int to = chain_vertex_of_[last.idx()];
+      if (from != to) add_edge(from, from_key, to, fan_key(mesh_.opposite_halfedge_handle(loop[i1])));
     }
   }
 
@@ -885,10 +1026,197 @@ class Extractor {
         }
         v = index[v];
       }
-      ++stats.faces_by_size[int(f.size())];
       out.faces.push_back(std::move(f));
     }
+    merge_short_edges(out, stats);
+    frame_holes(out, stats);
+    for (const auto& f : out.faces) ++stats.faces_by_size[int(f.size())];
     return out;
+  }
+
+  // Merges the ends of each edge shorter than 1e-3 h with an end on the border: an iso-line crossing
+  // the border, or a region's boundary, right at a border vertex made there (where the
+  // parameterization is integer on the border). A face with such a side has a corner too many (a
+  // quad with a zero-length side is a triangle, with corners of 0 and 180 degrees). Merged only
+  // when the mesh stays a manifold: the faces holding both ends hold them as that edge (a triangle
+  // there, a sliver, goes), the two ends have no other vertex of their faces in common, and two
+  // border vertices merge only along a border edge. The border end keeps its position. (Inside,
+  // such an edge joins a vertex made for a singular region to a grid point: merging would change
+  // the valences the field prescribes there.)
+  void merge_short_edges(QuadMesh& out, ExtractStats& stats) {
+    const double shortest = 1e-3 * param_.edge_length;
+    std::vector<std::vector<int>> faces_of(out.points.size());
+    for (int f = 0; f < int(out.faces.size()); ++f)
+      for (int v : out.faces[f]) faces_of[v].push_back(f);
+    auto has_edge = [&](int a, int b) {  // a directed edge a -> b in some face
+      for (int f : faces_of[a]) {
+        const auto& p = out.faces[f];
+        const size_t i = std::find(p.begin(), p.end(), a) - p.begin();
+        if (p[(i + 1) % p.size()] == b) return true;
+      }
+      return false;
+    };
+    auto border = [&](int v) {
+      for (int f : faces_of[v]) {
+        const auto& p = out.faces[f];
+        const size_t n = p.size(), i = std::find(p.begin(), p.end(), v) - p.begin();
+        if (!has_edge(p[(i + 1) % n], v) || !has_edge(v, p[(i + n - 1) % n])) return true;
+      }
+      return false;
+    };
+    auto holds = [&](int f, int v) { return std::find(out.faces[f].begin(), out.faces[f].end(), v) != out.faces[f].end(); };
+    auto mergeable = [&](int a, int b) {
+      std::set<int> shared, ring_a;
+      for (int f : faces_of[a]) {
+        if (!holds(f, b)) {
+          ring_a.insert(out.faces[f].begin(), out.faces[f].end());
+          continue;
+        }
+        const auto& p = out.faces[f];
+        const size_t n = p.size(), i = std::find(p.begin(), p.end(), a) - p.begin();
+        if (p[(i + 1) % n] != b && p[(i + n - 1) % n] != b) return false;
+        shared.insert(p.begin(), p.end());
+      }
+      for (int f : faces_of[b])
+        if (!holds(f, a))
+          for (int v : out.faces[f])
+            if (v != b && ring_a.count(v) && !shared.count(v)) return false;
+      const bool border_edge = !has_edge(a, b) || !has_edge(b, a);
+      return border_edge || border(a) != border(b);
+    };
+    for (int f = 0; f < int(out.faces.size()); ++f)
+      for (size_t i = 0; i < out.faces[f].size(); ++i) {
+        int a = out.faces[f][i], b = out.faces[f][(i + 1) % out.faces[f].size()];
+        if ((out.points[a] - out.points[b]).norm() >= shortest || !mergeable(a, b)) continue;
+        if (border(b) && !border(a)) std::swap(a, b);
+        for (int g : std::vector<int>(faces_of[b])) {
+          auto& p = out.faces[g];
+          if (holds(g, a) && p.size() == 3) {  // a sliver: gone, its two other sides become one
+            for (int v : p)
+              if (v != b) faces_of[v].erase(std::find(faces_of[v].begin(), faces_of[v].end(), g));
+            p.clear();
+          } else if (holds(g, a)) {
+            p.erase(std::find(p.begin(), p.end(), b));
+          } else {
+            std::replace(p.begin(), p.end(), b, a);
+            faces_of[a].push_back(g);
+          }
+        }
+        faces_of[b].clear();
+        ++stats.merged_short_edges;
+        i = size_t(-1);  // the face changed: look at it again from its start
+      }
+    std::erase_if(out.faces, [](const std::vector<int>& p) { return p.empty(); });
+    // Drop the merged vertices, and those only slivers held.
+    std::vector<int> index(out.points.size(), -1);
+    std::vector<Vec3> points;
+    std::vector<int> region;
+    std::vector<bool> used(out.points.size(), false);
+    for (const auto& p : out.faces)
+      for (int v : p) used[v] = true;
+    for (size_t v = 0; v < out.points.size(); ++v)
+      if (used[v]) {
+        index[v] = int(points.size());
+        points.push_back(out.points[v]);
+        region.push_back(output_region[v]);
+      }
+    for (auto& p : out.faces)
+      for (int& v : p) v = index[v];
+    out.points = std::move(points);
+    output_region = std::move(region);
+  }
+
+  // Keeps as a hole each input border loop nothing reached (a hole smaller than a cell, or one a
+  // singular region surrounds): the output face around it (winding around its centre seen along
+  // its normal; the nearest such face) is replaced by the ring of faces joining each edge of that
+  // face to the hole, through min(face size, hole size) of the hole's vertices spread along it
+  // and matched to the face's corners in order (the rotation nearest in space). So a quad around
+  // a small hole becomes four quads, and each such loop stays a border of the output.
+  void frame_holes(QuadMesh& out, ExtractStats& stats) {
+    for (const auto& loop : ring_holes_) {
+      std::vector<Vec3> hole;
+      Vec3 centre(0, 0, 0), normal(0, 0, 0);
+      for (HH bh : loop) {
+        hole.push_back(mesh_.point(mesh_.to_vertex_handle(bh)));
+        centre += hole.back();
+        normal += mesh_.calc_face_normal(mesh_.face_handle(mesh_.opposite_halfedge_handle(bh)));
+      }
+      centre /= double(hole.size());
+      const Vec3 axis = std::abs(normal[0]) < std::abs(normal[1]) ? Vec3(1, 0, 0) : Vec3(0, 1, 0);
+      const Vec3 t1 = OpenMesh::cross(normal, axis).normalize(), t2 = OpenMesh::cross(normal.normalized(), t1);
+      auto winding = [&](const std::vector<int>& f) {
+        double turn = 0;
+        for (size_t i = 0; i < f.size(); ++i) {
+          const Vec3 a = out.points[f[i]] - centre, b = out.points[f[(i + 1) % f.size()]] - centre;
+          turn += std::atan2(a.dot(t1) * b.dot(t2) - a.dot(t2) * b.dot(t1), a.dot(t1) * b.dot(t1) + a.dot(t2) * b.dot(t2));
+        }
+        return turn / (2 * M_PI);
+      };
+      auto distance = [&](const std::vector<int>& f) {
+        double d = 0;
+        for (int v : f) d += (out.points[v] - centre).norm();
+        return d / double(f.size());
+      };
+      int best = -1;
+      for (int f = 0; f < int(out.faces.size()); ++f)
+        if (winding(out.faces[f]) > 0.5 && (best < 0 || distance(out.faces[f]) < distance(out.faces[best]))) best = f;
+      if (best < 0) {
+        ++stats.lost_borders;
+        continue;
+      }
+      ++stats.small_holes;
+      const std::vector<int> face = out.faces[best];
+      const int n = int(face.size()), m = int(hole.size());
+      // Each corner takes the hole vertex in its direction from the centre, kept if that goes once
+      // around the hole in order; else min(n, m) hole vertices spread evenly, matched to the
+      // corners in order with the rotation nearest in space.
+      auto angle = [&](const Vec3& p) { return std::atan2((p - centre).dot(t2), (p - centre).dot(t1)); };
+      std::vector<int> pick(n), chosen, matched(n);
+      for (int i = 0; i < n; ++i) {
+        auto gap = [&](int j) { return std::abs(std::remainder(angle(out.points[face[i]]) - angle(hole[j]), 2 * M_PI)); };
+        for (int j = 1; j < m; ++j)
+          if (gap(j) < gap(pick[i])) pick[i] = j;
+      }
+      chosen = pick;
+      std::sort(chosen.begin(), chosen.end());
+      chosen.erase(std::unique(chosen.begin(), chosen.end()), chosen.end());
+      int k = int(chosen.size()), turns = 0;
+      for (int i = 0; i < n; ++i)
+        matched[i] = int(std::lower_bound(chosen.begin(), chosen.end(), pick[i]) - chosen.begin());
+      bool ordered = k >= 3;
+      for (int i = 0; i < n; ++i) {
+        const int step = (matched[(i + 1) % n] - matched[i] + k) % k;
+        ordered = ordered && step <= 1;
+        turns += step;
+      }
+      if (!ordered || turns != k) {
+        k = std::min(n, m);
+        chosen.assign(k, 0);
+        for (int j = 0; j < k; ++j) chosen[j] = j * m / k;
+        double least = 0;
+        for (int s = 0; s < k; ++s) {
+          double cost = 0;
+          for (int i = 0; i < n; ++i) cost += (out.points[face[i]] - hole[chosen[(i * k / n + s) % k]]).sqrnorm();
+          if (s > 0 && cost >= least) continue;
+          least = cost;
+          for (int i = 0; i < n; ++i) matched[i] = (i * k / n + s) % k;
+        }
+      }
+      std::vector<int> ring(k);
+      for (int j = 0; j < k; ++j) {
+        ring[j] = int(out.points.size());
+        out.points.push_back(hole[chosen[j]]);
+        output_region.push_back(-1);
+        ++stats.border_vertices;
+      }
+      for (int i = 0; i < n; ++i) {
+        const int a = matched[i], b = matched[(i + 1) % n];
+        std::vector<int> f{face[i], face[(i + 1) % n], ring[b]};
+        if (a != b) f.push_back(ring[a]);
+        if (i == 0) out.faces[best] = std::move(f);
+        else out.faces.push_back(std::move(f));
+      }
+    }
   }
 
   std::vector<bool> on_border_;
@@ -910,11 +1238,14 @@ class Extractor {
   }
 
   // A border cut less than 0.3 grid units from its grid point is merged into it, and so are the
-  // corners between two cuts merged into the same grid point; the grid point moves to the nearest
-  // of the merged vertices.
+  // corners between two cuts merged into the same grid point: a run of the chain. A grid point
+  // takes one run only (two would pinch the border there or join two borders), and a run leaves
+  // at least three vertices to its chain (the loop stays a hole). The grid point moves to the
+  // nearest of the merged vertices.
   void snap_border(std::vector<int>& target) {
     on_border_.assign(position_.size(), false);
     constexpr double kSnap = 0.3;
+    std::vector<bool> claimed(position_.size(), false);
     std::vector<std::vector<Vec3>> candidates(position_.size());
     for (const auto& chain : border_chains_) {
       const size_t n = chain.size();
@@ -922,18 +1253,25 @@ class Extractor {
         const int c = chain[k % n].cut;
         return c >= 0 && cuts_[c].distance < kSnap ? cuts_[c].grid_vertex : -1;
       };
+      auto step = [&](size_t k, size_t by) {  // the next (by = 1) or previous (by = n - 1) non-corner position
+        do k = (k + by) % n;
+        while (chain[k].corner);
+        return k;
+      };
       for (size_t k = 0; k < n; ++k) {
         const int g = snapped(k);
-        if (g < 0) continue;
-        target[chain[k].vertex] = g;
-        candidates[g].push_back(position_[chain[k].vertex]);
-        size_t j = k + 1;
-        while (j < k + n && chain[j % n].cut < 0) ++j;
-        if (j < k + n && snapped(j) == g)
-          for (size_t i = k + 1; i < j; ++i) {
-            target[chain[i % n].vertex] = g;
-            candidates[g].push_back(position_[chain[i % n].vertex]);
-          }
+        if (g < 0 || claimed[g] || (step(k, n - 1) != k && snapped(step(k, n - 1)) == g)) continue;
+        size_t length = 1, j = k;
+        for (size_t q = step(j, 1); q != k && snapped(q) == g; q = step(j, 1)) {
+          length += (q + n - j) % n;
+          j = q;
+        }
+        if (n - length + 1 < 3) continue;
+        claimed[g] = true;
+        for (size_t i = 0; i < length; ++i) {
+          target[chain[(k + i) % n].vertex] = g;
+          candidates[g].push_back(position_[chain[(k + i) % n].vertex]);
+        }
       }
     }
     for (size_t v = 0; v < candidates.size(); ++v) {
@@ -950,14 +1288,32 @@ class Extractor {
 
 namespace {
 
-struct Validation {
-  int euler = 0, nonmanifold_edges = 0;
-  std::vector<int> bad_vertices;  // on a non-manifold edge, or whose faces form more than one fan
+struct Shape {
+  int euler = 0, borders = 0, components = 0;
+  bool operator==(const Shape&) const = default;
 };
 
-// Euler characteristic and manifoldness of a polygon mesh: each undirected edge in at most two
-// faces and each directed edge in at most one (consistent orientation); around each vertex the
-// corners (previous, next neighbour) link into a single fan.
+struct Validation {
+  Shape shape;
+  int nonmanifold_edges = 0;
+  std::vector<int> bad_vertices;  // on a non-manifold edge, or whose faces form more than one fan
+  bool matches(const Shape& input) const { return bad_vertices.empty() && shape == input; }
+};
+
+Shape input_shape(const TriMesh& mesh) {
+  const Topology t = compute_topology(mesh);
+  Shape s;
+  for (const Component& c : t.components) {
+    s.euler += c.euler;
+    s.borders += c.borders;
+  }
+  s.components = int(t.components.size());
+  return s;
+}
+
+// Euler characteristic, border loops, components and manifoldness of a polygon mesh: each
+// undirected edge in at most two faces and each directed edge in at most one (consistent
+// orientation); around each vertex the corners (previous, next neighbour) link into a single fan.
 Validation validate(const QuadMesh& q) {
   Validation r;
   std::map<std::pair<int, int>, int> directed;
@@ -996,7 +1352,23 @@ Validation validate(const QuadMesh& q) {
   }
   for (size_t v = 0; v < bad.size(); ++v)
     if (bad[v]) r.bad_vertices.push_back(int(v));
-  r.euler = int(std::count(used.begin(), used.end(), true)) - edges + int(q.faces.size());
+  r.shape.euler = int(std::count(used.begin(), used.end(), true)) - edges + int(q.faces.size());
+  // Border loops: the directed edges without a twin, each followed by the one leaving its end.
+  std::map<int, int> border_next;
+  for (const auto& [e, count] : directed)
+    if (!directed.count({e.second, e.first})) border_next[e.first] = e.second;
+  std::map<int, bool> seen;
+  for (const auto& [a, b] : border_next) {
+    if (seen[a]) continue;
+    ++r.shape.borders;
+    for (int x = a; !seen[x] && border_next.count(x); x = border_next[x]) seen[x] = true;
+  }
+  std::vector<int> parent(q.points.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  std::function<int(int)> root = [&](int x) { return parent[x] == x ? x : parent[x] = root(parent[x]); };
+  for (const auto& f : q.faces)
+    for (int x : f) parent[root(x)] = root(f[0]);
+  for (size_t v = 0; v < q.points.size(); ++v) r.shape.components += used[v] && root(int(v)) == int(v);
   return r;
 }
 
@@ -1004,7 +1376,7 @@ Validation validate(const QuadMesh& q) {
 
 QuadMesh extract_quads(const TriMesh& mesh, const Parameterization& param, const ExtractOptions& options,
                        ExtractStats* stats) {
-  const int input_euler = int(mesh.n_vertices()) - int(mesh.n_edges()) + int(mesh.n_faces());
+  const Shape input = input_shape(mesh);
   std::vector<bool> polygon_regions;
   QuadMesh out;
   // Attempt 0: joins and fans everywhere; 1: polygons in the regions next to failing vertices
@@ -1015,13 +1387,13 @@ QuadMesh extract_quads(const TriMesh& mesh, const Parameterization& param, const
     out = extractor.run(s);
     Validation v = validate(out);
     std::vector<int> region = extractor.output_region;  // per output vertex
-    if (options.quadrangulate && v.bad_vertices.empty() && v.euler == input_euler) {
+    if (options.quadrangulate && v.matches(input)) {
       // Local re-quadrangulation keeps a manifold with the same chi by construction; checked anyway.
       QuadMesh improved = out;
       QuadrangulateStats qs;
       const std::vector<int> index = improve_quads(improved, &qs);
       const Validation w = validate(improved);
-      if (w.bad_vertices.empty() && w.euler == input_euler) {
+      if (w.matches(input)) {
         std::vector<int> moved(improved.points.size(), -1);
         for (size_t x = 0; x < region.size(); ++x)  // vertices made by the pass (past the old ones) have none
           if (index[x] >= 0) moved[index[x]] = region[x];
@@ -1035,11 +1407,11 @@ QuadMesh extract_quads(const TriMesh& mesh, const Parameterization& param, const
         s.split_polygons = qs.split_polygons;
       }
     }
-    s.input_euler = input_euler;
-    s.output_euler = v.euler;
+    s.input_euler = input.euler;
+    s.output_euler = v.shape.euler;
     s.nonmanifold_edges = v.nonmanifold_edges;
     s.nonmanifold_vertices = int(v.bad_vertices.size());
-    s.valid = v.bad_vertices.empty() && v.euler == input_euler;
+    s.valid = v.matches(input);
     const int regions = int(extractor.region_singularities_.size());
     std::map<int, int> valence;  // faces per vertex (the valence of an interior vertex)
     for (const auto& f : out.faces)

@@ -42,9 +42,11 @@ struct ExtractStats {
   int singular_vertices = 0;    // vertices placed inside singular regions (one per region at most)
   int through_edges = 0;        // iso-lines joined straight through a singular region
   int unmatched_traces = 0;     // traces whose reverse trace did not come back (inconsistent charts)
-  int lost_borders = 0;         // input border loops no iso-line crosses (they fall inside one face)
-  int open_regions = 0;         // singular regions touching the input border (left as part of it)
+  int lost_borders = 0;         // input border loops that could not be kept (no output face around them)
+  int small_holes = 0;          // border loops no iso-line or region reaches, kept in a ring of faces
+  int open_regions = 0;         // singular regions touching the input border (closed up to it)
   int split_faces = 0;          // loops visiting a vertex twice, split there into simple polygons
+  int merged_short_edges = 0;   // edges shorter than 1e-3 h whose ends were merged
   int perturbation_rounds = 0;  // offsets drawn until no predicate was degenerate
   int grown_faces = 0;          // faces made singular so that every singular region is a disk
   int crossing_joins = 0;       // straight-through joins refused because they crossed another one
@@ -59,7 +61,7 @@ struct ExtractStats {
   int split_polygons = 0;       // polygons of 6 or more sides cut into quads (at most one triangle)
   int input_euler = 0, output_euler = 0;
   int nonmanifold_vertices = 0, nonmanifold_edges = 0;  // of the output (0 unless all fallbacks failed)
-  bool valid = false;           // output manifold with the input's Euler characteristic
+  bool valid = false;           // output manifold with the input's Euler characteristic, border loops, components
   std::map<int, int> faces_by_size;
 };
 

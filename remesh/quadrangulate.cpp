@@ -116,6 +116,24 @@ class Editor {
     return n;
   }
 
+  // Whether each of `polygons` faces the way the replaced `faces` do together (their summed
+  // Newell normal): the fold costs only see corners, and a replacement may flip a whole face.
+  // Vertex indices past the mesh's points are taken from `extra`.
+  bool keeps_orientation(const std::vector<int>& faces, const std::vector<std::vector<int>>& polygons,
+                         const std::vector<Vec3>& extra = {}) const {
+    auto point = [&](int v) { return v < int(mesh_.points.size()) ? mesh_.points[v] : extra[v - mesh_.points.size()]; };
+    auto newell = [&](const std::vector<int>& p) {
+      Vec3 n(0, 0, 0);
+      for (size_t i = 0; i < p.size(); ++i) n += OpenMesh::cross(point(p[i]), point(p[(i + 1) % p.size()]));
+      return n;
+    };
+    Vec3 total(0, 0, 0);
+    for (int f : faces) total += newell(mesh_.faces[f]);
+    for (const auto& p : polygons)
+      if (OpenMesh::dot(newell(p), total) <= 0) return false;
+    return true;
+  }
+
   // Shape cost of a polygon: squared corner-angle deviations from the regular polygon's (in units
   // of a right angle); `folds` counts the corners turning against the reference normal at their vertex.
   double shape(const std::vector<int>& p, const std::function<Vec3(int)>& reference, int* folds) const {
@@ -503,7 +521,7 @@ class Editor {
       if (!make_patch(c, patch)) continue;
       Choice choice, current;
       evaluate(patch, choice, current);
-      if (choice.faces.empty()) continue;
+      if (choice.faces.empty() || !keeps_orientation(patch.faces, choice.faces)) continue;
       const int gain = current.topology - choice.topology;
       if (gain > best_gain || (gain == best_gain && gain > 0 && choice.shape < best.shape)) {
         best_gain = gain;
@@ -513,7 +531,7 @@ class Editor {
     }
     Trace trace;
     const bool tr = mesh_.faces[f].size() == 5 && best_trace(f, trace);
-    if (tr && trace.gain > best_gain) {
+    if (tr && trace.gain > best_gain && keeps_orientation(trace.faces, trace.polygons, trace.points)) {
       mesh_.points.insert(mesh_.points.end(), trace.points.begin(), trace.points.end());
       faces_of_.resize(mesh_.points.size());
       for (int g : trace.faces) detach(g);

@@ -1,0 +1,168 @@
+// Borders and topology through extraction: every border loop of the input stays a border loop of
+// the output with its vertices on the input border, singular regions touching the border are
+// closed up to it, holes smaller than a cell stay holes; the Euler characteristic, border loops,
+// components and genus are the input's (disk with holes, a closed genus-4 polycube).
+#include "remesh/extract.h"
+#include "remesh/metrics.h"
+#include "remesh/subdivision.h"
+#include "tests/remesh/synthetic.h"
+#include "tests/shapes.h"
+
+#include <catch2/catch.hpp>
+
+#include <functional>
+#include <set>
+
+using namespace qr;
+
+namespace {
+
+// Planar parameterization uv = xy / h + shift; `singular(centroid)` flags faces.
+Parameterization planar(const TriMesh& mesh, double h, const std::function<bool(const Vec3&)>& singular,
+                        UV shift = {0.13, 0.37}) {
+  return test::make_param(
+      mesh, [&](int, int v) { const Vec3 p = mesh.point(TriMesh::VertexHandle(v)); return UV{p[0] / h + shift.u, p[1] / h + shift.v}; },
+      [&](int f) { return singular(mesh.calc_face_centroid(TriMesh::FaceHandle(f))); }, h);
+}
+
+double segment_distance(const Vec3& p, const Vec3& a, const Vec3& b) {
+  const double t = std::clamp(OpenMesh::dot(p - a, b - a) / (b - a).sqrnorm(), 0.0, 1.0);
+  return (a + (b - a) * t - p).norm();
+}
+
+// Largest distance of an output border vertex (on an edge of one face only) to the input border.
+double border_vertex_distance(const QuadMesh& q, const TriMesh& mesh) {
+  std::set<std::pair<int, int>> directed;
+  for (const auto& f : q.faces)
+    for (size_t i = 0; i < f.size(); ++i) directed.insert({f[i], f[(i + 1) % f.size()]});
+  double worst = 0;
+  for (const auto& [a, b] : directed) {
+    if (directed.count({b, a})) continue;
+    for (int v : {a, b}) {
+      double d = 1e300;
+      for (auto e : mesh.edges())
+        if (mesh.is_boundary(e)) d = std::min(d, segment_distance(q.points[v], mesh.point(e.v0()), mesh.point(e.v1())));
+      worst = std::max(worst, d);
+    }
+  }
+  return worst;
+}
+
+struct Expected {
+  int euler, borders, components, genus;
+};
+
+Expected expected_topology(const TriMesh& mesh, int components, int genus) {
+  int borders = 0;
+  std::set<int> seen;
+  for (auto h : mesh.halfedges()) {
+    if (!mesh.is_boundary(h) || seen.count(h.idx())) continue;
+    ++borders;
+    for (auto c = h; !seen.count(c.idx()); c = mesh.next_halfedge_handle(c)) seen.insert(c.idx());
+  }
+  return {int(mesh.n_vertices()) - int(mesh.n_edges()) + int(mesh.n_faces()), borders, components, genus};
+}
+
+void check_topology(const QuadMesh& q, const TriMesh& mesh, const ExtractStats& stats, const Expected& in) {
+  const QuadMetrics m = quad_metrics(q, &mesh);
+  CHECK(stats.valid);
+  CHECK(stats.lost_borders == 0);
+  CHECK(m.euler == in.euler);
+  CHECK(m.borders == in.borders);
+  CHECK(m.components == in.components);
+  CHECK(m.genus == in.genus);
+  CHECK(m.nonmanifold_edges == 0);
+  CHECK(m.flipped_faces == 0);
+  CHECK(check_subdivision_topology(q).valid);
+}
+
+}  // namespace
+
+TEST_CASE("disk with holes: every border kept, border vertices on the input border, chi kept", "[extract][border]") {
+  const int holes = 4;
+  const TriMesh mesh = make_disk_with_holes(8, holes);  // holes of side 1, one apart
+  const Expected in = expected_topology(mesh, 1, 0);
+  REQUIRE(in.euler == 1 - holes);
+  REQUIRE(in.borders == holes + 1);
+  // h = 0.15, 0.4: iso-lines cross every hole; h = 2 with iso-lines at x, y = 2k + 1/2: each hole
+  // lies inside one cell, whose quad becomes four quads around it.
+  for (const double h : {0.15, 0.4, 2.0}) {
+    ExtractStats stats;
+    const UV shift = h > 1 ? UV{0.75, 0.75} : UV{0.13, 0.37};
+    const QuadMesh q = extract_quads(mesh, planar(mesh, h, [](const Vec3&) { return false; }, shift), &stats);
+    INFO("h = " << h);
+    check_topology(q, mesh, stats, in);
+    CHECK(border_vertex_distance(q, mesh) < 1e-9);
+    CHECK(stats.small_holes == (h > 1 ? holes : 0));
+    const QuadMetrics m = quad_metrics(q, &mesh);
+    CHECK(m.degenerate_faces == 0);
+    // The iso-lines are h / 4 from the outer border: its cuts merge into the grid points, leaving one
+    // row of cells, each around a hole, which becomes four quads.
+    if (h > 1) CHECK(m.faces_by_size == std::map<int, int>{{4, 4 * holes}});
+  }
+}
+
+TEST_CASE("singular regions touching the border are closed up to it; holes inside them stay holes", "[extract][border]") {
+  const int holes = 3;
+  const TriMesh mesh = make_disk_with_holes(8, holes);
+  const Expected in = expected_topology(mesh, 1, 0);
+  // Holes are the unit squares centred at (2k + 1.5, 1.5) in [0, 7] x [0, 3].
+  auto near_square = [](const Vec3& p, double cx, double cy, double r) {
+    return std::max(std::abs(p[0] - cx), std::abs(p[1] - cy)) < 0.5 + r;
+  };
+  const std::vector<std::pair<const char*, std::function<bool(const Vec3&)>>> cases = {
+      {"a region on the outer border", [](const Vec3& p) { return (p - Vec3(3.6, 0, 0)).norm() < 0.55; }},
+      {"a strip joining two holes", [](const Vec3& p) { return p[0] > 1.8 && p[0] < 3.2 && std::abs(p[1] - 1.5) < 0.3; }},
+      {"a strip joining a hole to the outer border", [](const Vec3& p) { return std::abs(p[0] - 1.5) < 0.25 && p[1] < 1.2; }},
+      {"a region around a whole hole", [&](const Vec3& p) { return near_square(p, 5.5, 1.5, 0.35); }},
+      {"all three", [&](const Vec3& p) {
+         return (p - Vec3(3.6, 0, 0)).norm() < 0.55 || (p[0] > 1.8 && p[0] < 3.2 && std::abs(p[1] - 1.5) < 0.3) ||
+                near_square(p, 5.5, 1.5, 0.35);
+       }}};
+  for (const double h : {0.2, 0.45})
+    for (const auto& [name, singular] : cases) {
+      ExtractStats stats;
+      const QuadMesh q = extract_quads(mesh, planar(mesh, h, singular), &stats);
+      INFO(name << ", h = " << h);
+      check_topology(q, mesh, stats, in);
+      CHECK(border_vertex_distance(q, mesh) < 1e-9);
+      CHECK(stats.open_regions >= 1);
+      // Closed, not left open: every input point is less than a cell from the output's faces.
+      const QuadMetrics m = quad_metrics(q, &mesh);
+      CHECK(m.input_to_quads * m.diagonal / 100 < h);
+    }
+}
+
+TEST_CASE("a closed genus-4 polycube keeps its genus", "[extract][topology]") {
+  // A 9 x 3 x 1 slab of unit voxels with four voxel holes: genus 4, chi = -6.
+  const int resolution = 4, N = 2;  // N grid units per voxel side; the corners' rings stay apart
+  const TriMesh mesh = shape_detail::polycube_surface(9, 3, 1, resolution, 1.0,
+                                                      [](int x, int y, int) { return !(y == 1 && x % 2 == 1); });
+  const Expected in = expected_topology(mesh, 1, 4);
+  REQUIRE(in.euler == -6);
+  // Per face the chart of its axis-aligned plane, oriented with the outward normal; faces around
+  // the polycube's corners (cone angle != 2 pi) are singular.
+  auto chart = [&](int f, int v) {
+    const Vec3 n = mesh.calc_face_normal(TriMesh::FaceHandle(f)), p = mesh.point(TriMesh::VertexHandle(v)) * N;
+    const int axis = std::abs(n[0]) > 0.5 ? 0 : std::abs(n[1]) > 0.5 ? 1 : 2;
+    const double a = p[(axis + 1) % 3], b = p[(axis + 2) % 3];
+    return n[axis] > 0 ? UV{a, b} : UV{b, a};
+  };
+  std::vector<bool> cone(mesh.n_vertices(), false);
+  for (auto v : mesh.vertices()) {
+    double angle = 0;
+    for (auto h : mesh.vih_range(v)) angle += mesh.calc_sector_angle(h);
+    cone[v.idx()] = std::abs(angle - 2 * M_PI) > 1e-6;
+  }
+  auto singular = [&](int f) {
+    for (auto v : mesh.fv_range(TriMesh::FaceHandle(f)))
+      if (cone[v.idx()]) return true;
+    return false;
+  };
+  ExtractStats stats;
+  const QuadMesh q = extract_quads(mesh, test::make_param(mesh, chart, singular, 1.0 / N), &stats);
+  check_topology(q, mesh, stats, in);
+  const QuadMetrics m = quad_metrics(q, &mesh);
+  CHECK(m.faces_by_size.size() == 1);  // all quads
+  CHECK(m.input_to_quads < 1e-3);
+}
