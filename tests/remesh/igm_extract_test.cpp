@@ -112,8 +112,9 @@ TEST_CASE("igm + extraction: spot_lowres with the automatic field, irregular ver
   for (const auto& [valence, n] : o.expected_irregular) singular += n;
   CHECK(o.extraction.valid);
   CHECK(o.metrics.euler == 2);
-  // Slack: singularities closer than a grid unit cannot all be distinct grid points; their
-  // regions merge, which may cost a few extra irregular vertices.
-  CHECK(o.metrics.irregular_interior <= singular + 4);
+  // Slack: one extra valence-3/valence-5 pair per 8 singularities. On this coarse mesh (about 5
+  // triangles per quad) the 1-ring of a +1/4 cone, stretched by the map, can reach past the next
+  // grid point, which the extractor then loses (docs/param.md, limits).
+  CHECK(o.metrics.irregular_interior <= singular + singular / 4);
   CHECK(o.metrics.irregular_interior >= singular / 2);
 }
