@@ -139,12 +139,10 @@ std::vector<IntRow> integer_kernel(int n, const std::vector<IntRow>& rows) {
 // complement): the free variable closest to an integer is fixed there, and the others move to the
 // minimizer given it, y_i += Q_ij / Q_jj (round(y_j) - y_j) with Q = S^-1, which is then updated
 // by Q -= Q_j Q_j^T / Q_jj (the inverse of S restricted to the variables still free).
-std::vector<long long> greedy_rounding(const Eigen::MatrixXd& S, const Eigen::VectorXd& b, Eigen::VectorXd& relaxed,
-                                       double& max_change) {
+std::vector<long long> greedy_rounding(const Eigen::MatrixXd& S, const Eigen::VectorXd& b, double& max_change) {
   const int m = static_cast<int>(S.rows());
   Eigen::MatrixXd Q = S.ldlt().solve(Eigen::MatrixXd::Identity(m, m));
   Eigen::VectorXd y = Q * b;
-  relaxed = y;
   std::vector<bool> fixed(m, false);
   std::vector<long long> result(m, 0);
   max_change = 0;
@@ -522,11 +520,57 @@ Parameterization integer_grid_map(const TriMesh& mesh, const Frames& frames, con
   }
   S = 0.5 * (S + S.transpose()).eval();
   const Eigen::VectorXd x0 = solve(Eigen::MatrixXd(bc)).col(0);
-  const Eigen::VectorXd rhs = B.transpose() * bz - G.transpose() * x0;
+  Eigen::VectorXd rhs = B.transpose() * bz - G.transpose() * x0;
   timer.done("Schur complement");
 
-  Eigen::VectorXd relaxed;
-  const std::vector<long long> y = greedy_rounding(S, rhs, relaxed, stats.max_rounding_change);
+  // Corner (u, v) in the combed chart for continuous values xc and integer values zc (the integer
+  // part summed first: exact when zc holds integers).
+  auto corner_uv = [&](HalfedgeHandle p, const Eigen::VectorXd& xc, const Eigen::VectorXd& zc) {
+    const WedgeMap& w = wedges[corner_wedge[p.idx()]];
+    double value[2];
+    for (int c = 0; c < 2; ++c) {
+      const auto [component, sign] = turned_component(w.rot, c);
+      const int s = 2 * mesh.to_vertex_handle(p).idx() + component;
+      double shift = 0;
+      for (const auto& [k, a] : w.T[c]) shift += double(a) * zc[translation0 + k];
+      value[c] = sign * (slot_integer[s] >= 0 ? zc[slot_integer[s]] : xc[slot_continuous[s]]) + shift;
+    }
+    return UV{value[0], value[1]};
+  };
+  auto energy = [&](const Eigen::VectorXd& xc, const Eigen::VectorXd& zc) {
+    const double e = xc.dot(Hcc * xc) + 2 * xc.dot(Hcz * zc) + zc.dot(Hzz * zc) - 2 * bc.dot(xc) - 2 * bz.dot(zc) + constant;
+    return constant > 0 ? e / constant : 0.0;
+  };
+
+  // The relaxed solution (all integers real): its energy tells whether the field has a seamless
+  // grid at all, its (u, v) area how much the least squares shrank the map.
+  const Eigen::VectorXd zr = B * Eigen::VectorXd(S.ldlt().solve(rhs));
+  const Eigen::VectorXd xr = solve(Eigen::MatrixXd(bc - Hcz * zr)).col(0);
+  stats.energy_relaxed = energy(xr, zr);
+  // A field whose rotations along the surface's loops need singularities it does not have (e.g. a
+  // quarter or half turn around a torus without singular vertices) admits no seamless grid: the
+  // lattice then forces a period to 0 and the relaxed map collapses (energy ~0.5, half the target).
+  if (stats.energy_relaxed > options.max_relaxed_energy)
+    throw NotIntegrable("the field admits no seamless grid (relaxed energy " + std::to_string(stats.energy_relaxed) +
+                        " of the target's: its rotation along some loop of the surface needs singularities it does not have)");
+  // Spacing: the least-squares fit of a non-integrable target is shorter than the target (a
+  // projection), so the map covers less (u, v) area than area / h^2 — up to 20 % fewer quads on
+  // organic meshes with few singularities. The target is scaled (a linear change of the right-hand
+  // side, no new factorization) so that the relaxed map's area is the target's.
+  double uv_area = 0, target_area = 0;
+  for (auto fh : mesh.faces()) {
+    UV c[3];
+    int i = 0;
+    for (auto p : mesh.fh_range(fh)) c[i++] = corner_uv(p, xr, zr);
+    const double det = (c[1].u - c[0].u) * (c[2].v - c[0].v) - (c[1].v - c[0].v) * (c[2].u - c[0].u);
+    uv_area += std::max(det, 0.0) / 2;
+    target_area += frames.area[fh.idx()] * OpenMesh::cross(target[fh.idx()][0], target[fh.idx()][1]).norm();
+  }
+  stats.area_ratio = target_area > 0 ? uv_area / target_area : 1;
+  const double scale = std::clamp(1 / std::sqrt(std::max(stats.area_ratio, 1e-12)), 0.5, 2.0);
+  bc *= scale, bz *= scale, rhs *= scale, constant *= scale * scale;
+
+  const std::vector<long long> y = greedy_rounding(S, rhs, stats.max_rounding_change);
   timer.done("rounding");
 
   // Integer values z = B y exactly, then the continuous unknowns given them.
@@ -536,22 +580,6 @@ Parameterization integer_grid_map(const TriMesh& mesh, const Frames& frames, con
   Eigen::VectorXd zd(nz);
   for (int k = 0; k < nz; ++k) zd[k] = double(z[k]);
   const Eigen::VectorXd x = solve(Eigen::MatrixXd(bc - Hcz * zd)).col(0);
-  auto energy = [&](const Eigen::VectorXd& xc, const Eigen::VectorXd& zc) {
-    const double e = xc.dot(Hcc * xc) + 2 * xc.dot(Hcz * zc) + zc.dot(Hzz * zc) - 2 * bc.dot(xc) - 2 * bz.dot(zc) + constant;
-    return constant > 0 ? e / constant : 0.0;
-  };
-  {
-    const Eigen::VectorXd zr = B * relaxed;
-    const Eigen::VectorXd xr = solve(Eigen::MatrixXd(bc - Hcz * zr)).col(0);
-    stats.energy_relaxed = energy(xr, zr);
-  }
-  // A field whose rotations along the surface's loops need singularities it does not have (e.g. a
-  // quarter or half turn around a torus without singular vertices) admits no seamless grid: the
-  // lattice then forces a period to 0 and the relaxed map collapses (energy ~0.5, half the target).
-  if (stats.energy_relaxed > options.max_relaxed_energy)
-    throw NotIntegrable("the field admits no seamless grid (relaxed energy " +
-                             std::to_string(stats.energy_relaxed) +
-                             " of the target's: its rotation along some loop of the surface needs singularities it does not have)");
   stats.energy = energy(x, zd);
   timer.done("back-substitution");
 
@@ -567,18 +595,8 @@ Parameterization integer_grid_map(const TriMesh& mesh, const Frames& frames, con
     bool touches = false;
     int i = 0;
     for (auto p : mesh.fh_range(fh)) {
-      const WedgeMap& w = wedges[corner_wedge[p.idx()]];
-      const int v = mesh.to_vertex_handle(p).idx();
-      touches = touches || singular[v];
-      double value[2];
-      for (int c = 0; c < 2; ++c) {
-        const auto [component, sign] = turned_component(w.rot, c);
-        const int s = 2 * v + component;
-        long long shift = 0;
-        for (const auto& [k, a] : w.T[c]) shift += a * z[translation0 + k];
-        value[c] = sign * (slot_integer[s] >= 0 ? double(z[slot_integer[s]]) : x[slot_continuous[s]]) + double(shift);
-      }
-      corner[i] = turn(UV{value[0], value[1]}, -comb[f]);
+      touches = touches || singular[mesh.to_vertex_handle(p).idx()];
+      corner[i] = turn(corner_uv(p, x, zd), -comb[f]);
       param.halfedge_uv[p.idx()] = corner[i++];
     }
     const double det = (corner[1].u - corner[0].u) * (corner[2].v - corner[0].v) -

@@ -18,8 +18,10 @@
 //     around each vertex must close; a held coordinate is constant along its edge) are eliminated
 //     exactly by unimodular column operations (a lattice basis of their integer kernel);
 //  6. the continuous unknowns are factored once (CHOLMOD), the Schur complement onto the lattice
-//     coordinates is rounded greedily (MIQ §4.3: the variable closest to an integer first, the others
-//     updated by the rank-1 conditional), then back-substituted.
+//     coordinates is formed, the target rescaled so that the relaxed map covers area / h^2 (the
+//     least squares of a non-integrable target shrinks it), then rounded greedily (MIQ §4.3: the
+//     variable closest to an integer first, the others updated by the rank-1 conditional) and
+//     back-substituted.
 #pragma once
 #include "field/design.h"
 #include "param/parameterization.h"
@@ -51,6 +53,7 @@ struct IgmStats {
   double max_rounding_change = 0; // largest |value - round(value)| met by the greedy rounding
   double energy_relaxed = 0;      // E / sum_f A_f |target|^2 before rounding
   double energy = 0;              // the same after rounding
+  double area_ratio = 1;          // (u, v) area of the relaxed map / (area / h^2), before the target is rescaled by it
   double matching_residual = 0;   // as PgpStats: convention check of the field's matching
   std::vector<StageTime> times;
 };

@@ -246,6 +246,7 @@ nlohmann::json igm_json(const qr::IgmStats& s) {
           {"max_rounding_change", s.max_rounding_change},
           {"energy_relaxed", s.energy_relaxed},
           {"energy", s.energy},
+          {"area_ratio", s.area_ratio},
           {"matching_residual", s.matching_residual},
           {"times", times_json(s.times)}};
 }
