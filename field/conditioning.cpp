@@ -119,8 +119,11 @@ Surface repair_soup(const PolygonSoup& soup, ConditioningReport& report) {
   PMP::polygon_soup_to_polygon_mesh(points, polygons, surface);
   long long polygons_left = 0;
   for (auto f : surface.faces()) polygons_left += surface.degree(f) > 3;
-  PMP::triangulate_faces(surface);
-  note(report, "polygons_triangulated", polygons_left, "faces of more than 3 vertices, triangulated (CDT)");
+  // By hole filling (triangulate_hole_polyline), not by constrained Delaunay triangulation in the
+  // polygon's mean plane: on a non-planar polygon whose projection folds onto itself, CGAL 5.5's CDT
+  // dereferences a null pointer (found by fuzzing: tests/bad_inputs/nonplanar_polygon.obj).
+  PMP::triangulate_faces(surface, CGAL::parameters::use_delaunay_triangulation(false));
+  note(report, "polygons_triangulated", polygons_left, "faces of more than 3 vertices, triangulated (hole filling)");
   return surface;
 }
 

@@ -101,6 +101,8 @@ TEST_CASE("the bad inputs' repairable faults are repaired and counted", "[condit
   CHECK(repaired(bad_input("repeated_index_binary.ply")).changed());
   CHECK(repaired(bad_input("two_vertex_face.obj")).count("degenerate_faces_removed") == 1);
   CHECK(repaired(bad_input("degenerate_binary.stl")).changed());
+  // A folded non-planar pentagon (CGAL's constrained Delaunay triangulation crashed on it).
+  CHECK(repaired(bad_input("nonplanar_polygon.obj")).count("polygons_triangulated") == 5);
   const auto tiny = repaired(bad_input("tiny_face.obj"));
   CHECK(tiny.count("degenerate_components_dropped") == 1);
   CHECK(tiny.components == 1);
