@@ -83,14 +83,25 @@ void smooth_on_surface(QuadMesh& quads, const SurfaceTree& input, int iterations
     neighbours[e.second].push_back(e.first);
     if (n != 2) fixed[e.first] = fixed[e.second] = true;
   }
+  // The move towards the centroid is made tangential (its component along the input's normal at
+  // the vertex removed): the centroid of a vertex's neighbours lies inside a convex bump, and its
+  // closest point slides the vertex off the bump's top, so plain Laplacian smoothing flattens tips
+  // and ridges that extraction had sampled (camelhead: input -> quads 1.0% -> 1.8% of the diagonal).
+  // A move whose closest point faces the other way (another sheet of a thin part) is refused.
   for (int it = 0; it < iterations; ++it) {
     std::vector<Vec3> next = quads.points;
     for (size_t v = 0; v < next.size(); ++v) {
       if (fixed[v] || neighbours[v].empty()) continue;
+      const Vec3& p = quads.points[v];
       Vec3 c(0, 0, 0);
       for (int w : neighbours[v]) c += quads.points[w];
       c /= double(neighbours[v].size());
-      next[v] = input.closest_point(quads.points[v] + (c - quads.points[v]) * step);
+      int here = -1, there = -1;
+      input.closest_point(p, &here);
+      const Vec3& n = input.normal(here);
+      const Vec3 move = (c - p) - n * OpenMesh::dot(c - p, n);
+      const Vec3 q = input.closest_point(p + move * step, &there);
+      if (OpenMesh::dot(input.normal(there), n) > 0) next[v] = q;
     }
     quads.points = std::move(next);
   }

@@ -33,7 +33,8 @@ class SurfaceTree {
 void project_onto(QuadMesh& quads, const SurfaceTree& input);
 
 // `iterations` rounds of tangential smoothing: each interior vertex moves `step` (0..1) of the
-// way to the centroid of its neighbours, then back onto the input surface. Border vertices stay.
+// way to the centroid of its neighbours, within the input's tangent plane at the vertex, then back
+// onto the input surface (unless the closest point there faces the other way). Border vertices stay.
 void smooth_on_surface(QuadMesh& quads, const SurfaceTree& input, int iterations, double step = 0.5);
 
 }  // namespace qr
