@@ -7,6 +7,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -44,6 +45,16 @@ TEST_CASE("OpenSubdiv accepts extracted quads and rejects a non-manifold mesh", 
   const SubdivisionCheck check = check_subdivision_topology(broken);
   CHECK_FALSE(check.valid);
   CHECK(!check.message.empty());
+
+  QuadMesh flipped = grid_quads(2);  // one face turned against its neighbours
+  std::reverse(flipped.faces[0].begin(), flipped.faces[0].end());
+  CHECK_FALSE(check_subdivision_topology(flipped).valid);
+
+  QuadMesh bowtie = grid_quads(2);  // two quads meeting at a vertex only: two fans there
+  bowtie.faces = {bowtie.faces[0], bowtie.faces[3]};
+  const SubdivisionCheck pinched = check_subdivision_topology(bowtie);
+  CHECK_FALSE(pinched.valid);
+  CHECK(pinched.nonmanifold_vertices > 0);
 }
 
 TEST_CASE("uniform refinement and limit surface of the cube's quads stay close to the cube", "[subdivision]") {
