@@ -30,7 +30,7 @@ struct AutoFieldOptions {
   double cancel_distance = 2;      // clusters of index sum 0 within this x target edge length cancel
   // Stages of wider clusters (radius x2 each) that cancel while the design's smoothness energy
   // grows by at most cancel_energy_tolerance (relative) per stage.
-  int cancel_stages = 3;
+  int cancel_stages = 5;
   double cancel_energy_tolerance = 0.2;
   EdgeWeights weights = EdgeWeights::geometric;
   bool fill_holes = false;

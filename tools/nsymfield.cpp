@@ -107,7 +107,12 @@ int main(int argc, char** argv) {
                  "with --auto: strength of the curvature alignment (0 = smoothest field; default 10)")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--cancel-distance", auto_options.cancel_distance,
-                 "with --auto: opposite singularities closer than this many target edge lengths cancel (default 2)")
+                 "with --auto: singularities of index sum 0 within this many target edge lengths cancel (default 2); "
+                 "wider ones too while the energy grows at most --cancel-tolerance per doubling of the radius")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--cancel-tolerance", auto_options.cancel_energy_tolerance,
+                 "with --auto: relative growth of the smoothness energy a wider cancellation stage may cost (default 0.2; "
+                 "0 = only stages that do not raise it)")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--target-edge-length", auto_options.target_edge_length,
                  "with --auto: the length the clean-up scale refers to (default: the mean edge length)")
