@@ -23,9 +23,23 @@ echo "sanitize: built in $(($(date +%s) - start)) s" >&2
 
 export ASAN_OPTIONS=halt_on_error=1:abort_on_error=0:detect_leaks=1:detect_stack_use_after_return=1:strict_string_checks=1:check_initialization_order=1
 export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
-"$build/tests/test_field"
-"$build/tests/test_tools"
-"$build/replay_fuzz_load_mesh" --format-byte "$fuzz_seconds" 1000000 60 "$build/fuzz-last-input" \
-  "$root"/tests/bad_inputs/*
-"$build/replay_fuzz_constraints" "$fuzz_seconds" 1000000 60 "$build/fuzz-last-input" "$root"/tools/fuzz/seeds/*
+# Every step runs (a failure in one does not hide a finding in the next); the failed ones are listed.
+failed=()
+step() {
+  local name=$1
+  shift
+  local t=$(date +%s)
+  "$@" || failed+=("$name")
+  echo "sanitize: $name $(($(date +%s) - t)) s" >&2
+}
+step test_field "$build/tests/test_field"
+step test_tools "$build/tests/test_tools"
+step replay_fuzz_load_mesh "$build/replay_fuzz_load_mesh" --format-byte "$fuzz_seconds" 1000000 60 \
+  "$build/fuzz-last-input" "$root"/tests/bad_inputs/*
+step replay_fuzz_constraints "$build/replay_fuzz_constraints" "$fuzz_seconds" 1000000 60 "$build/fuzz-last-input" \
+  "$root"/tools/fuzz/seeds/*
+if [ ${#failed[@]} -gt 0 ]; then
+  echo "sanitize: FAILED: ${failed[*]} ($(($(date +%s) - start)) s in all)" >&2
+  exit 1
+fi
 echo "sanitize: no finding, $(($(date +%s) - start)) s in all" >&2
