@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <numeric>
 #include <set>
 #include <stdexcept>
@@ -816,14 +817,30 @@ class Extractor {
     const size_t n = cuts.size();
     // Joins and centres would cross a hole the region surrounds: a polygon keeps it inside.
     if ((region < int(polygon_regions_.size()) && polygon_regions_[region]) || regions.holes[region] > 0) {
-      // Keys at a cut, counterclockwise: the iso-line (0), forward along the loop (1), backward (2).
+      // Keys at a cut, counterclockwise: the iso-line (0), forward along the loop (2), a spoke to
+      // the centre (3), backward (4).
       ++stats.polygon_regions;
-      if (n == 2) add_edge(vertex[0], 1, vertex[1], 1);
+      if (n == 2) add_edge(vertex[0], 2, vertex[1], 2);
       if (n < 3) return;
       for (size_t a = 0; a < n; ++a) {
         kept_cut_[vertex[a]] = true;
-        add_edge(vertex[a], 1, vertex[(a + 1) % n], 2);
+        add_edge(vertex[a], 2, vertex[(a + 1) % n], 4);
       }
+      // From six cuts on (and no hole inside), a centre joined to every other cut makes the
+      // polygon a fan of quads (one triangle if n is odd) whose centre samples the region's
+      // deepest place: a polygon alone spans across a tip (plane_holes' nose: 2.4% of the
+      // diagonal from the input to the quads).
+      if (n < 6 || regions.holes[region] > 0) return;
+      int deepest = -1;
+      double depth = -1;
+      for (int v : regions.places[region]) {
+        double d = std::numeric_limits<double>::max();
+        for (size_t a = 0; a < n; ++a) d = std::min(d, (mesh_.point(VH(v)) - position_[vertex[a]]).sqrnorm());
+        if (d > depth) depth = d, deepest = v;
+      }
+      if (deepest < 0) return;
+      const int centre = add_vertex(mesh_.point(VH(deepest)), VertexType::center, region);
+      for (size_t a = 0; a < n; a += 2) add_edge(vertex[a], 3, centre, int(a));
       return;
     }
     std::vector<GridMap> chart(loop.size());  // from face(opposite(loop[i]))'s chart to the first one's
