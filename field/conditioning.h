@@ -19,8 +19,10 @@ struct ConditioningOptions {
   // Components are kept unless they are junk. A component whose faces all have zero area (the
   // loader's tolerance) is always dropped: nothing of it would survive. With h known (below), a
   // component of area below min_component_quads * h^2 is dropped too: it cannot hold that many
-  // quads of side h, and the quads would collapse it. 0 keeps every component that has area.
-  double min_component_quads = 1;
+  // quads of side h. 6 is the smallest closed quad mesh (a cube); with 1, b9_multicomponent at
+  // 5000 quads kept pieces of 1-6 h^2 and its output came out non-manifold. 0 keeps every
+  // component that has area.
+  double min_component_quads = 6;
   // The quad edge length h the pipeline aims for. 0: sqrt(area / target_quads) of the repaired
   // mesh when target_quads > 0 (as param's edge_length_for_quads), else unknown: no remeshing.
   double quad_edge_length = 0;

@@ -110,7 +110,7 @@ TEST_CASE("the bad inputs' repairable faults are repaired and counted", "[condit
 
 TEST_CASE("components are kept unless they are degenerate or too small for a quad", "[conditioning]") {
   // specks.obj: a unit square, a tetrahedron of area 0.095 and a zero-area triangle.
-  auto conditioned = [](double h, double min_quads) {
+  auto conditioned = [](double h, double min_quads = qr::ConditioningOptions().min_component_quads) {
     qr::ConditioningOptions options;
     options.quad_edge_length = h;
     options.min_component_quads = min_quads;
@@ -120,18 +120,18 @@ TEST_CASE("components are kept unless they are degenerate or too small for a qua
     return c.report;
   };
   SECTION("h unknown: only the zero-area speck goes") {
-    const auto r = conditioned(0, 1);
+    const auto r = conditioned(0);
     CHECK(r.count("small_components_dropped") == 0);
     CHECK(r.components == 2);
     CHECK(r.output_faces == 6);
   }
-  SECTION("quads of side 0.1 fit on the tetrahedron (9.5 h^2): kept") {
-    const auto r = conditioned(0.1, 1);
+  SECTION("quads of side 0.1 fit on the tetrahedron (9.5 h^2, default bar 6 h^2): kept") {
+    const auto r = conditioned(0.1);
     CHECK(r.count("small_components_dropped") == 0);
     CHECK(r.components == 2);
   }
   SECTION("quads of side 0.5 do not (0.38 h^2): dropped") {
-    const auto r = conditioned(0.5, 1);
+    const auto r = conditioned(0.5);
     CHECK(r.count("small_components_dropped") == 1);
     CHECK(r.components == 1);
   }
@@ -140,7 +140,7 @@ TEST_CASE("components are kept unless they are degenerate or too small for a qua
     CHECK(conditioned(0.5, 0).components == 2);
   }
   SECTION("the largest component stays, however coarse the quads") {
-    const auto r = conditioned(5, 1);
+    const auto r = conditioned(5);
     CHECK(r.count("small_components_dropped") == 1);
     CHECK(r.components == 1);
     CHECK(r.output_faces > 0);
