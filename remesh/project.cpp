@@ -5,6 +5,7 @@
 #include <CGAL/AABB_triangle_primitive.h>
 #include <CGAL/Simple_cartesian.h>
 
+#include <cmath>
 #include <map>
 
 namespace qr {
@@ -69,6 +70,7 @@ void project_onto(QuadMesh& quads, const SurfaceTree& input) {
 }
 
 void smooth_on_surface(QuadMesh& quads, const SurfaceTree& input, int iterations, double step) {
+  const double kSameSide = std::cos(M_PI / 6);
   // Neighbours from the polygon edges; a vertex is on the border when one of its edges has one face.
   std::map<std::pair<int, int>, int> edge_faces;
   for (const auto& face : quads.faces)
@@ -87,21 +89,32 @@ void smooth_on_surface(QuadMesh& quads, const SurfaceTree& input, int iterations
   // the vertex removed): the centroid of a vertex's neighbours lies inside a convex bump, and its
   // closest point slides the vertex off the bump's top, so plain Laplacian smoothing flattens tips
   // and ridges that extraction had sampled (camelhead: input -> quads 1.0% -> 1.8% of the diagonal).
-  // A move whose closest point faces the other way (another sheet of a thin part) is refused.
+  // A move whose closest point's normal turns by more than 30 degrees is refused: it would slide
+  // the vertex over a rim (spot's ears: input -> quads 2.8% -> 4.0%) or onto another sheet.
   for (int it = 0; it < iterations; ++it) {
     std::vector<Vec3> next = quads.points;
+    std::vector<Vec3> normal(next.size());
+    for (size_t v = 0; v < next.size(); ++v) {
+      int here = -1;
+      input.closest_point(quads.points[v], &here);
+      normal[v] = input.normal(here);
+    }
     for (size_t v = 0; v < next.size(); ++v) {
       if (fixed[v] || neighbours[v].empty()) continue;
       const Vec3& p = quads.points[v];
+      const Vec3& n = normal[v];
+      // A vertex whose neighbours' normals turn by more than 45 degrees samples a tip or a rim
+      // (curvature radius below the quads' size): it stays.
+      bool tip = false;
+      for (int w : neighbours[v]) tip = tip || OpenMesh::dot(normal[w], n) < std::cos(M_PI / 4);
+      if (tip) continue;
       Vec3 c(0, 0, 0);
       for (int w : neighbours[v]) c += quads.points[w];
       c /= double(neighbours[v].size());
-      int here = -1, there = -1;
-      input.closest_point(p, &here);
-      const Vec3& n = input.normal(here);
+      int there = -1;
       const Vec3 move = (c - p) - n * OpenMesh::dot(c - p, n);
       const Vec3 q = input.closest_point(p + move * step, &there);
-      if (OpenMesh::dot(input.normal(there), n) > 0) next[v] = q;
+      if (OpenMesh::dot(input.normal(there), n) > kSameSide) next[v] = q;
     }
     quads.points = std::move(next);
   }
