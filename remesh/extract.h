@@ -72,10 +72,14 @@ struct ExtractStats {
 // Each singular region is first grown (by whole vertex stars) until it is a topological disk; its
 // iso-lines are joined straight through when they continue each other and no two joins cross, the
 // others meet at one vertex per part of the region the joins leave (at the field singularity when
-// the region holds exactly one). The output is then validated (every edge in at most two faces,
-// consistently oriented, every vertex star a single fan, Euler characteristic equal to the
+// the region holds exactly one). Every border loop of the input becomes a border loop of the
+// output with its vertices on the input border: regions touching the border are closed by
+// polygons up to it, and a hole no iso-line reaches is kept inside the face around it by a ring
+// of faces. The output is then validated (every edge in at most two faces, consistently oriented,
+// every vertex star a single fan; Euler characteristic, border loops and components equal to the
 // input's); regions around failing vertices, then all regions, are closed instead by one polygon
-// through their cuts, which keeps a disk a disk. `stats->valid` tells whether validation passed.
+// through their cuts (a fan of quads round a centre from six cuts on), which keeps a disk a disk.
+// `stats->valid` tells whether validation passed.
 QuadMesh extract_quads(const TriMesh& mesh, const Parameterization& param, const ExtractOptions& options,
                        ExtractStats* stats);
 QuadMesh extract_quads(const TriMesh& mesh, const Parameterization& param, ExtractStats* stats);
