@@ -338,32 +338,39 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
   // the design does not grow by more than the tolerance: Knöppel's smoothest field lets |u| vary
   // and so places pairs a unit-length field does without (a thin torus: 4 pairs across the tube,
   // design energy 13.1 with them, 5.1 without), and a short protrusion is better flowed over than
-  // capped by +1/4s ringed by -1/4s. A stage that does not pay is undone and ends the search.
+  // capped by +1/4s ringed by -1/4s. A stage that costs more than the tolerance, or would take the
+  // energy beyond cancel_energy_limit times that of the close clean-up, is undone and ends the search.
   for (int stage = 1; stage <= opt.cancel_stages; ++stage) {
     std::map<int, int> remaining;
     for (const auto& s : res.singularities) remaining[s.singularity.vertex] = s.singularity.numerator;
     for (const auto& s : res.singularities)
       if (on_feature[s.singularity.vertex]) remaining.erase(s.singularity.vertex);
-    const std::vector<Cluster> wider = cancelling_clusters(mesh, remaining, cancel_radius * std::pow(2.0, stage));
+    std::vector<Cluster> wider = cancelling_clusters(mesh, remaining, cancel_radius * std::pow(2.0, stage));
     if (wider.empty()) continue;
-    const AutoFieldResult kept_result = res;
-    const AutoFieldStats kept_stats = st;
-    const size_t kept_clusters = clusters.size();
-    const std::vector<char> kept_active = active;
-    const double energy = res.design.energy;
-    const bool matched = st.principal_matches;
-    clusters.insert(clusters.end(), wider.begin(), wider.end());
-    active.resize(clusters.size(), 1);
-    design_checked(nullptr);
-    if (res.design.energy <= energy * (1 + opt.cancel_energy_tolerance) && (st.principal_matches || !matched)) {
-      ++st.cancel_stages_accepted;
-      continue;
+    // A stage that costs too much is retried with its tighter half, twice at most.
+    bool accepted = false;
+    for (int halving = 0; halving <= 2 && !wider.empty(); ++halving, wider.resize(wider.size() / 2)) {
+      const AutoFieldResult kept_result = res;
+      const AutoFieldStats kept_stats = st;
+      const size_t kept_clusters = clusters.size();
+      const std::vector<char> kept_active = active;
+      const double energy = res.design.energy;
+      const bool matched = st.principal_matches;
+      clusters.insert(clusters.end(), wider.begin(), wider.end());
+      active.resize(clusters.size(), 1);
+      design_checked(nullptr);
+      if (res.design.energy <= energy * (1 + opt.cancel_energy_tolerance) &&
+          res.design.energy <= st.energy_close * opt.cancel_energy_limit && (st.principal_matches || !matched)) {
+        accepted = true;
+        ++st.cancel_stages_accepted;
+        break;
+      }
+      res = kept_result;
+      st = kept_stats;
+      clusters.resize(kept_clusters);
+      active = kept_active;
     }
-    res = kept_result;
-    st = kept_stats;
-    clusters.resize(kept_clusters);
-    active = kept_active;
-    break;
+    if (!accepted) break;
   }
   if (edits) design_checked(edits);
   st.cancelled.clear();

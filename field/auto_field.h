@@ -29,9 +29,11 @@ struct AutoFieldOptions {
   double target_edge_length = 0;   // 0 = the mesh's mean edge length
   double cancel_distance = 2;      // clusters of index sum 0 within this x target edge length cancel
   // Stages of wider clusters (radius x2 each) that cancel while the design's smoothness energy
-  // grows by at most cancel_energy_tolerance (relative) per stage.
+  // grows by at most cancel_energy_tolerance (relative) per stage (a stage that costs more is
+  // retried with its tighter half, twice at most).
   int cancel_stages = 5;
   double cancel_energy_tolerance = 0.2;
+  double cancel_energy_limit = 1.5;  // and to at most this x the energy after the close clusters cancelled
   EdgeWeights weights = EdgeWeights::geometric;
   bool fill_holes = false;
   bool quiet = true;
