@@ -3,7 +3,9 @@
 //     principal curvature directions weighted by anisotropy |k1 - k2| soft alignment (curvature.h);
 //  2. the smoothest aligned field, globally (Knöppel et al. 2013, smooth_field.h), whose
 //     singularities are read off by principal matching;
-//  3. clean-up: opposite singularities closer than a scale cancel in pairs (the index sum stays chi);
+//  3. clean-up: clusters of index sum 0 (pairs, a +1/2 between two -1/4, ...) closer than a few
+//     quads cancel, then wider ones while the design's smoothness energy stays within a tolerance
+//     (the index sum stays chi; singularities on feature faces stay);
 //  4. the cleaned set goes to Zipping and the design algorithm (design.h) with the feature
 //     directions as hard constraints, so the final field has exactly that set;
 //  5. user edits (add, remove, move singularities) are applied on top of the automatic choice.

@@ -56,10 +56,11 @@ struct Features {
 // Dihedral angle of interior edge e (0 = flat), in radians; pi for a border edge.
 double dihedral_angle(const TriMesh& mesh, OpenMesh::EdgeHandle e);
 
-// Finds the feature edges (borders; interior edges sharper than the feature angle that are either
-// sharper than the strong angle or on a line of min_line_edges sharp edges) and the direction constraints they give (one per face beside a feature
-// edge, along the strongest such edge of the face that is not released at a corner). N is the
-// symmetry order the constraints are for (features agree modulo 360/N degrees).
+// Finds the feature edges (borders; interior edges sharper than the feature angle on a line long
+// enough by the options above, half as long for edges sharper than the strong angle, and sharper
+// than their surroundings by the contrast) and the direction constraints they give (one per face
+// beside a feature edge, along the strongest such edge of the face that is not released at a
+// corner). N is the symmetry order the constraints are for (features agree modulo 360/N degrees).
 Features detect_features(const TriMesh& mesh, int N, const FeatureOptions& options = {});
 
 }  // namespace qr
