@@ -1,10 +1,11 @@
 // quadremesh: remeshes a triangle mesh into quads, unattended. The pipeline of the whole project:
-// load_mesh -> automatic 4-field (field/auto_field.h) -> integer-grid map (param/integer_grid_map.h;
+// load_mesh -> coarsening of inputs much finer than the quads (field/coarsen.h) -> automatic 4-field (field/auto_field.h) -> integer-grid map (param/integer_grid_map.h;
 // periodic global parameterization, param/pgp.h, with --param pgp or as the fallback when the
 // integer-grid map's quads fail validation) -> quad extraction (remesh/extract.h) -> projection onto the input and tangential
 // smoothing (remesh/project.h) -> OpenSubdiv topology check and limit surface (remesh/subdivision.h)
 // -> metrics (remesh/metrics.h) -> OBJ/OFF/PLY written atomically (remesh/quad_io.h).
 #include "field/auto_field.h"
+#include "field/coarsen.h"
 #include "field/conditioning.h"
 #include "field/constraints_io.h"
 #include "field/design.h"
@@ -303,7 +304,7 @@ int main(int argc, char** argv) {
   std::string input_path, output_path, constraints_path, preview_path, report_path, param_obj_path, glyphs_path;
   int target_faces = kDefaultQuads, levels = 2;
   double edge_length = 0;
-  bool no_smoothing = false, quiet = false, no_conditioning = false, strict = false;
+  bool no_smoothing = false, quiet = false, no_conditioning = false, strict = false, no_coarsening = false;
   std::string param_method = "igm";
   qr::AutoFieldOptions auto_options;
 
@@ -333,6 +334,8 @@ int main(int argc, char** argv) {
   app.add_option("--glyphs", glyphs_path, "write the cross field as OBJ line glyphs");
   app.add_flag("--no-conditioning", no_conditioning,
                "read the input as it is (the strict loader), without the conditioning stage");
+  app.add_flag("--no-coarsening", no_coarsening,
+               "run the field and parameterization on the input itself, even when it is much finer than the quads");
   app.add_flag("--strict", strict, "refuse an input that conditioning would repair, instead of repairing it");
   app.add_flag("--no-smoothing", no_smoothing, "only project the extracted vertices, no tangential smoothing");
   app.add_flag("--quiet", quiet, "no progress on stderr (warnings are still printed)");
@@ -366,7 +369,7 @@ int main(int argc, char** argv) {
     // Conditioning (field/conditioning.h): repairs, drops tiny components, remeshes components
     // much coarser than h; --strict and --no-conditioning read the file as the loader does.
     std::optional<qr::ConditioningReport> conditioning;
-    const qr::TriMesh mesh = [&] {
+    const qr::TriMesh input = [&] {
       if (no_conditioning) return qr::load_mesh(input_path);
       qr::ConditioningOptions options;
       options.strict = strict;
@@ -382,24 +385,52 @@ int main(int argc, char** argv) {
         std::cerr << "[quadremesh] conditioning: " << change.key << " " << change.count << " (" << change.detail << ")\n";
     // Vertex and face numbers of a constraints file name elements of the input file; after
     // conditioning renumbered the mesh they would silently name others, so refuse them.
-    if (conditioning && conditioning->renumbered && !constraints_path.empty()) {
+    // Coarsening renumbers too: with such a file it is skipped.
+    const bool numbered_constraints = [&] {
+      if (constraints_path.empty()) return false;
       std::ifstream in(constraints_path);
       const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
       for (const char* key : {"\"vertex\"", "\"face\"", "\"remainder_vertex", "\"from\": {\"vertex", "\"to\": {\"vertex"})
-        if (text.find(key) != std::string::npos)
-          throw qr::InputError(constraints_path + ": names vertices or faces by number, but conditioning changed the mesh " +
-                               "(use positions, or --no-conditioning to keep the input's numbering)");
-    }
-    const qr::Topology topology = qr::compute_topology(mesh);
-    finish_stage("load", std::to_string(mesh.n_vertices()) + " vertices, " + std::to_string(mesh.n_faces()) + " faces");
+        if (text.find(key) != std::string::npos) return true;
+      return false;
+    }();
+    if (conditioning && conditioning->renumbered && numbered_constraints)
+      throw qr::InputError(constraints_path + ": names vertices or faces by number, but conditioning changed the mesh " +
+                           "(use positions, or --no-conditioning to keep the input's numbering)");
+    const qr::Topology topology = qr::compute_topology(input);
+    finish_stage("load", std::to_string(input.n_vertices()) + " vertices, " + std::to_string(input.n_faces()) + " faces");
 
     // Size: h, and the number of quads it should give.
-    const double area = surface_area(mesh), mean_edge = mean_edge_length(mesh), diagonal = bbox_diagonal(mesh);
-    const double h = length_option->count() ? edge_length : qr::edge_length_for_quads(mesh, target_faces);
+    const double area = surface_area(input), diagonal = bbox_diagonal(input);
+    const double h = length_option->count() ? edge_length : qr::edge_length_for_quads(input, target_faces);
     const double expected_faces = area / (h * h);
     if (expected_faces > kMaxQuads)
       throw qr::InputError("--edge-length " + fixed(h, 6) + " gives about " + fixed(expected_faces, 0) +
                            " quads on " + input_path + "; refusing more than " + fixed(kMaxQuads, 0));
+
+    // Coarsening (field/coarsen.h): an input much finer than the quads is collapsed to about 12
+    // triangles per quad for the field, the parameterization and the extraction; the quads are
+    // projected onto, and measured against, `input` itself. `mesh` is what those stages run on.
+    std::optional<qr::CoarseningResult> coarsening;
+    double coarsening_seconds = 0;
+    if (!no_coarsening && numbered_constraints && !quiet)
+      std::cerr << "[quadremesh] coarsening skipped: " << constraints_path << " names vertices or faces by number\n";
+    if (!no_coarsening && !numbered_constraints) {
+      qr::CoarseningOptions options;
+      options.quad_edge_length = h;
+      options.features = auto_options.features;
+      options.features.min_line_length = 3 * h;  // auto_field's feature-line lengths at this h
+      options.features.weak_line_length = 8 * h;
+      coarsening = qr::coarsen(input, options);
+      finish_stage("coarsen", coarsening->coarsened
+                                  ? std::to_string(coarsening->faces_before) + " -> " +
+                                        std::to_string(coarsening->faces_after) + " faces, " +
+                                        std::to_string(coarsening->kept_edges) + " border and feature edges kept"
+                                  : "skipped: " + coarsening->skipped);
+      coarsening_seconds = stage_times.back().seconds;
+    }
+    const qr::TriMesh& mesh = coarsening && coarsening->coarsened ? coarsening->mesh : input;
+    const double mean_edge = mean_edge_length(mesh);
     // Field: the automatic choice, edited by an "auto" constraints file; a plain constraints file
     // replaces the automatic choice (nsymfield's format). Quads need N = 4.
     constexpr int N = 4;
@@ -522,11 +553,15 @@ int main(int argc, char** argv) {
                                 std::to_string(extraction.dislocation_regions) + " dislocation regions" +
                                 (extraction.valid ? "" : ", NOT manifold with the input's chi"));
 
-    const qr::SurfaceTree input_tree(mesh);
+    const qr::SurfaceTree input_tree(input);
     qr::project_onto(quads, input_tree);
     int feature_vertices = 0;
     if (!no_smoothing) {
-      const std::vector<bool> fixed = on_features(quads, mesh, input_tree, features.is_feature, 1e-6 * diagonal);
+      // Features are the edges of `mesh`; coarsening kept them as they are in `input`.
+      const std::optional<qr::SurfaceTree> coarse_tree =
+          &mesh == &input ? std::nullopt : std::make_optional<qr::SurfaceTree>(mesh);
+      const std::vector<bool> fixed = on_features(quads, mesh, coarse_tree ? *coarse_tree : input_tree,
+                                                  features.is_feature, 1e-6 * diagonal);
       feature_vertices = static_cast<int>(std::count(fixed.begin(), fixed.end(), true));
       smooth_keeping_features(quads, input_tree, fixed, kSmoothingRounds);
     }
@@ -536,7 +571,7 @@ int main(int argc, char** argv) {
     const qr::Subdivision subdivision = qr::subdivide(quads, levels);
     const bool subdivision_valid = subdivision.check.valid;
     const double limit_distance =
-        subdivision_valid ? qr::max_distance_percent(subdivision.limit_points, mesh) : 0;
+        subdivision_valid ? qr::max_distance_percent(subdivision.limit_points, input) : 0;
     finish_stage("subdivision", subdivision_valid ? "OpenSubdiv accepts, limit distance " +
                                                         fixed(limit_distance, 3) + "% of diagonal"
                                                   : "OpenSubdiv REJECTS: " + subdivision.check.message);
@@ -544,10 +579,10 @@ int main(int argc, char** argv) {
       warn("OpenSubdiv rejects the quad mesh of " + input_path + " (" + qr::one_line(subdivision.check.message) +
            "); it is written anyway" + (preview_path.empty() ? "" : ", the preview is not"));
 
-    const qr::QuadMetrics metrics = qr::quad_metrics(quads, &mesh);
+    const qr::QuadMetrics metrics = qr::quad_metrics(quads, &input);
     const qr::SurfaceTree quad_tree(quads);
     std::vector<qr::Vec3> input_points;
-    for (const auto v : mesh.vertices()) input_points.push_back(mesh.point(v));
+    for (const auto v : input.vertices()) input_points.push_back(input.point(v));
     const double mean_quads_to_input = mean_distance_percent(quad_samples(quads), input_tree, diagonal);
     const double mean_input_to_quads = mean_distance_percent(input_points, quad_tree, diagonal);
     finish_stage("metrics");
@@ -582,6 +617,13 @@ int main(int argc, char** argv) {
       report["input"] = input_path;
       report["output"] = output_path;
       report["conditioning"] = conditioning ? to_json(*conditioning) : nlohmann::json();
+      report["coarsening"] = coarsening ? nlohmann::json{{"coarsened", coarsening->coarsened},
+                                                         {"faces_before", coarsening->faces_before},
+                                                         {"faces_after", coarsening->faces_after},
+                                                         {"kept_edges", coarsening->kept_edges},
+                                                         {"skipped", coarsening->skipped},
+                                                         {"seconds", coarsening_seconds}}
+                                        : nlohmann::json();
       report["options"] = {{"faces", faces_option->count() ? nlohmann::json(target_faces) : nlohmann::json()},
                            {"edge_length", length_option->count() ? nlohmann::json(edge_length) : nlohmann::json()},
                            {"feature_angle_deg", auto_options.features.feature_angle_deg},
@@ -590,6 +632,7 @@ int main(int argc, char** argv) {
                            {"levels", levels},
                            {"conditioning", !no_conditioning},
                            {"strict", strict},
+                           {"coarsening", !no_coarsening},
                            {"constraints", constraints_path},
                            {"param", param_method}};
       report["face_count"] = {{"requested", faces_option->count() || !length_option->count()

@@ -1,0 +1,115 @@
+// Coarsening: a mesh much finer than the quads comes out with about the target number of triangles
+// per quad, the same topology (chi and borders per component, components), its border edges exactly
+// the input's, and a surface within 0.5% of the bounding-box diagonal of the input's, both ways.
+#include "field/coarsen.h"
+#include "field/mesh.h"
+#include "field/topology.h"
+#include "tests/shapes.h"
+
+#include <CGAL/AABB_traits.h>
+#include <CGAL/AABB_tree.h>
+#include <CGAL/AABB_triangle_primitive.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+#include <string>
+#include <vector>
+
+namespace {
+
+using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
+using Triangles = std::vector<Kernel::Triangle_3>;
+using Tree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, CGAL::AABB_triangle_primitive<Kernel, Triangles::const_iterator>>>;
+
+std::string data(const std::string& name) { return std::string(QR_DATA_DIR) + "/" + name; }
+
+Kernel::Point_3 point(const qr::Vec3& p) { return {p[0], p[1], p[2]}; }
+
+// Largest distance from the vertices of `from` to the surface of `to`.
+double max_vertex_distance(const qr::TriMesh& from, const qr::TriMesh& to) {
+  Triangles triangles;
+  for (const auto f : to.faces()) {
+    std::vector<Kernel::Point_3> corners;
+    for (const auto v : to.fv_range(f)) corners.push_back(point(to.point(v)));
+    triangles.emplace_back(corners[0], corners[1], corners[2]);
+  }
+  const Tree tree(triangles.begin(), triangles.end());
+  double distance = 0;
+  for (const auto v : from.vertices())
+    distance = std::max(distance, std::sqrt(tree.squared_distance(point(from.point(v)))));
+  return distance;
+}
+
+double diagonal(const qr::TriMesh& mesh) {
+  qr::Vec3 lo(1e300, 1e300, 1e300), hi(-1e300, -1e300, -1e300);
+  for (const auto v : mesh.vertices()) lo.minimize(mesh.point(v)), hi.maximize(mesh.point(v));
+  return (hi - lo).norm();
+}
+
+double area(const qr::TriMesh& mesh) {
+  double sum = 0;
+  for (const auto f : mesh.faces()) sum += mesh.calc_face_area(f);
+  return sum;
+}
+
+std::vector<std::pair<int, int>> chi_and_borders(const qr::TriMesh& mesh) {
+  std::vector<std::pair<int, int>> result;
+  for (const auto& c : qr::compute_topology(mesh).components) result.emplace_back(c.euler, c.borders);
+  std::sort(result.begin(), result.end());
+  return result;
+}
+
+// Border edges as pairs of end positions (lexicographically ordered), to compare across renumbering.
+std::set<std::pair<std::array<double, 3>, std::array<double, 3>>> border_edges(const qr::TriMesh& mesh) {
+  std::set<std::pair<std::array<double, 3>, std::array<double, 3>>> edges;
+  for (const auto e : mesh.edges()) {
+    if (!mesh.is_boundary(e)) continue;
+    const qr::Vec3 a = mesh.point(e.v0()), b = mesh.point(e.v1());
+    std::array<double, 3> pa{a[0], a[1], a[2]}, pb{b[0], b[1], b[2]};
+    edges.insert(std::minmax(pa, pb));
+  }
+  return edges;
+}
+
+}  // namespace
+
+TEST_CASE("coarsening keeps topology, borders and the surface", "[coarsen]") {
+  for (const std::string name : {"spot_lowres.obj", "hand_lowres_open.obj"}) {
+    INFO(name);
+    const qr::TriMesh input = qr::subdivide(qr::subdivide(qr::load_mesh(data(name))));
+    const double quads = 400;
+    qr::CoarseningOptions options;
+    options.quad_edge_length = std::sqrt(area(input) / quads);
+    const qr::CoarseningResult result = qr::coarsen(input, options);
+    REQUIRE(result.coarsened);
+    CHECK(result.faces_before == int(input.n_faces()));
+    CHECK(result.faces_after == int(result.mesh.n_faces()));
+    // About 12 triangles per quad; kept border edges can only add to that.
+    CHECK(result.mesh.n_faces() < input.n_faces() / 4);
+    CHECK(result.mesh.n_faces() > 0.9 * options.target_triangles_per_quad * quads);
+    CHECK(chi_and_borders(result.mesh) == chi_and_borders(input));
+    CHECK(border_edges(result.mesh) == border_edges(input));
+    const double limit = 0.005 * diagonal(input);
+    CHECK(max_vertex_distance(result.mesh, input) < limit);
+    CHECK(max_vertex_distance(input, result.mesh) < limit);
+  }
+}
+
+TEST_CASE("coarsening leaves meshes that are not much finer than the quads alone", "[coarsen]") {
+  const qr::TriMesh input = qr::load_mesh(data("spot_lowres.obj"));
+  qr::CoarseningOptions options;
+  options.quad_edge_length = std::sqrt(area(input) / 200);  // about 8 triangles per quad
+  const qr::CoarseningResult result = qr::coarsen(input, options);
+  CHECK_FALSE(result.coarsened);
+  CHECK(result.mesh.n_faces() == 0);
+  CHECK(result.faces_after == result.faces_before);
+  CHECK(result.skipped.find("fine enough") == 0);
+}
+
+TEST_CASE("coarsening refuses a non-positive quad edge length", "[coarsen]") {
+  const qr::TriMesh input = qr::load_mesh(data("spot_lowres.obj"));
+  CHECK_THROWS_AS(qr::coarsen(input, qr::CoarseningOptions{}), qr::InputError);
+}
