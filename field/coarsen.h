@@ -10,7 +10,7 @@ namespace qr {
 
 struct CoarseningOptions {
   double quad_edge_length = 0;            // h, model units (> 0)
-  double trigger_triangles_per_quad = 16;  // coarsen only inputs with more triangles per quad (area / h^2)
+  double trigger_triangles_per_quad = 24;  // coarsen only inputs with more triangles per quad (area / h^2)
   double target_triangles_per_quad = 12;   // ... down to this many
   FeatureOptions features;                 // the edges kept: borders and detect_features' feature edges
 };
