@@ -124,6 +124,15 @@ Surface repair_soup(const PolygonSoup& soup, ConditioningReport& report) {
   // dereferences a null pointer (found by fuzzing: tests/bad_inputs/nonplanar_polygon.obj).
   PMP::triangulate_faces(surface, CGAL::parameters::use_delaunay_triangulation(false));
   note(report, "polygons_triangulated", polygons_left, "faces of more than 3 vertices, triangulated (hole filling)");
+  // A polygon hole filling cannot triangulate either (a zero normal, or a polyline folding onto
+  // itself) stays a polygon, which the mesh repairs must not see: they assume triangles (found by
+  // the fuzz replay, as a CGAL assertion in remove_degenerate_faces).
+  std::vector<Surface::Face_index> untriangulated;
+  for (auto f : surface.faces())
+    if (surface.degree(f) > 3) untriangulated.push_back(f);
+  for (auto f : untriangulated) CGAL::Euler::remove_face(surface.halfedge(f), surface);
+  note(report, "untriangulable_polygons_removed", static_cast<long long>(untriangulated.size()),
+       "faces of more than 3 vertices that could not be triangulated, removed");
   return surface;
 }
 

@@ -103,6 +103,8 @@ TEST_CASE("the bad inputs' repairable faults are repaired and counted", "[condit
   CHECK(repaired(bad_input("degenerate_binary.stl")).changed());
   // A folded non-planar pentagon (CGAL's constrained Delaunay triangulation crashed on it).
   CHECK(repaired(bad_input("nonplanar_polygon.obj")).count("polygons_triangulated") == 5);
+  // One that hole filling cannot triangulate either is removed (it was left a polygon).
+  CHECK(repaired(bad_input("untriangulable_polygon.obj")).count("untriangulable_polygons_removed") == 2);
   const auto tiny = repaired(bad_input("tiny_face.obj"));
   CHECK(tiny.count("degenerate_components_dropped") == 1);
   CHECK(tiny.components == 1);
