@@ -25,6 +25,24 @@ using Triplets = std::vector<Eigen::Triplet<double>>;
 
 int mod4(int k) { return ((k % 4) + 4) % 4; }
 
+// CHOLMOD's supernodal P A P^T = L L^T with the half solve y = L^-1 P b, so that
+// G^T A^-1 G = Y^T Y with Y = L^-1 P G: half the triangular solves of G^T (A^-1 G), and Y keeps the
+// sparsity of G's elimination reach (forward substitution leaves exact zeros outside it).
+class SupernodalFactor : public Eigen::CholmodSupernodalLLT<SpMat, Eigen::Lower> {
+ public:
+  // Y = L^-1 P b, its exact zeros dropped.
+  SpMat half_solve(Eigen::MatrixXd b) {
+    cholmod_dense in = Eigen::viewAsCholmod(b);
+    cholmod_dense* permuted = cholmod_solve(CHOLMOD_P, m_cholmodFactor, &in, &cholmod());
+    cholmod_dense* y = cholmod_solve(CHOLMOD_L, m_cholmodFactor, permuted, &cholmod());
+    if (!permuted || !y) throw std::runtime_error("integer grid map: CHOLMOD half solve failed");
+    const SpMat result = Eigen::Map<const Eigen::MatrixXd>(static_cast<const double*>(y->x), y->nrow, y->ncol).sparseView(0, 0);
+    cholmod_free_dense(&permuted, &cholmod());
+    cholmod_free_dense(&y, &cholmod());
+    return result;
+  }
+};
+
 // Coordinate c of R^k x as (component of x, sign), R (u, v) = (-v, u).
 std::pair<int, int> turned_component(int k, int c) {
   switch (mod4(k)) {
@@ -498,8 +516,8 @@ Parameterization integer_grid_map(const TriMesh& mesh, const Frames& frames, con
   timer.done("assembly");
 
   // 6. One factorization of the continuous block; Schur complement onto the lattice coordinates y
-  // (z = B y): S = B^T Hzz B - G^T Hcc^-1 G, G = Hcz B, in blocks of 32 right-hand sides.
-  Eigen::CholmodSupernodalLLT<SpMat, Eigen::Lower> solver;
+  // (z = B y): S = B^T Hzz B - Y^T Y, Y = L^-1 P G, G = Hcz B, in blocks of 32 right-hand sides.
+  SupernodalFactor solver;
   solver.cholmod().nmethods = 1;
   solver.cholmod().method[0].ordering = CHOLMOD_AMD;
   if (continuous > 0) {
@@ -512,11 +530,14 @@ Parameterization integer_grid_map(const TriMesh& mesh, const Frames& frames, con
   };
   const SpMat G = Hcz * B;
   Eigen::MatrixXd S = Eigen::MatrixXd(SpMat(B.transpose() * Hzz * B));
-  constexpr int block = 32;
-  for (int j0 = 0; j0 < m; j0 += block) {
-    const int nb = std::min(block, m - j0);
-    const Eigen::MatrixXd X = solve(Eigen::MatrixXd(G.middleCols(j0, nb)));
-    S.middleCols(j0, nb) -= G.transpose() * X;
+  if (continuous > 0) {
+    constexpr int block = 32;
+    SpMat Y(continuous, m);
+    for (int j0 = 0; j0 < m; j0 += block) {
+      const int nb = std::min(block, m - j0);
+      Y.middleCols(j0, nb) = solver.half_solve(Eigen::MatrixXd(G.middleCols(j0, nb)));
+    }
+    S -= Eigen::MatrixXd(SpMat(Y.transpose() * Y));
   }
   S = 0.5 * (S + S.transpose()).eval();
   const Eigen::VectorXd x0 = solve(Eigen::MatrixXd(bc)).col(0);
