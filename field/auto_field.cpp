@@ -278,6 +278,12 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
     if (std::none_of(dopt.align_weight.begin(), dopt.align_weight.end(), [](double a) { return a > 0; }))
       dopt.align_theta.clear(), dopt.align_weight.clear();
   }
+  // The design's matrix depends on the hard directions and the options, not on the singularities:
+  // one factorization serves every set tried below.
+  DesignConstraints hard_only;
+  hard_only.N = N;
+  hard_only.directions = hard;
+  const PreparedDesign prepared(mesh, hard_only, dopt);
   // Designs the current set and checks it by principal matching of the output angles alone. A
   // cancellation the design cannot do without shows up as a singularity there that the design did
   // not prescribe: the cancelled cluster with a member nearest to it (within its radius, at least
@@ -295,7 +301,7 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
         res.constraints.singularities.push_back(s.singularity);
       }
       try {
-        res.design = design_field(mesh, res.constraints, dopt);
+        res.design = design_field(prepared, res.constraints.singularities);
       } catch (const InputError& e) {
         if (!with) throw;
         throw InputError(std::string("after the edits: ") + e.what());

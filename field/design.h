@@ -3,6 +3,7 @@
 #pragma once
 #include "field/field.h"
 #include "field/zipping.h"
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -61,6 +62,29 @@ struct DesignResult {
 // direction.
 DesignResult design_field(const TriMesh& mesh, const DesignConstraints& constraints,
                           const DesignOptions& options = {});
+
+// The part of a design that does not depend on the singularities: frames, edge weights, which
+// faces are free, the soft terms and the factorized smoothness matrix of the angles (its period
+// jump columns and right-hand sides come from Zipping, so they are built per singularity set).
+// Cheap to copy (the factorization is shared); the mesh must outlive it.
+class PreparedDesign {
+ public:
+  // Checks and prepares everything but the singularities; constraints.singularities is ignored
+  // (give each set to design_field below). Throws InputError like design_field.
+  PreparedDesign(const TriMesh& mesh, const DesignConstraints& constraints, const DesignOptions& options = {});
+  // The stages of the preparation (frames, assembly, factorization) and their times.
+  const std::vector<StageTime>& times() const;
+  struct Data;
+
+ private:
+  std::shared_ptr<const Data> data_;
+  friend DesignResult design_field(const PreparedDesign& prepared, const std::vector<Singularity>& singularities);
+};
+
+// Designs the field with exactly these singularities on a prepared design: the same result as
+// design_field(mesh, constraints with these singularities, options), without refactorizing. The
+// result's times are this call's stages only. Throws InputError as design_field does.
+DesignResult design_field(const PreparedDesign& prepared, const std::vector<Singularity>& singularities);
 
 // Per-edge weights: 1 (the paper's) or |e| / |e*| (discretizes the Dirichlet energy, so the
 // energy does not depend on how densely the surface is triangulated).

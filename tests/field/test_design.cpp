@@ -411,3 +411,36 @@ TEST_CASE("the Laplacian smoothing term near constraints keeps every guarantee a
     CHECK(std::abs(std::remainder(b.field.theta[d.face] - want, two_pi / 4)) < 1e-9);
   }
 }
+
+TEST_CASE("a prepared design gives design_field's result for every singularity set", "[design]") {
+  const TriMesh mesh = make_cube(6);
+  std::vector<int> corners;
+  for (double x : {-0.5, 0.5})
+    for (double y : {-0.5, 0.5})
+      for (double z : {-0.5, 0.5}) corners.push_back(nearest_vertex(mesh, Vec3(x, y, z)));
+  const auto eight = with_singularities(4, corners, 1);
+  // Four +1/2 on alternate corners: a different Zipping on the same matrix.
+  const auto four = with_singularities(4, {corners[0], corners[3], corners[5], corners[6]}, 2);
+  DesignOptions opt;
+  opt.constraint_smoothing = 5;
+  opt.align_theta.assign(mesh.n_faces(), 0.3);
+  opt.align_weight.assign(mesh.n_faces(), 0.01);
+  DesignConstraints base;
+  for (int f : {3, 100}) {  // along an edge of the face
+    const auto h = mesh.halfedge_handle(mesh.face_handle(f));
+    base.directions.push_back({f, mesh.point(mesh.to_vertex_handle(h)) - mesh.point(mesh.from_vertex_handle(h))});
+  }
+  const PreparedDesign prepared(mesh, base, opt);
+  for (const auto* set : {&eight, &four, &eight}) {
+    DesignConstraints c = base;
+    c.singularities = set->singularities;
+    const DesignResult once = design_field(mesh, c, opt), reused = design_field(prepared, set->singularities);
+    CHECK(reused.field.theta == once.field.theta);
+    CHECK(reused.field.period_jump == once.field.period_jump);
+    CHECK(reused.energy == once.energy);
+    require_exact_singularities(mesh, reused, c, false);
+  }
+  // Inconsistent sets are refused per call, the prepared design stays usable.
+  CHECK_THROWS_AS(design_field(prepared, {{corners[0], 1}}), InputError);
+  CHECK(design_field(prepared, eight.singularities).field.theta == design_field(prepared, eight.singularities).field.theta);
+}
