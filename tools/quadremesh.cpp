@@ -422,12 +422,14 @@ int main(int argc, char** argv) {
       options.features.min_line_length = 3 * h;  // auto_field's feature-line lengths at this h
       options.features.weak_line_length = 8 * h;
       coarsening = qr::coarsen(input, options);
-      finish_stage("coarsen", coarsening->coarsened
-                                  ? std::to_string(coarsening->faces_before) + " -> " +
-                                        std::to_string(coarsening->faces_after) + " faces, " +
-                                        std::to_string(coarsening->kept_edges) + " border and feature edges kept"
-                                  : "skipped: " + coarsening->skipped);
-      coarsening_seconds = stage_times.back().seconds;
+      if (coarsening->coarsened) {  // a stage of its own only when it ran (the check costs nothing)
+        finish_stage("coarsen", std::to_string(coarsening->faces_before) + " -> " +
+                                    std::to_string(coarsening->faces_after) + " faces, " +
+                                    std::to_string(coarsening->kept_edges) + " border and feature edges kept");
+        coarsening_seconds = stage_times.back().seconds;
+      } else if (!quiet) {
+        std::cerr << "[quadremesh] coarsening skipped: " << coarsening->skipped << '\n';
+      }
     }
     const qr::TriMesh& mesh = coarsening && coarsening->coarsened ? coarsening->mesh : input;
     const double mean_edge = mean_edge_length(mesh);
