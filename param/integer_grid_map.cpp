@@ -1,6 +1,7 @@
 #include "param/integer_grid_map.h"
 
 #include "param/pgp.h"
+#include "param/stage_timer.h"
 
 #include <Eigen/CholmodSupport>
 #include <Eigen/Dense>
@@ -218,24 +219,6 @@ bool walk_corners(const TriMesh& mesh, OpenMesh::VertexHandle v, Visit visit) {
   }
 }
 
-class Timer {
- public:
-  Timer(bool quiet, IgmStats& stats) : quiet_(quiet), stats_(stats), last_(clock::now()) {}
-  void done(const char* stage) {
-    const auto now = clock::now();
-    const double s = std::chrono::duration<double>(now - last_).count();
-    last_ = now;
-    stats_.times.push_back({stage, s});
-    if (!quiet_) std::fprintf(stderr, "[igm] %-22s %8.3f s\n", stage, s);
-  }
-
- private:
-  using clock = std::chrono::steady_clock;
-  bool quiet_;
-  IgmStats& stats_;
-  clock::time_point last_;
-};
-
 void check_options(const TriMesh& mesh, const DirectionField& field, const IgmOptions& options) {
   if (!(options.edge_length > 0) || !std::isfinite(options.edge_length))
     throw InputError("param: the edge length must be positive and finite");
@@ -258,7 +241,7 @@ Parameterization integer_grid_map(const TriMesh& mesh, const Frames& frames, con
   const int V = mesh.n_vertices(), E = mesh.n_edges(), F = mesh.n_faces();
   IgmStats stats;
   stats.faces = F;
-  Timer timer(options.quiet, stats);
+  StageTimer timer(options.quiet, "igm", stats.times);
 
   // 1. Combing along a dual spanning tree (BFS in face order): combed chart y = R^comb[f] x_f, so
   // the combed matching r'(e) = r(e) + comb[face(h1)] - comb[face(h0)] is 0 on tree edges.

@@ -1,4 +1,5 @@
 #include "param/pgp.h"
+#include "param/stage_timer.h"
 
 #include <Eigen/CholmodSupport>
 #include <Eigen/IterativeLinearSolvers>
@@ -49,24 +50,6 @@ UV turn(UV x, int r) {
   for (int k = 0; k < mod4(r); ++k) x = UV{-x.v, x.u};
   return x;
 }
-
-class Progress {
- public:
-  Progress(bool quiet, PgpStats& stats) : quiet_(quiet), stats_(stats), last_(clock::now()) {}
-  void done(const char* stage) {
-    const auto now = clock::now();
-    const double s = std::chrono::duration<double>(now - last_).count();
-    last_ = now;
-    stats_.times.push_back({stage, s});
-    if (!quiet_) std::fprintf(stderr, "[param] %-22s %8.3f s\n", stage, s);
-  }
-
- private:
-  using clock = std::chrono::steady_clock;
-  bool quiet_;
-  PgpStats& stats_;
-  clock::time_point last_;
-};
 
 // The field's two directions per face, and the metric scale 1 / (h s_f).
 struct FaceAxes {
@@ -336,7 +319,7 @@ void smooth_phases(const PhaseSystem& A, int sweeps, Eigen::VectorXd& x) {
 // `options.coarse_vertices` rows, solve the coarsest by inverse iteration from a deterministic
 // pseudo-random start, then carry the phases up level by level (z_fine = T z_cluster) and smooth
 // them with Gauss–Seidel. Small meshes are the coarsest level: plain inverse iteration.
-Eigen::VectorXd solve_phases(PhaseSystem fine, const PgpOptions& options, Progress& progress) {
+Eigen::VectorXd solve_phases(PhaseSystem fine, const PgpOptions& options, StageTimer& progress) {
   std::vector<PhaseSystem> levels;
   std::vector<Coarsening> maps;
   levels.push_back(std::move(fine));
@@ -453,7 +436,7 @@ Parameterization periodic_parameterization(const TriMesh& mesh, const Frames& fr
 
   PgpStats stats;
   stats.faces = F;
-  Progress progress(options.quiet, stats);
+  StageTimer progress(options.quiet, "param", stats.times);
 
   const std::vector<int> matching = field_matching(mesh, frames, field, &stats.matching_residual);
   const FaceAxes axes = face_axes(mesh, frames, field, options);

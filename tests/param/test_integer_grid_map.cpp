@@ -4,6 +4,7 @@
 #include "field/field.h"
 #include "param/integer_grid_map.h"
 #include "param/param_quality.h"
+#include "tests/param/field_along.h"
 #include "tests/shapes.h"
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -13,17 +14,6 @@
 using namespace qr;
 
 namespace {
-
-template <class Direction>
-DirectionField field_along(const TriMesh& mesh, const Frames& frames, Direction direction) {
-  DirectionField field;
-  field.N = 4;
-  for (auto f : mesh.faces()) field.theta.push_back(angle_in_face(frames, f.idx(), direction(mesh.calc_face_centroid(f))));
-  field.period_jump = principal_period_jumps(mesh, frames, field.theta, 4);
-  return field;
-}
-
-double distance_to_integer(double x) { return std::abs(x - std::round(x)); }
 
 void report(const char* name, const IgmStats& s, const ParamQuality& q) {
   std::printf("%-12s F=%6d cut=%d singular vertices=%d held=%d integers %d -> %d, max rounding %.3f, energy %.4f -> %.4f, "

@@ -6,6 +6,7 @@
 #include "param/param_obj.h"
 #include "param/param_quality.h"
 #include "param/pgp.h"
+#include "tests/param/field_along.h"
 #include "tests/shapes.h"
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -18,17 +19,6 @@ using namespace qr;
 namespace {
 
 // A field following `direction(centroid)` in every face, with the principal matching.
-template <class Direction>
-DirectionField field_along(const TriMesh& mesh, const Frames& frames, Direction direction) {
-  DirectionField field;
-  field.N = 4;
-  for (auto f : mesh.faces()) field.theta.push_back(angle_in_face(frames, f.idx(), direction(mesh.calc_face_centroid(f))));
-  field.period_jump = principal_period_jumps(mesh, frames, field.theta, 4);
-  return field;
-}
-
-double distance_to_integer(double x) { return std::abs(x - std::round(x)); }
-
 struct Run {
   Parameterization param;
   PgpStats stats;
