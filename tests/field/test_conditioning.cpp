@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <fstream>
 #include <string>
+#include <unistd.h>
 
 namespace {
 
@@ -31,8 +32,10 @@ std::string conditioning_refusal(const std::string& path, const qr::Conditioning
 }
 
 // Writes `mesh` as OBJ and loads it back with the strict loader (which throws if it is not valid).
+// The file name carries the process id: ctest runs the test cases of this file in parallel.
 qr::TriMesh reloaded(const qr::TriMesh& mesh) {
-  const std::string path = std::string(QR_BUILD_DIR) + "/tests/conditioned_tmp.obj";
+  const std::string path =
+      std::string(QR_BUILD_DIR) + "/tests/conditioned_tmp_" + std::to_string(getpid()) + ".obj";
   {
     std::ofstream out(path);
     out.precision(17);
