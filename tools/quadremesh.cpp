@@ -262,8 +262,10 @@ nlohmann::json extract_json(const qr::ExtractStats& s) {
           {"through_edges", s.through_edges},
           {"unmatched_traces", s.unmatched_traces},
           {"lost_borders", s.lost_borders},
+          {"small_holes", s.small_holes},
           {"open_regions", s.open_regions},
           {"split_faces", s.split_faces},
+          {"merged_short_edges", s.merged_short_edges},
           {"perturbation_rounds", s.perturbation_rounds},
           {"grown_faces", s.grown_faces},
           {"crossing_joins", s.crossing_joins},
@@ -273,6 +275,11 @@ nlohmann::json extract_json(const qr::ExtractStats& s) {
           {"singularity_irregular", s.singularity_irregular},
           {"dislocation_irregular", s.dislocation_irregular},
           {"polygon_regions", s.polygon_regions},
+          {"requadrangulated_patches", s.requadrangulated_patches},
+          {"paired_odd_faces", s.paired_odd_faces},
+          {"split_polygons", s.split_polygons},
+          {"input_euler", s.input_euler},
+          {"output_euler", s.output_euler},
           {"nonmanifold_vertices", s.nonmanifold_vertices},
           {"nonmanifold_edges", s.nonmanifold_edges},
           {"valid", s.valid}};
@@ -334,6 +341,11 @@ int main(int argc, char** argv) {
   app.add_option("--glyphs", glyphs_path, "write the cross field as OBJ line glyphs");
   app.add_flag("--no-conditioning", no_conditioning,
                "read the input as it is (the strict loader), without the conditioning stage");
+  double min_component = qr::ConditioningOptions().min_component_quads;
+  app.add_option("--min-component", min_component,
+                 "drop components with room for fewer than Q quads (area < Q h^2; default 6, 0 keeps all; "
+                 "the largest component is always kept)")
+      ->check(CLI::NonNegativeNumber);
   app.add_flag("--no-coarsening", no_coarsening,
                "run the field and parameterization on the input itself, even when it is much finer than the quads");
   app.add_flag("--strict", strict, "refuse an input that conditioning would repair, instead of repairing it");
@@ -376,6 +388,7 @@ int main(int argc, char** argv) {
       options.quad_edge_length = length_option->count() ? edge_length : 0;
       options.target_quads = length_option->count() ? 0 : target_faces;
       options.feature_angle_deg = auto_options.features.feature_angle_deg;
+      options.min_component_quads = min_component;
       qr::ConditionedMesh conditioned = qr::load_and_condition(input_path, options);
       conditioning = conditioned.report;
       return std::move(conditioned.mesh);
@@ -633,6 +646,7 @@ int main(int argc, char** argv) {
                            {"smoothing", no_smoothing ? 0 : kSmoothingRounds},
                            {"levels", levels},
                            {"conditioning", !no_conditioning},
+                           {"min_component_quads", min_component},
                            {"strict", strict},
                            {"coarsening", !no_coarsening},
                            {"constraints", constraints_path},
@@ -674,7 +688,6 @@ int main(int argc, char** argv) {
       if (igm) param_report["igm"] = igm_json(*igm);
       if (pgp) param_report["pgp"] = pgp_json(*pgp);
       report["param"] = param_report;
-      report["pgp"] = param_report;  // the former name of "param", for existing readers (tools/results.sh)
       report["extract"] = extract_json(extraction);
       report["quad_metrics"] = to_json(metrics);
       report["detached_faces"] = detached;

@@ -22,7 +22,7 @@ r = json.load(open(sys.argv[1]))
 fc = r["faces_by_size"]
 quads = int(fc.get("4", 0)); other = sum(int(v) for k, v in fc.items() if k != "4")
 t = r["topology"]; q = r["quad_metrics"]["corner_angle_deg"]
-inp = r.get("pgp", {}).get("faces", "")
+inp = r.get("param", {}).get("faces", "")
 print(f"| {sys.argv[2]} | {inp} | {t['input']['euler']}→{t['output']['euler']} | {sys.argv[3]} | {quads} | {other} | "
       f"{r['irregular_vertices']['interior'] + r['irregular_vertices']['border']} | {len(r['singularities'])} | "
       f"{r['distances_percent_of_diagonal']['hausdorff']:.2f} | {q['p01']:.0f}/{q['p99']:.0f} | {r['total_seconds']:.1f} | "

@@ -107,7 +107,7 @@ void check_remesh(const std::string& mesh_name, int faces, int euler, int genus,
   CHECK(d["mean_input_to_quads"].get<double>() >= 0);
   CHECK(report["subdivision"]["valid"] == true);
   CHECK(d["opensubdiv_limit_to_input"].get<double>() < 2 * max_hausdorff);
-  CHECK(report["pgp"]["singular_faces"].get<int>() >= 0);
+  CHECK(report["param"]["singular_faces"].get<int>() >= 0);
   CHECK(report["stage_times"].size() == 8);
   CHECK(report["field"]["singularities"].size() == report["singularities"].size());
 
@@ -124,6 +124,27 @@ void check_remesh(const std::string& mesh_name, int faces, int euler, int genus,
 TEST_CASE("quadremesh: torus", "[quadremesh]") { check_remesh("torus", 800, 0, 1, 2.0); }
 
 TEST_CASE("quadremesh: cube", "[quadremesh]") { check_remesh("cube_meshed", 600, 2, 0, 2.0); }
+
+TEST_CASE("quadremesh: --min-component sets which small components are dropped", "[quadremesh]") {
+  // specks.obj: a unit square, a closed tetrahedron of area 0.095 and a zero-area triangle. At
+  // h = 0.1 the tetrahedron has room for 9.5 quads: kept at the default bar (6), dropped at 20.
+  Sandbox box("min_component");
+  const std::string specks = quoted(std::string(QR_TESTS_DIR) + "/bad_inputs/specks.obj");
+  auto dropped_and_components = [&](const std::string& option) {
+    const Run run = box.run(specks + " out.obj --edge-length 0.1 --report r.json --quiet" + option);
+    INFO("stderr: " << run.err);
+    REQUIRE(run.exit_code == 0);
+    const auto report = nlohmann::json::parse(contents(box.dir / "r.json"));
+    int dropped = 0;
+    for (const auto& change : report["conditioning"]["changes"])
+      if (change["key"] == "small_components_dropped") dropped += change["count"].get<int>();
+    return std::pair(dropped, report["topology"]["output"]["components"].get<int>());
+  };
+  CHECK(dropped_and_components("") == std::pair(0, 2));
+  CHECK(dropped_and_components(" --min-component 20") == std::pair(1, 1));
+  CHECK(dropped_and_components(" --min-component 0") == std::pair(0, 2));
+  CHECK(box.run(specks + " out.obj --min-component -1").exit_code == 2);
+}
 
 TEST_CASE("quadremesh: same input and options give the same bytes; --quiet", "[quadremesh]") {
   REQUIRE(fs::exists(kProgram));
