@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # Measures quadremesh on meshes and prints the README's results table (markdown).
 #   tools/results.sh [--faces N] MESH...        (needs build/quadremesh, python3, /usr/bin/time)
+#   QR_BIN=other/quadremesh tools/results.sh ...  measures another build
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 faces=2000
+bin=${QR_BIN:-$root/build/quadremesh}
 if [ "${1:-}" = "--faces" ]; then faces=$2; shift 2; fi
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
@@ -11,7 +13,7 @@ echo "| mesh | faces after conditioning | χ in→out | target | quads | other f
 echo "|---|---:|---|---:|---:|---:|---:|---:|---:|---|---:|---:|"
 for mesh in "$@"; do
   name=$(basename "${mesh%.*}")
-  if ! /usr/bin/time -f "%M" -o "$work/mem" "$root/build/quadremesh" "$mesh" "$work/$name.obj" --faces "$faces" \
+  if ! /usr/bin/time -f "%M" -o "$work/mem" "$bin" "$mesh" "$work/$name.obj" --faces "$faces" \
       --report "$work/$name.json" --quiet > /dev/null 2> "$work/err"; then
     echo "| $name | | | $faces | failed: $(tail -1 "$work/err" | cut -c1-120) | | | | | | | |"
     continue
