@@ -11,10 +11,10 @@
 // and binary OFF go through OpenMesh's IOManager into SoupImporter below, which passes points
 // (as float) and indices through faithfully.
 #include "field/mesh.h"
+#include "field/quiet_openmesh.h"
 
 #include <OpenMesh/Core/IO/IOManager.hh>
 #include <OpenMesh/Core/IO/importer/BaseImporter.hh>
-#include <OpenMesh/Core/System/omstream.hh>
 
 #include <algorithm>
 #include <array>
@@ -434,37 +434,6 @@ class SoupImporter : public OpenMesh::IO::BaseImporter {
 
  private:
   PolygonSoup& soup_;
-};
-
-// Silences OpenMesh's log streams and std::cerr/std::clog (some readers write there directly)
-// while alive: a refused file is reported once, by our InputError.
-class QuietOpenMesh {
- public:
-  QuietOpenMesh()
-      : streams_{&omerr(), &omlog(), &omout()},
-        cerr_(std::cerr.rdbuf(nullptr)),
-        clog_(std::clog.rdbuf(nullptr)) {
-    for (int i = 0; i < 3; ++i) {
-      enabled_[i] = streams_[i]->is_enabled();
-      streams_[i]->disable();
-    }
-  }
-  ~QuietOpenMesh() {
-    for (int i = 0; i < 3; ++i)
-      if (enabled_[i]) streams_[i]->enable();
-    std::cerr.rdbuf(cerr_);
-    std::cerr.clear();
-    std::clog.rdbuf(clog_);
-    std::clog.clear();
-  }
-  QuietOpenMesh(const QuietOpenMesh&) = delete;
-  QuietOpenMesh& operator=(const QuietOpenMesh&) = delete;
-
- private:
-  OpenMesh::mostream* streams_[3];
-  bool enabled_[3] = {};
-  std::streambuf* cerr_;
-  std::streambuf* clog_;
 };
 
 PolygonSoup read_with_openmesh(const std::string& path, const std::string& format) {

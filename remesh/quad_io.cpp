@@ -1,6 +1,7 @@
 #include "remesh/quad_io.h"
 
 #include "field/field_io.h"
+#include "field/quiet_openmesh.h"
 
 #include <OpenMesh/Core/IO/MeshIO.hh>
 #include <OpenMesh/Core/Mesh/PolyMesh_ArrayKernelT.hh>
@@ -32,6 +33,7 @@ void check_output_path(const std::string& input, const std::string& output) {
 }
 
 int write_quad_mesh(const std::string& path, const QuadMesh& mesh) {
+  const QuietOpenMesh quiet;  // a refused add_face is counted (the return value), not printed
   PolyMesh out;
   std::vector<PolyMesh::VertexHandle> v;
   for (const auto& p : mesh.points) v.push_back(out.add_vertex(p));
@@ -45,7 +47,6 @@ int write_quad_mesh(const std::string& path, const QuadMesh& mesh) {
     ++detached;
   }
   const std::string ext = extension(path);
-  omlog().disable();  // OpenMesh's writers chat on stdout
   write_atomically(path, [&](std::ostream& os) {
     if (!OpenMesh::IO::write_mesh(out, os, ext, OpenMesh::IO::Options::Default, 10))
       throw InputError(path + ": OpenMesh could not write this format");
