@@ -1389,10 +1389,165 @@ Validation validate(const QuadMesh& q) {
   return r;
 }
 
-}  // namespace
+// The input with the stars of some cones refined, and its parameterization (see refine_cone_stars).
+struct ConeRefinement {
+  TriMesh mesh;
+  Parameterization param;
+  int cones = 0;    // cones whose star was refined (0: use the input as it is)
+  int wrapped = 0;  // interior cones whose star's (u, v) angle is not (4 - k) quarter turns
+};
 
-QuadMesh extract_quads(const TriMesh& mesh, const Parameterization& param, const ExtractOptions& options,
-                       ExtractStats* stats) {
+// Sum of the (u, v) corner angles at an interior vertex, in degrees (signed: folded faces count
+// negatively). The transitions fix it modulo 360 only; a cone of index k/4 should have (4 - k) x 90.
+double cone_angle(const TriMesh& mesh, const Parameterization& param, VH c) {
+  double angle = 0;
+  for (auto h : mesh.vih_range(c)) {
+    if (mesh.is_boundary(h)) continue;
+    const HH h1 = mesh.next_halfedge_handle(h), h2 = mesh.next_halfedge_handle(h1);
+    const UV a = param.halfedge_uv[h.idx()], b = param.halfedge_uv[h1.idx()], d = param.halfedge_uv[h2.idx()];
+    const double x1 = b.u - a.u, y1 = b.v - a.v, x2 = d.u - a.u, y2 = d.v - a.v;
+    angle += std::atan2(x1 * y2 - y1 * x2, x1 * x2 + y1 * y2);
+  }
+  return angle * 180 / M_PI;
+}
+
+// How often the star of cone c must be halved about c so that it holds no integer point but c:
+// the smallest k such that every face of the star, shrunk about c by 2^-k in its own chart, holds
+// none (closed triangles, 1e-6 units of slack). 0 when c is not on an integer point in every face
+// (PGP: no grid point to keep) or is a corner of a face touching another cone (a refined star would
+// separate the two regions, and the iso-line joining the cones would be traced from neither).
+int cone_level(const TriMesh& mesh, const Parameterization& param, VH c, const std::vector<bool>& is_cone) {
+  constexpr int kMaxLevel = 20;
+  int level = 0;
+  for (auto h : mesh.vih_range(c)) {
+    if (mesh.is_boundary(h)) continue;
+    const HH h1 = mesh.next_halfedge_handle(h), h2 = mesh.next_halfedge_handle(h1);
+    if (is_cone[mesh.to_vertex_handle(h1).idx()] || is_cone[mesh.to_vertex_handle(h2).idx()]) return 0;
+    const UV a = param.halfedge_uv[h.idx()], b = param.halfedge_uv[h1.idx()], d = param.halfedge_uv[h2.idx()];
+    if (a.u != std::round(a.u) || a.v != std::round(a.v) || !std::isfinite(b.u + b.v + d.u + d.v)) return 0;
+    auto holds_lattice_point = [&](double s) {
+      const P2 p[3] = {{a.u, a.v}, {a.u + s * (b.u - a.u), a.v + s * (b.v - a.v)},
+                       {a.u + s * (d.u - a.u), a.v + s * (d.v - a.v)}};
+      auto cross = [](P2 x, P2 y, P2 q) { return (y.u - x.u) * (q.v - x.v) - (y.v - x.v) * (q.u - x.u); };
+      const double total = cross(p[0], p[1], p[2]);
+      if (total == 0) return false;
+      for (double u = std::ceil(std::min({p[0].u, p[1].u, p[2].u}) - 1e-6);
+           u <= std::max({p[0].u, p[1].u, p[2].u}) + 1e-6; ++u)
+        for (double v = std::ceil(std::min({p[0].v, p[1].v, p[2].v}) - 1e-6);
+             v <= std::max({p[0].v, p[1].v, p[2].v}) + 1e-6; ++v) {
+          if (u == a.u && v == a.v) continue;
+          bool in = true;
+          for (int i = 0; i < 3 && in; ++i) {
+            const P2 x = p[i], y = p[(i + 1) % 3];
+            in = cross(x, y, {u, v}) * (total > 0 ? 1 : -1) >= -1e-6 * std::hypot(y.u - x.u, y.v - x.v);
+          }
+          if (in) return true;
+        }
+      return false;
+    };
+    while (level < kMaxLevel && holds_lattice_point(std::ldexp(1.0, -level))) ++level;
+  }
+  return level;
+}
+
+Transition inverse_transition(const Transition& t) {
+  const GridMap m = inverse(GridMap{t.r & 3, {double(t.t[0]), double(t.t[1])}});
+  return {m.r, {int(m.t.u), int(m.t.v)}};
+}
+
+// A cone of the integer-grid map sits on a grid point, but its star is singular (the charts around
+// it do not compose to the identity) and the extractor keeps no grid point inside singular faces:
+// where the star reaches past a neighbouring grid point, the iso-lines of that point meet the
+// cone's at the region's one vertex, or end in odd faces, and extra valence-3/5 vertices appear
+// next to the cone. So each such star is refined about the cone: the spokes are split at
+// 2^-1 .. 2^-k of their length and each star face becomes the small face at the cone plus k rings
+// of two triangles (the map is linear in a face, so the refined faces carry it exactly; the new
+// edges inside a face have the identity transition, the halves of a spoke keep its transition).
+// Only the small faces at the cone stay singular; the rest are ordinary faces, checked by the
+// extractor like any other.
+ConeRefinement refine_cone_stars(const TriMesh& mesh, const Parameterization& param,
+                                 const std::vector<Singularity>& singularities) {
+  ConeRefinement r;
+  std::vector<bool> is_cone(mesh.n_vertices(), false);
+  std::vector<int> numerator(mesh.n_vertices(), 0);
+  for (const Singularity& s : singularities)
+    if (s.vertex >= 0 && s.vertex < int(mesh.n_vertices()) && s.numerator != 0) {
+      is_cone[s.vertex] = true;
+      numerator[s.vertex] = s.numerator;
+    }
+  std::vector<int> level(mesh.n_vertices(), 0);
+  for (auto v : mesh.vertices())
+    if (is_cone[v.idx()]) {
+      r.cones += (level[v.idx()] = cone_level(mesh, param, v, is_cone)) > 0;
+      r.wrapped += !mesh.is_boundary(v) && std::abs(cone_angle(mesh, param, v) - 90.0 * (4 - numerator[v.idx()])) > 45;
+    }
+  if (r.cones == 0) return r;
+  for (auto v : mesh.vertices()) r.mesh.add_vertex(mesh.point(v));
+  std::map<std::pair<int, int>, VH> spoke_point;  // (edge, j) -> the point at 2^-j of the spoke from the cone
+  std::vector<int> original;                      // per new face: the face it lies in
+  std::vector<std::array<std::pair<VH, UV>, 3>> corners;
+  std::vector<bool> singular;
+  for (auto f : mesh.faces()) {
+    HH h0 = mesh.halfedge_handle(f);
+    for (int k = 0; k < 3 && level[mesh.to_vertex_handle(h0).idx()] == 0; ++k) h0 = mesh.next_halfedge_handle(h0);
+    const HH h1 = mesh.next_halfedge_handle(h0), h2 = mesh.next_halfedge_handle(h1);
+    const VH c = mesh.to_vertex_handle(h0);
+    const int k = level[c.idx()];
+    auto corner = [&](HH h) { return std::pair(mesh.to_vertex_handle(h), param.halfedge_uv[h.idx()]); };
+    auto emit = [&](std::pair<VH, UV> x, std::pair<VH, UV> y, std::pair<VH, UV> z, bool s) {
+      original.push_back(f.idx());
+      corners.push_back({x, y, z});
+      singular.push_back(s);
+    };
+    if (k == 0) {
+      emit(corner(h0), corner(h1), corner(h2), param.singular[f.idx()]);
+      continue;
+    }
+    // Point j (0 = the far end w) of the spoke from c along halfedge `spoke`'s edge.
+    auto on_spoke = [&](HH far, OpenMesh::EdgeHandle spoke, int j) {
+      const auto [w, wuv] = corner(far);
+      if (j == 0) return std::pair(w, wuv);
+      const UV cuv = param.halfedge_uv[h0.idx()];
+      const double s = std::ldexp(1.0, -j);
+      auto [it, made] = spoke_point.try_emplace({spoke.idx(), j}, VH());
+      if (made) it->second = r.mesh.add_vertex(mesh.point(c) + (mesh.point(w) - mesh.point(c)) * s);
+      return std::pair(it->second, UV{cuv.u + s * (wuv.u - cuv.u), cuv.v + s * (wuv.v - cuv.v)});
+    };
+    const auto e1 = mesh.edge_handle(h1), e2 = mesh.edge_handle(h0);
+    emit(corner(h0), on_spoke(h1, e1, k), on_spoke(h2, e2, k), true);
+    for (int j = 1; j <= k; ++j) {
+      emit(on_spoke(h1, e1, j), on_spoke(h1, e1, j - 1), on_spoke(h2, e2, j - 1), false);
+      emit(on_spoke(h1, e1, j), on_spoke(h2, e2, j - 1), on_spoke(h2, e2, j), false);
+    }
+  }
+  for (size_t i = 0; i < corners.size(); ++i) {
+    const FH f = r.mesh.add_face(corners[i][0].first, corners[i][1].first, corners[i][2].first);
+    if (!f.is_valid()) return ConeRefinement{};  // cannot happen on a manifold input: keep the input
+  }
+  r.param.halfedge_uv.assign(r.mesh.n_halfedges(), UV{});
+  r.param.transition.assign(r.mesh.n_edges(), Transition{});
+  r.param.singular = singular;
+  r.param.edge_length = param.edge_length;
+  for (auto f : r.mesh.faces())
+    for (auto h : r.mesh.fh_range(f))
+      for (const auto& [v, uv] : corners[f.idx()])
+        if (v == r.mesh.to_vertex_handle(h)) r.param.halfedge_uv[h.idx()] = uv;
+  for (auto e : r.mesh.edges()) {
+    const FH a = r.mesh.face_handle(r.mesh.halfedge_handle(e, 0)), b = r.mesh.face_handle(r.mesh.halfedge_handle(e, 1));
+    if (!a.is_valid() || !b.is_valid() || original[a.idx()] == original[b.idx()]) continue;
+    for (auto h : mesh.fh_range(FH(original[a.idx()]))) {
+      if (mesh.face_handle(mesh.opposite_halfedge_handle(h)).idx() != original[b.idx()]) continue;
+      const auto oe = mesh.edge_handle(h);
+      const Transition& t = param.transition[oe.idx()];
+      r.param.transition[e.idx()] = h == mesh.halfedge_handle(oe, 0) ? t : inverse_transition(t);
+    }
+  }
+  return r;
+}
+
+// Extraction with validation and the fallbacks (see extract_quads).
+QuadMesh extract_on(const TriMesh& mesh, const Parameterization& param, const ExtractOptions& options,
+                    ExtractStats* stats) {
   const Shape input = input_shape(mesh);
   std::vector<bool> polygon_regions;
   QuadMesh out;
@@ -1451,6 +1606,21 @@ QuadMesh extract_quads(const TriMesh& mesh, const Parameterization& param, const
             }
     if (!blamed) next.assign(regions, true);
     polygon_regions = next;
+  }
+  return out;
+}
+
+}  // namespace
+
+QuadMesh extract_quads(const TriMesh& mesh, const Parameterization& param, const ExtractOptions& options,
+                       ExtractStats* stats) {
+  // Refined cone stars carry the same surface and map; vertex numbers (and so the singularities') stay.
+  const ConeRefinement refined = refine_cone_stars(mesh, param, options.singularities);
+  const bool use_refined = refined.cones > 0;
+  QuadMesh out = extract_on(use_refined ? refined.mesh : mesh, use_refined ? refined.param : param, options, stats);
+  if (stats) {
+    stats->refined_cones = refined.cones;
+    stats->wrapped_cones = refined.wrapped;
   }
   return out;
 }

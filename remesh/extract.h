@@ -56,6 +56,8 @@ struct ExtractStats {
   int singularity_irregular = 0;   // irregular output vertices made in regions with a field singularity
   int dislocation_irregular = 0;   // irregular output vertices made in dislocation regions
   int polygon_regions = 0;      // regions closed by one polygon through their cuts (fallback)
+  int refined_cones = 0;        // cones whose star reached past a grid point, refined about the cone first
+  int wrapped_cones = 0;        // interior cones whose star's (u, v) angle is not (4 - k) x 90 degrees (the map's)
   int requadrangulated_patches = 0;  // patches of faces replaced by a better quadrangulation
   int paired_odd_faces = 0;     // odd faces (triangles, pentagons) removed by pairing them through a strip
   int split_polygons = 0;       // polygons of 6 or more sides cut into quads (at most one triangle)
