@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -22,6 +23,10 @@ namespace {
 using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
 using Surface = CGAL::Surface_mesh<Kernel::Point_3>;
 namespace SMS = CGAL::Surface_mesh_simplification;
+
+// Inputs with more than this many times the target faces get the cheap first pass down to it;
+// the Lindstrom-Turk pass then does the rest.
+constexpr double kFirstPassFactor = 3;
 
 double area(const TriMesh& mesh) {
   double sum = 0;
@@ -35,6 +40,67 @@ std::vector<std::pair<int, int>> component_signature(const TriMesh& mesh) {
   for (const Component& c : compute_topology(mesh).components) signature.emplace_back(c.euler, c.borders);
   std::sort(signature.begin(), signature.end());
   return signature;
+}
+
+// Whether moving vertex `v` to `p` keeps every face around it that does not also hold `other`
+// (those vanish in the collapse) turned by at most 90 degrees and of positive area.
+bool keeps_normals(const TriMesh& mesh, OpenMesh::VertexHandle v, OpenMesh::VertexHandle other, const Vec3& p) {
+  for (const auto f : mesh.vf_range(v)) {
+    Vec3 before[3], after[3];
+    int i = 0;
+    bool vanishes = false;
+    for (const auto w : mesh.fv_range(f)) {
+      vanishes = vanishes || w == other;
+      before[i] = mesh.point(w);
+      after[i++] = w == v ? p : mesh.point(w);
+    }
+    if (vanishes) continue;
+    const Vec3 n0 = OpenMesh::cross(before[1] - before[0], before[2] - before[0]);
+    const Vec3 n1 = OpenMesh::cross(after[1] - after[0], after[2] - after[0]);
+    if (!(n1.sqrnorm() > 0) || OpenMesh::dot(n0, n1) <= 0) return false;
+  }
+  return true;
+}
+
+// The cheap first pass for inputs many times finer than the target (a 1M-face scan at 10k quads:
+// CGAL's queue-driven collapse costs about 28 us per collapse whatever the cost policy, 27 s there).
+// Rounds of independent collapses on `mesh`: each round sorts the edges by length and collapses
+// the shortest ones whose ends no collapse of the round has touched (so the lengths stay valid),
+// to the midpoint, or onto the end that is `locked` (the vertices of kept edges never move nor
+// vanish, as with Constrained_placement). A collapse must pass OpenMesh's link condition and keep
+// the faces' normals within 90 degrees (the filter the Lindstrom-Turk pass uses). Stops at
+// `target_faces` or when a round collapses nothing. `mesh` needs vertex, edge and face status.
+void collapse_shortest(TriMesh& mesh, std::size_t target_faces) {
+  std::size_t faces = mesh.n_faces();
+  while (faces > target_faces) {
+    std::vector<std::pair<double, int>> edges;
+    for (const auto e : mesh.edges())
+      if (!mesh.status(e).deleted() && !(mesh.status(e.v0()).locked() && mesh.status(e.v1()).locked()))
+        edges.emplace_back(mesh.calc_edge_sqr_length(e), e.idx());
+    std::sort(edges.begin(), edges.end());
+    std::vector<char> touched(mesh.n_vertices(), 0);
+    std::size_t collapsed = 0;
+    for (const auto& [length, index] : edges) {
+      if (faces <= target_faces) break;
+      const OpenMesh::EdgeHandle e(index);
+      auto h = mesh.halfedge_handle(e, 0);
+      if (mesh.status(mesh.from_vertex_handle(h)).locked()) h = mesh.opposite_halfedge_handle(h);
+      const auto from = mesh.from_vertex_handle(h), to = mesh.to_vertex_handle(h);
+      if (touched[from.idx()] || touched[to.idx()] || !mesh.is_collapse_ok(h)) continue;
+      const Vec3 p = mesh.status(to).locked() ? mesh.point(to) : (mesh.point(from) + mesh.point(to)) / 2;
+      if (!keeps_normals(mesh, from, to, p) || !keeps_normals(mesh, to, from, p)) continue;
+      for (const auto v : {from, to}) {
+        touched[v.idx()] = 1;
+        for (const auto w : mesh.vv_range(v)) touched[w.idx()] = 1;
+      }
+      faces -= mesh.is_boundary(e) ? 1 : 2;
+      mesh.collapse(h);
+      mesh.set_point(to, p);
+      ++collapsed;
+    }
+    if (collapsed == 0) break;
+  }
+  mesh.garbage_collection();
 }
 
 }  // namespace
@@ -52,33 +118,62 @@ CoarseningResult coarsen(const TriMesh& mesh, const CoarseningOptions& options) 
     return result;
   }
 
-  // The copy keeps OpenMesh's vertex and face order, so the collapse sequence depends on the input only.
-  Surface surface;
-  surface.reserve(mesh.n_vertices(), mesh.n_edges(), mesh.n_faces());
-  std::vector<Surface::Vertex_index> vertex(mesh.n_vertices());
-  for (const auto v : mesh.vertices()) {
-    const Vec3& p = mesh.point(v);
-    vertex[v.idx()] = surface.add_vertex(Kernel::Point_3(p[0], p[1], p[2]));
-  }
-  for (const auto f : mesh.faces()) {
-    std::vector<Surface::Vertex_index> corners;
-    for (const auto v : mesh.fv_range(f)) corners.push_back(vertex[v.idx()]);
-    if (surface.add_face(corners) == Surface::null_face())
-      throw InputError("coarsening: face " + std::to_string(f.idx()) + " cannot be added (non-manifold input)");
-  }
-
   // Kept edges: borders and features. Constrained_placement leaves a kept edge's vertices where they
   // are, so the collapse of an edge touching one puts the merged vertex on it.
   const Features features = detect_features(mesh, 4, options.features);
-  auto kept = surface.add_property_map<Surface::Edge_index, bool>("e:kept", false).first;
+  auto is_kept = [&](OpenMesh::EdgeHandle e) { return mesh.is_boundary(e) || features.is_feature[e.idx()]; };
+  std::vector<char> kept_vertex(mesh.n_vertices(), 0);
   for (const auto e : mesh.edges()) {
-    if (!mesh.is_boundary(e) && !features.is_feature[e.idx()]) continue;
-    const auto a = vertex[e.v0().idx()], b = vertex[e.v1().idx()];
-    kept[surface.edge(surface.halfedge(a, b))] = true;
+    if (!is_kept(e)) continue;
+    kept_vertex[e.v0().idx()] = kept_vertex[e.v1().idx()] = 1;
     ++result.kept_edges;
   }
-
   const double target_faces = options.target_triangles_per_quad * quads;
+
+  // Far above the target, the cheap pass first (on a copy that remembers each vertex's input number).
+  std::optional<TriMesh> first;
+  OpenMesh::VPropHandleT<int> input_vertex;
+  if (double(mesh.n_faces()) > kFirstPassFactor * target_faces) {
+    first.emplace(mesh);
+    first->request_vertex_status();
+    first->request_edge_status();
+    first->request_face_status();
+    first->add_property(input_vertex);
+    for (const auto v : first->vertices()) {
+      first->property(input_vertex, v) = v.idx();
+      first->status(v).set_locked(kept_vertex[v.idx()]);
+    }
+    collapse_shortest(*first, static_cast<std::size_t>(kFirstPassFactor * target_faces));
+  }
+  const TriMesh& source = first ? *first : mesh;
+  auto input_index = [&](OpenMesh::VertexHandle v) { return first ? first->property(input_vertex, v) : v.idx(); };
+
+  // The copy keeps OpenMesh's vertex and face order, so the collapse sequence depends on the input only.
+  Surface surface;
+  surface.reserve(source.n_vertices(), source.n_edges(), source.n_faces());
+  std::vector<Surface::Vertex_index> vertex(source.n_vertices());
+  for (const auto v : source.vertices()) {
+    const Vec3& p = source.point(v);
+    vertex[v.idx()] = surface.add_vertex(Kernel::Point_3(p[0], p[1], p[2]));
+  }
+  for (const auto f : source.faces()) {
+    std::vector<Surface::Vertex_index> corners;
+    for (const auto v : source.fv_range(f)) corners.push_back(vertex[v.idx()]);
+    if (surface.add_face(corners) == Surface::null_face())
+      throw InputError("coarsening: face " + std::to_string(f.idx()) + " cannot be added (non-manifold input)");
+  }
+  // The first pass neither moved nor removed the kept edges' vertices: a kept edge of `source` is an
+  // edge between two such vertices that is a kept edge of the input.
+  auto kept = surface.add_property_map<Surface::Edge_index, bool>("e:kept", false).first;
+  for (const auto e : source.edges()) {
+    const OpenMesh::VertexHandle a(input_index(e.v0())), b(input_index(e.v1()));
+    if (!kept_vertex[a.idx()] || !kept_vertex[b.idx()]) continue;
+    const auto h = mesh.find_halfedge(a, b);
+    if (h.is_valid() && is_kept(mesh.edge_handle(h)))
+      kept[surface.edge(surface.halfedge(vertex[e.v0().idx()], vertex[e.v1().idx()]))] = true;
+  }
+  first.reset();  // the Lindstrom-Turk pass's peak memory without it
+
   // A closed triangle mesh has 3/2 edges per face; the stop predicate counts edges.
   const SMS::Count_stop_predicate<Surface> stop(static_cast<std::size_t>(1.5 * target_faces));
   const SMS::Constrained_placement<SMS::LindstromTurk_placement<Surface>, decltype(kept)> placement(kept);
