@@ -1,10 +1,9 @@
 #include "remesh/metrics.h"
 
-#include "remesh/project.h"
-
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <optional>
 
 namespace qr {
 
@@ -37,17 +36,23 @@ int find(std::vector<int>& parent, int x) {
   return x;
 }
 
+// The caller's tree of `input`, or one built into `own`.
+const SurfaceTree& tree_of(const TriMesh& input, const SurfaceTree* input_tree, std::optional<SurfaceTree>& own) {
+  return input_tree ? *input_tree : own.emplace(input);
+}
+
 }  // namespace
 
-double max_distance_percent(const std::vector<Vec3>& points, const TriMesh& input) {
-  const SurfaceTree tree(input);
+double max_distance_percent(const std::vector<Vec3>& points, const TriMesh& input, const SurfaceTree* input_tree) {
+  std::optional<SurfaceTree> own;
+  const SurfaceTree& tree = tree_of(input, input_tree, own);
   double d = 0;
   for (const auto& p : points) d = std::max(d, tree.distance(p));
   const double diag = bbox_diagonal(mesh_points(input));
   return diag > 0 ? 100 * d / diag : 0;
 }
 
-QuadMetrics quad_metrics(const QuadMesh& quads, const TriMesh* input) {
+QuadMetrics quad_metrics(const QuadMesh& quads, const TriMesh* input, const SurfaceTree* input_tree_given) {
   QuadMetrics m;
   m.vertices = int(quads.points.size());
   m.faces = int(quads.faces.size());
@@ -126,7 +131,8 @@ QuadMetrics quad_metrics(const QuadMesh& quads, const TriMesh* input) {
   }
   if (!input) return m;
 
-  const SurfaceTree input_tree(*input);
+  std::optional<SurfaceTree> own;
+  const SurfaceTree& input_tree = tree_of(*input, input_tree_given, own);
   const std::vector<Vec3> input_points = mesh_points(*input);
   m.diagonal = bbox_diagonal(input_points);
   std::vector<Vec3> samples = quads.points;
@@ -145,13 +151,20 @@ QuadMetrics quad_metrics(const QuadMesh& quads, const TriMesh* input) {
   }
   double to_input = 0;
   for (const auto& p : samples) to_input = std::max(to_input, input_tree.distance(p));
-  double to_quads = 0;
+  // Input -> quads from the input's vertices (also their mean) and face centroids, in one pass
+  // without a sample array (1.6M points at 1M input faces).
+  double to_quads = 0, sum_to_quads = 0;
   if (!quads.faces.empty()) {
     const SurfaceTree quad_tree(quads);
-    std::vector<Vec3> input_samples = input_points;
-    for (auto f : input->faces()) input_samples.push_back(input->calc_face_centroid(f));
-    for (const auto& p : input_samples) to_quads = std::max(to_quads, quad_tree.distance(p));
+    for (const auto& p : input_points) {
+      const double d = quad_tree.distance(p);
+      to_quads = std::max(to_quads, d);
+      sum_to_quads += d;
+    }
+    for (auto f : input->faces()) to_quads = std::max(to_quads, quad_tree.distance(input->calc_face_centroid(f)));
   }
+  if (m.diagonal > 0 && !input_points.empty())
+    m.mean_input_to_quads = 100 * sum_to_quads / double(input_points.size()) / m.diagonal;
   m.quads_to_input = m.diagonal > 0 ? 100 * to_input / m.diagonal : 0;
   m.input_to_quads = m.diagonal > 0 ? 100 * to_quads / m.diagonal : 0;
   return m;

@@ -1,6 +1,7 @@
 // Quality figures of an extracted quad mesh: counts, valences, topology, angles, distances.
 #pragma once
 #include "field/mesh.h"
+#include "remesh/project.h"
 #include "remesh/quad_mesh.h"
 #include <map>
 #include <nlohmann/json.hpp>
@@ -23,15 +24,19 @@ struct QuadMetrics {
   // from samples of the quads (vertices, edge midpoints, face centres) to the input, and from the
   // input's vertices and face centroids to the quads.
   double quads_to_input = 0, input_to_quads = 0;
+  double mean_input_to_quads = 0;        // mean distance of the input's vertices to the quads, same unit (not in to_json)
   double diagonal = 0;
 };
 
-// Figures of `quads`; with `input`, also flipped faces and distances.
-QuadMetrics quad_metrics(const QuadMesh& quads, const TriMesh* input = nullptr);
+// Figures of `quads`; with `input`, also flipped faces and distances. `input_tree`, when given, is a
+// SurfaceTree of `input` (a caller that also projects onto the input builds it once: at 1M input
+// faces a tree costs about 1.3 s and 200 MB); without it one is built here.
+QuadMetrics quad_metrics(const QuadMesh& quads, const TriMesh* input = nullptr, const SurfaceTree* input_tree = nullptr);
 
 nlohmann::json to_json(const QuadMetrics& m);
 
-// Largest distance of the points to the input, in % of its bbox diagonal.
-double max_distance_percent(const std::vector<Vec3>& points, const TriMesh& input);
+// Largest distance of the points to the input, in % of its bbox diagonal; `input_tree` as for quad_metrics.
+double max_distance_percent(const std::vector<Vec3>& points, const TriMesh& input,
+                            const SurfaceTree* input_tree = nullptr);
 
 }  // namespace qr

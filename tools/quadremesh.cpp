@@ -568,15 +568,22 @@ int main(int argc, char** argv) {
                                 std::to_string(extraction.dislocation_regions) + " dislocation regions" +
                                 (extraction.valid ? "" : ", NOT manifold with the input's chi"));
 
+    // One tree of the input for projection, smoothing, the limit distance and the metrics (at 1M
+    // input faces each tree costs about 1.3 s and 200 MB; there used to be three of them).
     const qr::SurfaceTree input_tree(input);
     qr::project_onto(quads, input_tree);
     int feature_vertices = 0;
     if (!no_smoothing) {
-      // Features are the edges of `mesh`; coarsening kept them as they are in `input`.
+      // Features are the edges of `mesh`; coarsening kept them as they are in `input`. Without any,
+      // no vertex is held and the coarse mesh needs no tree.
+      const bool has_features = std::find(features.is_feature.begin(), features.is_feature.end(), 1) !=
+                                features.is_feature.end();
       const std::optional<qr::SurfaceTree> coarse_tree =
-          &mesh == &input ? std::nullopt : std::make_optional<qr::SurfaceTree>(mesh);
-      const std::vector<bool> fixed = on_features(quads, mesh, coarse_tree ? *coarse_tree : input_tree,
-                                                  features.is_feature, 1e-6 * diagonal);
+          !has_features || &mesh == &input ? std::nullopt : std::make_optional<qr::SurfaceTree>(mesh);
+      const std::vector<bool> fixed =
+          has_features ? on_features(quads, mesh, coarse_tree ? *coarse_tree : input_tree, features.is_feature,
+                                     1e-6 * diagonal)
+                       : std::vector<bool>(quads.points.size(), false);
       feature_vertices = static_cast<int>(std::count(fixed.begin(), fixed.end(), true));
       smooth_keeping_features(quads, input_tree, fixed, kSmoothingRounds);
     }
@@ -586,7 +593,7 @@ int main(int argc, char** argv) {
     const qr::Subdivision subdivision = qr::subdivide(quads, levels);
     const bool subdivision_valid = subdivision.check.valid;
     const double limit_distance =
-        subdivision_valid ? qr::max_distance_percent(subdivision.limit_points, input) : 0;
+        subdivision_valid ? qr::max_distance_percent(subdivision.limit_points, input, &input_tree) : 0;
     finish_stage("subdivision", subdivision_valid ? "OpenSubdiv accepts, limit distance " +
                                                         fixed(limit_distance, 3) + "% of diagonal"
                                                   : "OpenSubdiv REJECTS: " + subdivision.check.message);
@@ -594,12 +601,9 @@ int main(int argc, char** argv) {
       warn("OpenSubdiv rejects the quad mesh of " + input_path + " (" + qr::one_line(subdivision.check.message) +
            "); it is written anyway" + (preview_path.empty() ? "" : ", the preview is not"));
 
-    const qr::QuadMetrics metrics = qr::quad_metrics(quads, &input);
-    const qr::SurfaceTree quad_tree(quads);
-    std::vector<qr::Vec3> input_points;
-    for (const auto v : input.vertices()) input_points.push_back(input.point(v));
+    const qr::QuadMetrics metrics = qr::quad_metrics(quads, &input, &input_tree);
     const double mean_quads_to_input = mean_distance_percent(quad_samples(quads), input_tree, diagonal);
-    const double mean_input_to_quads = mean_distance_percent(input_points, quad_tree, diagonal);
+    const double mean_input_to_quads = metrics.mean_input_to_quads;
     finish_stage("metrics");
 
     const int detached = qr::write_quad_mesh(output_path, quads);
