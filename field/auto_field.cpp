@@ -157,6 +157,7 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
     t0 = Clock::now();
   };
   const Frames fr = compute_frames(mesh);
+  const Topology topology = compute_topology(mesh);
   double total_area = 0;
   for (double a : fr.area) total_area += a;
 
@@ -205,9 +206,30 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
   st.found = static_cast<int>(res.smooth_singularities.size());
   lap("smooth field");
 
+  // The design's hard part: feature directions; and for quads whole turns along the generators of
+  // components without singularities, chosen per singularity set in design_checked below. The
+  // design picks which whole number (N T = 0 mod N): rounding the smooth field's own turning
+  // number instead is misled by its singularities, which the clean-up cancels (the conditioned
+  // torus at 2000 quads: its 1/2 rounded to 1 kept 2 singularities, energy 7.72; the design's
+  // choice, 0, none, energy 5.98).
+  DesignConstraints hard_only;
+  hard_only.N = N;
+  hard_only.directions = hard;
+  std::vector<LoopConstraint> generator_loops;
   {
     const DirectionField principal{N, smooth.theta, principal_period_jumps(mesh, fr, smooth.theta, N)};
     st.energy_smooth = field_energy(mesh, fr, principal, edge_weights(mesh, opt.weights));
+    if (opt.seamless_loops && N == 4) {
+      const HomologyBasis basis = homology_basis(mesh, topology);
+      for (size_t i = 0; i < basis.generators.size(); ++i) {
+        LoopChoice loop;
+        loop.component = basis.generator_component[i];
+        loop.length = static_cast<int>(basis.generators[i].halfedges.size());
+        loop.smooth = turning_number(mesh, fr, principal, basis.generators[i]);
+        st.loops.push_back(loop);
+        generator_loops.push_back({basis.generators[i], 0, N});
+      }
+    }
   }
 
   // 3. Clean-up: clusters of index sum 0 closer than the cancel radius cancel: the quads could not
@@ -280,9 +302,6 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
   }
   // The design's matrix depends on the hard directions and the options, not on the singularities:
   // one factorization serves every set tried below.
-  DesignConstraints hard_only;
-  hard_only.N = N;
-  hard_only.directions = hard;
   const PreparedDesign prepared(mesh, hard_only, dopt);
   // Designs the current set and checks it by principal matching of the output angles alone. A
   // cancellation the design cannot do without shows up as a singularity there that the design did
@@ -292,20 +311,26 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
     for (int round = 0;; ++round) {
       const std::map<int, AutoSingularity> set = build_set(with);
       res.singularities.clear();
-      res.constraints = DesignConstraints{};
-      res.constraints.N = N;
-      res.constraints.directions = hard;
+      res.constraints = hard_only;
+      std::vector<char> singular_component(topology.components.size(), 0);
       for (const auto& [v, s] : set) {
         if (s.singularity.numerator == 0) continue;
         res.singularities.push_back(s);
         res.constraints.singularities.push_back(s.singularity);
+        singular_component[topology.vertex_component[v]] = 1;
+      }
+      for (size_t i = 0; i < st.loops.size(); ++i) {
+        st.loops[i].constrained = !singular_component[st.loops[i].component];
+        if (st.loops[i].constrained) res.constraints.loops.push_back(generator_loops[i]);
       }
       try {
-        res.design = design_field(prepared, res.constraints.singularities);
+        res.design = design_field(prepared, res.constraints.singularities, res.constraints.loops);
       } catch (const InputError& e) {
         if (!with) throw;
         throw InputError(std::string("after the edits: ") + e.what());
       }
+      for (size_t i = 0, j = 0; i < st.loops.size(); ++i)
+        st.loops[i].met = st.loops[i].constrained && res.design.loops_met[j++];
       const auto designed = singularities(mesh, res.design.frames, res.design.field);
       const auto principal = principal_singularities(mesh, res.design.frames, res.design.field.theta, N);
       std::map<int, int> a, b;
@@ -383,6 +408,8 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
   for (size_t i = 0; i < clusters.size(); ++i)
     if (active[i]) st.cancelled.push_back(clusters[i].vertices);
   st.cancelled_clusters = static_cast<int>(st.cancelled.size());
+  for (size_t i = 0; i < st.loops.size(); ++i)
+    st.loops[i].final = turning_number(mesh, res.design.frames, res.design.field, generator_loops[i].cycle);
   lap("design");
 
   // Alignment of the final field with every feature edge, in each face beside it.
@@ -569,6 +596,15 @@ json auto_field_report(const TriMesh& mesh, const AutoFieldResult& r) {
   json extra = json::array();
   for (const auto& s : st.principal_extra) extra.push_back({{"vertex", s.vertex}, {"index", index_string(s.numerator, N)}});
   report["principal_matching_differs_at"] = extra;
+  json loops = json::array();
+  for (const auto& l : st.loops)
+    loops.push_back({{"component", l.component},
+                     {"length", l.length},
+                     {"smooth_field", index_string(l.smooth, N)},
+                     {"constrained", l.constrained},
+                     {"met", l.met},
+                     {"final", index_string(l.final, N)}});
+  report["generator_loops"] = loops;
   report["smooth_field_solve"] = st.smooth_eigenvector ? "smallest eigenvector" : "linear";
   json times = json::array();
   for (const auto& t : st.times) times.push_back({{"stage", t.stage}, {"seconds", t.seconds}});

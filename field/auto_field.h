@@ -7,7 +7,8 @@
 //     quads cancel, then wider ones while the design's smoothness energy stays within a tolerance
 //     (the index sum stays chi; singularities on feature faces stay);
 //  4. the cleaned set goes to Zipping and the design algorithm (design.h) with the feature
-//     directions as hard constraints, so the final field has exactly that set;
+//     directions as hard constraints, so the final field has exactly that set; for N = 4 the
+//     generator loops' turning numbers are fixed to whole turns (seamless_loops);
 //  5. user edits (add, remove, move singularities) are applied on top of the automatic choice.
 #pragma once
 #include "field/design.h"
@@ -38,6 +39,13 @@ struct AutoFieldOptions {
   double cancel_energy_limit = 1.5;  // and to at most this x the energy after the close clusters cancelled
   EdgeWeights weights = EdgeWeights::geometric;
   bool fill_holes = false;
+  // N = 4 only: on a component without singularities, every homology generator loop gets a whole
+  // turning number (trivial Z4 holonomy), which a seamless integer-grid map needs there (a torus
+  // field with no singularity and a quarter turn along a loop has none); the design picks the
+  // smoothest whole number. Components with singularities keep their loops free: their cones make
+  // the holonomy, and fixing it cost cancellations (eight: 8 -> 24 singularities). Loops around
+  // borders stay free.
+  bool seamless_loops = true;
   bool quiet = true;
 };
 
@@ -72,6 +80,15 @@ struct AutoSingularity {
   int from_vertex = -1;  // for moved ones: where the automatic choice had it
 };
 
+// A homology generator loop whose turning number the automatic stage chose (seamless_loops).
+struct LoopChoice {
+  int component = -1, length = 0;  // length: dual edges crossed
+  int smooth = 0;   // N * T of the smooth field (principal matching)
+  bool constrained = false;  // to a multiple of N in the final design (its component has no singularity)
+  bool met = false;          // and the design could take it (DesignResult::loops_met)
+  int final = 0;    // N * T of the final field: the multiple of N the design chose, if constrained
+};
+
 struct AutoFieldStats {
   int feature_edges = 0, border_edges = 0, constrained_faces = 0;
   int found = 0;              // singularities of the smooth field (principal matching)
@@ -88,6 +105,7 @@ struct AutoFieldStats {
   bool smooth_eigenvector = false;
   bool principal_matches = false;       // principal matching of the output == the designed set
   std::vector<Singularity> principal_extra;  // if not: the differing vertices (index by principal matching)
+  std::vector<LoopChoice> loops;
   std::vector<StageTime> times;
 };
 

@@ -50,6 +50,16 @@ void check_constraints(const TriMesh& mesh, const DesignConstraints& c) {
     if (v < 0 || v >= nv) throw InputError("unknown remainder vertex " + std::to_string(v));
 }
 
+// A loop constraint must walk interior dual edges of the mesh.
+void check_loops(const TriMesh& mesh, const std::vector<LoopConstraint>& loops) {
+  for (size_t i = 0; i < loops.size(); ++i) {
+    if (loops[i].modulus < 0) throw InputError("loop constraint " + std::to_string(i) + " has a negative modulus");
+    for (auto h : loops[i].cycle.halfedges)
+      if (!h.is_valid() || h.idx() >= static_cast<int>(mesh.n_halfedges()) || mesh.is_boundary(mesh.edge_handle(h)))
+        throw InputError("loop constraint " + std::to_string(i) + " crosses a border or unknown edge");
+  }
+}
+
 // The mesh with every hole closed by a fan around a new vertex at the hole's centroid (§4.3).
 TriMesh fill_holes_virtually(const TriMesh& mesh, const Topology& topo) {
   TriMesh filled = mesh;
@@ -330,7 +340,7 @@ void prepare_on(PreparedDesign::Data& d) {
   assemble_and_factorize(d);
 }
 
-DesignResult design_on(const PreparedDesign::Data& d, const std::vector<int>& target) {
+DesignResult design_on(const PreparedDesign::Data& d, const std::vector<int>& target, const std::vector<LoopConstraint>& loops) {
   const TriMesh& mesh = d.mesh();
   const DesignConstraints& cons = d.constraints;
   const DesignOptions& opt = d.options;
@@ -348,6 +358,16 @@ DesignResult design_on(const PreparedDesign::Data& d, const std::vector<int>& ta
   for (auto v : mesh.vertices())
     if (d.zipped[v.idx()]) delta[v.idx()] = target[v.idx()] - N * fr.base_index[v.idx()];
   res.zipping = zip_period_jumps(mesh, delta, d.zipped);
+  // Eq. (10): N T = N round(base turning) + sum of p; the base part is the turning number with no period jumps.
+  const DirectionField no_jumps{N, std::vector<double>(nf, 0.0), std::vector<int>(ne, 0)};
+  std::vector<DualCycle> cycles;
+  std::vector<int> period_sum, modulus;
+  for (const auto& loop : loops) {
+    cycles.push_back(loop.cycle);
+    period_sum.push_back(loop.turning - turning_number(mesh, fr, no_jumps, loop.cycle));
+    modulus.push_back(loop.modulus);
+  }
+  res.loops_met = constrain_cycle_sums(mesh, cycles, period_sum, modulus, res.zipping);
   const Zipping& z = res.zipping;
   res.times.push_back({"zipping", seconds_since(t0)});
 
@@ -420,6 +440,7 @@ PreparedDesign::PreparedDesign(const TriMesh& input, const DesignConstraints& co
   d->input = &input;
   d->constraints = constraints;
   d->constraints.singularities.clear();
+  d->constraints.loops.clear();
   d->options = options;
   d->input_topology = compute_topology(input);
   if (options.fill_holes) {
@@ -437,12 +458,14 @@ PreparedDesign::PreparedDesign(const TriMesh& input, const DesignConstraints& co
 
 const std::vector<StageTime>& PreparedDesign::times() const { return data_->times; }
 
-DesignResult design_field(const PreparedDesign& prepared, const std::vector<Singularity>& singularities) {
+DesignResult design_field(const PreparedDesign& prepared, const std::vector<Singularity>& singularities,
+                          const std::vector<LoopConstraint>& loops) {
   const PreparedDesign::Data& d = *prepared.data_;
   const TriMesh& input = *d.input;
   const DesignConstraints& cons = d.constraints;
   const DesignOptions& opt = d.options;
   check_singularities(input, singularities, opt.fill_holes);
+  check_loops(input, loops);
   const int N = cons.N;
   const Topology& input_topo = d.input_topology;
   const TriMesh& mesh = d.mesh();
@@ -466,7 +489,7 @@ DesignResult design_field(const PreparedDesign& prepared, const std::vector<Sing
                        std::to_string(N) + "); add singularities, or name a remainder vertex that may take the rest");
     }
   }
-  DesignResult res = design_on(d, target);
+  DesignResult res = design_on(d, target, loops);
   for (int v : cons.remainder_vertices)
     res.remainder_indices.push_back({v, vertex_index(mesh, res.frames, res.field, mesh.vertex_handle(v))});
   if (!opt.fill_holes) return res;
@@ -486,6 +509,7 @@ DesignResult design_field(const PreparedDesign& prepared, const std::vector<Sing
   out.times = std::move(res.times);
   out.remainder_indices = std::move(res.remainder_indices);
   out.hole_indices = std::move(res.hole_indices);
+  out.loops_met = std::move(res.loops_met);
   out.energy = field_energy(input, out.frames, out.field, edge_weights(input, opt.weights));
   return out;
 }
@@ -493,7 +517,7 @@ DesignResult design_field(const PreparedDesign& prepared, const std::vector<Sing
 DesignResult design_field(const TriMesh& input, const DesignConstraints& cons, const DesignOptions& opt) {
   check_singularities(input, cons.singularities, opt.fill_holes);
   const PreparedDesign prepared(input, cons, opt);
-  DesignResult res = design_field(prepared, cons.singularities);
+  DesignResult res = design_field(prepared, cons.singularities, cons.loops);
   res.times.insert(res.times.begin(), prepared.times().begin(), prepared.times().end());
   return res;
 }

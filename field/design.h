@@ -15,11 +15,22 @@ struct DirectionConstraint {
   Vec3 direction;  // any non-zero vector; projected onto the face plane
 };
 
+// A prescribed turning number on a dual cycle (Alg. 2 lets the generators' be fixed; Zipping
+// alone leaves them free): N * T(cycle) = turning (eq. 10), or with a modulus, N * T = turning
+// mod modulus, the design choosing the smoothest such value (modulus N: whole turns, trivial Z_N
+// holonomy along the cycle).
+struct LoopConstraint {
+  DualCycle cycle;
+  int turning = 0;
+  int modulus = 0;
+};
+
 struct DesignConstraints {
   int N = 4;
   std::vector<Singularity> singularities;       // index = numerator / N at interior vertices
   std::vector<DirectionConstraint> directions;  // hard constraints (18)
   std::vector<int> remainder_vertices;          // vertices allowed to take the Poincaré–Hopf remainder
+  std::vector<LoopConstraint> loops;            // turning numbers of cycles, e.g. of the homology generators
 };
 
 enum class EdgeWeights { uniform, geometric };
@@ -54,12 +65,15 @@ struct DesignResult {
   // Index the remainder vertices and filled holes took (N * I), for the report.
   std::vector<Singularity> remainder_indices;
   std::vector<int> hole_indices;  // per border loop with fill_holes: N * index of the virtual vertex
+  // Per loop constraint: met, or left free because no free period jump could take it (see
+  // constrain_cycle_sums in zipping.h).
+  std::vector<bool> loops_met;
 };
 
 // Designs the field. Throws InputError when the constraints are inconsistent: index not k/N,
 // prescribed indices not summing to chi on a closed component (unless a remainder vertex is given),
 // a singularity on a border vertex, a face constrained twice, an unknown vertex or face, a zero
-// direction.
+// direction, a loop's turning number that the singularities fix to another value.
 DesignResult design_field(const TriMesh& mesh, const DesignConstraints& constraints,
                           const DesignOptions& options = {});
 
@@ -69,8 +83,9 @@ DesignResult design_field(const TriMesh& mesh, const DesignConstraints& constrai
 // Cheap to copy (the factorization is shared); the mesh must outlive it.
 class PreparedDesign {
  public:
-  // Checks and prepares everything but the singularities; constraints.singularities is ignored
-  // (give each set to design_field below). Throws InputError like design_field.
+  // Checks and prepares everything but the singularities and loops; constraints.singularities and
+  // constraints.loops are ignored (give each set to design_field below). Throws InputError like
+  // design_field.
   PreparedDesign(const TriMesh& mesh, const DesignConstraints& constraints, const DesignOptions& options = {});
   // The stages of the preparation (frames, assembly, factorization) and their times.
   const std::vector<StageTime>& times() const;
@@ -78,13 +93,16 @@ class PreparedDesign {
 
  private:
   std::shared_ptr<const Data> data_;
-  friend DesignResult design_field(const PreparedDesign& prepared, const std::vector<Singularity>& singularities);
+  friend DesignResult design_field(const PreparedDesign& prepared, const std::vector<Singularity>& singularities,
+                                   const std::vector<LoopConstraint>& loops);
 };
 
-// Designs the field with exactly these singularities on a prepared design: the same result as
-// design_field(mesh, constraints with these singularities, options), without refactorizing. The
-// result's times are this call's stages only. Throws InputError as design_field does.
-DesignResult design_field(const PreparedDesign& prepared, const std::vector<Singularity>& singularities);
+// Designs the field with exactly these singularities and loop turning numbers on a prepared
+// design: the same result as design_field(mesh, constraints with these singularities and loops,
+// options), without refactorizing. The result's times are this call's stages only. Throws
+// InputError as design_field does.
+DesignResult design_field(const PreparedDesign& prepared, const std::vector<Singularity>& singularities,
+                          const std::vector<LoopConstraint>& loops = {});
 
 // Per-edge weights: 1 (the paper's) or |e| / |e*| (discretizes the Dirichlet energy, so the
 // energy does not depend on how densely the surface is triangulated).

@@ -1,8 +1,7 @@
 #include "field/zipping.h"
 
 #include <algorithm>
-
-
+#include <string>
 
 namespace qr {
 namespace {
@@ -115,6 +114,54 @@ Zipping zip_period_jumps(const TriMesh& mesh, const std::vector<int>& delta_inde
   for (auto v : mesh.vertices())
     if (zipped[v.idx()] && !done[v.idx()] && !mesh.is_isolated(v)) z.last_vertex.push_back(v.idx());
   return z;
+}
+
+std::vector<bool> constrain_cycle_sums(const TriMesh& mesh, const std::vector<DualCycle>& cycles,
+                                       const std::vector<int>& period_sum, const std::vector<int>& modulus, Zipping& z) {
+  std::vector<bool> met(cycles.size(), false);
+  for (size_t i = 0; i < cycles.size(); ++i) {
+    // The cycle's sum as a + row . k over the current free variables.
+    int a = 0;
+    SparseIntVector row;
+    for (auto h : cycles[i].halfedges) {
+      const int e = mesh.edge_handle(h).idx(), sign = (h.idx() & 1) ? -1 : 1;
+      a += sign * z.p0[e];
+      add_scaled(row, z.c[e], sign);
+    }
+    if (row.empty()) {
+      if (modulus[i] == 0 ? a != period_sum[i] : (a - period_sum[i]) % modulus[i] != 0)
+        throw InputError("turning-number constraint " + std::to_string(i) + ": the period jumps along the cycle sum to " +
+                         std::to_string(a) + " whatever the design does (the enclosed indices fix it), not " +
+                         std::to_string(period_sum[i]) + (modulus[i] ? " mod " + std::to_string(modulus[i]) : ""));
+      met[i] = true;
+      continue;
+    }
+    // An earlier exact constraint's pivot has coefficient 0 everywhere now, so it is not in the
+    // row; an earlier modular one's (its t) has coefficient modulus, not 1, unless the modulus is 1.
+    const auto pivot = std::find_if(row.begin(), row.end(), [](const auto& entry) { return std::abs(entry.second) == 1; });
+    if (pivot == row.end()) continue;
+    // s k_j = period_sum + modulus t - a - sum over the other l of row_l k_l, with s = +-1: k_j is
+    // that expression, variable j standing for t from now on (or unused, coefficient 0, without a
+    // modulus).
+    const int j = pivot->first, s = pivot->second;
+    const int constant = s * (period_sum[i] - a);
+    SparseIntVector replacement;
+    for (const auto& [l, cl] : row)
+      if (l != j) replacement.push_back({l, -s * cl});
+      else if (modulus[i] != 0) replacement.push_back({j, s * modulus[i]});
+    for (size_t e = 0; e < z.c.size(); ++e) {
+      SparseIntVector& c = z.c[e];
+      const auto it = std::lower_bound(c.begin(), c.end(), std::pair<int, int>{j, 0},
+                                       [](const auto& x, const auto& y) { return x.first < y.first; });
+      if (it == c.end() || it->first != j) continue;
+      const int cj = it->second;
+      z.p0[e] += cj * constant;
+      c.erase(it);
+      add_scaled(c, replacement, cj);
+    }
+    met[i] = true;
+  }
+  return met;
 }
 
 }  // namespace qr

@@ -1,7 +1,7 @@
 // Zipping (Alg. 1, §4): period jumps that give every constrained vertex its prescribed index,
 // written as p(e) = p0(e) + c(e) · k_free with integer dependency vectors over the free edges.
 #pragma once
-#include "field/mesh.h"
+#include "field/topology.h"
 #include <utility>
 #include <vector>
 
@@ -23,5 +23,17 @@ struct Zipping {
 // with every vertex zipped, the last vertex reached takes the remainder (15). Linear time.
 Zipping zip_period_jumps(const TriMesh& mesh, const std::vector<int>& delta_index,
                          const std::vector<bool>& zipped);
+
+// Turning-number constraints on cycles (Alg. 2; Zipping leaves the generators' turning numbers
+// free, §4.2): the period jumps summed along cycle i (oriented as period_jump() does) must equal
+// period_sum[i] + modulus[i] t_i for an integer t_i (modulus 0: exactly period_sum[i]). Each
+// constraint is solved for one free variable of coefficient +-1 in it, which is substituted into
+// every edge's p0 and c and, with a modulus, becomes t_i: what stays free keeps all the
+// constraints, and the design's two passes (which choose t_i) need no change. Returns per cycle
+// whether it is met: false when no free variable of unit coefficient is left for it (it is then
+// left free). Throws InputError when the cycle's sum is fixed (by the vertex indices or earlier
+// cycles) to a value the constraint excludes.
+std::vector<bool> constrain_cycle_sums(const TriMesh& mesh, const std::vector<DualCycle>& cycles,
+                                       const std::vector<int>& period_sum, const std::vector<int>& modulus, Zipping& z);
 
 }  // namespace qr

@@ -114,6 +114,10 @@ int main(int argc, char** argv) {
                  "with --auto: relative growth of the smoothness energy a wider cancellation stage may cost (default 0.2; "
                  "0 = only stages that do not raise it)")
       ->check(CLI::NonNegativeNumber);
+  bool free_loops = false;
+  app.add_flag("--free-loops", free_loops,
+               "with --auto, N = 4: leave the generator loops' turning numbers to the design (default: whole turns, "
+               "trivial Z4 holonomy, which a seamless quad grid needs)");
   app.add_option("--target-edge-length", auto_options.target_edge_length,
                  "with --auto: the length the clean-up scale refers to (default: the mean edge length)")
       ->check(CLI::NonNegativeNumber);
@@ -174,6 +178,7 @@ int main(int argc, char** argv) {
         auto_options.weights = options.weights;
         auto_options.fill_holes = fill_holes;
         auto_options.quiet = quiet;
+        auto_options.seamless_loops = !free_loops;
         automatic_result = qr::auto_field(mesh, auto_options, constraints_path.empty() ? nullptr : &edits);
         constraints = automatic_result.constraints;
         return std::move(automatic_result.design);

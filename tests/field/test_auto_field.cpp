@@ -288,6 +288,36 @@ TEST_CASE("auto field: a remeshed torus gets no singularity") {
   CHECK(r.singularities.empty());
   CHECK(r.design.energy < r.stats.energy_close);
   require_exactly_reported(mesh, r);
+  // No singularity, so a seamless integer-grid map needs trivial Z4 holonomy along every loop: the
+  // period jumps along each generator sum to 0 mod 4 (whole turns).
+  const HomologyBasis basis = homology_basis(mesh, compute_topology(mesh));
+  REQUIRE(r.stats.loops.size() == 2);
+  for (size_t i = 0; i < basis.generators.size(); ++i) {
+    const LoopChoice& loop = r.stats.loops[i];
+    CHECK(loop.constrained);
+    CHECK(loop.met);
+    CHECK(loop.final % 4 == 0);
+    int period_sum = 0;
+    for (auto h : basis.generators[i].halfedges) period_sum += period_jump(mesh, r.design.field, h);
+    CHECK(period_sum % 4 == 0);
+  }
+  // With the loops left free, the design takes a quarter turn along a generator here.
+  options.seamless_loops = false;
+  const AutoFieldResult free_loops = auto_field(mesh, options);
+  int quarter_turns = 0;
+  for (const auto& g : basis.generators) quarter_turns += turning_number(mesh, free_loops.design.frames, free_loops.design.field, g) % 4 != 0;
+  CHECK(quarter_turns > 0);
+}
+
+TEST_CASE("auto field: loops stay free where singularities make the holonomy") {
+  // Genus 2 needs singularities (sum -2): the generators are not constrained, so the clean-up
+  // cancels as without loops (8 x -1/4 left of the smooth field's 24).
+  const TriMesh mesh = load_mesh(std::string(QR_DATA_DIR) + "/eight.obj");
+  const AutoFieldResult r = auto_field(mesh, AutoFieldOptions{});
+  REQUIRE(r.stats.loops.size() == 4);
+  for (const auto& loop : r.stats.loops) CHECK_FALSE(loop.constrained);
+  CHECK(r.singularities.size() <= 8);
+  require_exactly_reported(mesh, r);
 }
 
 TEST_CASE("auto field: an organic mesh at the quads' scale, at two resolutions") {

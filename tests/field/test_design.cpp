@@ -278,6 +278,41 @@ TEST_CASE("torus needs no singularity; genus 2 takes 2 x -1 or 8 x -1/4", "[desi
   }
 }
 
+TEST_CASE("turning numbers of the generators can be prescribed (Alg. 2)", "[design]") {
+  const TriMesh mesh = make_torus(32, 16, 1.0, 0.4);
+  const HomologyBasis basis = homology_basis(mesh, compute_topology(mesh));
+  REQUIRE(basis.generators.size() == 2);
+  const DesignResult free_design = design_field(mesh, DesignConstraints{});
+  // A quarter turn along one generator and a whole turn along the other, with no singularity:
+  // a field exists (Theorem 2.2), and it is less smooth than the free one.
+  DesignConstraints c;
+  c.loops = {{basis.generators[0], 1}, {basis.generators[1], -4}};
+  const DesignResult r = design_field(mesh, c);
+  require_exact_singularities(mesh, r, c);
+  REQUIRE(r.loops_met == std::vector<bool>{true, true});
+  CHECK(turning_number(mesh, r.frames, r.field, basis.generators[0]) == 1);
+  CHECK(turning_number(mesh, r.frames, r.field, basis.generators[1]) == -4);
+  CHECK(r.energy > free_design.energy);
+  // Prescribing the free design's own turning numbers gives the free design back.
+  DesignConstraints same;
+  for (const auto& g : basis.generators) same.loops.push_back({g, turning_number(mesh, free_design.frames, free_design.field, g)});
+  CHECK(design_field(mesh, same).energy == Approx(free_design.energy).epsilon(1e-9));
+  // A vertex's cycle has the turning number its index fixes (-N + N I(v), eq. 12): another value is an error.
+  DesignConstraints wrong;
+  wrong.loops = {{vertex_cycle(mesh, mesh.vertex_handle(0)), 1}};
+  CHECK_THROWS_AS(design_field(mesh, wrong), InputError);
+  wrong.loops[0].turning = turning_number(mesh, free_design.frames, free_design.field, wrong.loops[0].cycle);
+  CHECK(design_field(mesh, wrong).loops_met == std::vector<bool>{true});
+  // Whole turns (mod 4) on both generators: the design picks whole numbers (the smoothest, so
+  // smoother than the quarter turn above), with no singularity.
+  DesignConstraints whole;
+  whole.loops = {{basis.generators[0], 0, 4}, {basis.generators[1], 0, 4}};
+  const DesignResult w = design_field(mesh, whole);
+  require_exact_singularities(mesh, w, whole);
+  for (const auto& g : basis.generators) CHECK(turning_number(mesh, w.frames, w.field, g) % 4 == 0);
+  CHECK(w.energy < r.energy);
+}
+
 TEST_CASE("direction constraints hold exactly and do not add singularities", "[design]") {
   const TriMesh mesh = make_torus(32, 16, 1.0, 0.4);
   DesignConstraints c;
