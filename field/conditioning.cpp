@@ -383,6 +383,13 @@ ConditionedMesh condition_soup(const std::string& path, const PolygonSoup& soup,
   auto component = drop_junk_components(surface, h, zero_area, options, report);
   remesh_components(surface, component, h, zero_area, options, report);
   if (as_loaded && !report.changed()) return finish(std::move(*as_loaded));
+  // The file's numbering is lost now, and with it the only reason to keep unused vertices: they
+  // would stretch the bounding box and count as surface samples in the distances.
+  long long isolated = 0;
+  for (auto v : surface.vertices())
+    if (surface.is_isolated(v)) surface.remove_vertex(v), ++isolated;
+  surface.collect_garbage();
+  note(report, "isolated_vertices_removed", isolated, "vertices used by no face, dropped with the file's numbering");
   report.renumbered = true;
   return finish(mesh_from_soup(path + " (after conditioning)", soup_of(surface)));
 }

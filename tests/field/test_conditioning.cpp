@@ -180,6 +180,19 @@ TEST_CASE("clean meshes come out exactly as load_mesh reads them", "[conditionin
   }
 }
 
+TEST_CASE("unused vertices go once the numbering is lost anyway", "[conditioning]") {
+  // isolated_vertices.obj: a tetrahedron and two unused vertices at (9, 9, 9) and (-9, -9, -9).
+  qr::ConditioningOptions options;
+  options.quad_edge_length = 0.1;  // the tetrahedron (edge 1) is remeshed
+  const qr::ConditionedMesh c = qr::load_and_condition(bad_input("isolated_vertices.obj"), options);
+  CHECK(c.report.count("components_remeshed") == 1);
+  CHECK(c.report.count("isolated_vertices_removed") == 2);
+  for (auto v : c.mesh.vertices()) {
+    CHECK(!c.mesh.is_isolated(v));
+    CHECK(c.mesh.point(v).norm() < 2);
+  }
+}
+
 TEST_CASE("coarse components are remeshed to the quad size, keeping sharp edges and borders", "[conditioning]") {
   qr::ConditioningOptions options;
   options.quad_edge_length = 0.2;
