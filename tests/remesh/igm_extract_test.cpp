@@ -53,7 +53,8 @@ void print(const char* name, const Outcome& o) {
   std::cerr << name << ": " << quads << " quads, " << o.metrics.faces - quads << " other faces, "
             << o.metrics.irregular_interior << " irregular interior vertices for " << singular
             << " field singularities; IGM " << o.igm.singular_faces << " singular faces (" << o.igm.flipped_faces
-            << " flipped), " << o.igm.lattice_variables << " integers, extraction "
+            << " flipped), " << o.igm.lattice_variables << " integers, extraction " << o.extraction.refined_cones
+            << " cone stars refined, " << o.extraction.wrapped_cones << " wrapped cones, "
             << (o.extraction.valid ? "valid" : "INVALID") << "\n";
 }
 
@@ -112,9 +113,9 @@ TEST_CASE("igm + extraction: spot_lowres with the automatic field, irregular ver
   for (const auto& [valence, n] : o.expected_irregular) singular += n;
   CHECK(o.extraction.valid);
   CHECK(o.metrics.euler == 2);
-  // Slack: one extra valence-3/valence-5 pair per 8 singularities. On this coarse mesh (about 5
-  // triangles per quad) the 1-ring of a +1/4 cone, stretched by the map, can reach past the next
-  // grid point, which the extractor then loses (docs/param.md, limits).
+  // Slack: one extra valence-3/valence-5 pair per 8 singularities. Cone stars reaching past a grid
+  // point are refined by the extractor; what remains comes from cones whose star the map wraps the
+  // wrong way round (angle (4 - k) x 90 - 360 degrees, a folded face: docs/remesh.md, issue #5).
   CHECK(o.metrics.irregular_interior <= singular + singular / 4);
   CHECK(o.metrics.irregular_interior >= singular / 2);
 }
