@@ -15,6 +15,7 @@
 #include "param/integer_grid_map.h"
 #include "param/param_obj.h"
 #include "param/pgp.h"
+#include "param/size_field.h"
 #include "remesh/extract.h"
 #include "remesh/metrics.h"
 #include "remesh/project.h"
@@ -310,7 +311,7 @@ int main(int argc, char** argv) {
   CLI::App app(kDescription, "quadremesh");
   std::string input_path, output_path, constraints_path, preview_path, report_path, param_obj_path, glyphs_path;
   int target_faces = kDefaultQuads, levels = 2;
-  double edge_length = 0;
+  double edge_length = 0, adaptive_size = 0;
   bool no_smoothing = false, quiet = false, no_conditioning = false, strict = false, no_coarsening = false;
   std::string param_method = "igm";
   qr::AutoFieldOptions auto_options;
@@ -337,6 +338,9 @@ int main(int argc, char** argv) {
   app.add_option("--param", param_method,
                  "parameterization: igm (integer-grid map, default) or pgp (periodic global parameterization)")
       ->check(CLI::IsMember({"igm", "pgp"}));
+  app.add_option("--adaptive-size", adaptive_size,
+                 "smaller quads where an edge of side h would miss the surface by more than this x h (0 = uniform, default)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--param-obj", param_obj_path, "write the input with the parameterization's (u, v) per corner (OBJ)");
   app.add_option("--glyphs", glyphs_path, "write the cross field as OBJ line glyphs");
   app.add_flag("--no-conditioning", no_conditioning,
@@ -499,6 +503,16 @@ int main(int argc, char** argv) {
         is_automatic ? automatic.features : qr::detect_features(mesh, N, auto_options.features);
     // IGM first (unless --param pgp); PGP when IGM fails or its quads fail validation.
     const std::vector<bool> feature_edge(features.is_feature.begin(), features.is_feature.end());
+    // Adaptive spacing (param/size_field.h): quads shrink where quads of side h would cut through
+    // the surface, the flat parts give them up (same quad count).
+    std::vector<double> face_scale;
+    if (adaptive_size > 0) {
+      qr::SizeFieldOptions size_options;
+      size_options.edge_length = h;
+      size_options.tolerance = adaptive_size;
+      size_options.feature_edge = feature_edge;
+      face_scale = qr::curvature_size_field(mesh, design.frames, size_options);
+    }
     qr::ExtractOptions extract_options;
     extract_options.singularities = found;  // a singular region holding one gets its vertex there
     std::optional<qr::IgmStats> igm;
@@ -511,6 +525,7 @@ int main(int argc, char** argv) {
       qr::IgmOptions igm_options;
       igm_options.edge_length = h;
       igm_options.feature_edge = feature_edge;
+      igm_options.face_scale = face_scale;
       try {
         qr::IgmStats stats;
         param = qr::integer_grid_map(mesh, design.frames, design.field, igm_options, &stats);
@@ -538,6 +553,7 @@ int main(int argc, char** argv) {
       qr::PgpOptions pgp_options;
       pgp_options.edge_length = h;
       pgp_options.feature_edge = feature_edge;
+      pgp_options.face_scale = face_scale;
       pgp_options.quiet = true;
       qr::PgpStats stats;
       param = qr::periodic_parameterization(mesh, design.frames, design.field, pgp_options, &stats);
@@ -654,7 +670,8 @@ int main(int argc, char** argv) {
                            {"strict", strict},
                            {"coarsening", !no_coarsening},
                            {"constraints", constraints_path},
-                           {"param", param_method}};
+                           {"param", param_method},
+                           {"adaptive_size", adaptive_size}};
       report["face_count"] = {{"requested", faces_option->count() || !length_option->count()
                                                 ? nlohmann::json(target_faces) : nlohmann::json()},
                               {"expected", std::lround(expected_faces)},
