@@ -1,0 +1,56 @@
+// Distances of quad_metrics and max_distance_percent against an input whose distance to the quads
+// is known exactly, with the caller's tree of the input and with one built inside.
+#include "remesh/metrics.h"
+#include "remesh/project.h"
+#include "tests/shapes.h"
+
+#include <catch2/catch.hpp>
+
+#include <cmath>
+
+using namespace qr;
+
+namespace {
+
+// n x n quads on the square [0, 4]^2, lifted to z = `lift`.
+QuadMesh lifted_grid(int n, double lift) {
+  QuadMesh q;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) q.points.push_back(Vec3(4.0 * i / n, 4.0 * j / n, lift));
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      const int a = j * (n + 1) + i;
+      q.faces.push_back({a, a + 1, a + n + 2, a + n + 1});
+    }
+  return q;
+}
+
+}  // namespace
+
+TEST_CASE("quad metrics measure both distances and the mean, with or without the caller's tree", "[metrics]") {
+  const TriMesh input = make_grid(12, 12, 4, 4);  // plane z = 0, diagonal 4 sqrt 2
+  const double lift = 0.05, percent = 100 * lift / (4 * std::sqrt(2.0));
+  const QuadMesh quads = lifted_grid(5, lift);
+  const SurfaceTree tree(input);
+  const QuadMetrics shared = quad_metrics(quads, &input, &tree);
+  const QuadMetrics own = quad_metrics(quads, &input);
+  for (const QuadMetrics* m : {&shared, &own}) {
+    CHECK(m->quads_to_input == Approx(percent).epsilon(1e-9));
+    CHECK(m->input_to_quads == Approx(percent).epsilon(1e-9));
+    CHECK(m->mean_input_to_quads == Approx(percent).epsilon(1e-9));
+    CHECK(m->flipped_faces == 0);
+  }
+  CHECK(to_json(shared) == to_json(own));
+
+  // A bump in the quads: the input -> quads maximum sees it, the mean only a share of it.
+  QuadMesh bumped = quads;
+  bumped.points[3 * 6 + 3][2] += 0.5;
+  const QuadMetrics bump = quad_metrics(bumped, &input, &tree);
+  CHECK(bump.quads_to_input == Approx(100 * (lift + 0.5) / (4 * std::sqrt(2.0))).epsilon(1e-9));
+  CHECK(bump.mean_input_to_quads > percent);
+  CHECK(bump.mean_input_to_quads < bump.input_to_quads);
+
+  const std::vector<Vec3> points{Vec3(1, 1, 0.2), Vec3(2, 3, -0.4)};
+  CHECK(max_distance_percent(points, input, &tree) == Approx(100 * 0.4 / (4 * std::sqrt(2.0))).epsilon(1e-9));
+  CHECK(max_distance_percent(points, input) == max_distance_percent(points, input, &tree));
+}
