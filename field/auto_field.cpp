@@ -247,13 +247,17 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
   };
   std::vector<Cluster> clusters = cancelling_clusters(mesh, cancellable(res.smooth_singularities), cancel_radius);
   std::vector<char> active(clusters.size(), 1);
+  // The set the clusters cancel from: the smooth field's, or principal matching's of a design
+  // (see design_checked; the clusters cancelled until then are kept in `frozen`).
+  std::vector<Singularity> base = res.smooth_singularities;
+  std::vector<std::vector<int>> frozen;
   lap("clean-up");
 
   // 5 (before 4). Edits. The set is keyed by vertex; removals and moves find the singularity at
   // or near the given vertex, within the larger of the cancel radius and 3 edge lengths.
   auto build_set = [&](const AutoEdits* with) {
     std::map<int, AutoSingularity> set;
-    for (const auto& s : res.smooth_singularities) set[s.vertex] = {s, SingularityOrigin::automatic, -1};
+    for (const auto& s : base) set[s.vertex] = {s, SingularityOrigin::automatic, -1};
     for (size_t i = 0; i < clusters.size(); ++i)
       if (active[i])
         for (int v : clusters[i].vertices) set.erase(v);
@@ -344,9 +348,10 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
       std::sort(st.principal_extra.begin(), st.principal_extra.end(),
                 [](const Singularity& x, const Singularity& y) { return x.vertex < y.vertex; });
       st.principal_matches = st.principal_extra.empty();
-      if (st.principal_matches || round == 3) return;
+      if (st.principal_matches || round == 4) return;
       bool restored = false;
       for (const auto& x : st.principal_extra) {
+        if (round == 3) break;
         const Vec3 p = mesh.point(mesh.vertex_handle(x.vertex));
         int best = -1;
         double best_d = 0;
@@ -359,7 +364,19 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
         }
         if (best >= 0) active[best] = 0, restored = true, ++st.restored_clusters;
       }
-      if (!restored) return;
+      if (restored) continue;
+      // Nothing to restore (or no rounds left for it): the design turns by more than pi/N over a
+      // dual edge there, mostly where hard directions squeeze a turn into one edge, and principal
+      // matching reads singularities its period jumps do not have (rocker_arm_1250: adjacent
+      // +-1/4 pairs, 4-6 edges from any designed one). Take principal matching's set as the new
+      // base, so the reported set is what the output vectors show; not for a user's edits.
+      if (with) return;
+      base = principal;
+      for (size_t i = 0; i < clusters.size(); ++i)
+        if (active[i]) frozen.push_back(clusters[i].vertices);
+      clusters.clear();
+      active.clear();
+      st.adopted += static_cast<int>(st.principal_extra.size());
     }
   };
   design_checked(nullptr);
@@ -383,8 +400,10 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
     for (int halving = 0; halving <= 2 && !wider.empty(); ++halving, wider.resize(wider.size() / 2)) {
       const AutoFieldResult kept_result = res;
       const AutoFieldStats kept_stats = st;
-      const size_t kept_clusters = clusters.size();
+      const std::vector<Cluster> kept_clusters = clusters;
       const std::vector<char> kept_active = active;
+      const std::vector<Singularity> kept_base = base;
+      const std::vector<std::vector<int>> kept_frozen = frozen;
       const double energy = res.design.energy;
       const bool matched = st.principal_matches;
       clusters.insert(clusters.end(), wider.begin(), wider.end());
@@ -398,13 +417,15 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
       }
       res = kept_result;
       st = kept_stats;
-      clusters.resize(kept_clusters);
+      clusters = kept_clusters;
       active = kept_active;
+      base = kept_base;
+      frozen = kept_frozen;
     }
     if (!accepted) break;
   }
   if (edits) design_checked(edits);
-  st.cancelled.clear();
+  st.cancelled = frozen;
   for (size_t i = 0; i < clusters.size(); ++i)
     if (active[i]) st.cancelled.push_back(clusters[i].vertices);
   st.cancelled_clusters = static_cast<int>(st.cancelled.size());
@@ -574,6 +595,7 @@ json auto_field_report(const TriMesh& mesh, const AutoFieldResult& r) {
   for (const auto& c : st.cancelled) cancelled.push_back(c);
   report["cancelled_clusters"] = cancelled;
   report["restored_clusters"] = st.restored_clusters;
+  report["adopted_from_principal_matching"] = st.adopted;
   report["cancel_stages_accepted"] = st.cancel_stages_accepted;
   report["energy"] = {{"smooth_field", st.energy_smooth}, {"close_clusters_cancelled", st.energy_close}, {"final", r.design.energy}};
   report["removed_by_user"] = st.removed_by_user;

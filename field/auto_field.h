@@ -94,6 +94,7 @@ struct AutoFieldStats {
   int found = 0;              // singularities of the smooth field (principal matching)
   int cancelled_clusters = 0;
   int restored_clusters = 0;  // cancellations undone because the design could not do without them
+  int adopted = 0;            // vertices whose index was taken from principal matching of a design (no cluster to restore)
   int cancel_stages_accepted = 0;              // wider stages whose energy stayed within the tolerance
   std::vector<std::vector<int>> cancelled;     // vertices of each cancelled cluster (index sum 0)
   double energy_smooth = 0;   // smoothness energy (16) of the smooth field under principal matching

@@ -243,6 +243,19 @@ TEST_CASE("auto field: closed and bordered real meshes keep Poincare-Hopf and th
   }
 }
 
+TEST_CASE("auto field: where principal matching sees singularities the design has not, its set is taken") {
+  // rocker_arm_1250: hard feature directions squeeze turns of more than pi/4 into single dual
+  // edges, and principal matching of the output read 8 vertices differently (adjacent +-1/4
+  // pairs away from every designed singularity) with no cancelled cluster near them to restore.
+  const TriMesh mesh = load_mesh(std::string(QR_DATA_DIR) + "/rocker_arm_1250.obj");
+  const AutoFieldResult r = auto_field(mesh, AutoFieldOptions{});
+  CHECK(r.stats.adopted > 0);
+  CHECK(index_sum(r) == 0);
+  require_exactly_reported(mesh, r);
+  // The energy stays within the clean-up's cap (it fell: 70.8 before, with the 8 differing).
+  CHECK(r.design.energy <= r.stats.energy_close * 1.5);
+}
+
 TEST_CASE("auto field: the smoothest field (no alignment) is the connection Laplacian's lowest mode") {
   SECTION("flat grid: a parallel field, zero energy") {
     const TriMesh mesh = make_grid(8, 8, 1, 1);
