@@ -247,8 +247,8 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
   };
   std::vector<Cluster> clusters = cancelling_clusters(mesh, cancellable(res.smooth_singularities), cancel_radius);
   std::vector<char> active(clusters.size(), 1);
-  // The set the clusters cancel from: the smooth field's, or principal matching's of a design
-  // (see design_checked; the clusters cancelled until then are kept in `frozen`).
+  // The set the clusters cancel from: the smooth field's, or principal matching's of the final
+  // design (see adopt_principal; the clusters cancelled until then are kept in `frozen`).
   std::vector<Singularity> base = res.smooth_singularities;
   std::vector<std::vector<int>> frozen;
   lap("clean-up");
@@ -348,10 +348,9 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
       std::sort(st.principal_extra.begin(), st.principal_extra.end(),
                 [](const Singularity& x, const Singularity& y) { return x.vertex < y.vertex; });
       st.principal_matches = st.principal_extra.empty();
-      if (st.principal_matches || round == 4) return;
+      if (st.principal_matches || round == 3) return;
       bool restored = false;
       for (const auto& x : st.principal_extra) {
-        if (round == 3) break;
         const Vec3 p = mesh.point(mesh.vertex_handle(x.vertex));
         int best = -1;
         double best_d = 0;
@@ -364,19 +363,27 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
         }
         if (best >= 0) active[best] = 0, restored = true, ++st.restored_clusters;
       }
-      if (restored) continue;
-      // Nothing to restore (or no rounds left for it): the design turns by more than pi/N over a
-      // dual edge there, mostly where hard directions squeeze a turn into one edge, and principal
-      // matching reads singularities its period jumps do not have (rocker_arm_1250: adjacent
-      // +-1/4 pairs, 4-6 edges from any designed one). Take principal matching's set as the new
-      // base, so the reported set is what the output vectors show; not for a user's edits.
-      if (with) return;
-      base = principal;
+      if (!restored) return;
+    }
+  };
+  // Where the checked design still disagrees there is nothing to restore: the design turns by
+  // more than pi/N over a dual edge, mostly where hard directions squeeze a turn into one edge,
+  // and principal matching reads singularities its period jumps do not have (rocker_arm_1250:
+  // adjacent +-1/4 pairs, 4-6 edges from any designed one). Principal matching's set becomes the
+  // base (the cancelled clusters stay cancelled) and is designed again, at most twice, so the
+  // reported set is what the output vectors show. Done on the final automatic set only: inside
+  // the clean-up it changed which stages passed (bunny_closed_lowres at 5k quads: 28 -> 42).
+  // Twice: a singularity beside a feature can flip between two neighbours, principal matching
+  // seeing it at the other one each time (rocker_arm_1250: vertices 607 and 620).
+  auto adopt_principal = [&]() {
+    for (int round = 0; round < 2 && !st.principal_matches; ++round) {
+      base = principal_singularities(mesh, res.design.frames, res.design.field.theta, N);
       for (size_t i = 0; i < clusters.size(); ++i)
         if (active[i]) frozen.push_back(clusters[i].vertices);
       clusters.clear();
       active.clear();
       st.adopted += static_cast<int>(st.principal_extra.size());
+      design_checked(nullptr);
     }
   };
   design_checked(nullptr);
@@ -400,10 +407,8 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
     for (int halving = 0; halving <= 2 && !wider.empty(); ++halving, wider.resize(wider.size() / 2)) {
       const AutoFieldResult kept_result = res;
       const AutoFieldStats kept_stats = st;
-      const std::vector<Cluster> kept_clusters = clusters;
+      const size_t kept_clusters = clusters.size();
       const std::vector<char> kept_active = active;
-      const std::vector<Singularity> kept_base = base;
-      const std::vector<std::vector<int>> kept_frozen = frozen;
       const double energy = res.design.energy;
       const bool matched = st.principal_matches;
       clusters.insert(clusters.end(), wider.begin(), wider.end());
@@ -417,13 +422,12 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
       }
       res = kept_result;
       st = kept_stats;
-      clusters = kept_clusters;
+      clusters.resize(kept_clusters);
       active = kept_active;
-      base = kept_base;
-      frozen = kept_frozen;
     }
     if (!accepted) break;
   }
+  adopt_principal();
   if (edits) design_checked(edits);
   st.cancelled = frozen;
   for (size_t i = 0; i < clusters.size(); ++i)
