@@ -273,6 +273,8 @@ nlohmann::json extract_json(const qr::ExtractStats& s) {
           {"singularity_regions", s.singularity_regions},
           {"multi_singularity_regions", s.multi_singularity_regions},
           {"dislocation_regions", s.dislocation_regions},
+          {"refined_cones", s.refined_cones},
+          {"wrapped_cones", s.wrapped_cones},
           {"singularity_irregular", s.singularity_irregular},
           {"dislocation_irregular", s.dislocation_irregular},
           {"polygon_regions", s.polygon_regions},
