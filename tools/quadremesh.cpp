@@ -493,13 +493,6 @@ int main(int argc, char** argv) {
     const std::vector<qr::Singularity> found = qr::singularities(mesh, design.frames, design.field);
     finish_stage("field", std::to_string(found.size()) + " singularities: " + qr::singularity_summary(found, N));
 
-    // Warned only once the field is made, so that an error in the inputs stays the only line.
-    if (h < kNyquistEdges * mean_edge)
-      warn("h = " + fixed(h, 6) + " is below " + fixed(kNyquistEdges, 0) + " mean edge lengths of " + input_path +
-           " (" + fixed(mean_edge, 6) + "): the parameterization aliases at that size; expect many non-quads. "
-           "At most about " + fixed(area / std::pow(kNyquistEdges * mean_edge, 2), 0) +
-           " quads are safe without refining the input");
-
     // Parameterization. Sharp features are held on integer iso-lines where the field follows them.
     const qr::Features features =
         is_automatic ? automatic.features : qr::detect_features(mesh, N, auto_options.features);
@@ -552,6 +545,13 @@ int main(int argc, char** argv) {
              " fails validation; falling back to periodic global parameterization");
     }
     if (param_method == "pgp" || !fallback_reason.empty()) {
+      // PGP's periodic functions alias on triangles larger than half a period (the integer-grid
+      // map, piecewise linear in (u, v) itself, does not).
+      if (h < kNyquistEdges * mean_edge)
+        warn("h = " + fixed(h, 6) + " is below " + fixed(kNyquistEdges, 0) + " mean edge lengths of " + input_path +
+             " (" + fixed(mean_edge, 6) + "): periodic global parameterization aliases at that size; expect "
+             "many non-quads. At most about " + fixed(area / std::pow(kNyquistEdges * mean_edge, 2), 0) +
+             " quads are safe without refining the input");
       qr::PgpOptions pgp_options;
       pgp_options.edge_length = h;
       pgp_options.feature_edge = feature_edge;

@@ -125,6 +125,32 @@ TEST_CASE("quadremesh: torus", "[quadremesh]") { check_remesh("torus", 800, 0, 1
 
 TEST_CASE("quadremesh: cube", "[quadremesh]") { check_remesh("cube_meshed", 600, 2, 0, 2.0); }
 
+TEST_CASE("quadremesh: a torus whose smooth field turns along a loop still gets a seamless grid", "[quadremesh]") {
+  // At 2000 quads the smooth field of data/torus.obj turns by a half along one generator loop;
+  // a grid without irregular vertices needs whole turns, which the automatic field chooses.
+  Sandbox box("torus_loops");
+  const Run run = box.run(quoted(kData + "/torus.obj") + " out.obj --faces 2000 --report r.json --quiet");
+  INFO("stderr: " << run.err);
+  REQUIRE(run.exit_code == 0);
+  CHECK(run.err.empty());  // no fallback, no warning
+  const auto report = nlohmann::json::parse(contents(box.dir / "r.json"));
+  CHECK(report["param"]["method"] == "igm");
+  CHECK(report["param"]["fallback"].is_null());
+  CHECK(report["singularities"].empty());
+  CHECK(report["irregular_vertices"]["interior"] == 0);
+  CHECK(report["faces_by_size"].size() == 1);
+  CHECK(report["faces_by_size"]["4"].get<int>() == report["face_count"]["obtained"].get<int>());
+  const auto& loops = report["field"]["auto"]["generator_loops"];
+  REQUIRE(loops.size() == 2);
+  bool turned = false;
+  for (const auto& loop : loops) {
+    CHECK(loop["met"] == true);
+    CHECK(loop["final"] == "0");
+    turned = turned || loop["smooth_field"] != "0";
+  }
+  CHECK(turned);  // the case this test is about
+}
+
 TEST_CASE("quadremesh: --min-component sets which small components are dropped", "[quadremesh]") {
   // specks.obj: a unit square, a closed tetrahedron of area 0.095 and a zero-area triangle. At
   // h = 0.1 the tetrahedron has room for 9.5 quads: kept at the default bar (6), dropped at 20.
