@@ -22,12 +22,6 @@ using json = nlohmann::json;
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-double mean_edge_length(const TriMesh& mesh) {
-  double sum = 0;
-  for (auto e : mesh.edges()) sum += mesh.calc_edge_length(e);
-  return mesh.n_edges() > 0 ? sum / static_cast<double>(mesh.n_edges()) : 1;
-}
-
 // Vertices within graph distance `radius` of `source` (Dijkstra along edges), with distances.
 std::vector<std::pair<int, double>> vertices_within(const TriMesh& mesh, int source, double radius) {
   std::map<int, double> dist{{source, 0.0}};

@@ -713,6 +713,12 @@ TriMesh build_mesh(const std::string& path, const PolygonSoup& soup, const Trian
 
 PolygonSoup read_polygon_soup(const std::string& path) { return read_soup(path); }
 
+double mean_edge_length(const TriMesh& mesh) {
+  double sum = 0;
+  for (const auto e : mesh.edges()) sum += mesh.calc_edge_length(e);
+  return mesh.n_edges() > 0 ? sum / static_cast<double>(mesh.n_edges()) : 0;
+}
+
 TriMesh load_mesh(const std::string& path, const LoadOptions& options) {
   return mesh_from_soup(path, read_soup(path), options);
 }

@@ -58,4 +58,7 @@ PolygonSoup read_polygon_soup(const std::string& path);
 // (prefixed by `path`, which only names the source).
 TriMesh mesh_from_soup(const std::string& path, const PolygonSoup& soup, const LoadOptions& options = {});
 
+// Mean length of the edges of `mesh` (0 without edges).
+double mean_edge_length(const TriMesh& mesh);
+
 }  // namespace qr

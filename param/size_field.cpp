@@ -19,12 +19,6 @@ void check(const TriMesh& mesh, const SizeFieldOptions& options) {
                      std::to_string(mesh.n_edges()) + " edges");
 }
 
-double mean_edge_length(const TriMesh& mesh) {
-  double sum = 0;
-  for (auto e : mesh.edges()) sum += mesh.calc_edge_length(e);
-  return mesh.n_edges() ? sum / double(mesh.n_edges()) : 1.0;
-}
-
 // Area-weighted averaging of `value` over each face and its edge neighbours, repeated: after n
 // rounds the support has a radius of about sqrt(n) mean edges, so `radius` (in mean edges) takes
 // radius^2 rounds (at least 1, at most 400).

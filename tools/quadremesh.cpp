@@ -122,12 +122,6 @@ double surface_area(const qr::TriMesh& mesh) {
   return area;
 }
 
-double mean_edge_length(const qr::TriMesh& mesh) {
-  double sum = 0;
-  for (const auto e : mesh.edges()) sum += mesh.calc_edge_length(e);
-  return mesh.n_edges() ? sum / double(mesh.n_edges()) : 0;
-}
-
 double bbox_diagonal(const qr::TriMesh& mesh) {
   qr::Vec3 lo(1e300, 1e300, 1e300), hi(-1e300, -1e300, -1e300);
   for (const auto v : mesh.vertices()) {
@@ -451,7 +445,7 @@ int main(int argc, char** argv) {
       }
     }
     const qr::TriMesh& mesh = coarsening && coarsening->coarsened ? coarsening->mesh : input;
-    const double mean_edge = mean_edge_length(mesh);
+    const double mean_edge = qr::mean_edge_length(mesh);
     // Field: the automatic choice, edited by an "auto" constraints file; a plain constraints file
     // replaces the automatic choice (nsymfield's format). Quads need N = 4.
     constexpr int N = 4;
