@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <optional>
 #include <set>
 #include <tuple>
 #include <unordered_map>
@@ -42,6 +43,9 @@ class Editor {
  public:
   explicit Editor(QuadMesh& m) : mesh_(m), alive_(m.faces.size(), true), faces_of_(m.points.size()) {
     for (int f = 0; f < int(m.faces.size()); ++f) attach(f);
+    // A replacement keeps its patch's boundary loop and the faces outside, so a vertex stays on
+    // the border or off it; the vertices it adds are inside. Found once, not by scanning faces.
+    for (int v = 0; v < int(m.points.size()); ++v) border_.push_back(find_border(v));
   }
 
   QuadrangulateStats stats;
@@ -54,6 +58,7 @@ class Editor {
         if (alive_[f] && mesh_.faces[f].size() != 4) changed = improve_around(f) || changed;
       if (!changed) break;
     }
+    stats.measured_polygons = measured_;
   }
 
   std::vector<int> compact() {
@@ -79,6 +84,8 @@ class Editor {
   std::vector<bool> alive_;
   std::vector<std::vector<int>> faces_of_;     // per vertex: the live faces using it
   std::unordered_map<std::uint64_t, int> face_of_edge_;  // directed edge -> live face (lookups only)
+  std::vector<bool> border_;                   // per vertex: on the mesh border
+  mutable long long measured_ = 0;             // polygons whose shape was measured (the work)
 
   void attach(int f) {
     const auto& p = mesh_.faces[f];
@@ -100,7 +107,8 @@ class Editor {
     const auto it = face_of_edge_.find(key(a, b));
     return it == face_of_edge_.end() ? -1 : it->second;
   }
-  bool border(int v) const {
+  bool border(int v) const { return border_[v]; }
+  bool find_border(int v) const {
     for (int f : faces_of_[v]) {
       const auto& p = mesh_.faces[f];
       const size_t n = p.size(), i = std::find(p.begin(), p.end(), v) - p.begin();
@@ -139,6 +147,7 @@ class Editor {
   double shape(const std::vector<int>& p, const std::function<Vec3(int)>& reference, int* folds) const {
     const size_t n = p.size();
     const double ideal = M_PI * double(n - 2) / double(n);
+    ++measured_;
     double cost = 0;
     for (size_t i = 0; i < n; ++i) {
       const Vec3 x = mesh_.points[p[i]], a = mesh_.points[p[(i + n - 1) % n]] - x, b = mesh_.points[p[(i + 1) % n]] - x;
@@ -238,59 +247,91 @@ class Editor {
              (in_patch(face_of(loop[i], loop[j])) && in_patch(face_of(loop[j], loop[i])));
     };
 
-    std::vector<int> count(m);  // faces of the replacement at each loop vertex
-    std::vector<std::vector<int>> faces;  // as loop indices
     best = current;
     best.faces.clear();
+
+    // Large polygons: cut off the quad ear (a, b, c, d) whose two middle vertices end up nearest
+    // regular (then the best-shaped one, then the first in loop order) until kEnumerate sides are
+    // left. A cut changes only the three ears through its ends, so the ears' costs are kept in an
+    // ordered set: O(m log m) for m sides, where re-costing every ear after every cut was O(m^2).
+    std::vector<int> next(m), prev(m);
+    for (int i = 0; i < m; ++i) next[i] = (i + 1) % m, prev[i] = (i + m - 1) % m;
+    using Ear = std::tuple<int, double, int>;  // vertex costs and folds, angles, first vertex
+    std::set<Ear> ears;
+    std::vector<std::optional<Ear>> ear_at(m);  // the ear starting at each vertex, if allowed
+    auto forget_ear = [&](int a) {
+      if (ear_at[a]) ears.erase(*ear_at[a]);
+      ear_at[a].reset();
+    };
+    auto cost_ear = [&](int a) {
+      forget_ear(a);
+      const int b = next[a], c = next[b], d = next[c];
+      if (!allowed_diagonal(a, d)) return;
+      int folds = 0;
+      const double angles = shape({loop[a], loop[b], loop[c], loop[d]}, ref, &folds);
+      ear_at[a] = Ear{vertex_cost(outside[b] + 1, on_border[b]) + vertex_cost(outside[c] + 1, on_border[c]) + kFoldCost * folds,
+                      angles, a};
+      ears.insert(*ear_at[a]);
+    };
+    std::vector<std::vector<int>> ear_faces;  // as loop indices
+    std::vector<bool> kept(m, true);
+    if (m > int(kEnumerate))
+      for (int a = 0; a < m; ++a) cost_ear(a);
+    for (int sides = m; sides > int(kEnumerate); sides -= 2) {
+      if (ears.empty()) return;
+      const int a = std::get<2>(*ears.begin()), b = next[a], c = next[b], d = next[c];
+      ear_faces.push_back({a, b, c, d});
+      for (int x : {b, c}) forget_ear(x), kept[x] = false;
+      next[a] = d, prev[d] = a;
+      for (int x : {prev[prev[a]], prev[a], a}) cost_ear(x);
+    }
+    std::vector<int> rest;
+    for (int i = 0; i < m; ++i)
+      if (kept[i]) rest.push_back(i);
+
+    // The ear faces are fixed: their face costs, folds, shapes (summed first, as when every face was
+    // summed at every leaf) and the costs of the vertices they close are counted once.
+    std::vector<int> count(m);  // faces of the replacement at each loop vertex
+    Choice ears_only;  // without faces: they are not copied at every leaf
+    std::vector<std::vector<int>> ear_polygons;
+    int ear_folds = 0;
+    for (const auto& f : ear_faces) {
+      ears_only.topology += face_cost(f.size());
+      std::vector<int> p;
+      for (int i : f) ++count[i], p.push_back(loop[i]);
+      ears_only.shape += shape(p, ref, &ear_folds);
+      ear_polygons.push_back(std::move(p));
+    }
+    for (int i = 0; i < m; ++i)
+      if (!kept[i]) ears_only.topology += vertex_cost(outside[i] + count[i], on_border[i]);
+
+    std::vector<std::vector<int>> faces, best_faces;  // of the rest, as loop indices
     bool found = false;
     auto consider = [&]() {
-      Choice c;
-      std::fill(count.begin(), count.end(), 0);
+      Choice c = ears_only;
       for (const auto& f : faces) {
         c.topology += face_cost(f.size());
         for (int i : f) ++count[i];
       }
-      for (int i = 0; i < m; ++i) c.topology += vertex_cost(outside[i] + count[i], on_border[i]);
+      for (int i : rest) c.topology += vertex_cost(outside[i] + count[i], on_border[i]);
+      for (const auto& f : faces)
+        for (int i : f) --count[i];
       if (found && c.topology > best.topology) return;
-      int folds = 0;
+      int folds = ear_folds;
       for (const auto& f : faces) {
         std::vector<int> p;
         for (int i : f) p.push_back(loop[i]);
         c.shape += shape(p, ref, &folds);
-        c.faces.push_back(std::move(p));
       }
       c.topology += kFoldCost * folds;
       if (!found || c.better(best)) {
-        best = std::move(c);
+        best.topology = c.topology;
+        best.shape = c.shape;
+        best_faces = faces;
         found = true;
       }
     };
 
-    // Large polygons: cut off the quad ear (k, k+1, k+2, k+3) whose two middle vertices end up
-    // nearest regular (then the best-shaped one) until kEnumerate sides are left.
-    std::vector<int> rest(m);
-    for (int i = 0; i < m; ++i) rest[i] = i;
-    while (rest.size() > kEnumerate) {
-      const int r = int(rest.size());
-      int pick = -1;
-      std::pair<int, double> pick_cost{0, 0};
-      for (int k = 0; k < r; ++k) {
-        const int a = rest[k], b = rest[(k + 1) % r], c = rest[(k + 2) % r], d = rest[(k + 3) % r];
-        if (!allowed_diagonal(a, d)) continue;
-        int folds = 0;
-        const double angles = shape({loop[a], loop[b], loop[c], loop[d]}, ref, &folds);
-        const std::pair<int, double> cost{vertex_cost(outside[b] + 1, on_border[b]) + vertex_cost(outside[c] + 1, on_border[c]) +
-                                              kFoldCost * folds, angles};
-        if (pick < 0 || cost < pick_cost) {
-          pick = k;
-          pick_cost = cost;
-        }
-      }
-      if (pick < 0) return;
-      faces.push_back({rest[pick], rest[(pick + 1) % r], rest[(pick + 2) % r], rest[(pick + 3) % r]});
-      const int b = rest[(pick + 1) % r], c = rest[(pick + 2) % r];
-      rest.erase(std::remove_if(rest.begin(), rest.end(), [&](int x) { return x == b || x == c; }), rest.end());
-    }
     // Every quadrangulation (with one triangle if the size is odd) of the rest: the face on the
     // base (i, j) of a chain of `rest` indices i..j, then the sub-chains.
     const int triangles = int(rest.size() % 2);
@@ -335,7 +376,13 @@ class Editor {
       pending.push_back({i, j});
     };
     if (rest.size() >= 3) search(triangles);
-    if (!found) best = current, best.faces.clear();
+    if (!found) return;
+    best.faces = std::move(ear_polygons);
+    for (const auto& f : best_faces) {
+      std::vector<int> p;
+      for (int i : f) p.push_back(loop[i]);
+      best.faces.push_back(std::move(p));
+    }
   }
 
   bool apply(const Patch& patch, const Choice& choice) {
@@ -513,10 +560,15 @@ class Editor {
         layer = std::move(next);
       }
     }
+    // The stars of a large polygon's corners are often the polygon alone: each patch is costed once
+    // (in the order found, which decides ties).
+    std::set<std::vector<int>> seen;
     Patch best_patch;
     Choice best;
     int best_gain = 0;
-    for (const auto& c : candidates) {
+    for (auto c : candidates) {
+      std::sort(c.begin(), c.end());
+      if (!seen.insert(c).second) continue;
       Patch patch;
       if (!make_patch(c, patch)) continue;
       Choice choice, current;
@@ -534,6 +586,7 @@ class Editor {
     if (tr && trace.gain > best_gain && keeps_orientation(trace.faces, trace.polygons, trace.points)) {
       mesh_.points.insert(mesh_.points.end(), trace.points.begin(), trace.points.end());
       faces_of_.resize(mesh_.points.size());
+      border_.resize(mesh_.points.size(), false);
       for (int g : trace.faces) detach(g);
       for (const auto& p : trace.polygons) {
         mesh_.faces.push_back(p);

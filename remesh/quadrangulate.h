@@ -21,6 +21,7 @@ struct QuadrangulateStats {
   int traces = 0;             // iso-lines ending at a pentagon continued to a triangle or pentagon
   int split_polygons = 0;     // faces of 6 or more sides cut into quads (and at most one triangle)
   int removed_vertices = 0;   // vertices inside replaced patches (a vertex star re-quadrangulated)
+  long long measured_polygons = 0;  // polygons whose corner angles were measured: the pass's work
 };
 
 // Improves `mesh` in place (it must be a manifold, consistently oriented polygon mesh). Returns the
