@@ -2,11 +2,11 @@
 #include "param/stage_timer.h"
 
 #include <Eigen/CholmodSupport>
-#include <Eigen/IterativeLinearSolvers>
 #include <Eigen/LU>
 #include <Eigen/SVD>
 #include <Eigen/Sparse>
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -25,15 +25,18 @@ int mod4(int k) { return ((k % 4) + 4) % 4; }
 
 // R^s on the phases (Re z_u, Im z_u, Re z_v, Im z_v): the quarter turn (u, v) -> (-v, u) sends
 // (z_u, z_v) to (conj z_v, z_u). Real-linear, orthogonal.
-Mat4 quarter_turns(int s) {
-  Mat4 R;
-  R << 0, 0, 1, 0,  //
-      0, 0, 0, -1,  //
-      1, 0, 0, 0,   //
-      0, 1, 0, 0;
-  Mat4 M = Mat4::Identity();
-  for (int k = 0; k < mod4(s); ++k) M = R * M;
-  return M;
+// A table: the assembly and the lifting take it per corner, millions of times at 1M faces.
+const Mat4& quarter_turns(int s) {
+  static const std::array<Mat4, 4> powers = [] {
+    Mat4 R;
+    R << 0, 0, 1, 0,  //
+        0, 0, 0, -1,  //
+        1, 0, 0, 0,   //
+        0, 1, 0, 0;
+    std::array<Mat4, 4> p{Mat4::Identity(), R, R * R, R * R * R};
+    return p;
+  }();
+  return powers[mod4(s)];
 }
 
 // Multiplication of z_u by exp(2 pi i du) and of z_v by exp(2 pi i dv).
@@ -78,6 +81,52 @@ Vec3 edge_vector(const TriMesh& mesh, HalfedgeHandle h) {
 int matching_along(const TriMesh& mesh, const std::vector<int>& matching, HalfedgeHandle h) {
   const auto e = mesh.edge_handle(h);
   return mesh.halfedge_handle(e, 0) == h ? matching[e.idx()] : mod4(-matching[e.idx()]);
+}
+
+// A symmetric matrix on the 2F face unknowns of the curl correction: per row its diagonal and up
+// to 3 off-diagonal couplings.
+struct FaceGraphSystem {
+  std::vector<double> diagonal;
+  std::vector<std::array<int, 3>> neighbor;
+  std::vector<std::array<double, 3>> weight;
+};
+
+// Jacobi-preconditioned conjugate gradients from x = 0, until |b - Ax| <= tolerance |b| or
+// `iterations` steps (Hestenes-Stiefel). Written out rather than Eigen's ConjugateGradient: the
+// fixed-width rows make the product a gather (no scatter of a symmetric half), and the vector
+// updates share two passes per step instead of six; at 1M faces this solve is the largest part
+// of PGP.
+Eigen::VectorXd conjugate_gradients(const FaceGraphSystem& A, const Eigen::VectorXd& b, double tolerance,
+                                    int iterations) {
+  const Eigen::Index n = b.size();
+  Eigen::VectorXd inverse_diagonal(n), x = Eigen::VectorXd::Zero(n), r = b, p(n), q(n);
+  for (Eigen::Index i = 0; i < n; ++i) inverse_diagonal[i] = A.diagonal[i] != 0 ? 1 / A.diagonal[i] : 1;
+  p = inverse_diagonal.cwiseProduct(r);
+  double rz = r.dot(p);
+  const double threshold = tolerance * tolerance * b.squaredNorm();
+  for (int it = 0; it < iterations; ++it) {
+    double pq = 0;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const auto& j = A.neighbor[i];
+      const auto& w = A.weight[i];
+      q[i] = A.diagonal[i] * p[i] + w[0] * p[j[0]] + w[1] * p[j[1]] + w[2] * p[j[2]];
+      pq += p[i] * q[i];
+    }
+    if (!(pq > 0)) break;  // p in the null space (r is then 0 up to rounding)
+    const double alpha = rz / pq;
+    double rz_next = 0, rr = 0;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      x[i] += alpha * p[i];
+      r[i] -= alpha * q[i];
+      rz_next += r[i] * r[i] * inverse_diagonal[i];
+      rr += r[i] * r[i];
+    }
+    if (rr < threshold) break;
+    const double beta = rz_next / rz;
+    rz = rz_next;
+    for (Eigen::Index i = 0; i < n; ++i) p[i] = inverse_diagonal[i] * r[i] + beta * p[i];
+  }
+  return x;
 }
 
 // Curl correction (PGP §4.3, here anisotropic): log-scales (a_u, a_v) per face so that the 1-forms
@@ -130,30 +179,30 @@ std::vector<std::array<double, 2>> curl_scales(const TriMesh& mesh, const FaceAx
     stats.curl_after = stats.curl_before;
     return scale;
   }
-  std::vector<Eigen::Triplet<double>> trip;
-  trip.reserve(3 * rows.size() + 2 * F);
-  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(2 * F);
+  // Normal equations: per unknown its diagonal and its couplings, at most one per edge of its face
+  // (3; unused slots couple to itself with weight 0).
+  const int n = 2 * F;
+  FaceGraphSystem A{std::vector<double>(n, 0), std::vector<std::array<int, 3>>(n),
+                    std::vector<std::array<double, 3>>(n, {0, 0, 0})};
+  for (int i = 0; i < n; ++i) A.neighbor[i] = {i, i, i};
+  std::vector<unsigned char> used(n, 0);
+  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n);
   // Row: the mismatch alpha e^{d/2} - beta e^{-d/2}, d = a_f - a_g, linearized: it depends on
   // scale differences only, so a uniform shrink of the field (spacing drifting up) gains nothing.
   for (const Row& q : rows) {
     const int i = 2 * q.f + q.cf, j = 2 * q.g + q.cg;
     const double c = (q.alpha + q.beta) / 2, r = q.beta - q.alpha;
-    trip.emplace_back(i, i, c * c);
-    trip.emplace_back(j, j, c * c);
-    trip.emplace_back(std::max(i, j), std::min(i, j), -c * c);
+    A.diagonal[i] += c * c;
+    A.diagonal[j] += c * c;
+    A.neighbor[i][used[i]] = j, A.weight[i][used[i]++] = -c * c;
+    A.neighbor[j][used[j]] = i, A.weight[j][used[j]++] = -c * c;
     rhs[i] += c * r;
     rhs[j] -= c * r;
   }
-  SpMat A(2 * F, 2 * F);
-  A.setFromTriplets(trip.begin(), trip.end());
   // Jacobi-preconditioned CG, much cheaper than a factorization of this face graph. The solution
   // is shrunk into the spacing band afterwards, so a loose tolerance (and an iteration cap) is
   // enough; its smooth part, which CG finds last, matters least.
-  Eigen::ConjugateGradient<SpMat, Eigen::Lower> solver;
-  solver.setTolerance(1e-4);
-  solver.setMaxIterations(150);
-  solver.compute(A);
-  Eigen::VectorXd a = solver.solve(rhs);
+  Eigen::VectorXd a = conjugate_gradients(A, rhs, 1e-4, 150);
   // Spacing kept within the band: the log-scales are shrunk as a whole until 99 % of them are in it
   // (a smooth profile; clipping alone would make steps), the rest clipped. Beyond the band, the
   // field's non-integrability is left to dislocations.
@@ -185,7 +234,7 @@ struct PhaseSystem {
 // z_u and z_v of every row back to unit modulus (the phases' constraint).
 void normalize_phases(Eigen::VectorXd& x) {
   for (Eigen::Index i = 0; i < x.size() / 2; ++i) {
-    const double n = std::hypot(x[2 * i], x[2 * i + 1]);
+    const double n = std::sqrt(x[2 * i] * x[2 * i] + x[2 * i + 1] * x[2 * i + 1]);
     if (n > 1e-300) x.segment<2>(2 * i) /= n;
   }
 }
@@ -234,29 +283,41 @@ PhaseSystem restrict_system(const PhaseSystem& A, const Coarsening& c) {
   std::vector<int> fill(first.begin(), first.end() - 1);
   for (int i = 0; i < n; ++i) members[fill[c.cluster[i]]++] = i;
 
+  // Transports of cluster leaders are the identity: their products are skipped (half the rows,
+  // half the columns).
+  std::vector<char> moved(n);
+  for (int i = 0; i < n; ++i) moved[i] = c.transport[i] != Mat4::Identity();
   PhaseSystem C;
   C.start.reserve(c.clusters + 1);
   C.column.reserve(A.column.size());
   C.block.reserve(A.block.size());
   C.mass.assign(c.clusters, 0);
   C.rhs = Eigen::VectorXd::Zero(4 * c.clusters);
-  std::vector<std::pair<int, Mat4>> row;
+  // slot[cj]: where coarse column cj sits in the row being built (-1: not yet), instead of a
+  // sort of the row's products.
+  std::vector<int> slot(c.clusters, -1);
   for (int ci = 0; ci < c.clusters; ++ci) {
-    row.clear();
+    const int row_start = static_cast<int>(C.column.size());
+    C.start.push_back(row_start);
     for (int m = first[ci]; m < first[ci + 1]; ++m) {
       const int i = members[m];
       const Mat4 Tt = c.transport[i].transpose();
       C.mass[ci] += A.mass[i];
       C.rhs.segment<4>(4 * ci) += Tt * A.rhs.segment<4>(4 * i);
-      for (int k = A.start[i]; k < A.start[i + 1]; ++k)
-        row.push_back({c.cluster[A.column[k]], Tt * A.block[k] * c.transport[A.column[k]]});
+      for (int k = A.start[i]; k < A.start[i + 1]; ++k) {
+        const int j = A.column[k], cj = c.cluster[j];
+        Mat4 b = moved[i] ? Mat4(Tt * A.block[k]) : A.block[k];
+        if (moved[j]) b = b * c.transport[j];
+        if (slot[cj] < 0) {
+          slot[cj] = static_cast<int>(C.column.size());
+          C.column.push_back(cj);
+          C.block.push_back(b);
+        } else {
+          C.block[slot[cj]] += b;
+        }
+      }
     }
-    std::sort(row.begin(), row.end(), [](const auto& p, const auto& q) { return p.first < q.first; });
-    C.start.push_back(C.column.size());
-    for (size_t k = 0; k < row.size(); ++k) {
-      if (k > 0 && row[k - 1].first == row[k].first) C.block.back() += row[k].second;
-      else C.column.push_back(row[k].first), C.block.push_back(row[k].second);
-    }
+    for (size_t k = row_start; k < C.column.size(); ++k) slot[C.column[k]] = -1;
   }
   C.start.push_back(C.column.size());
   return C;
@@ -307,7 +368,7 @@ void smooth_phases(const PhaseSystem& A, int sweeps, Eigen::VectorXd& x) {
         if (A.column[k] != i) g -= A.block[k] * x.segment<4>(4 * A.column[k]);
       Vec4 z = diagonal_inverse[i] * g;
       for (int c = 0; c < 2; ++c) {
-        const double m = std::hypot(z[2 * c], z[2 * c + 1]);
+        const double m = std::sqrt(z[2 * c] * z[2 * c] + z[2 * c + 1] * z[2 * c + 1]);
         if (m > 1e-300) z.segment<2>(2 * c) /= m;
         else z.segment<2>(2 * c) = x.segment<2>(4 * i + 2 * c);
       }
