@@ -10,8 +10,10 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <numbers>
+#include <numeric>
 #include <queue>
 #include <set>
 #include <sstream>
@@ -91,6 +93,79 @@ std::vector<Cluster> cancelling_clusters(const TriMesh& mesh, const std::map<int
     chosen.push_back(std::move(c));
   }
   return chosen;
+}
+
+// Vertices within graph distance `radius` of the nearest of `sources` (Dijkstra along edges), each
+// with the index in `sources` of that nearest one.
+std::vector<std::pair<int, int>> nearest_sources(const TriMesh& mesh, const std::vector<int>& sources, double radius) {
+  std::vector<double> dist(mesh.n_vertices(), std::numeric_limits<double>::infinity());
+  std::vector<int> owner(mesh.n_vertices(), -1);
+  using Item = std::pair<double, int>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<>> heap;
+  for (size_t i = 0; i < sources.size(); ++i) dist[sources[i]] = 0, owner[sources[i]] = static_cast<int>(i), heap.push({0.0, sources[i]});
+  std::vector<std::pair<int, int>> out;
+  while (!heap.empty()) {
+    const auto [d, v] = heap.top();
+    heap.pop();
+    if (d > dist[v]) continue;
+    out.push_back({v, owner[v]});
+    for (auto w : mesh.vv_range(mesh.vertex_handle(v))) {
+      const double dw = d + (mesh.point(w) - mesh.point(mesh.vertex_handle(v))).norm();
+      if (dw > radius || dist[w.idx()] <= dw) continue;
+      dist[w.idx()] = dw, owner[w.idx()] = owner[v];
+      heap.push({dw, w.idx()});
+    }
+  }
+  return out;
+}
+
+// Cancelled clusters around one protrusion, judged together (see auto_field).
+struct Protrusion {
+  std::vector<size_t> clusters;  // indices into the caller's list
+  int singularities = 0;
+  double cones = 0;   // what the + members stand for, in turns (sum of k / N)
+  double cap = 0;     // angle defect of the vertices nearer to a + member than to a - one, in turns
+  double radius = 0;  // largest cluster radius
+};
+
+// Groups the clusters `which` of `clusters` (numerator: vertex -> index numerator): two join when
+// members of the same sign lie within `join` (straight line) of each other, transitively. Each
+// group's cap: the angle defect of the vertices within the group's radius (along edges) whose
+// nearest member is a + one. In order of the smallest cluster index of each group.
+std::vector<Protrusion> protrusions(const TriMesh& mesh, const Frames& fr, const std::vector<Cluster>& clusters,
+                                    const std::vector<size_t>& which, const std::map<int, int>& numerator, double join, int N) {
+  std::vector<size_t> parent(which.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](size_t a) {
+    while (parent[a] != a) a = parent[a] = parent[parent[a]];
+    return a;
+  };
+  auto point = [&](int v) { return mesh.point(mesh.vertex_handle(v)); };
+  for (size_t a = 0; a < which.size(); ++a)
+    for (size_t b = a + 1; b < which.size(); ++b)
+      for (int v : clusters[which[a]].vertices)
+        for (int w : clusters[which[b]].vertices)
+          if ((numerator.at(v) > 0) == (numerator.at(w) > 0) && (point(v) - point(w)).norm() <= join) parent[find(a)] = find(b);
+  std::map<size_t, size_t> group_of_root;
+  std::vector<Protrusion> groups;
+  for (size_t a = 0; a < which.size(); ++a) {
+    const auto [it, added] = group_of_root.try_emplace(find(a), groups.size());
+    if (added) groups.emplace_back();
+    groups[it->second].clusters.push_back(which[a]);
+  }
+  for (Protrusion& g : groups) {
+    std::vector<int> members;
+    for (size_t i : g.clusters) {
+      g.radius = std::max(g.radius, clusters[i].radius);
+      for (int v : clusters[i].vertices) {
+        members.push_back(v), ++g.singularities;
+        if (numerator.at(v) > 0) g.cones += static_cast<double>(numerator.at(v)) / N;
+      }
+    }
+    for (const auto& [v, owner] : nearest_sources(mesh, members, g.radius))
+      if (numerator.at(members[owner]) > 0) g.cap += fr.angle_defect[v] / (2 * std::numbers::pi);
+  }
+  return groups;
 }
 
 std::vector<Singularity> principal_singularities(const TriMesh& mesh, const Frames& fr, const std::vector<double>& theta, int N) {
@@ -421,6 +496,39 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
     }
     if (!accepted) break;
   }
+  // Protrusions. The energy test does not see what a cancellation costs the integer-grid map:
+  // a horn or an ear capped by +1/4s at its tip against -1/4s around its base carries a cap of
+  // curvature ~2 pi; with the cones gone the map takes it up by scaling and cuts the protrusion
+  // off (spot at 5k quads: Hausdorff 2.75 % of the diagonal). Judged one cluster at a time (the
+  // conformal scale each cluster's cones remove, docs/auto-field.md) spot's horns do not stand out
+  // from armadillo's many curved spots; as a group they do: the cancelled wider clusters are
+  // joined where members of the same sign lie within protrusion_join x h, and a group comes back
+  // when the angle defect of the surface nearer to its + members than to its - ones (the cap) is
+  // at least protrusion_min_cap x 2 pi, matches what the + cones stand for within
+  // protrusion_match, and the group spans at least protrusion_min_radius x h (quads can resolve
+  // it). Largest caps first, adding at most protrusion_budget x the kept singularities.
+  if (opt.protrusion_budget > 0) {
+    std::map<int, int> numerator;
+    for (const auto& s : base) numerator[s.vertex] = s.numerator;
+    std::vector<size_t> wide;
+    for (size_t i = 0; i < clusters.size(); ++i)
+      if (active[i] && clusters[i].radius > cancel_radius) wide.push_back(i);
+    const std::vector<Protrusion> groups = protrusions(mesh, fr, clusters, wide, numerator, opt.protrusion_join * scale, N);
+    std::vector<size_t> order;
+    for (size_t g = 0; g < groups.size(); ++g)
+      if (groups[g].cap >= opt.protrusion_min_cap && groups[g].cap <= opt.protrusion_match * groups[g].cones &&
+          groups[g].cap * opt.protrusion_match >= groups[g].cones && groups[g].radius >= opt.protrusion_min_radius * scale)
+        order.push_back(g);
+    std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return groups[a].cap > groups[b].cap; });
+    const int allowed = static_cast<int>(opt.protrusion_budget * res.singularities.size());
+    for (size_t g : order) {
+      if (st.protrusion_singularities + groups[g].singularities > allowed) continue;
+      st.protrusion_singularities += groups[g].singularities;
+      ++st.restored_protrusions;
+      for (size_t i : groups[g].clusters) active[i] = 0;
+    }
+    if (st.restored_protrusions > 0) design_checked(nullptr);
+  }
   adopt_principal();
   if (edits) design_checked(edits);
   st.cancelled = frozen;
@@ -593,6 +701,8 @@ json auto_field_report(const TriMesh& mesh, const AutoFieldResult& r) {
   for (const auto& c : st.cancelled) cancelled.push_back(c);
   report["cancelled_clusters"] = cancelled;
   report["restored_clusters"] = st.restored_clusters;
+  report["restored_protrusions"] = st.restored_protrusions;
+  report["protrusion_singularities"] = st.protrusion_singularities;
   report["adopted_from_principal_matching"] = st.adopted;
   report["cancel_stages_accepted"] = st.cancel_stages_accepted;
   report["energy"] = {{"smooth_field", st.energy_smooth}, {"close_clusters_cancelled", st.energy_close}, {"final", r.design.energy}};

@@ -37,6 +37,17 @@ struct AutoFieldOptions {
   int cancel_stages = 5;
   double cancel_energy_tolerance = 0.2;
   double cancel_energy_limit = 1.5;  // and to at most this x the energy after the close clusters cancelled
+  // Protrusions (horns, ears): cancelled wider clusters whose members of the same sign lie within
+  // protrusion_join x target edge length of each other form a group; it is restored when the
+  // angle defect nearer to its + members than to its - ones (the cap) is at least protrusion_min_cap
+  // turns and within a factor protrusion_match of what its + cones stand for, and it spans at
+  // least protrusion_min_radius x target edge length. Largest caps first, at most protrusion_budget
+  // x the kept singularities in all (0 turns it off).
+  double protrusion_join = 4;
+  double protrusion_min_cap = 0.75;
+  double protrusion_match = 1.5;
+  double protrusion_min_radius = 4;
+  double protrusion_budget = 2;
   EdgeWeights weights = EdgeWeights::geometric;
   bool fill_holes = false;
   // N = 4 only: on a component without singularities, every homology generator loop gets a whole
@@ -94,6 +105,8 @@ struct AutoFieldStats {
   int found = 0;              // singularities of the smooth field (principal matching)
   int cancelled_clusters = 0;
   int restored_clusters = 0;  // cancellations undone because the design could not do without them
+  int restored_protrusions = 0;     // groups of cancelled clusters around a protrusion restored (AutoFieldOptions)
+  int protrusion_singularities = 0; // and their singularities
   int adopted = 0;            // vertices whose index was taken from principal matching of a design (no cluster to restore)
   int cancel_stages_accepted = 0;              // wider stages whose energy stayed within the tolerance
   std::vector<std::vector<int>> cancelled;     // vertices of each cancelled cluster (index sum 0)

@@ -9,6 +9,7 @@
 #include "field/smooth_field.h"
 #include "tests/shapes.h"
 
+#include <algorithm>
 #include <map>
 #include <numbers>
 #include <string>
@@ -352,4 +353,42 @@ TEST_CASE("auto field: an organic mesh at the quads' scale, at two resolutions")
   const TriMesh fine = subdivide(coarse);
   CHECK(auto_field(coarse, options).singularities.size() <= 30);
   CHECK(auto_field(fine, options).singularities.size() <= 30);
+}
+
+TEST_CASE("auto field: the cancelled clusters around a protrusion come back as a group") {
+  // spot at about 5000 quads: the wider clean-up flows the field over the horns (4 x +1/4 at each
+  // tip against 4 x -1/4 at its base), and the integer-grid map then cut the horns off.
+  const TriMesh mesh = subdivide(load_mesh(std::string(QR_DATA_DIR) + "/spot_lowres.obj"));
+  AutoFieldOptions options;
+  options.features.feature_angle_deg = 180;
+  const double h = quad_size(mesh, 5000);
+  options.target_edge_length = h;
+  AutoFieldOptions unchecked = options;
+  unchecked.protrusion_budget = 0;
+  const AutoFieldResult off = auto_field(mesh, unchecked);
+  const AutoFieldResult on = auto_field(mesh, options);
+  CHECK(off.stats.restored_protrusions == 0);
+  REQUIRE(on.stats.restored_protrusions > 0);
+  CHECK(on.stats.cancelled_clusters < off.stats.cancelled_clusters);
+  CHECK(index_sum(on) == 8);
+  require_exactly_reported(mesh, on);
+  // The budget: at most twice the singularities the unchecked clean-up kept were added.
+  CHECK(on.stats.protrusion_singularities <= 2 * static_cast<int>(off.singularities.size()));
+  // Each horn tip (the highest point on each side of the symmetry plane x = 0) has a +
+  // singularity within 2 h; without the groups one of them had none (the horn was flowed over).
+  auto point = [&](int v) { return mesh.point(mesh.vertex_handle(v)); };
+  auto positive_near = [&](const AutoFieldResult& r, const Vec3& p) {
+    return std::any_of(r.singularities.begin(), r.singularities.end(), [&](const AutoSingularity& s) {
+      return s.singularity.numerator > 0 && (point(s.singularity.vertex) - p).norm() < 2 * h;
+    });
+  };
+  int capped_off = 0;
+  for (const double side : {-1.0, 1.0}) {
+    int tip = -1;
+    for (int v = 0; v < static_cast<int>(mesh.n_vertices()); ++v)
+      if (point(v)[0] * side > 0 && (tip < 0 || point(v)[1] > point(tip)[1])) tip = v;
+    capped_off += positive_near(off, point(tip));
+    CHECK(positive_near(on, point(tip)));
+  }
+  CHECK(capped_off < 2);
 }
