@@ -348,10 +348,11 @@ TEST_CASE("auto field: an organic mesh at the quads' scale, at two resolutions")
   require_exactly_reported(coarse, r);
   // The same surface with 4x the faces, its field alone (no features: on a refined faceted mesh the
   // facets' edges become long lines, see docs/auto-field.md): both well below the smooth field's
-  // ~55. (Not yet equal: 24 on the coarse mesh, whose restored clusters keep 8 more, 11 on the fine.)
+  // ~55. (Not yet equal: 33 on the coarse mesh, whose restored clusters keep more, among them the
+  // horns' cones that the protrusion groups bring back (24 without them); 11 on the fine.)
   options.features.feature_angle_deg = 180;
   const TriMesh fine = subdivide(coarse);
-  CHECK(auto_field(coarse, options).singularities.size() <= 30);
+  CHECK(auto_field(coarse, options).singularities.size() <= 36);
   CHECK(auto_field(fine, options).singularities.size() <= 30);
 }
 
