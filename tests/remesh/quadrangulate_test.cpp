@@ -5,6 +5,7 @@
 
 #include <catch2/catch.hpp>
 #include <algorithm>
+#include <cmath>
 
 using namespace qr;
 
@@ -112,4 +113,41 @@ TEST_CASE("a regular quad mesh is left unchanged", "[quadrangulate]") {
   improve_quads(q, &stats);
   CHECK(stats.patches == 0);
   CHECK(q.faces == before.faces);
+}
+
+TEST_CASE("a polygon of 802 sides is cut into quads with work linear in its size", "[quadrangulate]") {
+  // A strip of 400 unit cells as one polygon: its bottom row left to right, its top row back.
+  const int cells = 400;
+  QuadMesh q;
+  for (int i = 0; i <= cells; ++i) q.points.push_back(Vec3(i, 0, 0));
+  for (int i = cells; i >= 0; --i) q.points.push_back(Vec3(i, 1, 0));
+  std::vector<int> loop(q.points.size());
+  for (size_t i = 0; i < loop.size(); ++i) loop[i] = int(i);
+  q.faces.push_back(loop);
+  QuadrangulateStats stats;
+  improve_quads(q, &stats);
+  // Re-costing every ear after every cut measured ~m^2 / 2 polygons per patch, and the same patch
+  // once per corner (each corner's star is the polygon): ~2.7e8 here. A few per side now.
+  CHECK(stats.measured_polygons < 10 * long(loop.size()));
+  const QuadMetrics m = quad_metrics(q);
+  CHECK(m.faces == cells);
+  CHECK(non_quads(m) == 0);
+  CHECK(m.euler == 1);
+  CHECK(m.nonmanifold_edges == 0);
+  // The polygon is covered once: every face turns counterclockwise, their areas sum to the strip's.
+  double area = 0, smallest_angle = M_PI, largest_angle = 0;
+  for (const auto& f : q.faces) {
+    const size_t n = f.size();
+    for (size_t i = 0; i < n; ++i) {
+      const Vec3 x = q.points[f[i]], a = q.points[f[(i + n - 1) % n]] - x, b = q.points[f[(i + 1) % n]] - x;
+      const double angle = std::atan2(OpenMesh::cross(b, a)[2], OpenMesh::dot(a, b));
+      smallest_angle = std::min(smallest_angle, angle);
+      largest_angle = std::max(largest_angle, angle);
+      area += OpenMesh::cross(q.points[f[i]], q.points[f[(i + 1) % n]])[2] / 2;
+    }
+  }
+  CHECK(area == Approx(cells));
+  CHECK(smallest_angle > M_PI / 4);
+  CHECK(largest_angle < 3 * M_PI / 4);
+  CHECK(check_subdivision_topology(q).valid);
 }
