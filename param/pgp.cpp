@@ -234,7 +234,7 @@ struct PhaseSystem {
 // z_u and z_v of every row back to unit modulus (the phases' constraint).
 void normalize_phases(Eigen::VectorXd& x) {
   for (Eigen::Index i = 0; i < x.size() / 2; ++i) {
-    const double n = std::sqrt(x[2 * i] * x[2 * i] + x[2 * i + 1] * x[2 * i + 1]);
+    const double n = std::hypot(x[2 * i], x[2 * i + 1]);
     if (n > 1e-300) x.segment<2>(2 * i) /= n;
   }
 }
@@ -293,12 +293,13 @@ PhaseSystem restrict_system(const PhaseSystem& A, const Coarsening& c) {
   C.block.reserve(A.block.size());
   C.mass.assign(c.clusters, 0);
   C.rhs = Eigen::VectorXd::Zero(4 * c.clusters);
-  // slot[cj]: where coarse column cj sits in the row being built (-1: not yet), instead of a
-  // sort of the row's products.
+  // slot[cj]: where coarse column cj sits in the row being built (-1: not yet), so that each
+  // product is added in place; only the row's distinct columns are then sorted (the Gauss-Seidel
+  // sums run in column order).
   std::vector<int> slot(c.clusters, -1);
+  std::vector<std::pair<int, Mat4>> row;
   for (int ci = 0; ci < c.clusters; ++ci) {
-    const int row_start = static_cast<int>(C.column.size());
-    C.start.push_back(row_start);
+    row.clear();
     for (int m = first[ci]; m < first[ci + 1]; ++m) {
       const int i = members[m];
       const Mat4 Tt = c.transport[i].transpose();
@@ -308,16 +309,17 @@ PhaseSystem restrict_system(const PhaseSystem& A, const Coarsening& c) {
         const int j = A.column[k], cj = c.cluster[j];
         Mat4 b = moved[i] ? Mat4(Tt * A.block[k]) : A.block[k];
         if (moved[j]) b = b * c.transport[j];
-        if (slot[cj] < 0) {
-          slot[cj] = static_cast<int>(C.column.size());
-          C.column.push_back(cj);
-          C.block.push_back(b);
-        } else {
-          C.block[slot[cj]] += b;
-        }
+        if (slot[cj] < 0) slot[cj] = static_cast<int>(row.size()), row.push_back({cj, b});
+        else row[slot[cj]].second += b;
       }
     }
-    for (size_t k = row_start; k < C.column.size(); ++k) slot[C.column[k]] = -1;
+    std::sort(row.begin(), row.end(), [](const auto& p, const auto& q) { return p.first < q.first; });
+    C.start.push_back(C.column.size());
+    for (const auto& [cj, b] : row) {
+      slot[cj] = -1;
+      C.column.push_back(cj);
+      C.block.push_back(b);
+    }
   }
   C.start.push_back(C.column.size());
   return C;
@@ -368,7 +370,7 @@ void smooth_phases(const PhaseSystem& A, int sweeps, Eigen::VectorXd& x) {
         if (A.column[k] != i) g -= A.block[k] * x.segment<4>(4 * A.column[k]);
       Vec4 z = diagonal_inverse[i] * g;
       for (int c = 0; c < 2; ++c) {
-        const double m = std::sqrt(z[2 * c] * z[2 * c] + z[2 * c + 1] * z[2 * c + 1]);
+        const double m = std::hypot(z[2 * c], z[2 * c + 1]);
         if (m > 1e-300) z.segment<2>(2 * c) /= m;
         else z.segment<2>(2 * c) = x.segment<2>(4 * i + 2 * c);
       }
