@@ -1,9 +1,14 @@
 // Benchmark of the field core: load, Zipping, factorization, both passes and write, against one
 // plain CHOLMOD factorization of the dual-graph Laplacian of the same mesh, with peak memory.
+// With --param, the scaling table of the pipeline's solvers instead: per mesh and size, the field
+// core (design_field), PGP and the integer-grid map on that field, wall and CPU seconds each.
 // Each mesh runs in its own child process so peak memory is per mesh.
-//   bench [--subdivide K] MESH...      (K midpoint subdivisions: faces x 4^K)
+//   bench [--subdivide K...] [--param [--faces-per-quad R]] MESH...
+//   (each K: a row after K midpoint subdivisions, faces x 4^K)
 #include "field/design.h"
 #include "field/field_io.h"
+#include "param/integer_grid_map.h"
+#include "param/pgp.h"
 #include "tests/shapes.h"
 
 #include <CLI/CLI.hpp>
@@ -23,6 +28,22 @@ using Clock = std::chrono::steady_clock;
 namespace {
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
+// User + system CPU seconds of this process so far (the machine may be shared: wall alone misleads).
+double cpu_seconds() {
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  return ru.ru_utime.tv_sec + ru.ru_stime.tv_sec + 1e-6 * (ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+}
+
+// Wall and CPU seconds of f().
+template <class F>
+std::pair<double, double> timed(F&& f) {
+  const auto t0 = Clock::now();
+  const double c0 = cpu_seconds();
+  f();
+  return {since(t0), cpu_seconds() - c0};
+}
+
 double plain_factorization_seconds(const TriMesh& mesh) {
   std::vector<Eigen::Triplet<double>> t;
   for (auto e : mesh.edges()) {
@@ -41,16 +62,27 @@ double plain_factorization_seconds(const TriMesh& mesh) {
   return since(t0);
 }
 
+std::string row_name(const std::string& path, int subdivisions) {
+  return path.substr(path.find_last_of('/') + 1) + (subdivisions ? " x4^" + std::to_string(subdivisions) : "");
+}
+
+// The benchmark's field: on a single closed component with chi != 0, 4|chi| spread singularities
+// of index sign(chi)/4; otherwise none.
+DesignConstraints bench_constraints(const TriMesh& mesh, const Topology& topo) {
+  DesignConstraints c;
+  const int chi = topo.components[0].euler;
+  if (topo.components.size() == 1 && topo.components[0].borders == 0 && chi != 0)
+    for (int v : spread_vertices(mesh, 4 * std::abs(chi))) c.singularities.push_back({v, chi > 0 ? 1 : -1});
+  return c;
+}
+
 void run(const std::string& path, int subdivisions) {
   auto t0 = Clock::now();
   TriMesh mesh = load_mesh(path);
   const double load = since(t0);
   for (int i = 0; i < subdivisions; ++i) mesh = subdivide(mesh);
   const Topology topo = compute_topology(mesh);
-  DesignConstraints c;
-  const int chi = topo.components[0].euler;
-  if (topo.components.size() == 1 && topo.components[0].borders == 0 && chi != 0)
-    for (int v : spread_vertices(mesh, 4 * std::abs(chi))) c.singularities.push_back({v, chi > 0 ? 1 : -1});
+  const DesignConstraints c = bench_constraints(mesh, topo);
   t0 = Clock::now();
   const DesignResult r = design_field(mesh, c);
   const double design = since(t0);
@@ -64,36 +96,82 @@ void run(const std::string& path, int subdivisions) {
   getrusage(RUSAGE_SELF, &ru);
   const double total = load + design + write;
   std::printf("%-28s %9zu %4d %6.2f %6.2f %6.2f %7.2f %6.2f %6.2f %6.2f %7.2f %7.2f %5.2f %7.0f\n",
-              (path.substr(path.find_last_of('/') + 1) + (subdivisions ? " x4^" + std::to_string(subdivisions) : "")).c_str(),
-              mesh.n_faces(), 2 * topo.components[0].genus, load, st["frames"], st["zipping"],
-              st["factorize"], st["pass 1"], st["pass 2"], write, total, plain, total / plain,
+              row_name(path, subdivisions).c_str(), mesh.n_faces(), 2 * topo.components[0].genus, load, st["frames"],
+              st["zipping"], st["factorize"], st["pass 1"], st["pass 2"], write, total, plain, total / plain,
               ru.ru_maxrss / 1024.0);
+  std::fflush(stdout);
+}
+
+// One row of the --param table: the field core, then PGP and the integer-grid map (default options,
+// h for faces / faces_per_quad quads) on its field. IGM's NotIntegrable (or any failure) prints
+// its time and "fail".
+void run_param(const std::string& path, int subdivisions, double faces_per_quad) {
+  TriMesh mesh = load_mesh(path);
+  for (int i = 0; i < subdivisions; ++i) mesh = subdivide(mesh);
+  const Topology topo = compute_topology(mesh);
+  const DesignConstraints c = bench_constraints(mesh, topo);
+  DesignResult r;
+  const auto field = timed([&] { r = design_field(mesh, c); });
+  const int quads = std::max(1, static_cast<int>(std::lround(mesh.n_faces() / faces_per_quad)));
+  const double h = edge_length_for_quads(mesh, quads);
+  PgpOptions pgp_options;
+  pgp_options.edge_length = h;
+  PgpStats pgp_stats;
+  const auto pgp = timed([&] { periodic_parameterization(mesh, r.frames, r.field, pgp_options, &pgp_stats); });
+  IgmOptions igm_options;
+  igm_options.edge_length = h;
+  IgmStats igm_stats;
+  std::string igm_result;
+  const auto igm = timed([&] {
+    try {
+      integer_grid_map(mesh, r.frames, r.field, igm_options, &igm_stats);
+      igm_result = std::to_string(igm_stats.singular_faces);
+    } catch (const std::exception&) {
+      igm_result = "fail";
+    }
+  });
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  std::printf("%-28s %9zu %7d %7.2f %7.2f %7.2f %7.2f %7d %7.2f %7.2f %7s %7.0f\n", row_name(path, subdivisions).c_str(),
+              mesh.n_faces(), quads, field.first, field.second, pgp.first, pgp.second, pgp_stats.singular_faces,
+              igm.first, igm.second, igm_result.c_str(), ru.ru_maxrss / 1024.0);
   std::fflush(stdout);
 }
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"Benchmark of the field core (prints a table)"};
+  CLI::App app{"Benchmark of the field core, or with --param of the field core, PGP and IGM (prints a table)"};
   std::vector<std::string> meshes;
-  int subdivisions = 0;
+  std::vector<int> subdivisions{0};
+  bool param = false;
+  double faces_per_quad = 13.4;
   app.add_option("meshes", meshes, "meshes to time")->required();
-  app.add_option("--subdivide", subdivisions, "midpoint subdivisions applied after loading (faces x 4^K)");
+  app.add_option("--subdivide", subdivisions, "midpoint subdivisions applied after loading (faces x 4^K), one row per K");
+  app.add_flag("--param", param, "time the field core, PGP and the integer-grid map (wall and CPU seconds)");
+  app.add_option("--faces-per-quad", faces_per_quad, "with --param: input faces per target quad (13.4: 80k quads at 1.07M)")
+      ->check(CLI::PositiveNumber);
   CLI11_PARSE(app, argc, argv);
-  std::printf("%-28s %9s %4s %6s %6s %6s %7s %6s %6s %6s %7s %7s %5s %7s\n", "mesh", "faces", "free", "load",
-              "frames", "zip", "factor", "pass1", "pass2", "write", "total", "plain", "ratio", "MiB");
-  for (const auto& m : meshes) {
-    std::fflush(stdout);
-    if (const pid_t pid = fork(); pid == 0) {
-      try {
-        run(m, subdivisions);
-      } catch (const std::exception& e) {
-        std::fprintf(stderr, "bench: %s: %s\n", m.c_str(), e.what());
-        _exit(1);
+  if (param)
+    std::printf("%-28s %9s %7s %7s %7s %7s %7s %7s %7s %7s %7s %7s\n", "mesh", "faces", "quads", "field", "cpu", "PGP",
+                "cpu", "sing.", "IGM", "cpu", "sing.", "MiB");
+  else
+    std::printf("%-28s %9s %4s %6s %6s %6s %7s %6s %6s %6s %7s %7s %5s %7s\n", "mesh", "faces", "free", "load",
+                "frames", "zip", "factor", "pass1", "pass2", "write", "total", "plain", "ratio", "MiB");
+  for (const auto& m : meshes)
+    for (int k : subdivisions) {
+      std::fflush(stdout);
+      if (const pid_t pid = fork(); pid == 0) {
+        try {
+          if (param) run_param(m, k, faces_per_quad);
+          else run(m, k);
+        } catch (const std::exception& e) {
+          std::fprintf(stderr, "bench: %s: %s\n", m.c_str(), e.what());
+          _exit(1);
+        }
+        _exit(0);
+      } else {
+        int status = 0;
+        waitpid(pid, &status, 0);
       }
-      _exit(0);
-    } else {
-      int status = 0;
-      waitpid(pid, &status, 0);
     }
-  }
 }
