@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <deque>
 #include <map>
+#include <numeric>
 #include <set>
 #include <stdexcept>
 #include <string>
@@ -26,21 +27,57 @@ using Triplets = std::vector<Eigen::Triplet<double>>;
 
 int mod4(int k) { return ((k % 4) + 4) % 4; }
 
-// CHOLMOD's supernodal P A P^T = L L^T with the half solve y = L^-1 P b, so that
-// G^T A^-1 G = Y^T Y with Y = L^-1 P G: half the triangular solves of G^T (A^-1 G), and Y keeps the
-// sparsity of G's elimination reach (forward substitution leaves exact zeros outside it).
+// CHOLMOD's supernodal P A P^T = L L^T of the continuous block, which also forms the Schur
+// complement onto the lattice coordinates: factoring the whole system [[A, G], [G^T, C]] with A's
+// own ordering first and the lattice coordinates last gives L = [[L11, 0], [L21, L22]] with
+// L21 L21^T = G^T A^-1 G, so S = C - G^T A^-1 G = L22 L22^T. The supernodal factorization forms
+// L21 L21^T with dense kernels on the supernodes; the earlier way (Y = L11^-1 P G column block by
+// column block, then the sparse product Y^T Y) took 161 s of 181 on tower_holes at 5000 quads.
 class SupernodalFactor : public Eigen::CholmodSupernodalLLT<SpMat, Eigen::Lower> {
  public:
-  // Y = L^-1 P b, its exact zeros dropped.
-  SpMat half_solve(Eigen::MatrixXd b) {
-    cholmod_dense in = Eigen::viewAsCholmod(b);
-    cholmod_dense* permuted = cholmod_solve(CHOLMOD_P, m_cholmodFactor, &in, &cholmod());
-    cholmod_dense* y = cholmod_solve(CHOLMOD_L, m_cholmodFactor, permuted, &cholmod());
-    if (!permuted || !y) throw std::runtime_error("integer grid map: CHOLMOD half solve failed");
-    const SpMat result = Eigen::Map<const Eigen::MatrixXd>(static_cast<const double*>(y->x), y->nrow, y->ncol).sparseView(0, 0);
-    cholmod_free_dense(&permuted, &cholmod());
-    cholmod_free_dense(&y, &cholmod());
-    return result;
+  // S = C - G^T A^-1 G for this factor's A (n x n), G (n x m) and C (m x m, symmetric).
+  Eigen::MatrixXd schur_complement(const SpMat& A, const SpMat& G, const SpMat& C) {
+    const int n = static_cast<int>(A.rows()), m = static_cast<int>(C.rows());
+    Triplets t;
+    t.reserve(A.nonZeros() + G.nonZeros() + C.nonZeros());
+    for (int k = 0; k < n; ++k)  // lower triangles only (CHOLMOD reads stype -1)
+      for (SpMat::InnerIterator it(A, k); it; ++it)
+        if (it.row() >= k) t.emplace_back(it.row(), k, it.value());
+    for (int k = 0; k < m; ++k) {
+      for (SpMat::InnerIterator it(G, k); it; ++it) t.emplace_back(n + k, it.row(), it.value());
+      for (SpMat::InnerIterator it(C, k); it; ++it)
+        if (it.row() >= k) t.emplace_back(n + it.row(), n + k, it.value());
+    }
+    SpMat whole(n + m, n + m);
+    whole.setFromTriplets(t.begin(), t.end());
+    cholmod_sparse view = Eigen::viewAsCholmod(whole);
+    view.stype = -1;
+    std::vector<int> order(n + m);
+    const int* perm = static_cast<const int*>(m_cholmodFactor->Perm);
+    std::copy(perm, perm + n, order.begin());
+    std::iota(order.begin() + n, order.end(), n);
+    cholmod_common& c = cholmod();
+    const int nmethods = c.nmethods, ordering = c.method[0].ordering, postorder = c.postorder;
+    c.nmethods = 1, c.method[0].ordering = CHOLMOD_GIVEN, c.postorder = false;  // keep the lattice block last
+    cholmod_factor* L = cholmod_analyze_p(&view, order.data(), nullptr, 0, &c);
+    c.nmethods = nmethods, c.method[0].ordering = ordering, c.postorder = postorder;
+    const bool factored = L && cholmod_factorize(&view, L, &c) && L->minor == L->n &&
+                          cholmod_change_factor(CHOLMOD_REAL, true, false, true, true, L, &c);
+    Eigen::MatrixXd L22 = Eigen::MatrixXd::Zero(m, m);
+    if (factored) {
+      const int* last = static_cast<const int*>(L->Perm) + n;
+      if (!std::equal(last, last + m, order.begin() + n)) throw std::logic_error("integer grid map: lattice block moved");
+      const int* p = static_cast<const int*>(L->p);
+      const int* i = static_cast<const int*>(L->i);
+      const double* x = static_cast<const double*>(L->x);
+      for (int j = 0; j < m; ++j)
+        for (int k = p[n + j]; k < p[n + j + 1]; ++k) L22(i[k] - n, j) = x[k];
+    }
+    cholmod_free_factor(&L, &c);
+    if (!factored) throw std::runtime_error("integer grid map: the system is not positive definite");
+    Eigen::MatrixXd S = Eigen::MatrixXd::Zero(m, m);
+    S.selfadjointView<Eigen::Lower>().rankUpdate(L22);
+    return S.selfadjointView<Eigen::Lower>();
   }
 };
 
@@ -155,32 +192,39 @@ std::vector<IntRow> integer_kernel(int n, const std::vector<IntRow>& rows) {
 }
 
 // Greedy rounding of min 1/2 y^T S y - b^T y over integers (MIQ §4.3 on the dense Schur
-// complement): the free variable closest to an integer is fixed there, and the others move to the
-// minimizer given it, y_i += Q_ij / Q_jj (round(y_j) - y_j) with Q = S^-1, which is then updated
-// by Q -= Q_j Q_j^T / Q_jj (the inverse of S restricted to the variables still free).
+// complement): the free variable closest to an integer is fixed there (ties: the lowest number),
+// and the others move to the minimizer given it, y_i += Q_ij / Q_jj (round(y_j) - y_j) with
+// Q = S^-1, which is then updated by Q -= Q_j Q_j^T / Q_jj (the inverse of S restricted to the
+// variables still free). The free variables are kept in the leading block of Q (a fixed one is
+// swapped to the end of it), so each update costs (free count)^2: m^3 / 3 in all instead of m^3.
 std::vector<long long> greedy_rounding(const Eigen::MatrixXd& S, const Eigen::VectorXd& b, double& max_change) {
   const int m = static_cast<int>(S.rows());
   Eigen::MatrixXd Q = S.ldlt().solve(Eigen::MatrixXd::Identity(m, m));
   Eigen::VectorXd y = Q * b;
-  std::vector<bool> fixed(m, false);
+  std::vector<int> variable(m);  // position in Q and y -> variable number
+  std::iota(variable.begin(), variable.end(), 0);
   std::vector<long long> result(m, 0);
   max_change = 0;
-  for (int step = 0; step < m; ++step) {
+  for (int free = m; free > 0; --free) {
     int j = -1;
     double best = 2;
-    for (int i = 0; i < m; ++i)
-      if (!fixed[i] && std::abs(y[i] - std::round(y[i])) < best) best = std::abs(y[i] - std::round(y[i])), j = i;
+    for (int i = 0; i < free; ++i) {
+      const double d = std::abs(y[i] - std::round(y[i]));
+      if (d < best || (d == best && variable[i] < variable[j])) best = d, j = i;
+    }
     const double target = std::round(y[j]), delta = target - y[j];
     max_change = std::max(max_change, std::abs(delta));
-    const double qjj = Q(j, j);
-    if (qjj > 1e-300) {
-      const Eigen::VectorXd q = Q.col(j);
-      y += q * (delta / qjj);
-      Q.noalias() -= q * (q.transpose() / qjj);
-    }
-    y[j] = target;
-    fixed[j] = true;
-    result[j] = static_cast<long long>(target);
+    result[variable[j]] = static_cast<long long>(target);
+    const int last = free - 1;  // j leaves the free block
+    Q.row(j).head(free).swap(Q.row(last).head(free));
+    Q.col(j).head(free).swap(Q.col(last).head(free));
+    std::swap(y[j], y[last]);
+    std::swap(variable[j], variable[last]);
+    const double qjj = Q(last, last);
+    if (!(qjj > 1e-300)) continue;
+    const Eigen::VectorXd q = Q.col(last).head(last);
+    y.head(last) += q * (delta / qjj);
+    for (int c = 0; c < last; ++c) Q.col(c).head(last) -= q * (q[c] / qjj);
   }
   return result;
 }
@@ -499,7 +543,7 @@ Parameterization integer_grid_map(const TriMesh& mesh, const Frames& frames, con
   timer.done("assembly");
 
   // 6. One factorization of the continuous block; Schur complement onto the lattice coordinates y
-  // (z = B y): S = B^T Hzz B - Y^T Y, Y = L^-1 P G, G = Hcz B, in blocks of 32 right-hand sides.
+  // (z = B y): S = B^T Hzz B - G^T Hcc^-1 G, G = Hcz B, from the factor of the whole system.
   SupernodalFactor solver;
   solver.cholmod().nmethods = 1;
   solver.cholmod().method[0].ordering = CHOLMOD_AMD;
@@ -511,17 +555,8 @@ Parameterization integer_grid_map(const TriMesh& mesh, const Frames& frames, con
   auto solve = [&](const Eigen::MatrixXd& rhs) {
     return continuous > 0 ? Eigen::MatrixXd(solver.solve(rhs)) : Eigen::MatrixXd(0, rhs.cols());
   };
-  const SpMat G = Hcz * B;
-  Eigen::MatrixXd S = Eigen::MatrixXd(SpMat(B.transpose() * Hzz * B));
-  if (continuous > 0) {
-    constexpr int block = 32;
-    SpMat Y(continuous, m);
-    for (int j0 = 0; j0 < m; j0 += block) {
-      const int nb = std::min(block, m - j0);
-      Y.middleCols(j0, nb) = solver.half_solve(Eigen::MatrixXd(G.middleCols(j0, nb)));
-    }
-    S -= Eigen::MatrixXd(SpMat(Y.transpose() * Y));
-  }
+  const SpMat G = Hcz * B, C = B.transpose() * Hzz * B;
+  Eigen::MatrixXd S = continuous > 0 ? solver.schur_complement(Hcc, G, C) : Eigen::MatrixXd(C);
   S = 0.5 * (S + S.transpose()).eval();
   const Eigen::VectorXd x0 = solve(Eigen::MatrixXd(bc)).col(0);
   Eigen::VectorXd rhs = B.transpose() * bz - G.transpose() * x0;
