@@ -32,7 +32,8 @@ int mod4(int k) { return ((k % 4) + 4) % 4; }
 // own ordering first and the lattice coordinates last gives L = [[L11, 0], [L21, L22]] with
 // L21 L21^T = G^T A^-1 G, so S = C - G^T A^-1 G = L22 L22^T. The supernodal factorization forms
 // L21 L21^T with dense kernels on the supernodes; the earlier way (Y = L11^-1 P G column block by
-// column block, then the sparse product Y^T Y) took 161 s of 181 on tower_holes at 5000 quads.
+// column block, then the sparse product Y^T Y) took 161 s of the map's 195 (wall, loaded machine) on
+// tower_holes at 5000 quads, now 6 s.
 class SupernodalFactor : public Eigen::CholmodSupernodalLLT<SpMat, Eigen::Lower> {
  public:
   // S = C - G^T A^-1 G for this factor's A (n x n), G (n x m) and C (m x m, symmetric).
