@@ -68,6 +68,38 @@ Features detect_features(const TriMesh& mesh, int N, const FeatureOptions& optio
           sum += mesh.is_boundary(o) ? 0.0 : dihedral_angle(mesh, o), ++count;
     return count > 0 ? sum / count : 0.0;
   };
+  // A short line (below weak_line_length, admitted by being strong) is a crease at the scale of the
+  // output only if it separates the surface near it: walking from the face on one side of an edge
+  // to the face on the other, without crossing the line, a long line, or an edge nearly as sharp
+  // as this one (another crease at a CAD corner), takes a detour farther than `radius` from the
+  // edge's midpoint (faces whose centroid is farther are not entered). A fold at a smooth shape's
+  // tip is walked around: a coarse organic mesh refined by conditioning keeps its sharper facet
+  // edges in place, each split into a few edges at the quads' scale h, so at a horn's tip a
+  // 75-degree facet edge is a line of 4 edges, 1.7 h long, with 20- to 30-degree neighbours; the
+  // length and one-ring contrast tests pass it (spot_lowres at 2000 quads: 201 feature edges).
+  // Radius: 2/3 of min_line_length (auto_field: 2 h); no test without a line length.
+  const double radius = 2.0 / 3.0 * options.min_line_length, nearly = 0.95;
+  std::vector<int> face_mark(mesh.n_faces(), -1);
+  auto separates = [&](OpenMesh::EdgeHandle e) {
+    const int r = root(e.idx());
+    const Vec3 middle = mesh.calc_edge_midpoint(e);
+    const auto start = mesh.face_handle(mesh.halfedge_handle(e, 0)), goal = mesh.face_handle(mesh.halfedge_handle(e, 1));
+    std::vector<OpenMesh::FaceHandle> region{start};
+    face_mark[start.idx()] = e.idx();
+    for (size_t i = 0; i < region.size(); ++i)  // breadth first: the region grows while it is read
+      for (auto h : mesh.fh_range(region[i])) {
+        const auto o = mesh.edge_handle(h);
+        if (mesh.is_boundary(o)) continue;
+        if (sharp[o.idx()] && (root(o.idx()) == r || line_length[root(o.idx())] >= options.weak_line_length)) continue;
+        if (dihedral_angle(mesh, o) >= nearly * strength[e.idx()]) continue;
+        const auto g = mesh.opposite_face_handle(h);
+        if (g == goal) return false;
+        if (face_mark[g.idx()] == e.idx() || (mesh.calc_face_centroid(g) - middle).norm() > radius) continue;
+        face_mark[g.idx()] = e.idx();
+        region.push_back(g);
+      }
+    return true;
+  };
   out.is_feature.assign(ne, 0);
   for (auto e : mesh.edges()) {
     const int i = e.idx();
@@ -79,6 +111,7 @@ Features detect_features(const TriMesh& mesh, int N, const FeatureOptions& optio
       if (line_size[r] < part * options.min_line_edges || line_length[r] < part * options.min_line_length) continue;
       if (line_strength[r] <= strong && line_length[r] < options.weak_line_length) continue;
       if (strength[i] < options.contrast * surroundings(e)) continue;
+      if (radius > 0 && line_length[r] < options.weak_line_length && !separates(e)) continue;
     }
     out.is_feature[i] = 1;
     out.edges.push_back(i);
