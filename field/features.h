@@ -5,7 +5,12 @@
 // angle counts only as part of a line of at least `min_line_edges` sharp edges that continue each
 // other nearly straight. And a crease, unlike a strongly curved region of a coarse mesh (a horn's
 // tip), is sharp relative to its surroundings: its dihedral angle must be at least `contrast` times
-// the mean of the other edges of its two faces that are not on its line. Where feature lines meet at an
+// the mean of the other edges of its two faces that are not on its line. A short line (below
+// weak_line_length, so admitted by being strong) must also separate the surface at the output's
+// scale: the faces on its two sides are not joined by a walk within 2/3 min_line_length of the edge
+// that crosses neither the line, a long line, nor an edge nearly as sharp (on a coarse organic mesh
+// refined by conditioning, the strong facet edges at a horn's tip are walked around; at a CAD corner
+// the other creases bar the way). Where feature lines meet at an
 // angle far from a multiple of 90 degrees (a cross field cannot follow both), the weaker line gives
 // up its constraint on the faces at that corner, and the corner is reported.
 #pragma once
@@ -57,10 +62,10 @@ struct Features {
 double dihedral_angle(const TriMesh& mesh, OpenMesh::EdgeHandle e);
 
 // Finds the feature edges (borders; interior edges sharper than the feature angle on a line long
-// enough by the options above, half as long for edges sharper than the strong angle, and sharper
-// than their surroundings by the contrast) and the direction constraints they give (one per face
-// beside a feature edge, along the strongest such edge of the face that is not released at a
-// corner). N is the symmetry order the constraints are for (features agree modulo 360/N degrees).
+// enough by the options above, half as long for edges sharper than the strong angle, sharper than
+// their surroundings by the contrast, and, on a short line, separating the surface) and the
+// direction constraints they give (one per face beside a feature edge, along the strongest such
+// edge of the face that is not released at a corner). N is the symmetry order the constraints are for (features agree modulo 360/N degrees).
 Features detect_features(const TriMesh& mesh, int N, const FeatureOptions& options = {});
 
 }  // namespace qr
