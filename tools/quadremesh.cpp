@@ -42,6 +42,9 @@ namespace {
 constexpr int kDefaultQuads = 2000;
 constexpr double kMaxQuads = 2e7;       // larger requests are refused before any work (memory)
 constexpr double kNyquistEdges = 2;     // PGP aliases when h is below this many mesh edge lengths
+// Finer spacings of the integer-grid map when its quads fail validation at the requested one
+// (2x and 4x the quads).
+constexpr double kRefineSteps[] = {0.7071067811865476, 0.5};
 constexpr int kSmoothingRounds = 5;
 
 const char* const kDescription = R"(quadremesh: remesh a triangle mesh into a quad mesh, unattended.
@@ -504,67 +507,122 @@ int main(int argc, char** argv) {
     }
     qr::ExtractOptions extract_options;
     extract_options.singularities = found;  // a singular region holding one gets its vertex there
-    std::optional<qr::IgmStats> igm;
-    std::optional<qr::PgpStats> pgp;
-    std::string fallback_reason;
-    qr::Parameterization param;
-    qr::ExtractStats extraction;
-    qr::QuadMesh quads;
-    if (param_method == "igm") {
+    // One parameterization at spacing `spacing` and its quads. Its time goes to the "param" stage
+    // except for the extraction of the map that is finally kept (the "extract" stage).
+    struct MapAttempt {
+      double h = 0;
+      std::optional<qr::IgmStats> igm;
+      std::optional<qr::PgpStats> pgp;
+      std::string failure;  // why the integer-grid map gave no usable quads ("" if it did)
+      bool integrable = true;
+      qr::Parameterization param;
+      qr::ExtractStats extraction;
+      qr::QuadMesh quads;
+      double extract_seconds = 0;
+    };
+    auto extract = [&](MapAttempt& a) {
+      const auto t = Clock::now();
+      a.quads = qr::extract_quads(mesh, a.param, extract_options, &a.extraction);
+      a.extract_seconds = seconds_since(t);
+    };
+    auto progress = [&](const std::string& detail) {
+      if (!quiet) std::cerr << "[quadremesh] param " << fixed(seconds_since(stage_start), 2) << " s (" << detail << ")\n";
+    };
+    auto igm_attempt = [&](double spacing) {
+      MapAttempt a;
+      a.h = spacing;
       qr::IgmOptions igm_options;
-      igm_options.edge_length = h;
+      igm_options.edge_length = spacing;
       igm_options.feature_edge = feature_edge;
       igm_options.face_scale = face_scale;
       try {
         qr::IgmStats stats;
-        param = qr::integer_grid_map(mesh, design.frames, design.field, igm_options, &stats);
-        igm = stats;
-        finish_stage("param", "integer-grid map, h = " + fixed(h, 6) + ", " + std::to_string(stats.singular_faces) +
-                                  " singular faces (" + std::to_string(stats.flipped_faces) + " flipped), " +
-                                  std::to_string(stats.lattice_variables) + " integers rounded");
-        quads = qr::extract_quads(mesh, param, extract_options, &extraction);
-        if (!extraction.valid) fallback_reason = "its quad mesh fails validation";
+        a.param = qr::integer_grid_map(mesh, design.frames, design.field, igm_options, &stats);
+        a.igm = stats;
+        progress("integer-grid map, h = " + fixed(spacing, 6) + ", " + std::to_string(stats.singular_faces) +
+                 " singular faces (" + std::to_string(stats.flipped_faces) + " flipped), " +
+                 std::to_string(stats.lattice_variables) + " integers rounded");
+        extract(a);
+        if (!a.extraction.valid) a.failure = "its quad mesh fails validation";
       } catch (const qr::NotIntegrable& e) {
         // A property of the field, not a failure: PGP's dislocations are the only way (reported, no warning).
-        fallback_reason = qr::one_line(e.what());
-        if (!quiet) std::cerr << "[quadremesh] param: " << fallback_reason << ": periodic global parameterization instead\n";
+        a.failure = qr::one_line(e.what());
+        a.integrable = false;
+        progress(a.failure + ": periodic global parameterization instead");
       } catch (const std::runtime_error& e) {
         if (dynamic_cast<const qr::InputError*>(&e)) throw;
-        fallback_reason = qr::one_line(e.what());
-        warn("the integer-grid map of " + input_path + " failed (" + fallback_reason +
-             "); falling back to periodic global parameterization");
+        a.failure = qr::one_line(e.what());
+        warn("the integer-grid map of " + input_path + " at h = " + fixed(spacing, 6) + " failed (" + a.failure + ")");
       }
-      if (!fallback_reason.empty() && igm && !extraction.valid)
-        warn("the integer-grid map's quad mesh of " + input_path +
-             " fails validation; falling back to periodic global parameterization");
-    }
-    if (param_method == "pgp" || !fallback_reason.empty()) {
+      return a;
+    };
+    auto pgp_attempt = [&](double spacing) {
       // PGP's periodic functions alias on triangles larger than half a period (the integer-grid
       // map, piecewise linear in (u, v) itself, does not).
-      if (h < kNyquistEdges * mean_edge)
-        warn("h = " + fixed(h, 6) + " is below " + fixed(kNyquistEdges, 0) + " mean edge lengths of " + input_path +
-             " (" + fixed(mean_edge, 6) + "): periodic global parameterization aliases at that size; expect "
-             "many non-quads. At most about " + fixed(area / std::pow(kNyquistEdges * mean_edge, 2), 0) +
+      if (spacing < kNyquistEdges * mean_edge)
+        warn("h = " + fixed(spacing, 6) + " is below " + fixed(kNyquistEdges, 0) + " mean edge lengths of " +
+             input_path + " (" + fixed(mean_edge, 6) + "): periodic global parameterization aliases at that size; "
+             "expect many non-quads. At most about " + fixed(area / std::pow(kNyquistEdges * mean_edge, 2), 0) +
              " quads are safe without refining the input");
+      MapAttempt a;
+      a.h = spacing;
       qr::PgpOptions pgp_options;
-      pgp_options.edge_length = h;
+      pgp_options.edge_length = spacing;
       pgp_options.feature_edge = feature_edge;
       pgp_options.face_scale = face_scale;
       pgp_options.quiet = true;
       qr::PgpStats stats;
-      param = qr::periodic_parameterization(mesh, design.frames, design.field, pgp_options, &stats);
-      pgp = stats;
-      const std::string detail = "PGP, h = " + fixed(h, 6) + ", " + std::to_string(stats.singular_faces) + " singular faces";
-      if (igm) {  // one "param" stage: the integer-grid map, its rejected extraction and PGP
-        stage_times.back().seconds += seconds_since(stage_start);
-        stage_start = Clock::now();
-        if (!quiet) std::cerr << "[quadremesh] param (fallback) " << detail << '\n';
-      } else {
-        finish_stage("param", detail);
-      }
-      extraction = qr::ExtractStats{};
-      quads = qr::extract_quads(mesh, param, extract_options, &extraction);
+      a.param = qr::periodic_parameterization(mesh, design.frames, design.field, pgp_options, &stats);
+      a.pgp = stats;
+      progress("PGP, h = " + fixed(spacing, 6) + ", " + std::to_string(stats.singular_faces) + " singular faces");
+      extract(a);
+      return a;
+    };
+    // IGM first (unless --param pgp), PGP at the same spacing when its quads fail validation. When
+    // both fail and the map was integrable, the integer-grid map is tried at finer spacings: where
+    // it fails, features and cones lie closer than a quad apart (couplingdown at 5000 quads: 1886
+    // flipped faces; at 20000 it validates), and a valid mesh with more quads than asked serves a
+    // user better than an invalid one of the right size.
+    std::vector<MapAttempt> attempts;
+    if (param_method == "igm") attempts.push_back(igm_attempt(h));
+    if (param_method == "pgp" || !attempts.back().failure.empty()) {
+      if (attempts.size() == 1 && attempts[0].igm)
+        warn("the integer-grid map's quad mesh of " + input_path +
+             " fails validation; falling back to periodic global parameterization");
+      attempts.push_back(pgp_attempt(h));
     }
+    if (param_method == "igm" && !attempts.back().extraction.valid && attempts[0].integrable)
+      for (const double refine : kRefineSteps) {
+        attempts.push_back(igm_attempt(h * refine));
+        if (attempts.back().extraction.valid) break;
+      }
+    // The first valid map; else the last resort at the requested spacing, unless it has no faces
+    // and another attempt has some (an invalid mesh, reported, is more use than none).
+    auto first = [&](auto&& accept) {
+      for (std::size_t i = 0; i < attempts.size(); ++i)
+        if (accept(attempts[i])) return std::optional<std::size_t>(i);
+      return std::optional<std::size_t>();
+    };
+    const std::size_t last_resort = std::min<std::size_t>(attempts.size() - 1, param_method == "igm" ? 1 : 0);
+    const std::size_t kept = first([](const MapAttempt& a) { return a.extraction.valid; })
+                                 .value_or(!attempts[last_resort].quads.faces.empty()
+                                               ? last_resort
+                                               : first([](const MapAttempt& a) { return !a.quads.faces.empty(); })
+                                                     .value_or(last_resort));
+    MapAttempt& map = attempts[kept];
+    if (map.h != h)
+      warn("the integer-grid map of " + input_path + (map.extraction.valid ? " validates" : " has quads") +
+           " only at h = " + fixed(map.h, 6) + " (requested " + fixed(h, 6) + "): about " +
+           fixed(h * h / (map.h * map.h), 1) + "x the quads asked for");
+    const std::string fallback_reason = attempts[0].failure;
+    const std::optional<qr::IgmStats>& igm = map.igm;
+    const std::optional<qr::PgpStats>& pgp = map.pgp;
+    qr::Parameterization& param = map.param;
+    qr::ExtractStats& extraction = map.extraction;
+    qr::QuadMesh& quads = map.quads;
+    stage_times.push_back({"param", seconds_since(stage_start) - map.extract_seconds});
+    stage_times.push_back({"extract", map.extract_seconds});
+    stage_start = Clock::now();
     if (quads.faces.empty())
       throw qr::InputError(input_path + ": no faces extracted at h = " + fixed(h, 6) +
                            (h < kNyquistEdges * mean_edge
@@ -576,9 +634,10 @@ int main(int argc, char** argv) {
       warn("the quad mesh of " + input_path + " is not a manifold with the input's Euler characteristic (" +
            std::to_string(extraction.input_euler) + " -> " + std::to_string(extraction.output_euler) +
            "); it is written anyway, see the report");
-    finish_stage("extract", std::to_string(quads.faces.size()) + " faces, " +
-                                std::to_string(extraction.dislocation_regions) + " dislocation regions" +
-                                (extraction.valid ? "" : ", NOT manifold with the input's chi"));
+    if (!quiet)
+      std::cerr << "[quadremesh] extract " << fixed(map.extract_seconds, 2) << " s (" << quads.faces.size()
+                << " faces, " << extraction.dislocation_regions << " dislocation regions"
+                << (extraction.valid ? "" : ", NOT manifold with the input's chi") << ")\n";
 
     // One tree of the input for projection, smoothing, the limit distance and the metrics (at 1M
     // input faces each tree costs about 1.3 s and 200 MB; there used to be three of them).
@@ -702,6 +761,15 @@ int main(int argc, char** argv) {
                                       {"fallback", fallback_reason.empty() ? nlohmann::json() : nlohmann::json(fallback_reason)},
                                       {"faces", mesh.n_faces()},
                                       {"singular_faces", pgp ? pgp->singular_faces : igm->singular_faces}};
+      nlohmann::json tried = nlohmann::json::array();
+      for (const MapAttempt& a : attempts)
+        tried.push_back({{"method", a.pgp ? "pgp" : "igm"},
+                         {"h", a.h},
+                         {"valid", a.extraction.valid},
+                         {"faces", a.quads.faces.size()},
+                         {"failure", a.failure}});
+      param_report["h"] = map.h;
+      param_report["attempts"] = tried;
       if (igm) param_report["igm"] = igm_json(*igm);
       if (pgp) param_report["pgp"] = pgp_json(*pgp);
       report["param"] = param_report;

@@ -33,7 +33,7 @@ step() {
   echo "sanitize: $name $(($(date +%s) - t)) s" >&2
 }
 step test_field "$build/tests/test_field"
-step test_tools "$build/tests/test_tools"
+step test_tools "$build/tests/test_tools" "~[slow]"  # [slow]: seconds in Release, minutes sanitized
 step replay_fuzz_load_mesh "$build/replay_fuzz_load_mesh" --format-byte "$fuzz_seconds" 1000000 60 \
   "$build/fuzz-last-input" "$root"/tests/bad_inputs/*
 step replay_fuzz_constraints "$build/replay_fuzz_constraints" "$fuzz_seconds" 1000000 60 "$build/fuzz-last-input" \

@@ -151,6 +151,33 @@ TEST_CASE("quadremesh: a torus whose smooth field turns along a loop still gets 
   CHECK(turned);  // the case this test is about
 }
 
+TEST_CASE("quadremesh: a map that fails validation at the requested size is retried finer", "[quadremesh][slow]") {
+  // couplingdown (genus 9, CAD) at 2000 quads: its features and cones lie closer than a quad
+  // apart; the integer-grid map and PGP at that spacing both fail validation, the map at half of
+  // it validates. Without the retry the output was written invalid.
+  Sandbox box("refine_retry");
+  const Run run = box.run(quoted(kData + "/couplingdown.obj") + " out.obj --faces 2000 --report r.json --quiet");
+  INFO("stderr: " << run.err);
+  REQUIRE(run.exit_code == 0);
+  CHECK(run.err.find("validates only at h = ") != std::string::npos);
+  const auto report = nlohmann::json::parse(contents(box.dir / "r.json"));
+  const auto& attempts = report["param"]["attempts"];
+  REQUIRE(attempts.size() >= 3);
+  CHECK(attempts[0]["method"] == "igm");
+  CHECK(attempts[0]["valid"] == false);
+  CHECK(attempts[1]["method"] == "pgp");
+  CHECK(attempts.back()["valid"] == true);
+  CHECK(attempts.back()["h"].get<double>() < report["edge_length"]["h"].get<double>());
+  CHECK(report["param"]["h"] == attempts.back()["h"]);
+  CHECK(report["topology"]["output"]["euler"] == -16);
+  CHECK(report["topology"]["output"]["euler"] == report["topology"]["input"]["euler"]);
+  const ReadBack out = read_back((box.dir / "out.obj").string());
+  CHECK(out.manifold);
+  CHECK(out.faces == out.faces_in_file);
+  CHECK(out.vertices - out.edges + out.faces == -16);
+  CHECK(out.quads > 2 * 2000);  // more quads than asked, said in the warning
+}
+
 TEST_CASE("quadremesh: --min-component sets which small components are dropped", "[quadremesh]") {
   // specks.obj: a unit square, a closed tetrahedron of area 0.095 and a zero-area triangle. At
   // h = 0.1 the tetrahedron has room for 9.5 quads: kept at the default bar (6), dropped at 20.
