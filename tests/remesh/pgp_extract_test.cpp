@@ -12,11 +12,19 @@
 using namespace qr;
 
 TEST_CASE("real PGP output: manifold, input's Euler characteristic, OpenSubdiv accepts", "[extract][pgp]") {
-  for (const char* name : {"spot_lowres", "bunny_closed_lowres", "torus", "rocker_arm_1250"}) {
+  // rocker_arm_1250 has 1250 triangles: 800 quads would be far below PGP's Nyquist bound (2 mesh
+  // edges per period), where one degenerate face came out.
+  for (const auto& [name, quads_asked] : {std::pair{"spot_lowres", 800}, std::pair{"bunny_closed_lowres", 800},
+                                          std::pair{"torus", 800}, std::pair{"rocker_arm_1250", 400}}) {
     const TriMesh mesh = load_mesh(std::string(QR_DATA_DIR) + "/" + name + ".obj");
-    const AutoFieldResult field = auto_field(mesh, AutoFieldOptions{});
     PgpOptions po;
-    po.edge_length = edge_length_for_quads(mesh, 800);
+    po.edge_length = edge_length_for_quads(mesh, quads_asked);
+    // As quadremesh does: the field is cleaned at the quads' scale. (At the default scale, the
+    // mesh's own edge length, rocker_arm_1250's field keeps detail PGP aliases on at 800 quads
+    // and extraction's singular region grows over the whole surface: no faces.)
+    AutoFieldOptions field_options;
+    field_options.target_edge_length = po.edge_length;
+    const AutoFieldResult field = auto_field(mesh, field_options);
     PgpStats ps;
     const Parameterization param = periodic_parameterization(mesh, field.design.frames, field.design.field, po, &ps);
     ExtractOptions options;
