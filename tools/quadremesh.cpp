@@ -45,6 +45,9 @@ constexpr double kNyquistEdges = 2;     // PGP aliases when h is below this many
 // Finer spacings of the integer-grid map when its quads fail validation at the requested one
 // (2x and 4x the quads).
 constexpr double kRefineSteps[] = {0.7071067811865476, 0.5};
+// With --faces, a valid map whose face count misses the request by more than this is redone once
+// at the spacing that count calls for.
+constexpr double kCountTolerance = 0.08;
 constexpr int kSmoothingRounds = 5;
 
 const char* const kDescription = R"(quadremesh: remesh a triangle mesh into a quad mesh, unattended.
@@ -515,6 +518,7 @@ int main(int argc, char** argv) {
       std::optional<qr::PgpStats> pgp;
       std::string failure;  // why the integer-grid map gave no usable quads ("" if it did)
       bool integrable = true;
+      bool calibration = false;  // the spacing corrected for the face count of a valid map
       qr::Parameterization param;
       qr::ExtractStats extraction;
       qr::QuadMesh quads;
@@ -604,13 +608,27 @@ int main(int argc, char** argv) {
       return std::optional<std::size_t>();
     };
     const std::size_t last_resort = std::min<std::size_t>(attempts.size() - 1, param_method == "igm" ? 1 : 0);
-    const std::size_t kept = first([](const MapAttempt& a) { return a.extraction.valid; })
+    std::size_t kept = first([](const MapAttempt& a) { return a.extraction.valid; })
                                  .value_or(!attempts[last_resort].quads.faces.empty()
                                                ? last_resort
                                                : first([](const MapAttempt& a) { return !a.quads.faces.empty(); })
                                                      .value_or(last_resort));
+    // Border cells and feature strips make the count drift from area / h² (elephant_with_holes
+    // +16 %, blade +20 % at 5000 quads): one more map at the spacing that count asks for, kept when
+    // it is valid and nearer the request.
+    if (!length_option->count() && attempts[kept].extraction.valid && attempts[kept].h == h) {
+      const auto miss = [&](const MapAttempt& a) { return std::abs(double(a.quads.faces.size()) / target_faces - 1); };
+      if (miss(attempts[kept]) > kCountTolerance) {
+        const double spacing = h * std::sqrt(double(attempts[kept].quads.faces.size()) / target_faces);
+        MapAttempt calibrated = attempts[kept].pgp ? pgp_attempt(spacing) : igm_attempt(spacing);
+        calibrated.calibration = true;
+        const bool better = calibrated.extraction.valid && miss(calibrated) < miss(attempts[kept]);
+        attempts.push_back(std::move(calibrated));
+        if (better) kept = attempts.size() - 1;
+      }
+    }
     MapAttempt& map = attempts[kept];
-    if (map.h != h)
+    if (map.h != h && !map.calibration)
       warn("the integer-grid map of " + input_path + (map.extraction.valid ? " validates" : " has quads") +
            " only at h = " + fixed(map.h, 6) + " (requested " + fixed(h, 6) + "): about " +
            fixed(h * h / (map.h * map.h), 1) + "x the quads asked for");
@@ -767,7 +785,8 @@ int main(int argc, char** argv) {
                          {"h", a.h},
                          {"valid", a.extraction.valid},
                          {"faces", a.quads.faces.size()},
-                         {"failure", a.failure}});
+                         {"failure", a.failure},
+                         {"calibration", a.calibration}});
       param_report["h"] = map.h;
       param_report["attempts"] = tried;
       if (igm) param_report["igm"] = igm_json(*igm);

@@ -178,6 +178,27 @@ TEST_CASE("quadremesh: a map that fails validation at the requested size is retr
   CHECK(out.quads > 2 * 2000);  // more quads than asked, said in the warning
 }
 
+TEST_CASE("quadremesh: the spacing is corrected once when the face count misses the request", "[quadremesh][slow]") {
+  // elephant_with_holes (106 holes) at 2000 quads: its border cells give 2651 faces at h from the
+  // area; the map at h * sqrt(2651 / 2000) is valid and nearer the request.
+  Sandbox box("calibrate");
+  const Run run = box.run(quoted(kData + "/elephant_with_holes.obj") + " out.obj --faces 2000 --report r.json --quiet");
+  INFO("stderr: " << run.err);
+  REQUIRE(run.exit_code == 0);
+  const auto report = nlohmann::json::parse(contents(box.dir / "r.json"));
+  const auto& attempts = report["param"]["attempts"];
+  REQUIRE(attempts.size() == 2);
+  CHECK(attempts[0]["valid"] == true);
+  CHECK(attempts[0]["faces"].get<int>() > 1.08 * 2000);  // the case this test is about
+  CHECK(attempts[1]["calibration"] == true);
+  CHECK(report["param"]["h"] == attempts[1]["h"]);
+  const int obtained = report["face_count"]["obtained"].get<int>();
+  CHECK(obtained == attempts[1]["faces"].get<int>());
+  CHECK(std::abs(obtained - 2000) < 0.15 * 2000);
+  CHECK(report["topology"]["output"]["euler"] == -110);
+  CHECK(run.err.empty());  // a calibration is not a warning
+}
+
 TEST_CASE("quadremesh: --min-component sets which small components are dropped", "[quadremesh]") {
   // specks.obj: a unit square, a closed tetrahedron of area 0.095 and a zero-area triangle. At
   // h = 0.1 the tetrahedron has room for 9.5 quads: kept at the default bar (6), dropped at 20.
