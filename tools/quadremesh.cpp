@@ -1,7 +1,7 @@
 // quadremesh: remeshes a triangle mesh into quads, unattended. The pipeline of the whole project:
 // load_mesh -> coarsening of inputs much finer than the quads (field/coarsen.h) -> automatic 4-field (field/auto_field.h) -> integer-grid map (param/integer_grid_map.h;
 // periodic global parameterization, param/pgp.h, with --param pgp or as the fallback when the
-// integer-grid map's quads fail validation) -> quad extraction (remesh/extract.h) -> projection onto the input and tangential
+// integer-grid map's quads fail validation; then the map at finer spacings) -> quad extraction (remesh/extract.h) -> projection onto the input and tangential
 // smoothing (remesh/project.h) -> OpenSubdiv topology check and limit surface (remesh/subdivision.h)
 // -> metrics (remesh/metrics.h) -> OBJ/OFF/PLY written atomically (remesh/quad_io.h).
 #include "field/auto_field.h"
@@ -56,13 +56,15 @@ Pipeline: automatic cross field (aligned to sharp features, borders and principa
 singularities chosen and cleaned automatically) -> parameterization with grid spacing h: the
 integer-grid map (--param igm, default: seamless, singularities on grid points, so the irregular
 vertices are the field's singularities) or periodic global parameterization (--param pgp; also the
-automatic fallback when the integer-grid map's quads fail validation) -> extraction of the integer
+automatic fallback when the integer-grid map's quads fail validation; when both fail, the
+integer-grid map at h/sqrt(2) and h/2, with a warning) -> extraction of the integer
 iso-lines as polygons -> projection onto the input and tangential smoothing -> OpenSubdiv
 (Catmull-Clark) topology check -> OUTPUT.
 
-Size: --faces N asks for about N quads (default 2000), --edge-length h for quads of side h in model
-units. PGP needs h >= ~2 mesh edge lengths; a finer request is run but warned about (expect
-dislocations, triangles and pentagons): refine the input first.
+Size: --faces N asks for about N quads (default 2000; a map whose count misses N by more than 8 %
+is redone once at the corrected spacing), --edge-length h for quads of side h in model units.
+PGP needs h >= ~2 mesh edge lengths; a finer request is run but warned about (expect dislocations,
+triangles and pentagons): refine the input first.
 
 Formats:
   INPUT          OBJ, OFF, PLY or STL triangle (or polygon, fan-triangulated) mesh; must be manifold.
