@@ -10,7 +10,6 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
-#include <limits>
 #include <map>
 #include <numbers>
 #include <numeric>
@@ -24,24 +23,33 @@ using json = nlohmann::json;
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-// Vertices within graph distance `radius` of `source` (Dijkstra along edges), with distances.
-std::vector<std::pair<int, double>> vertices_within(const TriMesh& mesh, int source, double radius) {
-  std::map<int, double> dist{{source, 0.0}};
+// A vertex reached from the nearest of some sources, along edges.
+struct Reached {
+  int vertex;
+  int source;  // index into the sources
+  double distance;
+};
+
+// Vertices within graph distance `radius` of the nearest of `sources` (Dijkstra along edges), in
+// the order they are settled (increasing distance).
+std::vector<Reached> vertices_within(const TriMesh& mesh, const std::vector<int>& sources, double radius) {
+  std::map<int, std::pair<double, int>> best;  // vertex -> distance, source (sparse: balls are small)
   using Item = std::pair<double, int>;
   std::priority_queue<Item, std::vector<Item>, std::greater<>> heap;
-  heap.push({0.0, source});
-  std::vector<std::pair<int, double>> out;
+  for (size_t i = 0; i < sources.size(); ++i) best[sources[i]] = {0.0, static_cast<int>(i)}, heap.push({0.0, sources[i]});
+  std::vector<Reached> out;
   while (!heap.empty()) {
     const auto [d, v] = heap.top();
     heap.pop();
-    if (d > dist[v]) continue;
-    out.push_back({v, d});
+    const auto [dv, source] = best.at(v);
+    if (d > dv) continue;
+    out.push_back({v, source, d});
     for (auto w : mesh.vv_range(mesh.vertex_handle(v))) {
       const double dw = d + (mesh.point(w) - mesh.point(mesh.vertex_handle(v))).norm();
       if (dw > radius) continue;
-      const auto it = dist.find(w.idx());
-      if (it != dist.end() && it->second <= dw) continue;
-      dist[w.idx()] = dw;
+      const auto it = best.find(w.idx());
+      if (it != best.end() && it->second.first <= dw) continue;
+      best[w.idx()] = {dw, source};
       heap.push({dw, w.idx()});
     }
   }
@@ -70,8 +78,8 @@ std::vector<Cluster> cancelling_clusters(const TriMesh& mesh, const std::map<int
   std::vector<Cluster> candidates;
   for (const auto& [v, k] : numerator) {
     std::vector<std::pair<int, double>> near;  // in increasing distance (Dijkstra order)
-    for (const auto& [w, d] : vertices_within(mesh, v, radius))
-      if (w != v && numerator.count(w) && near.size() < kNeighbours) near.push_back({w, d});
+    for (const Reached& r : vertices_within(mesh, {v}, radius))
+      if (r.vertex != v && numerator.count(r.vertex) && near.size() < kNeighbours) near.push_back({r.vertex, r.distance});
     const int m = static_cast<int>(near.size());
     for (unsigned mask = 1; mask < (1u << m); ++mask) {
       if (std::popcount(mask) > kOthers) continue;
@@ -93,30 +101,6 @@ std::vector<Cluster> cancelling_clusters(const TriMesh& mesh, const std::map<int
     chosen.push_back(std::move(c));
   }
   return chosen;
-}
-
-// Vertices within graph distance `radius` of the nearest of `sources` (Dijkstra along edges), each
-// with the index in `sources` of that nearest one.
-std::vector<std::pair<int, int>> nearest_sources(const TriMesh& mesh, const std::vector<int>& sources, double radius) {
-  std::vector<double> dist(mesh.n_vertices(), std::numeric_limits<double>::infinity());
-  std::vector<int> owner(mesh.n_vertices(), -1);
-  using Item = std::pair<double, int>;
-  std::priority_queue<Item, std::vector<Item>, std::greater<>> heap;
-  for (size_t i = 0; i < sources.size(); ++i) dist[sources[i]] = 0, owner[sources[i]] = static_cast<int>(i), heap.push({0.0, sources[i]});
-  std::vector<std::pair<int, int>> out;
-  while (!heap.empty()) {
-    const auto [d, v] = heap.top();
-    heap.pop();
-    if (d > dist[v]) continue;
-    out.push_back({v, owner[v]});
-    for (auto w : mesh.vv_range(mesh.vertex_handle(v))) {
-      const double dw = d + (mesh.point(w) - mesh.point(mesh.vertex_handle(v))).norm();
-      if (dw > radius || dist[w.idx()] <= dw) continue;
-      dist[w.idx()] = dw, owner[w.idx()] = owner[v];
-      heap.push({dw, w.idx()});
-    }
-  }
-  return out;
 }
 
 // Cancelled clusters around one protrusion, judged together (see auto_field).
@@ -162,8 +146,8 @@ std::vector<Protrusion> protrusions(const TriMesh& mesh, const Frames& fr, const
         if (numerator.at(v) > 0) g.cones += static_cast<double>(numerator.at(v)) / N;
       }
     }
-    for (const auto& [v, owner] : nearest_sources(mesh, members, g.radius))
-      if (numerator.at(members[owner]) > 0) g.cap += fr.angle_defect[v] / (2 * std::numbers::pi);
+    for (const Reached& r : vertices_within(mesh, members, g.radius))
+      if (numerator.at(members[r.source]) > 0) g.cap += fr.angle_defect[r.vertex] / (2 * std::numbers::pi);
   }
   return groups;
 }

@@ -10,9 +10,9 @@
 // scale: the faces on its two sides are not joined by a walk within 2/3 min_line_length of the edge
 // that crosses neither the line, a long line, nor an edge nearly as sharp (on a coarse organic mesh
 // refined by conditioning, the strong facet edges at a horn's tip are walked around; at a CAD corner
-// the other creases bar the way). Where feature lines meet at an
-// angle far from a multiple of 90 degrees (a cross field cannot follow both), the weaker line gives
-// up its constraint on the faces at that corner, and the corner is reported.
+// the other creases bar the way). Where feature lines meet at an angle far from a multiple of 90
+// degrees (a cross field cannot follow both), the weaker line gives up its constraint on the faces
+// at that corner, and the corner is reported.
 #pragma once
 #include "field/design.h"
 #include <vector>
@@ -65,7 +65,8 @@ double dihedral_angle(const TriMesh& mesh, OpenMesh::EdgeHandle e);
 // enough by the options above, half as long for edges sharper than the strong angle, sharper than
 // their surroundings by the contrast, and, on a short line, separating the surface) and the
 // direction constraints they give (one per face beside a feature edge, along the strongest such
-// edge of the face that is not released at a corner). N is the symmetry order the constraints are for (features agree modulo 360/N degrees).
+// edge of the face that is not released at a corner). N is the symmetry order the constraints are
+// for (features agree modulo 360/N degrees).
 Features detect_features(const TriMesh& mesh, int N, const FeatureOptions& options = {});
 
 }  // namespace qr

@@ -246,6 +246,11 @@ class Editor {
       return (i + 1) % m == j || (j + 1) % m == i ||
              (in_patch(face_of(loop[i], loop[j])) && in_patch(face_of(loop[j], loop[i])));
     };
+    auto vertices_of = [&](const std::vector<int>& f) {  // loop indices -> vertices
+      std::vector<int> p;
+      for (int i : f) p.push_back(loop[i]);
+      return p;
+    };
 
     best = current;
     best.faces.clear();
@@ -297,10 +302,9 @@ class Editor {
     int ear_folds = 0;
     for (const auto& f : ear_faces) {
       ears_only.topology += face_cost(f.size());
-      std::vector<int> p;
-      for (int i : f) ++count[i], p.push_back(loop[i]);
-      ears_only.shape += shape(p, ref, &ear_folds);
-      ear_polygons.push_back(std::move(p));
+      for (int i : f) ++count[i];
+      ear_polygons.push_back(vertices_of(f));
+      ears_only.shape += shape(ear_polygons.back(), ref, &ear_folds);
     }
     for (int i = 0; i < m; ++i)
       if (!kept[i]) ears_only.topology += vertex_cost(outside[i] + count[i], on_border[i]);
@@ -318,11 +322,7 @@ class Editor {
         for (int i : f) --count[i];
       if (found && c.topology > best.topology) return;
       int folds = ear_folds;
-      for (const auto& f : faces) {
-        std::vector<int> p;
-        for (int i : f) p.push_back(loop[i]);
-        c.shape += shape(p, ref, &folds);
-      }
+      for (const auto& f : faces) c.shape += shape(vertices_of(f), ref, &folds);
       c.topology += kFoldCost * folds;
       if (!found || c.better(best)) {
         best.topology = c.topology;
@@ -378,11 +378,7 @@ class Editor {
     if (rest.size() >= 3) search(triangles);
     if (!found) return;
     best.faces = std::move(ear_polygons);
-    for (const auto& f : best_faces) {
-      std::vector<int> p;
-      for (int i : f) p.push_back(loop[i]);
-      best.faces.push_back(std::move(p));
-    }
+    for (const auto& f : best_faces) best.faces.push_back(vertices_of(f));
   }
 
   bool apply(const Patch& patch, const Choice& choice) {

@@ -28,12 +28,19 @@ using Clock = std::chrono::steady_clock;
 namespace {
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-// User + system CPU seconds of this process so far (the machine may be shared: wall alone misleads).
-double cpu_seconds() {
+rusage usage() {
   rusage ru{};
   getrusage(RUSAGE_SELF, &ru);
+  return ru;
+}
+
+// User + system CPU seconds of this process so far (the machine may be shared: wall alone misleads).
+double cpu_seconds() {
+  const rusage ru = usage();
   return ru.ru_utime.tv_sec + ru.ru_stime.tv_sec + 1e-6 * (ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
 }
+
+double peak_mib() { return usage().ru_maxrss / 1024.0; }
 
 // Wall and CPU seconds of f().
 template <class F>
@@ -92,13 +99,11 @@ void run(const std::string& path, int subdivisions) {
   std::map<std::string, double> st;
   for (const auto& s : r.times) st[s.stage] += s.seconds;
   const double plain = plain_factorization_seconds(mesh);
-  rusage ru{};
-  getrusage(RUSAGE_SELF, &ru);
   const double total = load + design + write;
   std::printf("%-28s %9zu %4d %6.2f %6.2f %6.2f %7.2f %6.2f %6.2f %6.2f %7.2f %7.2f %5.2f %7.0f\n",
               row_name(path, subdivisions).c_str(), mesh.n_faces(), 2 * topo.components[0].genus, load, st["frames"],
               st["zipping"], st["factorize"], st["pass 1"], st["pass 2"], write, total, plain, total / plain,
-              ru.ru_maxrss / 1024.0);
+              peak_mib());
   std::fflush(stdout);
 }
 
@@ -130,11 +135,9 @@ void run_param(const std::string& path, int subdivisions, double faces_per_quad)
       igm_result = "fail";
     }
   });
-  rusage ru{};
-  getrusage(RUSAGE_SELF, &ru);
   std::printf("%-28s %9zu %7d %7.2f %7.2f %7.2f %7.2f %7d %7.2f %7.2f %7s %7.0f\n", row_name(path, subdivisions).c_str(),
               mesh.n_faces(), quads, field.first, field.second, pgp.first, pgp.second, pgp_stats.singular_faces,
-              igm.first, igm.second, igm_result.c_str(), ru.ru_maxrss / 1024.0);
+              igm.first, igm.second, igm_result.c_str(), peak_mib());
   std::fflush(stdout);
 }
 }  // namespace

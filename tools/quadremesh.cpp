@@ -609,12 +609,11 @@ int main(int argc, char** argv) {
         if (accept(attempts[i])) return std::optional<std::size_t>(i);
       return std::optional<std::size_t>();
     };
-    const std::size_t last_resort = std::min<std::size_t>(attempts.size() - 1, param_method == "igm" ? 1 : 0);
-    std::size_t kept = first([](const MapAttempt& a) { return a.extraction.valid; })
-                                 .value_or(!attempts[last_resort].quads.faces.empty()
-                                               ? last_resort
-                                               : first([](const MapAttempt& a) { return !a.quads.faces.empty(); })
-                                                     .value_or(last_resort));
+    std::size_t kept = std::min<std::size_t>(attempts.size() - 1, param_method == "igm" ? 1 : 0);  // last resort
+    if (const auto valid = first([](const MapAttempt& a) { return a.extraction.valid; }))
+      kept = *valid;
+    else if (attempts[kept].quads.faces.empty())
+      kept = first([](const MapAttempt& a) { return !a.quads.faces.empty(); }).value_or(kept);
     // Border cells and feature strips make the count drift from area / h² (elephant_with_holes
     // +16 %, blade +20 % at 5000 quads): one more map at the spacing that count asks for, kept when
     // it is valid and nearer the request.
