@@ -7,7 +7,9 @@ packages=(build-essential cmake libopenmesh-dev libeigen3-dev libsuitesparse-dev
           libosd-dev catch2 nlohmann-json3-dev libcli11-dev
           # OpenBLAS in place of the reference BLAS: CHOLMOD's supernodal factorizations and the
           # integer-grid map's many solves run at BLAS-3 speed (results are the same bit for bit).
-          libopenblas0-pthread)
+          libopenblas0-pthread
+          # tools/results.sh (the README's results table): JSON reading and peak memory.
+          python3 time)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
