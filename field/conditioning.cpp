@@ -12,6 +12,7 @@
 #include "field/conditioning.h"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Polygon_mesh_processing/compute_normal.h>
 #include <CGAL/Polygon_mesh_processing/connected_components.h>
 #include <CGAL/Polygon_mesh_processing/detect_features.h>
 #include <CGAL/Polygon_mesh_processing/manifoldness.h>
@@ -256,24 +257,46 @@ double angle_deg(const Point& a, const Point& b, const Point& c) {  // at a
   return d > 0 ? std::acos(std::clamp(u * v / d, -1.0, 1.0)) * 180 / M_PI : 0;
 }
 
-// Why component c should be remeshed ("" if it should not).
+// Why component c should be remeshed ("" if it should not). Coarse means a mean edge above
+// coarse_factor * h, or, where the component bends, above curved_coarse_factor * h: "bending" is
+// the share of its edge length (each interior edge seen from both faces) on edges whose face
+// normals turn by bent_angle_deg or more but less than the feature angle (features are kept as
+// polylines, not smoothed). Triangles as big as the quads are harmless on flat faces, not where
+// each mesh edge folds the quad that crosses it (measured: docs/conditioning.md).
 std::string remesh_reason(const Surface& surface, const std::vector<Surface::Face_index>& faces, double h,
                           double zero_area, const ConditioningOptions& options) {
-  double edge_sum = 0;
+  double edge_sum = 0, bent_sum = 0;
   long long edges = 0, bad = 0, tiny = 0;
+  const double cos_bent = std::cos(options.bent_angle_deg * M_PI / 180);
+  const double cos_feature = std::cos(options.feature_angle_deg * M_PI / 180);
   for (auto f : faces) {
     std::array<Point, 3> p;
     int k = 0;
     for (auto v : CGAL::vertices_around_face(surface.halfedge(f), surface)) p[k++] = surface.point(v);
-    for (int i = 0; i < 3; ++i) edge_sum += std::sqrt(CGAL::squared_distance(p[i], p[(i + 1) % 3])), ++edges;
+    const Kernel::Vector_3 normal = PMP::compute_face_normal(f, surface);
+    for (auto hh : CGAL::halfedges_around_face(surface.halfedge(f), surface)) {
+      const double length =
+          std::sqrt(CGAL::squared_distance(surface.point(surface.source(hh)), surface.point(surface.target(hh))));
+      edge_sum += length, ++edges;
+      if (const auto other = surface.face(surface.opposite(hh)); other != Surface::null_face()) {
+        const double turn = normal * PMP::compute_face_normal(other, surface);  // cosine of the turn
+        if (turn <= cos_bent && turn > cos_feature) bent_sum += length;
+      }
+    }
     const double smallest = std::min({angle_deg(p[0], p[1], p[2]), angle_deg(p[1], p[2], p[0]), angle_deg(p[2], p[0], p[1])});
     bad += smallest < options.bad_angle_deg;
     tiny += twice_area(surface, f) <= zero_area;
   }
   const double mean_edge = edge_sum / std::max(edges, 1LL);
+  const double bent = bent_sum / std::max(edge_sum, 1e-300);
   if (tiny > 0) return std::to_string(tiny) + " faces of zero area";
   if (mean_edge > options.coarse_factor * h)
     return "mean edge " + std::to_string(mean_edge) + " > " + std::to_string(options.coarse_factor) + " h";
+  if (mean_edge > options.curved_coarse_factor * h && bent > options.bent_fraction)
+    return "mean edge " + std::to_string(mean_edge) + " > " + std::to_string(options.curved_coarse_factor) + " h, " +
+           std::to_string(static_cast<int>(std::lround(100 * bent))) + " % of the edge length bent by " +
+           std::to_string(static_cast<int>(options.bent_angle_deg)) + "-" +
+           std::to_string(static_cast<int>(options.feature_angle_deg)) + " deg";
   if (bad > options.bad_shape_fraction * static_cast<double>(faces.size()))
     return std::to_string(bad) + " of " + std::to_string(faces.size()) + " faces with an angle below " +
            std::to_string(options.bad_angle_deg) + " deg";

@@ -3,6 +3,7 @@
 // with the loader's own message; clean meshes come out untouched.
 #include "field/conditioning.h"
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <string>
@@ -226,6 +227,41 @@ TEST_CASE("coarse components are remeshed to the quad size, keeping sharp edges 
   const qr::ConditionedMesh again = qr::load_and_condition(data("hand_lowres_open.obj"), coarse);
   CHECK(again.mesh.n_faces() == h.mesh.n_faces());
   CHECK(to_json(again.report) == to_json(h.report));
+}
+
+TEST_CASE("curved components nearly as coarse as the quads are remeshed, flat ones are not", "[conditioning]") {
+  // The quad edge length of `quads` quads on `mesh`, as the conditioning computes it.
+  auto h_for = [](const qr::TriMesh& mesh, int quads) {
+    double area = 0;
+    for (auto f : mesh.faces()) area += mesh.calc_face_area(f);
+    return std::sqrt(area / quads);
+  };
+  auto conditioned = [](const std::string& path, int quads, double curved_coarse_factor = 0.75) {
+    qr::ConditioningOptions options;
+    options.target_quads = quads;
+    options.curved_coarse_factor = curved_coarse_factor;
+    return qr::load_and_condition(path, options);
+  };
+  // bunny_closed_lowres at 1000 quads: mean edge 0.82 h (below coarse_factor 1), a third of its
+  // edge length bent by 10-35 deg: remeshed to h / 2. Without the curved rule it is not.
+  const qr::TriMesh bunny = qr::load_mesh(data("bunny_closed_lowres.obj"));
+  const double h = h_for(bunny, 1000);
+  REQUIRE(qr::mean_edge_length(bunny) < h);
+  REQUIRE(qr::mean_edge_length(bunny) > 0.75 * h);
+  const qr::ConditionedMesh refined = conditioned(data("bunny_closed_lowres.obj"), 1000);
+  CHECK(refined.report.count("components_remeshed") == 1);
+  CHECK(refined.report.remesh_edge_length == Approx(0.5 * h).epsilon(1e-6));
+  CHECK(qr::mean_edge_length(refined.mesh) < 0.6 * h);
+  CHECK(refined.mesh.n_faces() > 2 * bunny.n_faces());
+  reloaded(refined.mesh);
+  CHECK(!conditioned(data("bunny_closed_lowres.obj"), 1000, 1.0).report.changed());
+  // The same bunny at 500 quads (mean edge 0.58 h) is fine as it is.
+  CHECK(!conditioned(data("bunny_closed_lowres.obj"), 500).report.changed());
+  // fandisk at 5000 quads: mean edge 0.98 h, but flat faces between sharp edges (1 % of the edge
+  // length bent): not remeshed.
+  const qr::TriMesh fandisk = qr::load_mesh(data("fandisk.obj"));
+  REQUIRE(qr::mean_edge_length(fandisk) > 0.9 * h_for(fandisk, 5000));
+  CHECK(!conditioned(data("fandisk.obj"), 5000).report.changed());
 }
 
 TEST_CASE("the report converts to JSON", "[conditioning]") {
