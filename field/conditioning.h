@@ -34,7 +34,7 @@ struct ConditioningOptions {
   // or curved_coarse_factor * h while more than bent_fraction of its edge length lies on edges
   // whose faces turn by bent_angle_deg or more (but less than feature_angle_deg): a curved
   // surface with triangles nearly as big as the quads (bunny_closed_lowres and elk at 1000 quads,
-  // mean edge 0.82 h: Hausdorff 3.7 and 20 % unrefined, 1.4 and 1.8 % refined), whereas flat CAD
+  // mean edge 0.82 h: Hausdorff 1.6 and 15 % unrefined, 1.4 and 1.8 % refined), whereas flat CAD
   // faces need no refinement (fandisk at 5000, 0.98 h, 1 % bent). It is also remeshed when more
   // than bad_shape_fraction of its triangles have an angle below bad_angle_deg.
   double coarse_factor = 1.0;
