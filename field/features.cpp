@@ -120,7 +120,11 @@ Features detect_features(const TriMesh& mesh, int N, const FeatureOptions& optio
 
   // Corners: at each vertex, keep the incident feature edges strongest first, releasing any whose
   // angle to a kept one is not near a multiple of 2pi/N. The angle is taken between the 3D edge
-  // vectors, which at a corner of a flat-sided part equals the angle on the surface.
+  // vectors, which at a corner of a flat-sided part equals the angle on the surface. Two border
+  // edges never clash: a border vertex carries no index in the design (design.h), so the field can
+  // follow both, turning with the border or keeping its direction and making a quad corner there;
+  // releasing one let the field leave the border wherever it turned 20-70 degrees and the grid
+  // lines cut it in staircase steps (plane_holes at 5000 quads: 327 releases for 341 border edges).
   const double period = 2 * std::numbers::pi / N, tolerance = options.corner_tolerance_deg * std::numbers::pi / 180;
   std::vector<char>& released = out.released;
   released.assign(ne, 0);
@@ -141,6 +145,7 @@ Features detect_features(const TriMesh& mesh, int N, const FeatureOptions& optio
       int clash = -1;
       double clash_angle = 0;
       for (int k : kept) {
+        if (mesh.is_boundary(mesh.edge_handle(e)) && mesh.is_boundary(mesh.edge_handle(k))) continue;
         const double angle = std::acos(std::clamp(OpenMesh::dot(away(e), away(k)), -1.0, 1.0));
         if (std::abs(angle - period * std::round(angle / period)) > tolerance) {
           clash = k, clash_angle = angle;

@@ -12,7 +12,8 @@
 // refined by conditioning, the strong facet edges at a horn's tip are walked around; at a CAD corner
 // the other creases bar the way). Where feature lines meet at an angle far from a multiple of 90
 // degrees (a cross field cannot follow both), the weaker line gives up its constraint on the faces
-// at that corner, and the corner is reported.
+// at that corner, and the corner is reported; two border edges never do (a border vertex carries
+// no index, so the field follows both: it turns with the border or makes a quad corner there).
 #pragma once
 #include "field/design.h"
 #include <vector>
@@ -38,7 +39,8 @@ struct FeatureOptions {
 
 // Where two feature edges meet at an angle an N-field cannot follow exactly.
 //  corner: at `vertex` the lines meet far from a multiple of 360/N degrees (e.g. 45): the weaker
-//          edge `released_edge` constrains neither of its faces, `kept_edge` does.
+//          edge `released_edge` constrains neither of its faces, `kept_edge` does (never two
+//          border edges).
 //  face:   one face has both edges and can follow only one (they are within the corner tolerance
 //          but more than 1 degree off a multiple of 360/N): `released_edge` is not followed in `face`.
 struct FeatureConflict {

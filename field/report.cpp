@@ -3,6 +3,8 @@
 
 #include "field/field_io.h"
 
+#include <cmath>
+#include <numbers>
 #include <ostream>
 
 namespace qr {
@@ -21,6 +23,24 @@ json vertex_position(const TriMesh& mesh, int v) {
 }
 
 }  // namespace
+
+std::vector<Singularity> border_corners(const TriMesh& mesh, const Frames& frames, const DirectionField& field) {
+  std::vector<Singularity> out;
+  for (auto v : mesh.vertices()) {
+    if (!mesh.is_boundary(v)) continue;
+    int fans = 0;
+    double turn = frames.angle_defect[v.idx()];
+    for (auto h : mesh.vih_range(v)) {
+      // kappa_d of an incoming halfedge runs from its face to the next one counterclockwise about v.
+      if (mesh.is_boundary(h)) ++fans;
+      else if (!mesh.is_boundary(mesh.edge_handle(h))) turn += field_curvature(mesh, frames, field, h);
+    }
+    if (fans != 1) continue;
+    const int k = static_cast<int>(std::lround(turn * field.N / (2 * std::numbers::pi)));
+    if (k != 0) out.push_back({v.idx(), k});
+  }
+  return out;
+}
 
 json field_report(const TriMesh& mesh, const DesignResult& result, const DesignConstraints& constraints) {
   const DirectionField& field = result.field;
@@ -50,6 +70,10 @@ json field_report(const TriMesh& mesh, const DesignResult& result, const DesignC
                         {"index", index_string(s.numerator, N)},
                         {"position", vertex_position(mesh, s.vertex)}});
   report["singularities"] = singular;
+  json corners = json::array();
+  for (const Singularity& c : border_corners(mesh, result.frames, field))
+    corners.push_back({{"vertex", c.vertex}, {"index", index_string(c.numerator, N)}});
+  report["border_corners"] = corners;
 
   json remainder = json::array();
   for (const Singularity& s : result.remainder_indices)

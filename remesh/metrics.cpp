@@ -41,6 +41,13 @@ const SurfaceTree& tree_of(const TriMesh& input, const SurfaceTree* input_tree, 
   return input_tree ? *input_tree : own.emplace(input);
 }
 
+// Valence (or size) -> count as a JSON object keyed by the number.
+nlohmann::json counts_json(const std::map<int, int>& c) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [k, n] : c) j[std::to_string(k)] = n;
+  return j;
+}
+
 }  // namespace
 
 double max_distance_percent(const std::vector<Vec3>& points, const TriMesh& input, const SurfaceTree* input_tree) {
@@ -170,15 +177,22 @@ QuadMetrics quad_metrics(const QuadMesh& quads, const TriMesh* input, const Surf
   return m;
 }
 
+nlohmann::json border_corner_check(const QuadMetrics& m, const std::vector<Singularity>& corners) {
+  std::map<int, int> expected, found;
+  for (const auto& c : corners) ++expected[3 - c.numerator];
+  for (const auto& [valence, n] : m.border_valence)
+    if (valence != 3) found[valence] = n;
+  int excess = 0, missing = 0;
+  for (const auto& [valence, n] : found) excess += std::max(0, n - (expected.count(valence) ? expected.at(valence) : 0));
+  for (const auto& [valence, n] : expected) missing += std::max(0, n - (found.count(valence) ? found.at(valence) : 0));
+  return {{"corners", corners.size()}, {"expected", counts_json(expected)}, {"found", counts_json(found)},
+          {"excess", excess}, {"missing", missing}};
+}
+
 nlohmann::json to_json(const QuadMetrics& m) {
-  auto counts = [](const std::map<int, int>& c) {
-    nlohmann::json j = nlohmann::json::object();
-    for (const auto& [k, n] : c) j[std::to_string(k)] = n;
-    return j;
-  };
   return {{"vertices", m.vertices}, {"edges", m.edges}, {"faces", m.faces},
-          {"faces_by_size", counts(m.faces_by_size)}, {"interior_valence", counts(m.interior_valence)},
-          {"border_valence", counts(m.border_valence)}, {"irregular_interior", m.irregular_interior},
+          {"faces_by_size", counts_json(m.faces_by_size)}, {"interior_valence", counts_json(m.interior_valence)},
+          {"border_valence", counts_json(m.border_valence)}, {"irregular_interior", m.irregular_interior},
           {"irregular_border", m.irregular_border}, {"euler", m.euler}, {"genus", m.genus},
           {"borders", m.borders}, {"components", m.components}, {"nonmanifold_edges", m.nonmanifold_edges},
           {"corner_angle_deg", {{"p01", m.angle_p01}, {"p99", m.angle_p99}, {"min", m.angle_min}, {"max", m.angle_max}}},

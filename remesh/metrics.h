@@ -1,5 +1,6 @@
 // Quality figures of an extracted quad mesh: counts, valences, topology, angles, distances.
 #pragma once
+#include "field/field.h"
 #include "field/mesh.h"
 #include "remesh/project.h"
 #include "remesh/quad_mesh.h"
@@ -34,6 +35,14 @@ struct QuadMetrics {
 QuadMetrics quad_metrics(const QuadMesh& quads, const TriMesh* input = nullptr, const SurfaceTree* input_tree = nullptr);
 
 nlohmann::json to_json(const QuadMetrics& m);
+
+// The quads' border valences against the field's border corners (field/report.h border_corners,
+// N = 4): a quad mesh following the field has valence 3 - k at a corner of numerator k and 3 at the
+// other border vertices, so "irregular vertices are exactly the singularities" extends to borders
+// as "border vertices of valence other than 3 are exactly the corners". Counts only, per valence:
+// "expected" (from the corners), "found" (border vertices of the quads other than valence 3),
+// "excess" (sum of found beyond expected) and "missing" (expected beyond found).
+nlohmann::json border_corner_check(const QuadMetrics& m, const std::vector<Singularity>& corners);
 
 // Largest distance of the points to the input, in % of its bbox diagonal; `input_tree` as for quad_metrics.
 double max_distance_percent(const std::vector<Vec3>& points, const TriMesh& input,

@@ -6,12 +6,14 @@
 #include "field/auto_field.h"
 #include "field/conditioning.h"
 #include "field/curvature.h"
+#include "field/report.h"
 #include "field/smooth_field.h"
 #include "tests/shapes.h"
 
 #include <algorithm>
 #include <map>
 #include <numbers>
+#include <set>
 #include <string>
 
 using namespace qr;
@@ -106,7 +108,54 @@ TEST_CASE("auto field: CAD parts follow their feature edges") {
 }
 
 TEST_CASE("auto field: feature corners that a cross field cannot follow are reported") {
-  // A flat 45-degree wedge: its two straight border edges meet at 45 degrees.
+  // A roof over [-1, 1]^2, z = |x - y| / 2: its ridge (dihedral angle 70.5 degrees) runs along the
+  // diagonal and meets the border at (-1, -1) and (1, 1) about 51 degrees from each border edge.
+  const int n = 8;
+  std::vector<Vec3> points;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) {
+      const double x = -1 + 2.0 * i / n, y = -1 + 2.0 * j / n;
+      points.push_back({x, y, std::abs(x - y) / 2});
+    }
+  std::vector<std::array<int, 3>> triangles;
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {  // split along the diagonal direction, so the ridge is made of edges
+      const int a = j * (n + 1) + i, b = a + 1, c = a + n + 2, d = a + n + 1;
+      triangles.push_back({a, b, c});
+      triangles.push_back({a, c, d});
+    }
+  const TriMesh mesh = mesh_from_triangles(points, triangles);
+  const Features features = detect_features(mesh, 4);
+  std::set<int> corner_vertices;
+  for (const auto& c : features.conflicts) {
+    if (c.kind != FeatureConflict::corner) continue;
+    corner_vertices.insert(c.vertex);
+    CHECK(!mesh.is_boundary(mesh.edge_handle(c.released_edge)));  // the ridge gives way, not the border
+  }
+  CHECK(corner_vertices == std::set<int>{0, (n + 1) * (n + 1) - 1});
+  const AutoFieldResult r = auto_field(mesh, AutoFieldOptions{});
+  CHECK(r.stats.aligned_fraction < 1.0);
+  CHECK(r.stats.aligned_fraction_unreleased == 1.0);
+}
+
+TEST_CASE("border corners: a constant field on a rectangle has +1/4 at its four corners") {
+  const TriMesh mesh = make_grid(6, 4, 3, 2);
+  DesignConstraints constraints;
+  constraints.directions.push_back({0, Vec3(1, 0, 0)});
+  const DesignResult d = design_field(mesh, constraints);
+  std::set<int> at;
+  for (const Singularity& c : border_corners(mesh, d.frames, d.field)) {
+    CHECK(c.numerator == 1);
+    const Vec3 p = mesh.point(mesh.vertex_handle(c.vertex));
+    CHECK(((p[0] == 0 || p[0] == 3) && (p[1] == 0 || p[1] == 2)));
+    at.insert(c.vertex);
+  }
+  CHECK(at.size() == 4);
+}
+
+TEST_CASE("auto field: a border that turns by 45 degrees is followed on both sides") {
+  // A flat 45-degree wedge: its two straight border edges meet at 45 degrees at the apex. A border
+  // vertex carries no index, so the field turns across its fan and follows both.
   std::vector<Vec3> points{{0, 0, 0}};
   std::vector<std::array<int, 3>> triangles;
   const int n = 6;
@@ -117,12 +166,14 @@ TEST_CASE("auto field: feature corners that a cross field cannot follow are repo
   for (int i = 0; i < n; ++i) triangles.push_back({0, i + 1, i + 2});
   const TriMesh mesh = mesh_from_triangles(points, triangles);
   const Features features = detect_features(mesh, 4);
-  bool corner_at_apex = false;
-  for (const auto& c : features.conflicts) corner_at_apex = corner_at_apex || (c.kind == FeatureConflict::corner && c.vertex == 0);
-  CHECK(corner_at_apex);
+  CHECK(std::none_of(features.conflicts.begin(), features.conflicts.end(),
+                     [](const FeatureConflict& c) { return c.kind == FeatureConflict::corner; }));
+  // No edge is released at a corner (an end face of the arc holds a side and a chord, 94 degrees
+  // apart, and follows one of them: a face conflict).
+  CHECK(std::none_of(features.released.begin(), features.released.end(), [](char r) { return r != 0; }));
   const AutoFieldResult r = auto_field(mesh, AutoFieldOptions{});
-  CHECK(r.stats.aligned_fraction < 1.0);
   CHECK(r.stats.aligned_fraction_unreleased == 1.0);
+  CHECK(r.stats.max_feature_deviation_deg <= 1.0);
 }
 
 TEST_CASE("auto field: principal curvature directions of a cylinder") {

@@ -54,3 +54,20 @@ TEST_CASE("quad metrics measure both distances and the mean, with or without the
   CHECK(max_distance_percent(points, input, &tree) == Approx(100 * 0.4 / (4 * std::sqrt(2.0))).epsilon(1e-9));
   CHECK(max_distance_percent(points, input) == max_distance_percent(points, input, &tree));
 }
+
+TEST_CASE("border corners are compared with the border valences", "[metrics]") {
+  // A 4 x 4 grid of quads: its 4 corners have valence 2, its other border vertices 3.
+  const QuadMesh q = lifted_grid(4, 0);
+  const QuadMetrics m = quad_metrics(q);
+  const std::vector<Singularity> corners{{0, 1}, {4, 1}, {20, 1}, {24, 1}};
+  const nlohmann::json exact = border_corner_check(m, corners);
+  CHECK(exact["excess"] == 0);
+  CHECK(exact["missing"] == 0);
+  CHECK(exact["found"] == nlohmann::json{{"2", 4}});
+  const nlohmann::json none = border_corner_check(m, {});
+  CHECK(none["excess"] == 4);
+  CHECK(none["missing"] == 0);
+  std::vector<Singularity> concave = corners;
+  concave.push_back({2, -1});  // a valence-4 border vertex the quads do not have
+  CHECK(border_corner_check(m, concave)["missing"] == 1);
+}
