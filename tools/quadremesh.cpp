@@ -757,7 +757,9 @@ int main(int argc, char** argv) {
       report["irregular_vertices"] = {{"interior", metrics.irregular_interior},
                                       {"border", metrics.irregular_border},
                                       {"interior_by_valence", irregular_by_valence(metrics.interior_valence, false)},
-                                      {"border_by_valence", irregular_by_valence(metrics.border_valence, true)}};
+                                      {"border_by_valence", irregular_by_valence(metrics.border_valence, true)},
+                                      {"border_corners", qr::border_corner_check(
+                                                             metrics, qr::border_corners(mesh, design.frames, design.field))}};
       nlohmann::json singular = nlohmann::json::array();
       for (const auto& s : found) singular.push_back({{"vertex", s.vertex}, {"index", qr::index_string(s.numerator, N)}});
       report["singularities"] = singular;
