@@ -5,6 +5,7 @@
 #include <CGAL/AABB_triangle_primitive.h>
 #include <CGAL/Simple_cartesian.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 
@@ -118,6 +119,138 @@ void smooth_on_surface(QuadMesh& quads, const SurfaceTree& input, int iterations
     }
     quads.points = std::move(next);
   }
+}
+
+namespace {
+
+Vec3 polygon_normal(const QuadMesh& quads, const std::vector<int>& face) {
+  Vec3 n(0, 0, 0);
+  for (size_t i = 0; i < face.size(); ++i)
+    n += OpenMesh::cross(quads.points[face[i]], quads.points[face[(i + 1) % face.size()]]);
+  return n;
+}
+
+// Corner i of `face` is convex about the normal n and neither sharper than 15 nor flatter than 165 degrees.
+bool good_corner(const QuadMesh& quads, const std::vector<int>& face, size_t i, const Vec3& n) {
+  const size_t k = face.size();
+  const Vec3& p = quads.points[face[i]];
+  const Vec3 a = quads.points[face[(i + 1) % k]] - p, b = quads.points[face[(i + k - 1) % k]] - p;
+  return OpenMesh::dot(OpenMesh::cross(a, b), n) > std::sin(M_PI / 12) * a.norm() * b.norm() * n.norm();
+}
+
+// The polygon faces the same way as the input at its centroid's closest point.
+bool faces_input(const QuadMesh& quads, const std::vector<int>& face, const Vec3& n, const SurfaceTree& input) {
+  Vec3 c(0, 0, 0);
+  for (int v : face) c += quads.points[v];
+  int triangle = -1;
+  input.closest_point(c / double(face.size()), &triangle);
+  return OpenMesh::dot(n, input.normal(triangle)) > 0;
+}
+
+// Distances to the input of the edge midpoints and the centroid of `face` (the samples the metrics take).
+double face_gap(const QuadMesh& quads, const std::vector<int>& face, const SurfaceTree& input) {
+  double gap = 0;
+  Vec3 c(0, 0, 0);
+  for (size_t i = 0; i < face.size(); ++i) {
+    c += quads.points[face[i]];
+    gap = std::max(gap, input.distance((quads.points[face[i]] + quads.points[face[(i + 1) % face.size()]]) / 2));
+  }
+  return std::max(gap, input.distance(c / double(face.size())));
+}
+
+struct Gap {
+  double distance;
+  int polygon;  // closest quad polygon
+  Vec3 point;   // the input point
+};
+
+// The input's vertices and face centroids farther than `tolerance` from the quads, farthest first
+// (ties in input order); `largest` receives the largest distance of all.
+std::vector<Gap> gaps(const QuadMesh& quads, const TriMesh& input, double tolerance, double& largest) {
+  const SurfaceTree tree(quads);
+  std::vector<Gap> result;
+  largest = 0;
+  auto measure = [&](const Vec3& p) {
+    int polygon = -1;
+    const double d = (tree.closest_point(p, &polygon) - p).norm();
+    largest = std::max(largest, d);
+    if (d > tolerance) result.push_back({d, polygon, p});
+  };
+  for (auto v : input.vertices()) measure(input.point(v));
+  for (auto f : input.faces()) measure(input.calc_face_centroid(f));
+  std::stable_sort(result.begin(), result.end(), [](const Gap& a, const Gap& b) { return a.distance > b.distance; });
+  return result;
+}
+
+}  // namespace
+
+int snap_to_missed_points(QuadMesh& quads, const TriMesh& input, const SurfaceTree& input_tree,
+                          const std::vector<bool>& fixed, double tolerance, int rounds) {
+  if (quads.faces.empty()) return 0;
+  const double kMaxTurn = std::cos(M_PI / 3);
+  std::vector<std::vector<int>> faces_of(quads.points.size());
+  for (size_t f = 0; f < quads.faces.size(); ++f)
+    for (int v : quads.faces[f]) faces_of[v].push_back(int(f));
+  const std::vector<Vec3> original = quads.points;
+  std::vector<bool> held = fixed;  // a vertex moved onto a point stays there
+  held.resize(quads.points.size(), false);
+  double first_largest = 0, largest = 0;
+  int moves = 0;
+  // Moves v to p if the faces around v stay valid (see the header), else leaves it.
+  auto try_move = [&](int v, const Vec3& p) {
+    std::vector<Vec3> normals;
+    std::vector<double> face_gaps;
+    std::vector<std::vector<bool>> good;  // per face: its corners, then whether it faces the input
+    for (int f : faces_of[v]) {
+      const auto& face = quads.faces[f];
+      normals.push_back(polygon_normal(quads, face));
+      face_gaps.push_back(std::max(tolerance, face_gap(quads, face, input_tree)));
+      good.emplace_back(face.size() + 1);
+      for (size_t c = 0; c < face.size(); ++c) good.back()[c] = good_corner(quads, face, c, normals.back());
+      good.back()[face.size()] = faces_input(quads, face, normals.back(), input_tree);
+    }
+    const Vec3 before = quads.points[v];
+    quads.points[v] = p;
+    for (size_t i = 0; i < faces_of[v].size(); ++i) {
+      const auto& face = quads.faces[faces_of[v][i]];
+      const Vec3 n = polygon_normal(quads, face);
+      bool valid = OpenMesh::dot(n, normals[i]) > kMaxTurn * n.norm() * normals[i].norm();
+      for (size_t c = 0; c < face.size() && valid; ++c) valid = !good[i][c] || good_corner(quads, face, c, n);
+      valid = valid && (!good[i][face.size()] || faces_input(quads, face, n, input_tree));
+      if (!valid || face_gap(quads, face, input_tree) > face_gaps[i]) {
+        quads.points[v] = before;
+        return false;
+      }
+    }
+    return true;
+  };
+  for (int round = 0; round <= rounds; ++round) {
+    const std::vector<Gap> missed = gaps(quads, input, tolerance, largest);
+    if (round == 0) first_largest = largest;
+    if (round == rounds || missed.empty()) break;
+    std::vector<bool> busy(quads.points.size(), false);  // on a face whose vertex moved this round
+    for (const Gap& gap : missed) {
+      // The vertices of the closest polygon that may move, nearest first; the first valid move is made.
+      std::vector<int> order;
+      for (int v : quads.faces[gap.polygon])
+        if (!held[v] && !busy[v]) order.push_back(v);
+      std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+        return (quads.points[a] - gap.point).sqrnorm() < (quads.points[b] - gap.point).sqrnorm();
+      });
+      const auto it = std::find_if(order.begin(), order.end(), [&](int v) { return try_move(v, gap.point); });
+      if (it == order.end()) continue;
+      const int best = *it;
+      ++moves;
+      held[best] = true;
+      for (int f : faces_of[best])
+        for (int v : quads.faces[f]) busy[v] = true;
+    }
+  }
+  if (largest > first_largest) {  // a move opened a larger gap than it closed
+    quads.points = original;
+    return 0;
+  }
+  return moves;
 }
 
 }  // namespace qr

@@ -37,4 +37,18 @@ void project_onto(QuadMesh& quads, const SurfaceTree& input);
 // onto the input surface (unless the closest point there faces the other way). Border vertices stay.
 void smooth_on_surface(QuadMesh& quads, const SurfaceTree& input, int iterations, double step = 0.5);
 
+// Closes the largest input -> quads gaps. The quads' vertices lie on the input, so a tip, a corner
+// or a thin rim that no vertex happened to sample is cut off by a chord (decimated_knight at 5000
+// quads: its polyhedral corners, 1.6 h from the quads). Input points (vertices and face centroids)
+// farther than `tolerance` from the quads are taken farthest first; each moves onto itself the
+// nearest vertex of the quad polygon closest to it whose move is valid: no face around the vertex
+// turns by more than 60 degrees or comes to face away from the input, no corner of those faces
+// that was convex and within 15..165 degrees leaves that range, and their edge midpoints and
+// centroids stay within max(tolerance, their distance before) of the input (the quads -> input
+// samples of the metrics). `fixed` vertices (held on sharp features) and vertices already moved
+// stay; no two vertices of one face move in one round. `rounds` rounds, each measuring the gaps
+// anew; if the largest gap grew, nothing is kept. Returns the number of vertices moved.
+int snap_to_missed_points(QuadMesh& quads, const TriMesh& input, const SurfaceTree& input_tree,
+                          const std::vector<bool>& fixed, double tolerance, int rounds = 3);
+
 }  // namespace qr

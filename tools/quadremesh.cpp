@@ -49,6 +49,8 @@ constexpr double kRefineSteps[] = {0.7071067811865476, 0.5};
 // at the spacing that count calls for.
 constexpr double kCountTolerance = 0.08;
 constexpr int kSmoothingRounds = 5;
+// Input points farther than this many h from the smoothed quads get a vertex (remesh/project.h).
+constexpr double kSnapTolerance = 0.5;
 
 const char* const kDescription = R"(quadremesh: remesh a triangle mesh into a quad mesh, unattended.
 
@@ -58,7 +60,8 @@ integer-grid map (--param igm, default: seamless, singularities on grid points, 
 vertices are the field's singularities) or periodic global parameterization (--param pgp; also the
 automatic fallback when the integer-grid map's quads fail validation; when both fail, the
 integer-grid map at h/sqrt(2) and h/2, with a warning) -> extraction of the integer
-iso-lines as polygons -> projection onto the input and tangential smoothing -> OpenSubdiv
+iso-lines as polygons -> projection onto the input, tangential smoothing, and vertices snapped
+onto input corners and tips the quads miss by more than h/2 -> OpenSubdiv
 (Catmull-Clark) topology check -> OUTPUT.
 
 Size: --faces N asks for about N quads (default 2000; a map whose count misses N by more than 8 %
@@ -357,7 +360,7 @@ int main(int argc, char** argv) {
   app.add_flag("--no-coarsening", no_coarsening,
                "run the field and parameterization on the input itself, even when it is much finer than the quads");
   app.add_flag("--strict", strict, "refuse an input that conditioning would repair, instead of repairing it");
-  app.add_flag("--no-smoothing", no_smoothing, "only project the extracted vertices, no tangential smoothing");
+  app.add_flag("--no-smoothing", no_smoothing, "only project the extracted vertices: no tangential smoothing, no snapping onto missed input corners");
   app.add_flag("--quiet", quiet, "no progress on stderr (warnings are still printed)");
 
   if (const auto stop = qr::parse_command_line(app, argc, argv, "quadremesh")) return *stop;
@@ -662,7 +665,7 @@ int main(int argc, char** argv) {
     // input faces each tree costs about 1.3 s and 200 MB; there used to be three of them).
     const qr::SurfaceTree input_tree(input);
     qr::project_onto(quads, input_tree);
-    int feature_vertices = 0;
+    int feature_vertices = 0, snapped_vertices = 0;
     if (!no_smoothing) {
       // Features are the edges of `mesh`; coarsening kept them as they are in `input`. Without any,
       // no vertex is held and the coarse mesh needs no tree.
@@ -676,9 +679,12 @@ int main(int argc, char** argv) {
                        : std::vector<bool>(quads.points.size(), false);
       feature_vertices = static_cast<int>(std::count(fixed.begin(), fixed.end(), true));
       smooth_keeping_features(quads, input_tree, fixed, kSmoothingRounds);
+      // Tips and corners of the input no vertex sampled (remesh/project.h).
+      snapped_vertices = qr::snap_to_missed_points(quads, input, input_tree, fixed, kSnapTolerance * map.h);
     }
     finish_stage(no_smoothing ? "project" : "smooth",
-                 no_smoothing ? "" : std::to_string(feature_vertices) + " vertices held on sharp features");
+                 no_smoothing ? "" : std::to_string(feature_vertices) + " vertices held on sharp features, " +
+                                         std::to_string(snapped_vertices) + " snapped onto missed input points");
 
     const qr::Subdivision subdivision = qr::subdivide(quads, levels);
     const bool subdivision_valid = subdivision.check.valid;
@@ -799,6 +805,7 @@ int main(int argc, char** argv) {
       report["quad_metrics"] = to_json(metrics);
       report["detached_faces"] = detached;
       report["feature_vertices"] = feature_vertices;
+      report["snapped_vertices"] = snapped_vertices;
       nlohmann::json field = qr::field_report(mesh, design, constraints);
       if (is_automatic) field["auto"] = qr::auto_field_report(mesh, automatic);
       report["field"] = field;

@@ -199,6 +199,33 @@ TEST_CASE("quadremesh: the spacing is corrected once when the face count misses 
   CHECK(run.err.empty());  // a calibration is not a warning
 }
 
+TEST_CASE("quadremesh: input corners no quad vertex sampled get one (snapping)", "[quadremesh]") {
+  // decimated_knight (1000 triangles, 25 % of its edges sharper than 45 degrees) at 1000 quads:
+  // the quads' vertices lie on the input but miss its polyhedral corners, which chords cut off
+  // (input -> quads 4.55 % of the diagonal without snapping). Vertices moved onto them: 2.14 %.
+  Sandbox box("snap");
+  const Run run = box.run(quoted(kData + "/decimated_knight.obj") + " out.obj --faces 1000 --report r.json --quiet");
+  INFO("stderr: " << run.err);
+  REQUIRE(run.exit_code == 0);
+  const auto report = nlohmann::json::parse(contents(box.dir / "r.json"));
+  CHECK(report["snapped_vertices"].get<int>() > 0);
+  const auto& d = report["distances_percent_of_diagonal"];
+  CHECK(d["hausdorff_input_to_quads"].get<double>() < 3.0);
+  CHECK(d["hausdorff"].get<double>() < 3.0);
+  CHECK(report["topology"]["output"]["euler"] == 2);
+  CHECK(report["subdivision"]["valid"] == true);
+  const ReadBack out = read_back((box.dir / "out.obj").string());
+  CHECK(out.manifold);
+  CHECK(out.vertices - out.edges + out.faces == 2);
+  // With --no-smoothing the vertices stay where extraction put them (projected): no snapping.
+  const Run plain = box.run(quoted(kData + "/decimated_knight.obj") + " plain.obj --faces 1000 --report p.json --quiet --no-smoothing");
+  REQUIRE(plain.exit_code == 0);
+  const auto unsnapped = nlohmann::json::parse(contents(box.dir / "p.json"));
+  CHECK(unsnapped["snapped_vertices"] == 0);
+  CHECK(unsnapped["distances_percent_of_diagonal"]["hausdorff_input_to_quads"].get<double>() >
+        d["hausdorff_input_to_quads"].get<double>());
+}
+
 TEST_CASE("quadremesh: --min-component sets which small components are dropped", "[quadremesh]") {
   // specks.obj: a unit square, a closed tetrahedron of area 0.095 and a zero-area triangle. At
   // h = 0.1 the tetrahedron has room for 9.5 quads: kept at the default bar (6), dropped at 20.
