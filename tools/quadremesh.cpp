@@ -2,7 +2,8 @@
 // load_mesh -> coarsening of inputs much finer than the quads (field/coarsen.h) -> automatic 4-field (field/auto_field.h) -> integer-grid map (param/integer_grid_map.h;
 // periodic global parameterization, param/pgp.h, with --param pgp or as the fallback when the
 // integer-grid map's quads fail validation; then the map at finer spacings) -> quad extraction (remesh/extract.h) -> projection onto the input and tangential
-// smoothing (remesh/project.h) -> OpenSubdiv topology check and limit surface (remesh/subdivision.h)
+// smoothing, snapping of missed input corners (remesh/project.h); when the quads miss the input by
+// more than 1 %, once more with the curvature size field (param/size_field.h) -> OpenSubdiv topology check and limit surface (remesh/subdivision.h)
 // -> metrics (remesh/metrics.h) -> OBJ/OFF/PLY written atomically (remesh/quad_io.h).
 #include "field/auto_field.h"
 #include "field/coarsen.h"
@@ -51,6 +52,12 @@ constexpr double kCountTolerance = 0.08;
 constexpr int kSmoothingRounds = 5;
 // Input points farther than this many h from the smoothed quads get a vertex (remesh/project.h).
 constexpr double kSnapTolerance = 0.5;
+// Quads farther than this (Hausdorff, % of the bounding-box diagonal) from the input are redone
+// once with the curvature size field at this tolerance (param/size_field.h), the result kept when
+// valid, nearer the input and (with --faces) within kSizedCountTolerance of the request.
+constexpr double kHausdorffTarget = 1.0;
+constexpr double kRetrySizeTolerance = 0.05;
+constexpr double kSizedCountTolerance = 0.15;
 
 const char* const kDescription = R"(quadremesh: remesh a triangle mesh into a quad mesh, unattended.
 
@@ -66,6 +73,9 @@ onto input corners and tips the quads miss by more than h/2 -> OpenSubdiv
 
 Size: --faces N asks for about N quads (default 2000; a map whose count misses N by more than 8 %
 is redone once at the corrected spacing), --edge-length h for quads of side h in model units.
+Quads that miss the input by more than 1 % of the bounding-box diagonal (Hausdorff) are redone once
+with the curvature size field (smaller quads where the surface is curved, --adaptive-size 0.05),
+the nearer result kept; an explicit --adaptive-size T (0 = uniform) replaces that.
 PGP needs h >= ~2 mesh edge lengths; a finer request is run but warned about (expect dislocations,
 triangles and pentagons): refine the input first.
 
@@ -345,8 +355,10 @@ int main(int argc, char** argv) {
   app.add_option("--param", param_method,
                  "parameterization: igm (integer-grid map, default) or pgp (periodic global parameterization)")
       ->check(CLI::IsMember({"igm", "pgp"}));
-  app.add_option("--adaptive-size", adaptive_size,
-                 "smaller quads where an edge of side h would miss the surface by more than this x h (0 = uniform, default)")
+  auto* adaptive_option = app.add_option(
+      "--adaptive-size", adaptive_size,
+      "smaller quads where an edge of side h would miss the surface by more than this x h (0 = uniform; "
+      "default: uniform, redone once at 0.05 when the quads miss the input by more than 1 % of the diagonal)")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--param-obj", param_obj_path, "write the input with the parameterization's (u, v) per corner (OBJ)");
   app.add_option("--glyphs", glyphs_path, "write the cross field as OBJ line glyphs");
@@ -506,13 +518,14 @@ int main(int argc, char** argv) {
     // Adaptive spacing (param/size_field.h): quads shrink where quads of side h would cut through
     // the surface, the flat parts give them up (same quad count).
     std::vector<double> face_scale;
-    if (adaptive_size > 0) {
+    auto size_field = [&](double tolerance) {
       qr::SizeFieldOptions size_options;
       size_options.edge_length = h;
-      size_options.tolerance = adaptive_size;
+      size_options.tolerance = tolerance;
       size_options.feature_edge = feature_edge;
-      face_scale = qr::curvature_size_field(mesh, design.frames, size_options);
-    }
+      return qr::curvature_size_field(mesh, design.frames, size_options);
+    };
+    if (adaptive_size > 0) face_scale = size_field(adaptive_size);
     qr::ExtractOptions extract_options;
     extract_options.singularities = found;  // a singular region holding one gets its vertex there
     // One parameterization at spacing `spacing` and its quads. Its time goes to the "param" stage
@@ -524,6 +537,10 @@ int main(int argc, char** argv) {
       std::string failure;  // why the integer-grid map gave no usable quads ("" if it did)
       bool integrable = true;
       bool calibration = false;  // the spacing corrected for the face count of a valid map
+      bool size_field = false;   // the retry with the curvature size field
+      double hausdorff = -1;     // % of the diagonal after placement, when measured for the retry
+      int feature_vertices = 0, snapped_vertices = 0;  // of the placement
+      double place_seconds = 0;
       qr::Parameterization param;
       qr::ExtractStats extraction;
       qr::QuadMesh quads;
@@ -587,6 +604,37 @@ int main(int argc, char** argv) {
       extract(a);
       return a;
     };
+    // One tree of the input for projection, smoothing, the limit distance and the metrics (at 1M
+    // input faces each tree costs about 1.3 s and 200 MB; there used to be three of them).
+    const qr::SurfaceTree input_tree(input);
+    // Features are the edges of `mesh`; coarsening kept them as they are in `input`. Without any,
+    // no vertex is held and the coarse mesh needs no tree.
+    const bool has_features =
+        std::find(features.is_feature.begin(), features.is_feature.end(), 1) != features.is_feature.end();
+    const std::optional<qr::SurfaceTree> coarse_tree =
+        no_smoothing || !has_features || &mesh == &input ? std::nullopt : std::make_optional<qr::SurfaceTree>(mesh);
+    // Placement of an attempt's quads: projection onto the input, then (unless --no-smoothing)
+    // tangential smoothing with the vertices on sharp features held, and the snapping of missed
+    // tips and corners (remesh/project.h).
+    auto place = [&](MapAttempt& a) {
+      const auto t = Clock::now();
+      qr::project_onto(a.quads, input_tree);
+      if (!no_smoothing) {
+        const std::vector<bool> fixed =
+            has_features ? on_features(a.quads, mesh, coarse_tree ? *coarse_tree : input_tree, features.is_feature,
+                                       1e-6 * diagonal)
+                         : std::vector<bool>(a.quads.points.size(), false);
+        a.feature_vertices = static_cast<int>(std::count(fixed.begin(), fixed.end(), true));
+        smooth_keeping_features(a.quads, input_tree, fixed, kSmoothingRounds);
+        a.snapped_vertices = qr::snap_to_missed_points(a.quads, input, input_tree, fixed, kSnapTolerance * a.h);
+      }
+      a.place_seconds = seconds_since(t);
+    };
+    auto measure = [&](MapAttempt& a) {
+      const qr::QuadMetrics m = qr::quad_metrics(a.quads, &input, &input_tree);
+      a.hausdorff = std::max(m.quads_to_input, m.input_to_quads);
+      return a.hausdorff;
+    };
     // IGM first (unless --param pgp), PGP at the same spacing when its quads fail validation. When
     // both fail and the map was integrable, the integer-grid map is tried at finer spacings: where
     // it fails, features and cones lie closer than a quad apart (couplingdown at 5000 quads: 1886
@@ -631,6 +679,26 @@ int main(int argc, char** argv) {
         if (better) kept = attempts.size() - 1;
       }
     }
+    // Curvature at the quads' scale (tips, fingers, strongly curved parts) makes uniform quads cut
+    // through the surface: when the kept integer-grid map's placed quads miss the input by more than
+    // kHausdorffTarget % and no --adaptive-size was given, one map with the size field at the kept
+    // spacing (docs/param.md, "Size field").
+    place(attempts[kept]);
+    if (!adaptive_option->count() && attempts[kept].igm && attempts[kept].extraction.valid &&
+        (attempts[kept].h == h || attempts[kept].calibration) && measure(attempts[kept]) > kHausdorffTarget) {
+      face_scale = size_field(kRetrySizeTolerance);
+      MapAttempt sized = igm_attempt(attempts[kept].h);
+      sized.size_field = true;
+      sized.calibration = attempts[kept].calibration;  // at the calibrated spacing, if it was
+      bool better = false;
+      if (sized.extraction.valid) {
+        place(sized);
+        const double miss = std::abs(double(sized.quads.faces.size()) / target_faces - 1);
+        better = (length_option->count() || miss <= kSizedCountTolerance) && measure(sized) < attempts[kept].hausdorff;
+      }
+      attempts.push_back(std::move(sized));
+      if (better) kept = attempts.size() - 1;
+    }
     MapAttempt& map = attempts[kept];
     if (map.h != h && !map.calibration)
       warn("the integer-grid map of " + input_path + (map.extraction.valid ? " validates" : " has quads") +
@@ -642,7 +710,7 @@ int main(int argc, char** argv) {
     qr::Parameterization& param = map.param;
     qr::ExtractStats& extraction = map.extraction;
     qr::QuadMesh& quads = map.quads;
-    stage_times.push_back({"param", seconds_since(stage_start) - map.extract_seconds});
+    stage_times.push_back({"param", seconds_since(stage_start) - map.extract_seconds - map.place_seconds});
     stage_times.push_back({"extract", map.extract_seconds});
     stage_start = Clock::now();
     if (quads.faces.empty())
@@ -661,30 +729,13 @@ int main(int argc, char** argv) {
                 << " faces, " << extraction.dislocation_regions << " dislocation regions"
                 << (extraction.valid ? "" : ", NOT manifold with the input's chi") << ")\n";
 
-    // One tree of the input for projection, smoothing, the limit distance and the metrics (at 1M
-    // input faces each tree costs about 1.3 s and 200 MB; there used to be three of them).
-    const qr::SurfaceTree input_tree(input);
-    qr::project_onto(quads, input_tree);
-    int feature_vertices = 0, snapped_vertices = 0;
-    if (!no_smoothing) {
-      // Features are the edges of `mesh`; coarsening kept them as they are in `input`. Without any,
-      // no vertex is held and the coarse mesh needs no tree.
-      const bool has_features = std::find(features.is_feature.begin(), features.is_feature.end(), 1) !=
-                                features.is_feature.end();
-      const std::optional<qr::SurfaceTree> coarse_tree =
-          !has_features || &mesh == &input ? std::nullopt : std::make_optional<qr::SurfaceTree>(mesh);
-      const std::vector<bool> fixed =
-          has_features ? on_features(quads, mesh, coarse_tree ? *coarse_tree : input_tree, features.is_feature,
-                                     1e-6 * diagonal)
-                       : std::vector<bool>(quads.points.size(), false);
-      feature_vertices = static_cast<int>(std::count(fixed.begin(), fixed.end(), true));
-      smooth_keeping_features(quads, input_tree, fixed, kSmoothingRounds);
-      // Tips and corners of the input no vertex sampled (remesh/project.h).
-      snapped_vertices = qr::snap_to_missed_points(quads, input, input_tree, fixed, kSnapTolerance * map.h);
-    }
-    finish_stage(no_smoothing ? "project" : "smooth",
-                 no_smoothing ? "" : std::to_string(feature_vertices) + " vertices held on sharp features, " +
-                                         std::to_string(snapped_vertices) + " snapped onto missed input points");
+    const int feature_vertices = map.feature_vertices, snapped_vertices = map.snapped_vertices;
+    stage_times.push_back({no_smoothing ? "project" : "smooth", map.place_seconds});
+    if (!quiet)
+      std::cerr << "[quadremesh] " << stage_times.back().stage << ' ' << fixed(map.place_seconds, 2) << " s"
+                << (no_smoothing ? "" : " (" + std::to_string(feature_vertices) + " vertices held on sharp features, " +
+                                            std::to_string(snapped_vertices) + " snapped onto missed input points)")
+                << '\n';
 
     const qr::Subdivision subdivision = qr::subdivide(quads, levels);
     const bool subdivision_valid = subdivision.check.valid;
@@ -795,7 +846,9 @@ int main(int argc, char** argv) {
                          {"valid", a.extraction.valid},
                          {"faces", a.quads.faces.size()},
                          {"failure", a.failure},
-                         {"calibration", a.calibration}});
+                         {"calibration", a.calibration},
+                         {"size_field", a.size_field},
+                         {"hausdorff", a.hausdorff >= 0 ? nlohmann::json(a.hausdorff) : nlohmann::json()}});
       param_report["h"] = map.h;
       param_report["attempts"] = tried;
       if (igm) param_report["igm"] = igm_json(*igm);

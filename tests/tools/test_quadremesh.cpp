@@ -180,9 +180,11 @@ TEST_CASE("quadremesh: a map that fails validation at the requested size is retr
 
 TEST_CASE("quadremesh: the spacing is corrected once when the face count misses the request", "[quadremesh][slow]") {
   // elephant_with_holes (106 holes) at 2000 quads: its border cells give 2651 faces at h from the
-  // area; the map at h * sqrt(2651 / 2000) is valid and nearer the request.
+  // area; the map at h * sqrt(2651 / 2000) is valid and nearer the request. (--adaptive-size 0:
+  // without the size-field retry, which its quads more than 1 % from the input would add.)
   Sandbox box("calibrate");
-  const Run run = box.run(quoted(kData + "/elephant_with_holes.obj") + " out.obj --faces 2000 --report r.json --quiet");
+  const Run run = box.run(quoted(kData + "/elephant_with_holes.obj") +
+                          " out.obj --faces 2000 --report r.json --quiet --adaptive-size 0");
   INFO("stderr: " << run.err);
   REQUIRE(run.exit_code == 0);
   const auto report = nlohmann::json::parse(contents(box.dir / "r.json"));
@@ -224,6 +226,34 @@ TEST_CASE("quadremesh: input corners no quad vertex sampled get one (snapping)",
   CHECK(unsnapped["snapped_vertices"] == 0);
   CHECK(unsnapped["distances_percent_of_diagonal"]["hausdorff_input_to_quads"].get<double>() >
         d["hausdorff_input_to_quads"].get<double>());
+}
+
+TEST_CASE("quadremesh: quads more than 1 % from the input are redone once with the size field", "[quadremesh]") {
+  // bunny_closed_lowres at 2000 quads: uniform quads 1.08 % from the input (its ears), with the
+  // curvature size field 1.04 %; the nearer is kept. --adaptive-size 0 asks for uniform quads only.
+  Sandbox box("size_retry");
+  const std::string mesh = quoted(kData + "/bunny_closed_lowres.obj");
+  const Run run = box.run(mesh + " out.obj --faces 2000 --report r.json --quiet");
+  INFO("stderr: " << run.err);
+  REQUIRE(run.exit_code == 0);
+  CHECK(run.err.empty());  // a retry is not a warning
+  const auto report = nlohmann::json::parse(contents(box.dir / "r.json"));
+  const auto& attempts = report["param"]["attempts"];
+  REQUIRE(attempts.size() == 2);
+  CHECK(attempts[0]["size_field"] == false);
+  CHECK(attempts[0]["hausdorff"].get<double>() > 1.0);  // the case this test is about
+  CHECK(attempts[1]["size_field"] == true);
+  CHECK(attempts[1]["h"] == attempts[0]["h"]);
+  const double kept = report["distances_percent_of_diagonal"]["hausdorff"].get<double>();
+  CHECK(kept == std::min(attempts[0]["hausdorff"].get<double>(), attempts[1]["hausdorff"].get<double>()));
+  CHECK(std::abs(report["face_count"]["obtained"].get<int>() - 2000) < 0.15 * 2000);
+  CHECK(report["topology"]["output"]["euler"] == 2);
+
+  const Run uniform = box.run(mesh + " u.obj --faces 2000 --report u.json --quiet --adaptive-size 0");
+  REQUIRE(uniform.exit_code == 0);
+  const auto plain = nlohmann::json::parse(contents(box.dir / "u.json"));
+  CHECK(plain["param"]["attempts"].size() == 1);
+  CHECK(plain["distances_percent_of_diagonal"]["hausdorff"] == attempts[0]["hausdorff"]);
 }
 
 TEST_CASE("quadremesh: --min-component sets which small components are dropped", "[quadremesh]") {
