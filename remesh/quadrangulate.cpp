@@ -308,6 +308,12 @@ class Editor {
     }
     for (int i = 0; i < m; ++i)
       if (!kept[i]) ears_only.topology += vertex_cost(outside[i] + count[i], on_border[i]);
+    // Every replacement keeps these ears, and improve_around refuses one with a face turned against
+    // the patch: then the enumeration of the rest (thousands of polygon measurements) is not worth
+    // doing. (blade at 5000 quads: a 571-gon closing a folded region, reached by the strips of
+    // hundreds of odd faces around it, spent 44 s CPU here, each union's ears turned against its
+    // normal; the output is the same.)
+    if (!keeps_orientation(patch.faces, ear_polygons)) return;
 
     std::vector<std::vector<int>> faces, best_faces;  // of the rest, as loop indices
     bool found = false;

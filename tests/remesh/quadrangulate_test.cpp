@@ -151,3 +151,28 @@ TEST_CASE("a polygon of 802 sides is cut into quads with work linear in its size
   CHECK(largest_angle < 3 * M_PI / 4);
   CHECK(check_subdivision_topology(q).valid);
 }
+
+TEST_CASE("a polygon folded over itself is left as it is without enumerating its rest", "[quadrangulate]") {
+  // A strip of 40 unit cells as one polygon, folded back over itself at its middle column (the
+  // second half lies one unit above the first, turned over): its summed normal is about zero, so
+  // the quad ears cut from it turn against it and every replacement is refused. The enumeration
+  // of the 14 sides left after the ears is then skipped (blade at 5000 quads: a 571-gon closing a
+  // folded region, reached by the strips of hundreds of odd faces, spent 44 s CPU there).
+  const int cells = 40;
+  auto at = [&](int i, double y) {
+    return i <= cells / 2 ? Vec3(i, y, 0) : Vec3(cells - i, y, 1);
+  };
+  QuadMesh q;
+  for (int i = 0; i <= cells; ++i) q.points.push_back(at(i, 0));
+  for (int i = cells; i >= 0; --i) q.points.push_back(at(i, 1));
+  std::vector<int> loop(q.points.size());
+  for (size_t i = 0; i < loop.size(); ++i) loop[i] = int(i);
+  q.faces.push_back(loop);
+  const QuadMesh before = q;
+  QuadrangulateStats stats;
+  improve_quads(q, &stats);
+  CHECK(stats.patches == 0);
+  CHECK(q.faces == before.faces);
+  // The ears only (a few measurements per side); the enumeration took thousands more.
+  CHECK(stats.measured_polygons < 4 * long(loop.size()));
+}
