@@ -713,13 +713,24 @@ int main(int argc, char** argv) {
     stage_times.push_back({"param", seconds_since(stage_start) - map.extract_seconds - map.place_seconds});
     stage_times.push_back({"extract", map.extract_seconds});
     stage_start = Clock::now();
-    if (quads.faces.empty())
-      throw qr::InputError(input_path + ": no faces extracted at h = " + fixed(h, 6) +
-                           (h < kNyquistEdges * mean_edge
-                                ? " (every face came out singular: the mesh is too coarse for that spacing; ask for "
-                                  "at most about " + fixed(area / std::pow(kNyquistEdges * mean_edge, 2), 0) +
-                                  " quads or refine the input)"
-                                : " (the surface is small for that spacing: ask for more --faces)"));
+    if (quads.faces.empty()) {
+      // Every attempt came out empty (else one with faces would be kept): say which were tried.
+      double finest = h;
+      for (const MapAttempt& a : attempts) finest = std::min(finest, a.h);
+      const bool coarse = h < kNyquistEdges * mean_edge;
+      const std::string aliasing = "periodic global parameterization aliases on triangles of mean edge " +
+                                   fixed(mean_edge, 6) + ", more than h/2";
+      std::string why;
+      if (attempts[0].igm)
+        why = "the surface is smaller than a few quads, or handles, holes or sharp features lie closer than a few quads "
+              "apart at that size; ask for more --faces" + (coarse ? " (and " + aliasing + ")" : std::string());
+      else
+        why = coarse ? aliasing + ": ask for at most about " + fixed(area / std::pow(kNyquistEdges * mean_edge, 2), 0) +
+                           " quads or refine the input"
+                     : "the surface is smaller than a few quads: ask for more --faces";
+      throw qr::InputError(input_path + ": no faces extracted at any spacing tried (h = " + fixed(h, 6) +
+                           (finest < h ? " down to " + fixed(finest, 6) : std::string()) + "): " + why);
+    }
     if (!extraction.valid)
       warn("the quad mesh of " + input_path + " is not a manifold with the input's Euler characteristic (" +
            std::to_string(extraction.input_euler) + " -> " + std::to_string(extraction.output_euler) +
