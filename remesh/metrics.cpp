@@ -145,16 +145,11 @@ QuadMetrics quad_metrics(const QuadMesh& quads, const TriMesh* input, const Surf
   std::vector<Vec3> samples = quads.points;
   for (const auto& [e, n] : directed) samples.push_back((quads.points[e.first] + quads.points[e.second]) / 2);
   for (const auto& face : quads.faces) {
-    Vec3 c(0, 0, 0), normal(0, 0, 0);
-    for (size_t i = 0; i < face.size(); ++i) {
-      c += quads.points[face[i]];
-      normal += OpenMesh::cross(quads.points[face[i]], quads.points[face[(i + 1) % face.size()]]);
-    }
-    c /= double(face.size());
+    const Vec3 c = polygon_centroid(quads, face);
     samples.push_back(c);
     int triangle = -1;
     input_tree.closest_point(c, &triangle);
-    if (OpenMesh::dot(normal, input_tree.normal(triangle)) < 0) ++m.flipped_faces;
+    if (OpenMesh::dot(polygon_normal(quads, face), input_tree.normal(triangle)) < 0) ++m.flipped_faces;
   }
   double to_input = 0;
   for (const auto& p : samples) to_input = std::max(to_input, input_tree.distance(p));

@@ -123,13 +123,6 @@ void smooth_on_surface(QuadMesh& quads, const SurfaceTree& input, int iterations
 
 namespace {
 
-Vec3 polygon_normal(const QuadMesh& quads, const std::vector<int>& face) {
-  Vec3 n(0, 0, 0);
-  for (size_t i = 0; i < face.size(); ++i)
-    n += OpenMesh::cross(quads.points[face[i]], quads.points[face[(i + 1) % face.size()]]);
-  return n;
-}
-
 // Corner i of `face` is convex about the normal n and neither sharper than 15 nor flatter than 165 degrees.
 bool good_corner(const QuadMesh& quads, const std::vector<int>& face, size_t i, const Vec3& n) {
   const size_t k = face.size();
@@ -140,22 +133,17 @@ bool good_corner(const QuadMesh& quads, const std::vector<int>& face, size_t i, 
 
 // The polygon faces the same way as the input at its centroid's closest point.
 bool faces_input(const QuadMesh& quads, const std::vector<int>& face, const Vec3& n, const SurfaceTree& input) {
-  Vec3 c(0, 0, 0);
-  for (int v : face) c += quads.points[v];
   int triangle = -1;
-  input.closest_point(c / double(face.size()), &triangle);
+  input.closest_point(polygon_centroid(quads, face), &triangle);
   return OpenMesh::dot(n, input.normal(triangle)) > 0;
 }
 
 // Distances to the input of the edge midpoints and the centroid of `face` (the samples the metrics take).
 double face_gap(const QuadMesh& quads, const std::vector<int>& face, const SurfaceTree& input) {
   double gap = 0;
-  Vec3 c(0, 0, 0);
-  for (size_t i = 0; i < face.size(); ++i) {
-    c += quads.points[face[i]];
+  for (size_t i = 0; i < face.size(); ++i)
     gap = std::max(gap, input.distance((quads.points[face[i]] + quads.points[face[(i + 1) % face.size()]]) / 2));
-  }
-  return std::max(gap, input.distance(c / double(face.size())));
+  return std::max(gap, input.distance(polygon_centroid(quads, face)));
 }
 
 struct Gap {

@@ -197,11 +197,7 @@ void smooth_keeping_features(qr::QuadMesh& quads, const qr::SurfaceTree& tree, c
 // The quads' vertices and face centres (the samples of the mean quads -> input distance).
 std::vector<qr::Vec3> quad_samples(const qr::QuadMesh& quads) {
   std::vector<qr::Vec3> samples = quads.points;
-  for (const auto& face : quads.faces) {
-    qr::Vec3 c(0, 0, 0);
-    for (const int v : face) c += quads.points[v];
-    samples.push_back(c / double(face.size()));
-  }
+  for (const auto& face : quads.faces) samples.push_back(qr::polygon_centroid(quads, face));
   return samples;
 }
 
@@ -539,6 +535,7 @@ int main(int argc, char** argv) {
       bool calibration = false;  // the spacing corrected for the face count of a valid map
       bool size_field = false;   // the retry with the curvature size field
       double hausdorff = -1;     // % of the diagonal after placement, when measured for the retry
+      std::optional<qr::QuadMetrics> metrics;  // of the placed quads, when measured for the retry
       int feature_vertices = 0, snapped_vertices = 0;  // of the placement
       double place_seconds = 0;
       qr::Parameterization param;
@@ -631,8 +628,8 @@ int main(int argc, char** argv) {
       a.place_seconds = seconds_since(t);
     };
     auto measure = [&](MapAttempt& a) {
-      const qr::QuadMetrics m = qr::quad_metrics(a.quads, &input, &input_tree);
-      a.hausdorff = std::max(m.quads_to_input, m.input_to_quads);
+      a.metrics = qr::quad_metrics(a.quads, &input, &input_tree);
+      a.hausdorff = std::max(a.metrics->quads_to_input, a.metrics->input_to_quads);
       return a.hausdorff;
     };
     // IGM first (unless --param pgp), PGP at the same spacing when its quads fail validation. When
@@ -759,7 +756,7 @@ int main(int argc, char** argv) {
       warn("OpenSubdiv rejects the quad mesh of " + input_path + " (" + qr::one_line(subdivision.check.message) +
            "); it is written anyway" + (preview_path.empty() ? "" : ", the preview is not"));
 
-    const qr::QuadMetrics metrics = qr::quad_metrics(quads, &input, &input_tree);
+    const qr::QuadMetrics metrics = map.metrics ? *map.metrics : qr::quad_metrics(quads, &input, &input_tree);
     const double mean_quads_to_input = mean_distance_percent(quad_samples(quads), input_tree, diagonal);
     const double mean_input_to_quads = metrics.mean_input_to_quads;
     finish_stage("metrics");
