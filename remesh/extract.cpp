@@ -119,7 +119,11 @@ struct TraceEnd {
   int cut = -1;
 };
 
-enum class VertexType { grid, border_cut, hole_cut, center };
+enum class VertexType { grid, border_cut, hole_cut, center, input };
+
+// Which singular regions keep the input's own faces instead of being closed by joins or polygons
+// (the last fallbacks: a region of any topology, a handle or a whole component, keeps it).
+enum class KeepInput { none, non_disks, all };
 
 struct HalfEdge {
   int from = -1, to = -1, twin = -1;
@@ -128,10 +132,11 @@ struct HalfEdge {
 
 class Extractor {
  public:
-  // `polygon_regions`: ids of the singular regions to close by one polygon through their cuts.
+  // `polygon_regions`: ids of the singular regions to close by one polygon through their cuts;
+  // `keep`: the regions that keep the input's faces instead (then not grown around handles).
   Extractor(const TriMesh& mesh, const Parameterization& param, const ExtractOptions& options,
-            const std::vector<bool>& polygon_regions)
-      : mesh_(mesh), param_(param), options_(options), polygon_regions_(polygon_regions) {
+            const std::vector<bool>& polygon_regions, KeepInput keep = KeepInput::none)
+      : mesh_(mesh), param_(param), options_(options), polygon_regions_(polygon_regions), keep_(keep) {
     if (param.halfedge_uv.size() != mesh.n_halfedges() || param.transition.size() != mesh.n_edges() ||
         param.singular.size() != mesh.n_faces())
       throw std::invalid_argument("extract_quads: parameterization sizes do not match the mesh");
@@ -165,6 +170,7 @@ class Extractor {
   const Parameterization& param_;
   const ExtractOptions& options_;
   const std::vector<bool>& polygon_regions_;
+  const KeepInput keep_;
   std::vector<bool> valid_;
   std::vector<P2> uv_;  // per halfedge of a valid face: lattice coordinates of its to-vertex
   std::vector<std::vector<std::pair<P2, int>>> face_points_;  // integer points inside each face
@@ -316,30 +322,35 @@ class Extractor {
     return holes;
   }
 
-  // Makes singular every face around the vertices of a region that is not a topological disk
-  // (Euler characteristic V - E + F != 1, holes it surrounds counted as filled, or a vertex whose
-  // region faces are not one fan), so that closing the region by a disk (with those holes kept)
-  // keeps the surface's topology, on the border as inside. True if a face changed.
-  bool grow_regions(ExtractStats& stats) {
-    int count = 0;
-    const auto of_face = region_of_faces(&count);
-    std::vector<int> vertices(count, 0), edges(count, 0), faces(count, 0);
+  // Per region, V - E + F plus the input border loops it surrounds (1 for a disk, the holes it
+  // surrounds being kept as holes of the polygon closing it).
+  std::vector<int> region_euler(const std::vector<int>& of_face, int count) const {
+    std::vector<int> euler = surrounded_holes(of_face, count);
     for (auto f : mesh_.faces())
-      if (of_face[f.idx()] >= 0) ++faces[of_face[f.idx()]];
+      if (of_face[f.idx()] >= 0) ++euler[of_face[f.idx()]];
     for (auto e : mesh_.edges()) {
       const FH a = mesh_.face_handle(mesh_.halfedge_handle(e, 0)), b = mesh_.face_handle(mesh_.halfedge_handle(e, 1));
       const int r = a.is_valid() && of_face[a.idx()] >= 0 ? of_face[a.idx()] : b.is_valid() ? of_face[b.idx()] : -1;
-      if (r >= 0) ++edges[r];
+      if (r >= 0) --euler[r];
     }
     for (auto v : mesh_.vertices()) {
       int region = -1;
       for (auto f : mesh_.vf_range(v))
         if (!valid(f)) region = of_face[f.idx()];
-      if (region < 0) continue;
-      ++vertices[region];
+      if (region >= 0) ++euler[region];
     }
-    // Holes a region surrounds are kept as holes of the polygon closing it: part of the disk.
-    const std::vector<int> holes = surrounded_holes(of_face, count);
+    return euler;
+  }
+
+  // Makes singular every face around the vertices of a region that is not a topological disk
+  // (Euler characteristic V - E + F != 1, holes it surrounds counted as filled, or a vertex whose
+  // region faces are not one fan), so that closing the region by a disk (with those holes kept)
+  // keeps the surface's topology, on the border as inside. True if a face changed.
+  // Regions that keep the input's faces are only freed of pinches (their loops must be simple).
+  bool grow_regions(ExtractStats& stats) {
+    int count = 0;
+    const auto of_face = region_of_faces(&count);
+    const std::vector<int> euler = region_euler(of_face, count);
     bool changed = false;
     auto make_singular = [&](FH f) {
       if (valid(f)) {
@@ -393,8 +404,9 @@ class Extractor {
       std::sort(pr.begin(), pr.end());
       pr.erase(std::unique(pr.begin(), pr.end()), pr.end());
     }
+    if (keep_ == KeepInput::all) return keep_non_disk_pieces(piece, int(piece_size.size()), make_singular);
     for (int r = 0; r < count; ++r) {
-      if (vertices[r] - edges[r] + faces[r] + holes[r] == 1) continue;
+      if (euler[r] == 1) continue;
       int largest = -1;
       std::vector<int> enclosed;
       for (int id = 0; id < int(piece_size.size()); ++id) {
@@ -410,13 +422,49 @@ class Extractor {
             if (piece[f.idx()] == id) make_singular(f);
           filled = true;
         }
-      if (filled) continue;
+      // A region that keeps the input's faces needs no disk: it is not grown over the handle.
+      if (filled || keep_ != KeepInput::none) continue;
       for (auto f : mesh_.faces()) {
         if (of_face[f.idx()] != r) continue;
         for (auto v : mesh_.fv_range(f))
           for (auto n : mesh_.vf_range(v)) make_singular(n);
       }
     }
+    return changed;
+  }
+
+  // When every region keeps the input's faces, the non-singular pieces that are not disks (V - E + F
+  // plus the input border loops inside them != 1: an annulus between two regions, a handle the grid
+  // does not cross) join them: the face walk would close each of their boundary loops the grid
+  // does not reach by its own face, which is a disk. True if a face changed.
+  template <class MakeSingular>
+  bool keep_non_disk_pieces(const std::vector<int>& piece, int count, MakeSingular&& make_singular) const {
+    std::vector<int> euler(count, 0);
+    for (auto f : mesh_.faces())
+      if (piece[f.idx()] >= 0) ++euler[piece[f.idx()]];
+    for (auto e : mesh_.edges()) {
+      const FH a = mesh_.face_handle(mesh_.halfedge_handle(e, 0)), b = mesh_.face_handle(mesh_.halfedge_handle(e, 1));
+      const int p = a.is_valid() && piece[a.idx()] >= 0 ? piece[a.idx()] : b.is_valid() ? piece[b.idx()] : -1;
+      if (p >= 0) --euler[p];
+    }
+    for (auto v : mesh_.vertices()) {
+      int p = -1;
+      for (auto f : mesh_.vf_range(v))
+        if (piece[f.idx()] >= 0) p = piece[f.idx()];
+      if (p >= 0) ++euler[p];
+    }
+    for (const auto& loop : input_border_loops()) {
+      int p = piece[mesh_.face_handle(mesh_.opposite_halfedge_handle(loop[0])).idx()];
+      for (HH bh : loop)
+        if (piece[mesh_.face_handle(mesh_.opposite_halfedge_handle(bh)).idx()] != p) p = -1;
+      if (p >= 0) ++euler[p];
+    }
+    bool changed = false;
+    for (auto f : mesh_.faces())
+      if (piece[f.idx()] >= 0 && euler[piece[f.idx()]] != 1) {
+        make_singular(f);
+        changed = true;
+      }
     return changed;
   }
 
@@ -621,7 +669,14 @@ class Extractor {
       std::sort(list.begin(), list.end(), [&](int a, int b) { return cuts_[a].t < cuts_[b].t; });
     const auto regions = singular_regions(stats);
     region_singularities_ = regions.singularities;
+    region_of_face_ = regions.of_face;
+    const std::vector<int> euler = region_euler(regions.of_face, int(regions.places.size()));
+    kept_.assign(euler.size(), false);
+    for (size_t r = 0; r < euler.size(); ++r)
+      kept_[r] = keep_ == KeepInput::all || (keep_ == KeepInput::non_disks && euler[r] != 1);
+    stats.input_regions = int(std::count(kept_.begin(), kept_.end(), true));
     chain_vertex_of_.assign(mesh_.n_vertices(), -1);
+    input_vertex_of_.assign(mesh_.n_vertices(), -1);
     for (const auto& loop : input_border_loops()) close_border(loop, cuts_on);
     for (const auto& loop : boundary_loops()) {
       int borders = 0;
@@ -630,10 +685,78 @@ class Extractor {
         close_arcs(loop, cuts_on, regions);
         continue;
       }
+      if (kept_face(mesh_.face_handle(loop[0]))) {
+        keep_run(loop, 0, int(loop.size()) - 1, cuts_on);
+        continue;
+      }
       std::vector<LoopCut> cuts;
       for (int i = 0; i < int(loop.size()); ++i)
         for (int c : cuts_on[loop[i].idx()]) cuts.push_back({c, i});
       close_hole(loop, cuts, regions, stats);
+    }
+    // The inner edges of the regions that keep the input's faces (their loops are joined above).
+    for (auto e : mesh_.edges()) {
+      const HH h = mesh_.halfedge_handle(e, 0), o = mesh_.halfedge_handle(e, 1);
+      if (kept_face(mesh_.face_handle(h)) && kept_face(mesh_.face_handle(o)))
+        add_edge(kept_vertex(mesh_.from_vertex_handle(h), mesh_.face_handle(h)), vertex_key(h),
+                 kept_vertex(mesh_.to_vertex_handle(h), mesh_.face_handle(h)), vertex_key(o));
+    }
+  }
+
+  // Regions keeping the input's faces (KeepInput): per region whether it does, per input vertex
+  // its output vertex there (inner and loop vertices; border vertices are their chain's).
+  std::vector<int> region_of_face_;
+  std::vector<bool> kept_;
+  std::vector<int> input_vertex_of_;
+
+  bool kept_face(FH f) const { return f.is_valid() && !valid(f) && kept_[region_of_face_[f.idx()]]; }
+
+  int kept_vertex(VH v, FH of) {
+    if (mesh_.is_boundary(v) && chain_vertex_of_[v.idx()] >= 0) return chain_vertex_of_[v.idx()];
+    int& x = input_vertex_of_[v.idx()];
+    if (x < 0) x = add_vertex(mesh_.point(v), VertexType::input, region_of_face_[of.idx()]);
+    return x;
+  }
+
+  // Counterclockwise key of the outgoing halfedge h at its vertex (on the border, its fan position,
+  // between the chain's backward key 0 and forward key).
+  int vertex_key(HH h) const {
+    const VH v = mesh_.from_vertex_handle(h);
+    if (mesh_.is_boundary(v)) return fan_key(h);
+    const auto out = outgoing_ccw(v);
+    return int(std::find(out.begin(), out.end(), h) - out.begin());
+  }
+
+  // The output vertex of cut c, on a singular arc or loop, kept (not a relay), and its iso-line.
+  int arc_cut(int c, int region) {
+    Cut& cut = cuts_[c];
+    cut.vertex = add_vertex(cut.position, VertexType::hole_cut, region);
+    kept_cut_[cut.vertex] = true;
+    add_edge(cut.grid_vertex, cut.dir, cut.vertex, 0);
+    return cut.vertex;
+  }
+
+  // Joins, along loop[i0..i1] (a boundary run of a region keeping the input's faces), the output
+  // vertices of the input vertices and the cuts between them in order: the region's own faces then
+  // come out of the face walk as polygons (input triangles with the cuts on their sides), and the
+  // faces outside reach them through the iso-lines. Keys at a cut as in close_arcs.
+  void keep_run(const std::vector<HH>& loop, int i0, int i1, const std::vector<std::vector<int>>& cuts_on) {
+    const int n = int(loop.size());
+    const FH of = mesh_.face_handle(loop[i0]);
+    const int region = region_of_face_[of.idx()];
+    int from = kept_vertex(mesh_.from_vertex_handle(loop[i0]), of), from_key = vertex_key(loop[i0]);
+    for (int i = i0;; i = (i + 1) % n) {
+      for (int c : cuts_on[loop[i].idx()]) {
+        const int cut = arc_cut(c, region);
+        add_edge(from, from_key, cut, 2);
+        from = cut;
+        from_key = 1;
+      }
+      const int to = kept_vertex(mesh_.to_vertex_handle(loop[i]), of);
+      add_edge(from, from_key, to, vertex_key(mesh_.opposite_halfedge_handle(loop[i])));
+      if (i == i1) break;
+      from = to;
+      from_key = vertex_key(loop[(i + 1) % n]);
     }
   }
 
@@ -696,7 +819,9 @@ class Extractor {
   void close_border(const std::vector<HH>& loop, const std::vector<std::vector<int>>& cuts_on) {
     const int n = int(loop.size());
     bool reached = false;
-    for (HH bh : loop) reached = reached || !cuts_on[bh.idx()].empty() || transition(mesh_.to_vertex_handle(bh));
+    for (HH bh : loop)
+      reached = reached || !cuts_on[bh.idx()].empty() || transition(mesh_.to_vertex_handle(bh)) ||
+                kept_face(mesh_.face_handle(mesh_.opposite_halfedge_handle(bh)));
     if (!reached) {
       ring_holes_.push_back(loop);
       return;
@@ -718,8 +843,11 @@ class Extractor {
           }
         const bool stretch = singular_side(bh) && singular_side(loop[(i + 1) % n]);
         const bool corner = border_corner(bh) || forced[i] || (stretch && run >= param_.edge_length);
-        if (transition(to) || corner) {
-          chain.push_back({-1, -1, i, !transition(to)});
+        // Every border vertex of a region keeping the input's faces is a corner of one of them.
+        const bool kept = kept_face(mesh_.face_handle(mesh_.opposite_halfedge_handle(bh))) ||
+                          kept_face(mesh_.face_handle(mesh_.opposite_halfedge_handle(loop[(i + 1) % n])));
+        if (transition(to) || corner || kept) {
+          chain.push_back({-1, -1, i, !transition(to) && !kept});
           run = 0;
         }
       }
@@ -930,16 +1058,17 @@ class Extractor {
       int i1 = i0;
       while (!mesh_.is_boundary(loop[(i1 + 1) % n])) i1 = (i1 + 1) % n;
       const VH first = mesh_.from_vertex_handle(loop[i0]), last = mesh_.to_vertex_handle(loop[i1]);
+      if (kept_face(mesh_.face_handle(loop[i0]))) {
+        keep_run(loop, i0, i1, cuts_on);
+        continue;
+      }
       const int region = regions.of_face[mesh_.face_handle(loop[i0]).idx()];
       int from = chain_vertex_of_[first.idx()], from_key = fan_key(loop[i0]);
       for (int i = i0;; i = (i + 1) % n) {
         for (int c : cuts_on[loop[i].idx()]) {
-          Cut& cut = cuts_[c];
-          cut.vertex = add_vertex(cut.position, VertexType::hole_cut, region);
-          kept_cut_[cut.vertex] = true;
-          add_edge(cut.grid_vertex, cut.dir, cut.vertex, 0);
-          add_edge(from, from_key, cut.vertex, 2);
-          from = cut.vertex;
+          const int cut = arc_cut(c, region);
+          add_edge(from, from_key, cut, 2);
+          from = cut;
           from_key = 1;
         }
         if (i == i1) break;
@@ -1552,14 +1681,20 @@ QuadMesh extract_on(const TriMesh& mesh, const Parameterization& param, const Ex
   std::vector<bool> polygon_regions;
   QuadMesh out;
   // Attempt 0: joins and fans everywhere; 1: polygons in the regions next to failing vertices
-  // (or everywhere if none is to blame); 2: polygons everywhere.
+  // (or everywhere if none is to blame); 2: polygons everywhere; 3: polygons in the disks, the
+  // input's own faces in the regions that are not disks (around handles: a disk there changes the
+  // genus); 4: the input's faces in every region (the topology is the input's whatever the map).
+  const int last_attempt = options.keep_input_faces ? 4 : 2;
   for (int attempt = 0;; ++attempt) {
     ExtractStats s;
-    Extractor extractor(mesh, param, options, polygon_regions);
+    const KeepInput keep = attempt == 3 ? KeepInput::non_disks : attempt == 4 ? KeepInput::all : KeepInput::none;
+    Extractor extractor(mesh, param, options, polygon_regions, keep);
     out = extractor.run(s);
     Validation v = validate(out);
     std::vector<int> region = extractor.output_region;  // per output vertex
-    if (options.quadrangulate && v.matches(input)) {
+    // Not where regions keep the input's faces: its patches would pair their triangles into quads
+    // across the region (vertices dropped, folds), and those faces are exact as they are.
+    if (options.quadrangulate && keep == KeepInput::none && v.matches(input)) {
       // Local re-quadrangulation keeps a manifold with the same chi by construction; checked anyway.
       QuadMesh improved = out;
       QuadrangulateStats qs;
@@ -1593,8 +1728,12 @@ QuadMesh extract_on(const TriMesh& mesh, const Parameterization& param, const Ex
       ++(extractor.region_singularities_[region[x]] > 0 ? s.singularity_irregular : s.dislocation_irregular);
     }
     if (stats) *stats = s;
-    if (s.valid || attempt == 2) break;
-    std::vector<bool> next(regions, attempt == 1);
+    if (s.valid || attempt == last_attempt) break;
+    if (attempt >= 1) {  // the regions' numbering changes when they are not grown: all of them
+      polygon_regions.assign(mesh.n_faces(), true);
+      continue;
+    }
+    std::vector<bool> next(regions, false);
     bool blamed = false;
     for (int x : v.bad_vertices)
       for (const auto& f : out.faces)

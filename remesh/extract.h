@@ -31,6 +31,11 @@ struct ExtractOptions {
   // Re-quadrangulate patches around the non-quads of a valid output (remesh/quadrangulate.h):
   // dislocation pairs of odd faces joined through their strip, large polygons cut into quads.
   bool quadrangulate = true;
+  // When joins and polygons give no valid mesh, close the regions that are not disks (around a
+  // handle, a whole component), then every region, by the input's own faces: the output then has
+  // the input's topology, with triangles (and polygons around them) where the map gave no quads.
+  // Off by default: a caller may prefer another map with all quads (a finer spacing) first.
+  bool keep_input_faces = false;
 };
 
 struct ExtractStats {
@@ -56,6 +61,7 @@ struct ExtractStats {
   int singularity_irregular = 0;   // irregular output vertices made in regions with a field singularity
   int dislocation_irregular = 0;   // irregular output vertices made in dislocation regions
   int polygon_regions = 0;      // regions closed by one polygon through their cuts (fallback)
+  int input_regions = 0;        // regions keeping the input's own faces (last fallbacks: any topology)
   int refined_cones = 0;        // cones whose star reached past a grid point, refined about the cone first
   int wrapped_cones = 0;        // interior cones whose star's (u, v) angle is not (4 - k) x 90 degrees (the map's)
   int requadrangulated_patches = 0;  // patches of faces replaced by a better quadrangulation
@@ -80,8 +86,12 @@ struct ExtractStats {
 // of faces. The output is then validated (every edge in at most two faces, consistently oriented,
 // every vertex star a single fan; Euler characteristic, border loops and components equal to the
 // input's); regions around failing vertices, then all regions, are closed instead by one polygon
-// through their cuts (a fan of quads round a centre from six cuts on), which keeps a disk a disk.
-// `stats->valid` tells whether validation passed.
+// through their cuts (a fan of quads round a centre from six cuts on), which keeps a disk a disk;
+// then, with `keep_input_faces`, the regions that are not disks (around a handle, or a whole
+// component), and at last every region, keep the input's own faces (triangles with the cuts of the
+// iso-lines on their sides), so the output has the input's topology whatever the map (tested).
+// `stats->valid` tells whether validation passed; `stats->input_regions` how many regions kept
+// the input's faces.
 QuadMesh extract_quads(const TriMesh& mesh, const Parameterization& param, const ExtractOptions& options,
                        ExtractStats* stats);
 QuadMesh extract_quads(const TriMesh& mesh, const Parameterization& param, ExtractStats* stats);

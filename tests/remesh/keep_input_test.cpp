@@ -1,0 +1,94 @@
+// The last fallbacks of extraction (ExtractOptions::keep_input_faces): singular regions that are not
+// disks, then all regions, keep the input's own faces, so the output has the input's topology
+// whatever the map. Before, such a region (a band around a handle: features or cones closer than a
+// quad apart on a CAD part) was grown and closed by a disk, which changed the genus, or swallowed
+// the whole surface and nothing was extracted.
+#include "remesh/extract.h"
+#include "remesh/metrics.h"
+#include "tests/remesh/synthetic.h"
+
+#include <catch2/catch.hpp>
+
+using namespace qr;
+
+namespace {
+// The torus of test::torus (24 x 12 cells, 12 x 6 grid units) with the faces of the cells
+// `singular(i, j)` flagged singular (faces are made cell by cell, two per cell, i fastest).
+test::Shape torus_with(const std::function<bool(int i, int j)>& singular) {
+  test::Shape s = test::torus(24, 12, 12, 6, true);
+  for (auto f : s.mesh.faces()) {
+    const int cell = f.idx() / 2;
+    s.param.singular[f.idx()] = singular(cell % 24, cell / 24);
+  }
+  return s;
+}
+
+void check_topology(const QuadMesh& q, const TriMesh& input, const ExtractStats& stats) {
+  const QuadMetrics k = quad_metrics(q, &input);
+  CHECK(stats.valid);
+  CHECK(k.euler == 0);
+  CHECK(k.genus == 1);
+  CHECK(k.borders == 0);
+  CHECK(k.components == 1);
+  CHECK(k.nonmanifold_edges == 0);
+  CHECK(k.flipped_faces == 0);
+}
+}  // namespace
+
+TEST_CASE("a singular band around a torus's tube keeps the genus with the input's faces", "[extract][keep]") {
+  // Cells 5..6 around the tube: an annulus no disk can close (and no growth makes a disk).
+  const auto shape = torus_with([](int i, int) { return i == 5 || i == 6; });
+  ExtractOptions options;
+  ExtractStats before;
+  extract_quads(shape.mesh, shape.param, options, &before);
+  CHECK_FALSE(before.valid);  // joins and polygons: the genus is lost
+
+  options.keep_input_faces = true;
+  ExtractStats stats;
+  const QuadMesh q = extract_quads(shape.mesh, shape.param, options, &stats);
+  check_topology(q, shape.mesh, stats);
+  CHECK(stats.input_regions == 1);
+  // The grid away from the band stays: 12 x 6 units over 24 x 12 cells, the band 2 cells = 1 unit
+  // wide, so at least 10 x 6 quads remain, and the band's 48 triangles are kept (with the cuts of
+  // the iso-lines on their sides).
+  QuadMetrics k = quad_metrics(q, &shape.mesh);
+  CHECK(k.faces_by_size[4] >= 10 * 6);
+  int polygons = 0;
+  for (const auto& [size, count] : k.faces_by_size) polygons += size != 4 ? count : 0;
+  CHECK(polygons >= 48);
+}
+
+TEST_CASE("a singular band along the tube and one around it (a cross) keep the genus", "[extract][keep]") {
+  const auto shape = torus_with([](int i, int j) { return i == 5 || j == 3; });
+  ExtractOptions options;
+  options.keep_input_faces = true;
+  ExtractStats stats;
+  const QuadMesh q = extract_quads(shape.mesh, shape.param, options, &stats);
+  check_topology(q, shape.mesh, stats);
+  CHECK(stats.input_regions >= 1);
+}
+
+TEST_CASE("a wholly singular surface comes out as its own faces, not empty", "[extract][keep]") {
+  const auto shape = torus_with([](int, int) { return true; });
+  ExtractOptions options;
+  ExtractStats before;
+  CHECK(extract_quads(shape.mesh, shape.param, options, &before).faces.empty());
+
+  options.keep_input_faces = true;
+  ExtractStats stats;
+  const QuadMesh q = extract_quads(shape.mesh, shape.param, options, &stats);
+  check_topology(q, shape.mesh, stats);
+  CHECK(q.faces.size() == shape.mesh.n_faces());
+  CHECK(q.points.size() == shape.mesh.n_vertices());
+}
+
+TEST_CASE("a valid map is extracted the same with keep_input_faces", "[extract][keep]") {
+  const auto shape = torus_with([](int, int) { return false; });
+  ExtractOptions options;
+  options.keep_input_faces = true;
+  ExtractStats stats;
+  const QuadMesh q = extract_quads(shape.mesh, shape.param, options, &stats);
+  check_topology(q, shape.mesh, stats);
+  CHECK(stats.input_regions == 0);
+  CHECK(q.faces.size() == 12 * 6);
+}
