@@ -10,7 +10,11 @@
 // The result is always passed through load_mesh's own checks (mesh_from_soup), so "conditioned"
 // means exactly "accepted by the loader".
 #include "field/conditioning.h"
+#include "field/features.h"
 
+#include <CGAL/AABB_face_graph_triangle_primitive.h>
+#include <CGAL/AABB_traits.h>
+#include <CGAL/AABB_tree.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_mesh_processing/compute_normal.h>
 #include <CGAL/Polygon_mesh_processing/connected_components.h>
@@ -303,6 +307,109 @@ std::string remesh_reason(const Surface& surface, const std::vector<Surface::Fac
   return {};
 }
 
+// The surface as an OpenMesh mesh for features.h, same vertex and face numbers (garbage collected),
+// without the loader's checks (a component may still hold zero-area faces here).
+TriMesh trimesh_of(const Surface& surface) {
+  TriMesh mesh;
+  for (auto v : surface.vertices()) {
+    const Point& p = surface.point(v);
+    mesh.add_vertex(Vec3(p.x(), p.y(), p.z()));
+  }
+  for (auto f : surface.faces()) {
+    std::vector<TriMesh::VertexHandle> corners;
+    for (auto v : CGAL::vertices_around_face(surface.halfedge(f), surface))
+      corners.push_back(mesh.vertex_handle(static_cast<unsigned>(v.idx())));
+    mesh.add_face(corners);
+  }
+  return mesh;
+}
+
+// Phong tessellation (Boubekeur and Alexa 2008) of the facets of the components to smooth: the
+// point of barycentric coordinates (l_i) on facet (p_i) is p - alpha sum_i l_i ((p - p_i) . n_i) n_i,
+// p = sum_i l_i p_i, with n_i the normal at corner i. alpha = 1/2 puts the points of a chord of a
+// circle, with the circle's normals at its ends, on the circle to first order (height and end
+// tangents); the paper's 3/4 overshoots. Corner normals are angle-weighted means of the face
+// normals around the vertex within its sector between kept edges (creases and borders), so that a
+// crease stays sharp and the surface is continuous across every other edge.
+struct PhongSurface {
+  Surface facets;                            // a copy of the surface before remeshing
+  std::vector<Kernel::Vector_3> normal;      // per halfedge of `facets`: the normal at its target in its face
+  std::vector<char> smoothed;                // per face of `facets`: on a component to smooth
+};
+
+PhongSurface phong_surface(const Surface& surface, const Surface::Property_map<Surface::Edge_index, bool>& kept,
+                           const Surface::Property_map<Surface::Face_index, std::size_t>& component,
+                           const std::vector<char>& smoothed_component) {
+  PhongSurface out{surface, std::vector<Kernel::Vector_3>(surface.number_of_halfedges(), CGAL::NULL_VECTOR),
+                   std::vector<char>(surface.number_of_faces(), 0)};
+  bool any = false;
+  for (auto f : surface.faces()) any |= (out.smoothed[f.idx()] = smoothed_component[component[f]]);
+  if (!any) return out;
+  auto weighted = [&](Surface::Halfedge_index hh) {  // the face normal of hh's face times its angle at target(hh)
+    const Point& at = surface.point(surface.target(hh));
+    const double angle = angle_deg(at, surface.point(surface.source(hh)), surface.point(surface.target(surface.next(hh))));
+    return angle * PMP::compute_face_normal(surface.face(hh), surface);
+  };
+  for (auto start : surface.halfedges()) {
+    if (surface.is_border(start) || !out.smoothed[surface.face(start).idx()]) continue;
+    Kernel::Vector_3 sum = weighted(start);
+    // Turn around target(start) both ways from its face, up to a kept edge (or all the way round).
+    bool bounded = false;
+    for (auto hh = start;;) {
+      if ((bounded = kept[surface.edge(surface.next(hh))])) break;
+      if ((hh = surface.opposite(surface.next(hh))) == start) break;
+      sum = sum + weighted(hh);
+    }
+    for (auto hh = start; bounded && !kept[surface.edge(hh)];) {
+      hh = surface.prev(surface.opposite(hh));
+      sum = sum + weighted(hh);
+    }
+    if (const double length = std::sqrt(sum.squared_length()); length > 0) out.normal[start.idx()] = sum / length;
+  }
+  return out;
+}
+
+// Moves every vertex of the smoothed components that is not on a kept edge from its place on the
+// facets to the Phong surface above it. Returns how many moved.
+long long place_on_phong_surface(Surface& surface, const Surface::Property_map<Surface::Edge_index, bool>& kept,
+                                 const PhongSurface& phong) {
+  if (std::find(phong.smoothed.begin(), phong.smoothed.end(), 1) == phong.smoothed.end()) return 0;
+  using Primitive = CGAL::AABB_face_graph_triangle_primitive<Surface>;
+  using Tree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, Primitive>>;
+  std::vector<Surface::Face_index> smoothed_faces;
+  for (auto f : phong.facets.faces())
+    if (phong.smoothed[f.idx()]) smoothed_faces.push_back(f);
+  const Tree tree(smoothed_faces.begin(), smoothed_faces.end(), phong.facets);
+  std::vector<std::pair<Surface::Vertex_index, Point>> moves;
+  for (auto v : surface.vertices()) {
+    bool on_kept = surface.is_isolated(v);
+    for (auto hh : CGAL::halfedges_around_target(v, surface)) on_kept = on_kept || kept[surface.edge(hh)];
+    if (on_kept) continue;
+    const Point& p = surface.point(v);
+    const auto [q, f] = tree.closest_point_and_primitive(p);
+    // Only vertices lying on a smoothed facet (the others belong to components left as they are).
+    if (CGAL::squared_distance(p, q) > 1e-20 * (1 + p.x() * p.x() + p.y() * p.y() + p.z() * p.z())) continue;
+    const auto h0 = phong.facets.halfedge(f);
+    const std::array<Surface::Halfedge_index, 3> corner{h0, phong.facets.next(h0), phong.facets.prev(h0)};
+    std::array<Point, 3> c;
+    for (int i = 0; i < 3; ++i) c[i] = phong.facets.point(phong.facets.target(corner[i]));
+    // Barycentric coordinates of q: sub-triangle areas against the facet normal.
+    const Kernel::Vector_3 normal = CGAL::cross_product(c[1] - c[0], c[2] - c[0]);
+    std::array<double, 3> l;
+    for (int i = 0; i < 3; ++i) l[i] = CGAL::cross_product(c[(i + 1) % 3] - q, c[(i + 2) % 3] - q) * normal;
+    const double total = l[0] + l[1] + l[2];
+    if (!(std::abs(total) > 0)) continue;
+    Kernel::Vector_3 offset = CGAL::NULL_VECTOR;
+    for (int i = 0; i < 3; ++i) {
+      const Kernel::Vector_3& n = phong.normal[corner[i].idx()];
+      offset = offset - (l[i] / total) * ((q - c[i]) * n) * n;
+    }
+    moves.push_back({v, q + 0.5 * offset});
+  }
+  for (const auto& [v, p] : moves) surface.point(v) = p;
+  return static_cast<long long>(moves.size());
+}
+
 // Isotropic remeshing of every component that needs it, keeping border and sharp edges as
 // polylines (split, never moved off) and their corners (vertices on != 2 kept edges) fixed.
 void remesh_components(Surface& surface, Surface::Property_map<Surface::Face_index, std::size_t> component,
@@ -322,10 +429,46 @@ void remesh_components(Surface& surface, Surface::Property_map<Surface::Face_ind
     }
   if (chosen.empty()) return;
 
+  // Kept: borders and sharp edges, except the folds of components refined smoothly. Folds: the sharp
+  // edges that are not creases (coarse_creases, features.h). A chosen component is refined onto a
+  // smooth interpolation of its facets (place_on_phong_surface), its folds not kept, when folds make
+  // up at least fold_share of its sharp edges' length and are at least fold_length times the square
+  // root of its area long in all: then it is a coarse tessellation of a smooth surface, and feature
+  // detection would otherwise find the folds again on the refined mesh. A CAD part's short open
+  // lines (chamfers, stubs at corners) stay sharp: few, or a small share of its creases.
   auto constrained = surface.add_property_map<Surface::Edge_index, bool>("e:constrained", false).first;
   PMP::detect_sharp_edges(surface, options.feature_angle_deg, constrained);
-  for (auto e : surface.edges())
-    if (surface.is_border(e)) constrained[e] = true;
+  const TriMesh coarse_mesh = trimesh_of(surface);
+  const std::vector<char> crease = coarse_creases(coarse_mesh, options.feature_angle_deg, options.crease_line_turn_deg,
+                                                  options.crease_line_length * h);
+  auto is_fold = [&](Surface::Edge_index e) {
+    const auto hh = surface.halfedge(e);
+    const auto a = coarse_mesh.vertex_handle(static_cast<unsigned>(surface.source(hh).idx()));
+    const auto b = coarse_mesh.vertex_handle(static_cast<unsigned>(surface.target(hh).idx()));
+    return constrained[e] && !crease[coarse_mesh.edge_handle(coarse_mesh.find_halfedge(a, b)).idx()];
+  };
+  std::vector<double> sharp_length(n, 0), fold_length(n, 0), area(n, 0);
+  for (auto f : surface.faces()) area[component[f]] += PMP::face_area(f, surface);
+  for (auto e : surface.edges()) {
+    if (surface.is_border(e) || !constrained[e]) continue;
+    const std::size_t c = component[surface.face(surface.halfedge(e))];
+    const double length = PMP::edge_length(e, surface);
+    sharp_length[c] += length;
+    if (is_fold(e)) fold_length[c] += length;
+  }
+  std::vector<char> smoothed(n, 0);
+  for (std::size_t c : chosen)
+    smoothed[c] = options.crease_line_length > 0 && fold_length[c] >= options.fold_share * sharp_length[c] &&
+                  fold_length[c] >= options.fold_length * std::sqrt(area[c]);
+  long long folds = 0;
+  for (auto e : surface.edges()) {
+    if (surface.is_border(e)) {
+      constrained[e] = true;
+    } else if (smoothed[component[surface.face(surface.halfedge(e))]] && is_fold(e)) {
+      constrained[e] = false;
+      ++folds;
+    }
+  }
   auto corner = surface.add_property_map<Surface::Vertex_index, bool>("v:corner", false).first;
   for (auto v : surface.vertices()) {
     int kept = 0;
@@ -336,11 +479,13 @@ void remesh_components(Surface& surface, Surface::Property_map<Surface::Face_ind
   std::vector<Surface::Face_index> patch;
   for (std::size_t c : chosen) patch.insert(patch.end(), faces[c].begin(), faces[c].end());
   const long long before = static_cast<long long>(patch.size());
+  const PhongSurface phong = phong_surface(surface, constrained, component, smoothed);
   PMP::isotropic_remeshing(patch, length, surface,
                            CGAL::parameters::number_of_iterations(options.remesh_iterations)
                                .edge_is_constrained_map(constrained)
                                .vertex_is_constrained_map(corner)
                                .protect_constraints(false));
+  const long long moved = place_on_phong_surface(surface, constrained, phong);
   surface.remove_property_map(constrained);
   surface.remove_property_map(corner);
   surface.collect_garbage();
@@ -348,6 +493,11 @@ void remesh_components(Surface& surface, Surface::Property_map<Surface::Face_ind
   note(report, "components_remeshed", static_cast<long long>(chosen.size()),
        std::to_string(before) + " faces remeshed isotropically to edge length " + std::to_string(length) +
            " (h = " + std::to_string(h) + "): " + reasons + (chosen.size() > 3 ? "; ..." : ""));
+  note(report, "folds_smoothed", folds,
+       "sharp edges on open lines shorter than " + std::to_string(options.crease_line_length) + " h in " +
+           std::to_string(std::count(smoothed.begin(), smoothed.end(), 1)) +
+           " remeshed components that are coarse smooth surfaces, not kept: " + std::to_string(moved) +
+           " refined vertices placed on the Phong surface of the facets");
 }
 
 }  // namespace

@@ -46,6 +46,20 @@ struct ConditioningOptions {
   // Interior edges with a dihedral angle above this, and border edges, are kept by the remeshing
   // (as polylines: they may be split, never moved off).
   double feature_angle_deg = 35;
+  // ... unless they are folds: of the sharp edges of a component to remesh, only those on lines
+  // (sharp edges continuing each other within crease_line_turn_deg of straight) that are closed or
+  // at least crease_line_length * h long are kept as creases; the component's other sharp edges are
+  // folds of a coarse tessellation of a smooth surface, and its refined vertices are placed on a
+  // smooth (Phong) interpolation of the facets instead of on the facets (features.h coarse_creases,
+  // docs/conditioning.md). Only components whose folds are at least fold_share of their sharp
+  // edges' length, and at least fold_length * sqrt(component area) long, are smoothed: at 5000
+  // quads the coarse organic meshes have shares 0.38 (hand_lowres_open) to 0.93 and lengths 4.4 to
+  // 24, the remeshed CAD parts shares 0 to 0.18 (deckel, chassis_upright), or a few stubs
+  // (mech_holes_shark: share 1, length 0.37). crease_line_length 0 keeps every sharp edge.
+  double crease_line_length = 8;
+  double crease_line_turn_deg = 20;
+  double fold_share = 0.3;
+  double fold_length = 1;
   int remesh_iterations = 3;
 };
 

@@ -13,6 +13,59 @@ double dihedral_angle(const TriMesh& mesh, OpenMesh::EdgeHandle e) {
   return std::atan2(OpenMesh::cross(a, b).norm(), OpenMesh::dot(a, b));
 }
 
+std::vector<int> sharp_lines(const TriMesh& mesh, const std::vector<char>& sharp, double line_turn_deg) {
+  const int ne = static_cast<int>(mesh.n_edges());
+  std::vector<int> parent(ne);
+  for (int e = 0; e < ne; ++e) parent[e] = e;
+  auto root = [&](int e) {
+    while (parent[e] != e) e = parent[e] = parent[parent[e]];
+    return e;
+  };
+  const double straight = std::cos(line_turn_deg * std::numbers::pi / 180);
+  for (auto v : mesh.vertices()) {
+    std::vector<std::pair<int, Vec3>> incident;  // sharp edges at v, unit vectors away from v
+    for (auto h : mesh.voh_range(v))
+      if (sharp[mesh.edge_handle(h).idx()]) {
+        const Vec3 d = mesh.point(mesh.to_vertex_handle(h)) - mesh.point(v);
+        incident.push_back({mesh.edge_handle(h).idx(), d / d.norm()});
+      }
+    for (size_t i = 0; i < incident.size(); ++i)
+      for (size_t j = i + 1; j < incident.size(); ++j)
+        if (-OpenMesh::dot(incident[i].second, incident[j].second) >= straight)
+          parent[root(incident[i].first)] = root(incident[j].first);
+  }
+  for (int e = 0; e < ne; ++e) parent[e] = sharp[e] ? root(e) : -1;
+  return parent;
+}
+
+std::vector<char> coarse_creases(const TriMesh& mesh, double feature_angle_deg, double line_turn_deg,
+                                 double min_length) {
+  const int ne = static_cast<int>(mesh.n_edges());
+  const double threshold = feature_angle_deg * std::numbers::pi / 180;
+  std::vector<char> sharp(ne, 0);
+  for (auto e : mesh.edges()) sharp[e.idx()] = !mesh.is_boundary(e) && dihedral_angle(mesh, e) > threshold;
+  const std::vector<int> line = sharp_lines(mesh, sharp, line_turn_deg);
+  // Per line: its length, and how many of its edges end at each vertex (a closed line ends nowhere:
+  // every vertex of it holds two of its edges, or more where it crosses itself).
+  std::vector<double> length(ne, 0.0);
+  std::vector<std::vector<int>> ends(ne);  // per line root: the vertices holding exactly one of its edges
+  for (auto v : mesh.vertices()) {
+    std::vector<int> roots;
+    for (auto e : mesh.ve_range(v))
+      if (sharp[e.idx()]) roots.push_back(line[e.idx()]);
+    std::sort(roots.begin(), roots.end());
+    for (size_t i = 0; i < roots.size(); ++i)
+      if ((i == 0 || roots[i - 1] != roots[i]) && (i + 1 == roots.size() || roots[i + 1] != roots[i]))
+        ends[roots[i]].push_back(v.idx());
+  }
+  for (auto e : mesh.edges())
+    if (sharp[e.idx()]) length[line[e.idx()]] += mesh.calc_edge_length(e);
+  std::vector<char> crease(ne, 0);
+  for (int e = 0; e < ne; ++e)
+    if (sharp[e]) crease[e] = ends[line[e]].empty() || length[line[e]] >= min_length;
+  return crease;
+}
+
 Features detect_features(const TriMesh& mesh, int N, const FeatureOptions& options) {
   Features out;
   const int ne = static_cast<int>(mesh.n_edges());
@@ -28,27 +81,8 @@ Features detect_features(const TriMesh& mesh, int N, const FeatureOptions& optio
     sharp[e.idx()] = 1;
     strength[e.idx()] = border ? 2 * std::numbers::pi : angle;
   }
-  // Lines: sharp edges meeting at a vertex belong to one line when they continue each other within
-  // line_turn_deg of straight (union-find over edges).
-  std::vector<int> parent(ne);
-  for (int e = 0; e < ne; ++e) parent[e] = e;
-  auto root = [&](int e) {
-    while (parent[e] != e) e = parent[e] = parent[parent[e]];
-    return e;
-  };
-  const double straight = std::cos(options.line_turn_deg * std::numbers::pi / 180);
-  for (auto v : mesh.vertices()) {
-    std::vector<std::pair<int, Vec3>> incident;  // sharp edges at v, unit vectors away from v
-    for (auto h : mesh.voh_range(v))
-      if (sharp[mesh.edge_handle(h).idx()]) {
-        const Vec3 d = mesh.point(mesh.to_vertex_handle(h)) - mesh.point(v);
-        incident.push_back({mesh.edge_handle(h).idx(), d / d.norm()});
-      }
-    for (size_t i = 0; i < incident.size(); ++i)
-      for (size_t j = i + 1; j < incident.size(); ++j)
-        if (-OpenMesh::dot(incident[i].second, incident[j].second) >= straight)
-          parent[root(incident[i].first)] = root(incident[j].first);
-  }
+  const std::vector<int> line = sharp_lines(mesh, sharp, options.line_turn_deg);
+  auto root = [&](int e) { return line[e]; };
   std::vector<int> line_size(ne, 0);
   std::vector<double> line_length(ne, 0.0), line_strength(ne, 0.0);
   for (auto e : mesh.edges())

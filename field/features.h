@@ -63,6 +63,27 @@ struct Features {
 // Dihedral angle of interior edge e (0 = flat), in radians; pi for a border edge.
 double dihedral_angle(const TriMesh& mesh, OpenMesh::EdgeHandle e);
 
+// The lines of the sharp edges (sharp: per edge): edges meeting at a vertex belong to one line when
+// they continue each other within line_turn_deg of straight. Returns per edge the line's
+// representative edge (the same for all edges of a line), -1 for edges that are not sharp.
+std::vector<int> sharp_lines(const TriMesh& mesh, const std::vector<char>& sharp, double line_turn_deg);
+
+// Which sharp edges of a mesh coarser than the output are creases, to be kept when conditioning
+// refines it (field/conditioning.h), the others being folds of a coarse tessellation of a smooth
+// surface, to be smoothed away. Sharp: interior, dihedral above feature_angle_deg. A sharp edge is
+// a crease when its line (sharp_lines) is closed, or at least min_length long (conditioning: 8 h,
+// auto_field's weak_line_length). Why length and not contrast: a decimated smooth part
+// (rocker_arm_1250) is large flat facets meeting at folds, so most of its folds are as sharp
+// against their neighbours as a CAD crease (244 of its 307 sharp edges pass the 2x contrast test),
+// but its fold lines are short and end in the open or at other folds in any direction (76 of 307
+// edges on lines of 8 h or more at 5000 quads), while a CAD part's creases run along its faces
+// (fandisk 579 of 716, cube_meshed and block_admesh all, the closed rims of the holes of part,
+// joint, couplingdown, chassis_upright). Failure modes: a coarse prism (a finger of hand_lowres_open
+// as a hexagonal tube) has long steady folds and keeps them; a short crease that does not close
+// (a small chamfer) is smoothed. Returns per edge 1 for a crease, 0 otherwise (not sharp, or a fold).
+std::vector<char> coarse_creases(const TriMesh& mesh, double feature_angle_deg, double line_turn_deg,
+                                 double min_length);
+
 // Finds the feature edges (borders; interior edges sharper than the feature angle on a line long
 // enough by the options above, half as long for edges sharper than the strong angle, sharper than
 // their surroundings by the contrast, and, on a short line, separating the surface) and the
