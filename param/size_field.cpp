@@ -36,6 +36,21 @@ void average_over(const TriMesh& mesh, const Frames& frames, double radius, std:
   }
 }
 
+// The largest value of each face and the faces within `radius` mean edges of it (that many rounds
+// over edge neighbours, at least 1, at most 100).
+void dilate_over(const TriMesh& mesh, double radius, std::vector<double>& value) {
+  const int rounds = std::clamp(static_cast<int>(std::lround(radius)), 1, 100);
+  std::vector<double> next(value.size());
+  for (int round = 0; round < rounds; ++round) {
+    for (auto fh : mesh.faces()) {
+      double largest = value[fh.idx()];
+      for (auto g : mesh.ff_range(fh)) largest = std::max(largest, value[g.idx()]);
+      next[fh.idx()] = largest;
+    }
+    value.swap(next);
+  }
+}
+
 }  // namespace
 
 std::vector<double> quad_scale_curvature(const TriMesh& mesh, const Frames& frames, const SizeFieldOptions& options) {
@@ -82,6 +97,66 @@ std::vector<double> curvature_size_field(const TriMesh& mesh, const Frames& fram
   }
   normalize_size_field(frames, scale);
   return scale;
+}
+
+std::vector<double> error_size_field(const TriMesh& mesh, const Frames& frames, const std::vector<double>& scale,
+                                     const std::vector<double>& error, const ErrorSizeOptions& options) {
+  const std::size_t F = mesh.n_faces();
+  if (!(options.edge_length > 0) || !std::isfinite(options.edge_length))
+    throw InputError("size field: the edge length must be positive");
+  if (!(options.target > 0) || !std::isfinite(options.target)) throw InputError("size field: the target must be positive");
+  if (!(options.min_factor > 0 && options.min_factor <= 1)) throw InputError("size field: min_factor must be in (0, 1]");
+  if (!(options.exponent > 0)) throw InputError("size field: the exponent must be positive");
+  if (!(options.max_growth >= 1)) throw InputError("size field: max_growth must be at least 1");
+  if (error.size() != F || (!scale.empty() && scale.size() != F))
+    throw InputError("size field: " + std::to_string(error.size()) + " errors and " + std::to_string(scale.size()) +
+                     " scales for " + std::to_string(F) + " faces");
+  const double mean_edge = mean_edge_length(mesh);
+  // The error a face's quads see: the largest within `spread` h (one sample stands for the quads
+  // around it, and a shrink confined to one face would be averaged away by the grading).
+  std::vector<double> seen = error;
+  dilate_over(mesh, options.spread * options.edge_length / mean_edge, seen);
+  // log of the shrink factor, and the weight of the growth that gives the quads back.
+  std::vector<double> shrink(F), slack(F);
+  for (std::size_t f = 0; f < F; ++f) {
+    const double ratio = seen[f] / options.target;
+    shrink[f] = ratio > 1 ? std::max(std::log(options.min_factor), -options.exponent * std::log(ratio)) : 0.0;
+    slack[f] = std::clamp(2 * (1 - ratio), 0.0, 1.0);
+  }
+  if (options.grading > 0) {
+    const double radius = options.grading * options.edge_length / mean_edge;
+    average_over(mesh, frames, radius, shrink);
+    average_over(mesh, frames, radius, slack);
+  }
+  std::vector<double> shrunk(F);
+  double quads_before = 0;  // sum A_f / s_f^2 of the measured map
+  for (std::size_t f = 0; f < F; ++f) {
+    const double before = scale.empty() ? 1.0 : scale[f];
+    shrunk[f] = before * std::exp(shrink[f]);
+    quads_before += frames.area[f] / (before * before);
+  }
+  const auto quads_at = [&](double g) {
+    double quads = 0;
+    for (std::size_t f = 0; f < F; ++f) quads += frames.area[f] / std::pow(shrunk[f] * std::pow(g, slack[f]), 2);
+    return quads;
+  };
+  // The growth g: quads_at decreases in g; bisection on [1, max_growth] (a fixed number of steps:
+  // deterministic, and 2^-50 of the interval is far below any effect on the map).
+  double g = 1;
+  if (quads_at(1) > quads_before) {
+    double lo = 1, hi = options.max_growth;
+    if (quads_at(hi) > quads_before) {
+      lo = hi;
+    } else {
+      for (int step = 0; step < 50; ++step) {
+        const double mid = (lo + hi) / 2;
+        (quads_at(mid) > quads_before ? lo : hi) = mid;
+      }
+    }
+    g = lo;
+  }
+  for (std::size_t f = 0; f < F; ++f) shrunk[f] *= std::pow(g, slack[f]);
+  return shrunk;
 }
 
 }  // namespace qr

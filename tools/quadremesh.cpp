@@ -3,7 +3,7 @@
 // periodic global parameterization, param/pgp.h, with --param pgp or as the fallback when the
 // integer-grid map's quads fail validation; then the map at finer spacings) -> quad extraction (remesh/extract.h) -> projection onto the input and tangential
 // smoothing, snapping of missed input corners (remesh/project.h); when the quads miss the input by
-// more than 1 %, once more with the curvature size field (param/size_field.h) -> OpenSubdiv topology check and limit surface (remesh/subdivision.h)
+// more than 1 %, again (at most twice) with the size field of their measured error (param/size_field.h) -> OpenSubdiv topology check and limit surface (remesh/subdivision.h)
 // -> metrics (remesh/metrics.h) -> OBJ/OFF/PLY written atomically (remesh/quad_io.h).
 #include "field/auto_field.h"
 #include "field/coarsen.h"
@@ -53,11 +53,18 @@ constexpr int kSmoothingRounds = 5;
 // Input points farther than this many h from the smoothed quads get a vertex (remesh/project.h).
 constexpr double kSnapTolerance = 0.5;
 // Quads farther than this (Hausdorff, % of the bounding-box diagonal) from the input are redone
-// once with the curvature size field at this tolerance (param/size_field.h), the result kept when
-// valid, nearer the input and (with --faces) within kSizedCountTolerance of the request.
+// with the error size field (param/size_field.h) driven by their measured distance, aiming at
+// kErrorAim of the target (the map follows a size field only in part), at most kErrorSteps times;
+// the nearest valid map within kSizedCountTolerance of --faces is kept.
 constexpr double kHausdorffTarget = 1.0;
-constexpr double kRetrySizeTolerance = 0.05;
+constexpr double kErrorAim = 0.8;
+constexpr int kErrorSteps = 2;
 constexpr double kSizedCountTolerance = 0.15;
+// Why an attempt was made (param.attempts[].reason; the finer ones are warned about).
+constexpr const char* kWhyRequested = "the requested spacing";
+constexpr const char* kWhyFallback = "the integer-grid map failed: PGP at the same spacing";
+constexpr const char* kWhyFiner = "no valid map yet: a finer spacing";
+constexpr const char* kWhyCalibration = "face count more than 8 % off: the spacing corrected";
 
 const char* const kDescription = R"(quadremesh: remesh a triangle mesh into a quad mesh, unattended.
 
@@ -73,9 +80,13 @@ onto input corners and tips the quads miss by more than h/2 -> OpenSubdiv
 
 Size: --faces N asks for about N quads (default 2000; a map whose count misses N by more than 8 %
 is redone once at the corrected spacing), --edge-length h for quads of side h in model units.
-Quads that miss the input by more than 1 % of the bounding-box diagonal (Hausdorff) are redone once
-with the curvature size field (smaller quads where the surface is curved, --adaptive-size 0.05),
-the nearer result kept; an explicit --adaptive-size T (0 = uniform) replaces that.
+Quads that miss the input by more than 1 % of the bounding-box diagonal (Hausdorff) are redone up
+to twice with an error size field: smaller quads where the placed quads were measured farther than
+0.8 % from the input, larger ones where they were within 0.4 %, the spacing corrected for the count;
+the nearest valid result within 15 % of --faces is kept (the report's param.attempts say what was
+tried and why). An explicit --adaptive-size T replaces that: the curvature size field at T
+(smaller quads where an edge of side h would miss the surface by more than T h), no retry;
+--adaptive-size 0 means uniform quads, no retry.
 PGP needs h >= ~2 mesh edge lengths; a finer request is run but warned about (expect dislocations,
 triangles and pentagons): refine the input first.
 
@@ -199,6 +210,32 @@ std::vector<qr::Vec3> quad_samples(const qr::QuadMesh& quads) {
   std::vector<qr::Vec3> samples = quads.points;
   for (const auto& face : quads.faces) samples.push_back(qr::polygon_centroid(quads, face));
   return samples;
+}
+
+// Per face of `mesh` (the mesh the map runs on): the largest distance between the placed `quads`
+// and `input` among the samples nearest that face (by `mesh_tree`), both ways: the input's
+// vertices and face centroids to the quads, and the quads' vertices, edge midpoints and face
+// centres (the metrics' samples) to the input. Drives the error size field (param/size_field.h).
+std::vector<double> face_errors(const qr::QuadMesh& quads, const qr::TriMesh& input, const qr::SurfaceTree& input_tree,
+                                const qr::TriMesh& mesh, const qr::SurfaceTree& mesh_tree) {
+  std::vector<double> error(mesh.n_faces(), 0.0);
+  const auto attribute = [&](const qr::Vec3& p, double distance) {
+    int face = -1;
+    mesh_tree.closest_point(p, &face);
+    if (face >= 0) error[face] = std::max(error[face], distance);
+  };
+  const qr::SurfaceTree quad_tree(quads);
+  for (const auto v : input.vertices()) attribute(input.point(v), quad_tree.distance(input.point(v)));
+  for (const auto f : input.faces()) {
+    const qr::Vec3 c = input.calc_face_centroid(f);
+    attribute(c, quad_tree.distance(c));
+  }
+  std::vector<qr::Vec3> samples = quad_samples(quads);
+  for (const auto& face : quads.faces)
+    for (std::size_t i = 0; i < face.size(); ++i)
+      samples.push_back((quads.points[face[i]] + quads.points[face[(i + 1) % face.size()]]) / 2);
+  for (const auto& p : samples) attribute(p, input_tree.distance(p));
+  return error;
 }
 
 nlohmann::json input_topology(const qr::Topology& topology) {
@@ -353,8 +390,9 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"igm", "pgp"}));
   auto* adaptive_option = app.add_option(
       "--adaptive-size", adaptive_size,
-      "smaller quads where an edge of side h would miss the surface by more than this x h (0 = uniform; "
-      "default: uniform, redone once at 0.05 when the quads miss the input by more than 1 % of the diagonal)")
+      "curvature size field: smaller quads where an edge of side h would miss the surface by more than this x h, "
+      "no retry (0 = uniform, no retry; default: uniform, redone with the measured error's size field when the "
+      "quads miss the input by more than 1 % of the diagonal)")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--param-obj", param_obj_path, "write the input with the parameterization's (u, v) per corner (OBJ)");
   app.add_option("--glyphs", glyphs_path, "write the cross field as OBJ line glyphs");
@@ -514,14 +552,13 @@ int main(int argc, char** argv) {
     // Adaptive spacing (param/size_field.h): quads shrink where quads of side h would cut through
     // the surface, the flat parts give them up (same quad count).
     std::vector<double> face_scale;
-    auto size_field = [&](double tolerance) {
+    if (adaptive_size > 0) {
       qr::SizeFieldOptions size_options;
       size_options.edge_length = h;
-      size_options.tolerance = tolerance;
+      size_options.tolerance = adaptive_size;
       size_options.feature_edge = feature_edge;
-      return qr::curvature_size_field(mesh, design.frames, size_options);
-    };
-    if (adaptive_size > 0) face_scale = size_field(adaptive_size);
+      face_scale = qr::curvature_size_field(mesh, design.frames, size_options);
+    }
     qr::ExtractOptions extract_options;
     extract_options.singularities = found;  // a singular region holding one gets its vertex there
     // One parameterization at spacing `spacing` and its quads. Its time goes to the "param" stage
@@ -532,8 +569,10 @@ int main(int argc, char** argv) {
       std::optional<qr::PgpStats> pgp;
       std::string failure;  // why the integer-grid map gave no usable quads ("" if it did)
       bool integrable = true;
+      std::string reason;        // why it was made (kWhy..., or the error size field's step)
       bool calibration = false;  // the spacing corrected for the face count of a valid map
-      bool size_field = false;   // the retry with the curvature size field
+      std::string size_field;    // "uniform", "curvature" (--adaptive-size T) or "error"
+      std::vector<double> scale; // its face_scale (empty = uniform)
       double hausdorff = -1;     // % of the diagonal after placement, when measured for the retry
       std::optional<qr::QuadMetrics> metrics;  // of the placed quads, when measured for the retry
       int feature_vertices = 0, snapped_vertices = 0;  // of the placement
@@ -554,6 +593,8 @@ int main(int argc, char** argv) {
     auto igm_attempt = [&](double spacing) {
       MapAttempt a;
       a.h = spacing;
+      a.size_field = face_scale.empty() ? "uniform" : "curvature";
+      a.scale = face_scale;
       qr::IgmOptions igm_options;
       igm_options.edge_length = spacing;
       igm_options.feature_edge = feature_edge;
@@ -589,6 +630,7 @@ int main(int argc, char** argv) {
              " quads are safe without refining the input");
       MapAttempt a;
       a.h = spacing;
+      a.size_field = face_scale.empty() ? "uniform" : "curvature";
       qr::PgpOptions pgp_options;
       pgp_options.edge_length = spacing;
       pgp_options.feature_edge = feature_edge;
@@ -638,16 +680,20 @@ int main(int argc, char** argv) {
     // flipped faces; at 20000 it validates), and a valid mesh with more quads than asked serves a
     // user better than an invalid one of the right size.
     std::vector<MapAttempt> attempts;
-    if (param_method == "igm") attempts.push_back(igm_attempt(h));
+    auto add = [&](MapAttempt a, std::string reason) {
+      a.reason = std::move(reason);
+      attempts.push_back(std::move(a));
+    };
+    if (param_method == "igm") add(igm_attempt(h), kWhyRequested);
     if (param_method == "pgp" || !attempts.back().failure.empty()) {
       if (attempts.size() == 1 && attempts[0].igm)
         warn("the integer-grid map's quad mesh of " + input_path +
              " fails validation; falling back to periodic global parameterization");
-      attempts.push_back(pgp_attempt(h));
+      add(pgp_attempt(h), attempts.empty() ? kWhyRequested : kWhyFallback);
     }
     if (param_method == "igm" && !attempts.back().extraction.valid && attempts[0].integrable)
       for (const double refine : kRefineSteps) {
-        attempts.push_back(igm_attempt(h * refine));
+        add(igm_attempt(h * refine), kWhyFiner);
         if (attempts.back().extraction.valid) break;
       }
     // The first valid map; else the last resort at the requested spacing, unless it has no faces
@@ -672,32 +718,53 @@ int main(int argc, char** argv) {
         MapAttempt calibrated = attempts[kept].pgp ? pgp_attempt(spacing) : igm_attempt(spacing);
         calibrated.calibration = true;
         const bool better = calibrated.extraction.valid && miss(calibrated) < miss(attempts[kept]);
-        attempts.push_back(std::move(calibrated));
+        add(std::move(calibrated), kWhyCalibration);
         if (better) kept = attempts.size() - 1;
       }
     }
-    // Curvature at the quads' scale (tips, fingers, strongly curved parts) makes uniform quads cut
-    // through the surface: when the kept integer-grid map's placed quads miss the input by more than
-    // kHausdorffTarget % and no --adaptive-size was given, one map with the size field at the kept
-    // spacing (docs/param.md, "Size field").
+    // Uniform quads cut through the surface where it is curved at their scale (tips, fingers,
+    // horns, polyhedral corners): when the kept integer-grid map's placed quads miss the input by
+    // more than kHausdorffTarget % and no --adaptive-size was given, the map is redone with the
+    // size field of their measured error (per face of `mesh`, both ways), at the spacing that
+    // keeps the count, compounding on the nearest attempt so far while each step gets nearer;
+    // the nearest valid map within kSizedCountTolerance of --faces is kept (docs/param.md, "Size field").
     place(attempts[kept]);
     if (!adaptive_option->count() && attempts[kept].igm && attempts[kept].extraction.valid &&
-        (attempts[kept].h == h || attempts[kept].calibration) && measure(attempts[kept]) > kHausdorffTarget) {
-      face_scale = size_field(kRetrySizeTolerance);
-      MapAttempt sized = igm_attempt(attempts[kept].h);
-      sized.size_field = true;
-      sized.calibration = attempts[kept].calibration;  // at the calibrated spacing, if it was
-      bool better = false;
-      if (sized.extraction.valid) {
-        place(sized);
-        const double miss = std::abs(double(sized.quads.faces.size()) / target_faces - 1);
-        better = (length_option->count() || miss <= kSizedCountTolerance) && measure(sized) < attempts[kept].hausdorff;
+        attempts[kept].reason != kWhyFiner && measure(attempts[kept]) > kHausdorffTarget) {
+      std::optional<qr::SurfaceTree> own_tree;  // of `mesh`, for attributing samples to its faces
+      const qr::SurfaceTree& mesh_tree = &mesh == &input ? input_tree : coarse_tree ? *coarse_tree : own_tree.emplace(mesh);
+      const auto within_count = [&](const MapAttempt& a) {
+        return length_option->count() ||
+               std::abs(double(a.quads.faces.size()) / target_faces - 1) <= kSizedCountTolerance;
+      };
+      for (int step = 1; step <= kErrorSteps; ++step) {
+        const MapAttempt& from = attempts[kept];
+        qr::ErrorSizeOptions error_options;
+        error_options.edge_length = from.h;
+        error_options.target = kErrorAim * kHausdorffTarget / 100 * diagonal;
+        face_scale = qr::error_size_field(mesh, design.frames, from.scale,
+                                          face_errors(from.quads, input, input_tree, mesh, mesh_tree), error_options);
+        // The shrunk faces' quads come from the faces with slack, but a seamless map follows the
+        // field only in part: the spacing is corrected for the count the measured map had.
+        const double spacing =
+            length_option->count() ? from.h : from.h * std::sqrt(double(from.quads.faces.size()) / target_faces);
+        const std::string reason = "attempt " + std::to_string(kept) + " is " + fixed(from.hausdorff, 2) +
+                                   " % from the input: error size field, step " + std::to_string(step);
+        MapAttempt sized = igm_attempt(spacing);
+        sized.size_field = "error";
+        bool better = false;
+        if (sized.extraction.valid) {
+          place(sized);
+          better = within_count(sized) && measure(sized) < attempts[kept].hausdorff;
+        }
+        add(std::move(sized), reason);
+        if (!better) break;  // the measured error no longer guides the map: a further step would not either
+        kept = attempts.size() - 1;
+        if (attempts[kept].hausdorff <= kHausdorffTarget) break;
       }
-      attempts.push_back(std::move(sized));
-      if (better) kept = attempts.size() - 1;
     }
     MapAttempt& map = attempts[kept];
-    if (map.h != h && !map.calibration)
+    if (map.reason == kWhyFiner)
       warn("the integer-grid map of " + input_path + (map.extraction.valid ? " validates" : " has quads") +
            " only at h = " + fixed(map.h, 6) + " (requested " + fixed(h, 6) + "): about " +
            fixed(h * h / (map.h * map.h), 1) + "x the quads asked for");
@@ -854,8 +921,10 @@ int main(int argc, char** argv) {
                          {"valid", a.extraction.valid},
                          {"faces", a.quads.faces.size()},
                          {"failure", a.failure},
+                         {"reason", a.reason},
                          {"calibration", a.calibration},
                          {"size_field", a.size_field},
+                         {"kept", &a == &map},
                          {"hausdorff", a.hausdorff >= 0 ? nlohmann::json(a.hausdorff) : nlohmann::json()}});
       param_report["h"] = map.h;
       param_report["attempts"] = tried;

@@ -142,6 +142,53 @@ TEST_CASE("igm + size field on spot_lowres: denser where curved, quad count with
   CHECK(fine / fine_area > 1.3 * coarse / coarse_area);
 }
 
+TEST_CASE("error size field: shrinks around the measured error, the faces with slack give the quads back",
+          "[param][size]") {
+  // A unit square (h = 0.05, 400 quads): error 2 x target on a disk of radius 0.05 at the centre,
+  // just under the target on a ring 0.3-0.35 out, none elsewhere.
+  const TriMesh mesh = make_grid(40, 40, 1.0, 1.0);
+  const Frames frames = compute_frames(mesh);
+  ErrorSizeOptions options;
+  options.edge_length = 0.05;
+  options.target = 0.01;
+  std::vector<double> error(mesh.n_faces(), 0.0), before(mesh.n_faces(), 1.0);
+  for (auto f : mesh.faces()) {
+    const Vec3 c = mesh.calc_face_centroid(f);
+    const double r = std::hypot(c[0] - 0.5, c[1] - 0.5);
+    error[f.idx()] = r < 0.05 ? 2 * options.target : r > 0.3 && r < 0.35 ? 0.99 * options.target : 0;
+  }
+  for (const bool uniform : {true, false}) {
+    // Uniform before (empty scale) and a non-uniform one: the result is relative to it.
+    if (!uniform)
+      for (auto f : mesh.faces()) before[f.idx()] = mesh.calc_face_centroid(f)[0] < 0.5 ? 0.9 : 1.1;
+    const std::vector<double> scale =
+        error_size_field(mesh, frames, uniform ? std::vector<double>() : before, error, options);
+    double centre = 1e9, ring = 0, far = 0, quads = 0, quads_before = 0;
+    for (auto f : mesh.faces()) {
+      const Vec3 c = mesh.calc_face_centroid(f);
+      const double r = std::hypot(c[0] - 0.5, c[1] - 0.5), ratio = scale[f.idx()] / before[f.idx()];
+      if (r < 0.02) centre = std::min(centre, ratio);
+      if (r > 0.31 && r < 0.34) ring = std::max(ring, ratio);
+      if (r > 0.6) far = std::max(far, ratio);
+      quads += frames.area[f.idx()] / (scale[f.idx()] * scale[f.idx()]);
+      quads_before += frames.area[f.idx()] / (before[f.idx()] * before[f.idx()]);
+    }
+    std::printf("error size field (%s before): centre x%.3f, ring x%.3f, far x%.3f\n", uniform ? "uniform" : "graded",
+                centre, ring, far);
+    CHECK(centre == Approx(0.5).epsilon(0.02));  // (target / e)^1 (the spread disk is wider than the grading)
+    CHECK(centre >= options.min_factor - 1e-12);
+    CHECK(ring == Approx(1.0).epsilon(0.02));        // near the target: does not grow
+    CHECK(far > 1.02);                                // slack: grows,
+    CHECK(far <= options.max_growth + 1e-12);         // within the bound,
+    CHECK(quads == Approx(quads_before).epsilon(1e-6));  // so that the count stays that of `before`
+  }
+  std::vector<double> fine(mesh.n_faces(), 0.5 * options.target);  // nothing above the target: unchanged
+  for (double s : error_size_field(mesh, frames, {}, fine, options)) CHECK(s == 1);
+  CHECK_THROWS_AS(error_size_field(mesh, frames, {}, std::vector<double>(3, 0.0), options), InputError);
+  options.target = 0;
+  CHECK_THROWS_AS(error_size_field(mesh, frames, {}, fine, options), InputError);
+}
+
 TEST_CASE("size field: bad options are refused", "[param][size]") {
   const TriMesh mesh = make_grid(2, 2, 1.0, 1.0);
   const Frames frames = compute_frames(mesh);

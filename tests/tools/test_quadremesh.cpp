@@ -228,28 +228,50 @@ TEST_CASE("quadremesh: input corners no quad vertex sampled get one (snapping)",
         d["hausdorff_input_to_quads"].get<double>());
 }
 
-TEST_CASE("quadremesh: quads more than 1 % from the input are redone once with the size field", "[quadremesh]") {
-  // bunny_closed_lowres at 2000 quads: uniform quads 1.08 % from the input (its ears), with the
-  // curvature size field 1.04 %; the nearer is kept. --adaptive-size 0 asks for uniform quads only.
+TEST_CASE("quadremesh: quads more than 1 % from the input are redone with the size field of their error",
+          "[quadremesh][slow]") {
+  // cheburashka at 5000 quads: the uniform map's placed quads are 2.04 % from the input (a
+  // protrusion reached by one quad vertex); the error size field takes them to 1.15 % in one step
+  // and 0.97 % in two (with the field work of session 6 in progress: 1.72 -> 1.08). The curvature
+  // size field it replaces gave 1.22 %. --adaptive-size 0 asks for uniform quads only.
   Sandbox box("size_retry");
-  const std::string mesh = quoted(kData + "/bunny_closed_lowres.obj");
-  const Run run = box.run(mesh + " out.obj --faces 2000 --report r.json --quiet");
+  const std::string mesh = quoted(kData + "/cheburashka.obj");
+  const Run run = box.run(mesh + " out.obj --faces 5000 --report r.json --quiet");
   INFO("stderr: " << run.err);
   REQUIRE(run.exit_code == 0);
   CHECK(run.err.empty());  // a retry is not a warning
   const auto report = nlohmann::json::parse(contents(box.dir / "r.json"));
   const auto& attempts = report["param"]["attempts"];
-  REQUIRE(attempts.size() == 2);
-  CHECK(attempts[0]["size_field"] == false);
-  CHECK(attempts[0]["hausdorff"].get<double>() > 1.0);  // the case this test is about
-  CHECK(attempts[1]["size_field"] == true);
-  CHECK(attempts[1]["h"] == attempts[0]["h"]);
+  REQUIRE(attempts.size() >= 2);
+  REQUIRE(attempts.size() <= 3);  // at most two error steps
+  CHECK(attempts[0]["size_field"] == "uniform");
+  CHECK(attempts[0]["reason"] == "the requested spacing");
+  REQUIRE(attempts[0]["hausdorff"].get<double>() > 1.0);  // the case this test is about
   const double kept = report["distances_percent_of_diagonal"]["hausdorff"].get<double>();
-  CHECK(kept == std::min(attempts[0]["hausdorff"].get<double>(), attempts[1]["hausdorff"].get<double>()));
-  CHECK(std::abs(report["face_count"]["obtained"].get<int>() - 2000) < 0.15 * 2000);
+  int kept_count = 0;
+  for (std::size_t i = 0; i < attempts.size(); ++i) {
+    const auto& a = attempts[i];
+    INFO("attempt " << i << ": " << a.dump());
+    if (i > 0) {
+      CHECK(a["size_field"] == "error");
+      CHECK(a["reason"].get<std::string>().find("error size field, step " + std::to_string(i)) != std::string::npos);
+    }
+    if (a["kept"] == true) {
+      ++kept_count;
+      CHECK(a["hausdorff"].get<double>() == Approx(kept).epsilon(1e-12));
+      CHECK(report["param"]["h"] == a["h"]);
+    }
+    // The kept one is the nearest valid attempt within 15 % of the request.
+    if (a["valid"] == true && std::abs(a["faces"].get<int>() - 5000) <= 0.15 * 5000) CHECK(kept <= a["hausdorff"].get<double>());
+  }
+  CHECK(kept_count == 1);
+  CHECK(kept <= 1.1);  // 1.22 with the curvature retry
+  CHECK(kept < 0.7 * attempts[0]["hausdorff"].get<double>());
+  CHECK(std::abs(report["face_count"]["obtained"].get<int>() - 5000) < 0.15 * 5000);
   CHECK(report["topology"]["output"]["euler"] == 2);
+  CHECK(report["quad_metrics"]["flipped_faces"].get<int>() <= 5);
 
-  const Run uniform = box.run(mesh + " u.obj --faces 2000 --report u.json --quiet --adaptive-size 0");
+  const Run uniform = box.run(mesh + " u.obj --faces 5000 --report u.json --quiet --adaptive-size 0");
   REQUIRE(uniform.exit_code == 0);
   const auto plain = nlohmann::json::parse(contents(box.dir / "u.json"));
   CHECK(plain["param"]["attempts"].size() == 1);
