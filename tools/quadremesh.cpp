@@ -55,10 +55,12 @@ constexpr double kSnapTolerance = 0.5;
 // Quads farther than this (Hausdorff, % of the bounding-box diagonal) from the input are redone
 // with the error size field (param/size_field.h) driven by their measured distance, aiming at
 // kErrorAim of the target (the map follows a size field only in part), at most kErrorSteps times;
-// the nearest valid map within kSizedCountTolerance of --faces is kept.
+// the nearest valid map within kSizedCountTolerance of --faces is kept. When the first error step
+// does not get nearer, the second is the curvature size field at kRetrySizeTolerance instead.
 constexpr double kHausdorffTarget = 1.0;
 constexpr double kErrorAim = 0.8;
 constexpr int kErrorSteps = 2;
+constexpr double kRetrySizeTolerance = 0.05;
 constexpr double kSizedCountTolerance = 0.15;
 // Why an attempt was made (param.attempts[].reason; the finer ones are warned about).
 constexpr const char* kWhyRequested = "the requested spacing";
@@ -82,7 +84,8 @@ Size: --faces N asks for about N quads (default 2000; a map whose count misses N
 is redone once at the corrected spacing), --edge-length h for quads of side h in model units.
 Quads that miss the input by more than 1 % of the bounding-box diagonal (Hausdorff) are redone up
 to twice with an error size field: smaller quads where the placed quads were measured farther than
-0.8 % from the input, larger ones where they were within 0.4 %, the spacing corrected for the count;
+0.8 % from the input, larger ones where they were within 0.4 %, the spacing corrected for the count
+(when the first such map is not nearer, the second is the curvature size field at 0.05 instead);
 the nearest valid result within 15 % of --faces is kept (the report's param.attempts say what was
 tried and why). An explicit --adaptive-size T replaces that: the curvature size field at T
 (smaller quads where an edge of side h would miss the surface by more than T h), no retry;
@@ -552,13 +555,14 @@ int main(int argc, char** argv) {
     // Adaptive spacing (param/size_field.h): quads shrink where quads of side h would cut through
     // the surface, the flat parts give them up (same quad count).
     std::vector<double> face_scale;
-    if (adaptive_size > 0) {
+    auto curvature_field = [&](double tolerance) {
       qr::SizeFieldOptions size_options;
       size_options.edge_length = h;
-      size_options.tolerance = adaptive_size;
+      size_options.tolerance = tolerance;
       size_options.feature_edge = feature_edge;
-      face_scale = qr::curvature_size_field(mesh, design.frames, size_options);
-    }
+      return qr::curvature_size_field(mesh, design.frames, size_options);
+    };
+    if (adaptive_size > 0) face_scale = curvature_field(adaptive_size);
     qr::ExtractOptions extract_options;
     extract_options.singularities = found;  // a singular region holding one gets its vertex there
     // One parameterization at spacing `spacing` and its quads. Its time goes to the "param" stage
@@ -727,7 +731,9 @@ int main(int argc, char** argv) {
     // more than kHausdorffTarget % and no --adaptive-size was given, the map is redone with the
     // size field of their measured error (per face of `mesh`, both ways), at the spacing that
     // keeps the count, compounding on the nearest attempt so far while each step gets nearer;
-    // the nearest valid map within kSizedCountTolerance of --faces is kept (docs/param.md, "Size field").
+    // when the first step does not, the curvature size field is tried instead (it is nearer on
+    // some meshes where the error field is not: skull, plane_holes). The nearest valid map within
+    // kSizedCountTolerance of --faces is kept (docs/param.md, "Size field").
     place(attempts[kept]);
     if (!adaptive_option->count() && attempts[kept].igm && attempts[kept].extraction.valid &&
         attempts[kept].reason != kWhyFiner && measure(attempts[kept]) > kHausdorffTarget) {
@@ -737,30 +743,36 @@ int main(int argc, char** argv) {
         return length_option->count() ||
                std::abs(double(a.quads.faces.size()) / target_faces - 1) <= kSizedCountTolerance;
       };
+      bool error_guides = true;  // no step yet, or the last error step got nearer
       for (int step = 1; step <= kErrorSteps; ++step) {
         const MapAttempt& from = attempts[kept];
-        qr::ErrorSizeOptions error_options;
-        error_options.edge_length = from.h;
-        error_options.target = kErrorAim * kHausdorffTarget / 100 * diagonal;
-        face_scale = qr::error_size_field(mesh, design.frames, from.scale,
-                                          face_errors(from.quads, input, input_tree, mesh, mesh_tree), error_options);
-        // The shrunk faces' quads come from the faces with slack, but a seamless map follows the
-        // field only in part: the spacing is corrected for the count the measured map had.
-        const double spacing =
-            length_option->count() ? from.h : from.h * std::sqrt(double(from.quads.faces.size()) / target_faces);
-        const std::string reason = "attempt " + std::to_string(kept) + " is " + fixed(from.hausdorff, 2) +
-                                   " % from the input: error size field, step " + std::to_string(step);
+        std::string reason = "attempt " + std::to_string(kept) + " is " + fixed(from.hausdorff, 2) + " % from the input: ";
+        double spacing = from.h;
+        if (error_guides) {
+          qr::ErrorSizeOptions error_options;
+          error_options.edge_length = from.h;
+          error_options.target = kErrorAim * kHausdorffTarget / 100 * diagonal;
+          face_scale = qr::error_size_field(mesh, design.frames, from.scale,
+                                            face_errors(from.quads, input, input_tree, mesh, mesh_tree), error_options);
+          // The shrunk faces' quads come from the faces with slack, but a seamless map follows the
+          // field only in part: the spacing is corrected for the count the measured map had.
+          if (!length_option->count()) spacing *= std::sqrt(double(from.quads.faces.size()) / target_faces);
+          reason += "error size field, step " + std::to_string(step);
+        } else {
+          face_scale = curvature_field(kRetrySizeTolerance);
+          reason += "the error size field did not get nearer: curvature size field";
+        }
         MapAttempt sized = igm_attempt(spacing);
-        sized.size_field = "error";
+        if (error_guides) sized.size_field = "error";
         bool better = false;
         if (sized.extraction.valid) {
           place(sized);
           better = within_count(sized) && measure(sized) < attempts[kept].hausdorff;
         }
         add(std::move(sized), reason);
-        if (!better) break;  // the measured error no longer guides the map: a further step would not either
-        kept = attempts.size() - 1;
-        if (attempts[kept].hausdorff <= kHausdorffTarget) break;
+        if (better) kept = attempts.size() - 1;
+        if (!error_guides || attempts[kept].hausdorff <= kHausdorffTarget) break;
+        error_guides = better;
       }
     }
     MapAttempt& map = attempts[kept];
