@@ -195,11 +195,14 @@ TEST_CASE("unused vertices go once the numbering is lost anyway", "[conditioning
 }
 
 TEST_CASE("coarse components are remeshed to the quad size, keeping sharp edges and borders", "[conditioning]") {
+  // Edges of 1 and 1.41 at h = 0.1: lines of 10 h and more, creases (at 0.2 they are shorter than
+  // crease_line_length = 8 h, and the tetrahedron is taken for a coarse smooth shape and rounded).
   qr::ConditioningOptions options;
-  options.quad_edge_length = 0.2;
+  options.quad_edge_length = 0.1;
   const qr::ConditionedMesh c = qr::load_and_condition(bad_input("tetrahedron.off"), options);
   CHECK(c.report.count("components_remeshed") == 1);
-  CHECK(c.report.remesh_edge_length == Approx(0.1));
+  CHECK(c.report.count("folds_smoothed") == 0);
+  CHECK(c.report.remesh_edge_length == Approx(0.05));
   CHECK(c.mesh.n_faces() > 100);
   reloaded(c.mesh);
   // Sharp edges kept: the volume is the tetrahedron's, and its corners are still vertices.

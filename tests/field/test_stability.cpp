@@ -44,8 +44,11 @@ TEST_CASE("features: the facet edges of a refined coarse organic mesh are no fea
   // feature edges) although the surface can be walked around them within 2 h; now 63.
   const std::string path = std::string(QR_DATA_DIR) + "/spot_lowres.obj";
   const TriMesh input = load_mesh(path);
+  // Conditioning now refines spot_lowres smoothly (its folds are no creases: test_feature_contrast.cpp);
+  // the refinement on the facets, with every sharp edge kept, is what this tests detection on.
   ConditioningOptions conditioning;
   conditioning.quad_edge_length = quad_size(input, 2000);
+  conditioning.crease_line_length = 0;
   const TriMesh mesh = load_and_condition(path, conditioning).mesh;
   REQUIRE(mesh.n_faces() > 10 * input.n_faces());
   REQUIRE(sharper_than(mesh, 35) > 600);
