@@ -67,6 +67,7 @@ constexpr const char* kWhyRequested = "the requested spacing";
 constexpr const char* kWhyFallback = "the integer-grid map failed: PGP at the same spacing";
 constexpr const char* kWhyFiner = "no valid map yet: a finer spacing";
 constexpr const char* kWhyCalibration = "face count more than 8 % off: the spacing corrected";
+constexpr const char* kWhyKeepInput = "no map valid: the regions it cannot cover keep the input's faces";
 
 const char* const kDescription = R"(quadremesh: remesh a triangle mesh into a quad mesh, unattended.
 
@@ -329,6 +330,7 @@ nlohmann::json extract_json(const qr::ExtractStats& s) {
           {"singularity_irregular", s.singularity_irregular},
           {"dislocation_irregular", s.dislocation_irregular},
           {"polygon_regions", s.polygon_regions},
+          {"input_regions", s.input_regions},
           {"requadrangulated_patches", s.requadrangulated_patches},
           {"paired_odd_faces", s.paired_odd_faces},
           {"split_polygons", s.split_polygons},
@@ -700,6 +702,19 @@ int main(int argc, char** argv) {
         add(igm_attempt(h * refine), kWhyFiner);
         if (attempts.back().extraction.valid) break;
       }
+    // No map is valid by joins and polygons (features, cones or handles closer than a quad apart:
+    // boot, sf129110_genus24): the map at the requested spacing (the integer-grid map when it
+    // exists) is extracted again with the regions it cannot cover kept as the input's own faces
+    // (remesh/extract.h, keep_input_faces), so the output has the input's topology, quads where
+    // the map gives them and reported triangles elsewhere, instead of a wrong chi or no faces.
+    if (std::none_of(attempts.begin(), attempts.end(), [](const MapAttempt& a) { return a.extraction.valid; })) {
+      MapAttempt keeping = attempts[attempts[0].igm || attempts.size() == 1 ? 0 : 1];
+      extract_options.keep_input_faces = true;
+      extract(keeping);
+      extract_options.keep_input_faces = false;
+      keeping.failure = keeping.extraction.valid ? "" : "its quad mesh fails validation";
+      add(std::move(keeping), kWhyKeepInput);
+    }
     // The first valid map; else the last resort at the requested spacing, unless it has no faces
     // and another attempt has some (an invalid mesh, reported, is more use than none).
     auto first = [&](auto&& accept) {
@@ -715,7 +730,9 @@ int main(int argc, char** argv) {
     // Border cells and feature strips make the count drift from area / h² (elephant_with_holes
     // +16 %, blade +20 % at 5000 quads): one more map at the spacing that count asks for, kept when
     // it is valid and nearer the request.
-    if (!length_option->count() && attempts[kept].extraction.valid && attempts[kept].h == h) {
+    // (Not on a map whose regions kept the input's faces: no other spacing validated.)
+    if (!length_option->count() && attempts[kept].extraction.valid && attempts[kept].h == h &&
+        attempts[kept].reason != kWhyKeepInput) {
       const auto miss = [&](const MapAttempt& a) { return std::abs(double(a.quads.faces.size()) / target_faces - 1); };
       if (miss(attempts[kept]) > kCountTolerance) {
         const double spacing = h * std::sqrt(double(attempts[kept].quads.faces.size()) / target_faces);
@@ -736,7 +753,8 @@ int main(int argc, char** argv) {
     // kSizedCountTolerance of --faces is kept (docs/param.md, "Size field").
     place(attempts[kept]);
     if (!adaptive_option->count() && attempts[kept].igm && attempts[kept].extraction.valid &&
-        attempts[kept].reason != kWhyFiner && measure(attempts[kept]) > kHausdorffTarget) {
+        attempts[kept].reason != kWhyFiner && attempts[kept].reason != kWhyKeepInput &&
+        measure(attempts[kept]) > kHausdorffTarget) {
       std::optional<qr::SurfaceTree> own_tree;  // of `mesh`, for attributing samples to its faces
       const qr::SurfaceTree& mesh_tree = &mesh == &input ? input_tree : coarse_tree ? *coarse_tree : own_tree.emplace(mesh);
       const auto within_count = [&](const MapAttempt& a) {
@@ -780,6 +798,12 @@ int main(int argc, char** argv) {
       warn("the integer-grid map of " + input_path + (map.extraction.valid ? " validates" : " has quads") +
            " only at h = " + fixed(map.h, 6) + " (requested " + fixed(h, 6) + "): about " +
            fixed(h * h / (map.h * map.h), 1) + "x the quads asked for");
+    if (map.reason == kWhyKeepInput) {
+      const auto quads = std::count_if(map.quads.faces.begin(), map.quads.faces.end(), [](const auto& f) { return f.size() == 4; });
+      warn("no parameterization of " + input_path + " gives a valid quad mesh (features, cones or handles closer than a quad): " +
+           std::to_string(map.extraction.input_regions) + " regions keep the input's triangles; " + std::to_string(quads) +
+           " of the " + std::to_string(map.quads.faces.size()) + " faces are quads");
+    }
     const std::string fallback_reason = attempts[0].failure;
     const std::optional<qr::IgmStats>& igm = map.igm;
     const std::optional<qr::PgpStats>& pgp = map.pgp;
