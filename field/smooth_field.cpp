@@ -16,24 +16,19 @@ using Complex = std::complex<double>;
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-// A complex entry h of the Hermitian matrix at (i, j) is the real block [Re h, -Im h; Im h, Re h].
-void add_block(std::vector<Eigen::Triplet<double>>& t, int i, int j, Complex h) {
-  t.emplace_back(2 * i, 2 * j, h.real());
-  t.emplace_back(2 * i, 2 * j + 1, -h.imag());
-  t.emplace_back(2 * i + 1, 2 * j, h.imag());
-  t.emplace_back(2 * i + 1, 2 * j + 1, h.real());
-}
-
-using Cholesky = Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>>;
+// The Hermitian matrix is factored as complex (CHOLMOD's complex supernodal LLT of the F x F form):
+// about half the time and memory of its real 2F x 2F form, the same minimizer.
+using Cholesky = Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<Complex>>;
 
 struct LowestMode {
-  Eigen::VectorXd vector;  // unit M-norm
+  Eigen::VectorXcd vector;  // unit M-norm
   double eigenvalue = 0;   // of H y = lambda M y
   int solves = 0;
 };
 
 // The lowest mode of H y = lambda M y (M diagonal, given as `mass`) in the span of `start`'s
-// Krylov space: Lanczos on H^-1 M in the M inner product, with full reorthogonalization, restarted
+// Krylov space: Lanczos on H^-1 M in the real M inner product Re <a, M b> (H^-1 M is self-adjoint
+// in it, as in the real 2F form of the system), with full reorthogonalization, restarted
 // from the best Ritz vector every kSteps solves, until the Ritz pair's residual is below 1e-4 of
 // its value (checked after every solve), then two inverse-iteration steps. Plain inverse iteration
 // converges at the rate lambda1 / lambda2, which on a remeshed torus (nearly degenerate lowest
@@ -41,32 +36,32 @@ struct LowestMode {
 // says little about tiny faces: their values stay noisy (armadillo at 1e-6 without the final
 // steps: 430 singularities instead of 170), and the inverse-iteration steps damp that noise by
 // the ratio of the lowest to the high eigenvalues.
-LowestMode lowest_mode(const Cholesky& chol, const Eigen::VectorXd& mass, const Eigen::VectorXd& start) {
+LowestMode lowest_mode(const Cholesky& chol, const Eigen::VectorXd& mass, const Eigen::VectorXcd& start) {
   constexpr int kSteps = 16, kCycles = 30, kPolish = 2;
   constexpr double kTolerance = 1e-4;
-  auto inner = [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b) { return a.dot(mass.cwiseProduct(b)); };
+  auto inner = [&](const Eigen::VectorXcd& a, const Eigen::VectorXcd& b) { return a.dot(mass.cwiseProduct(b)).real(); };
   LowestMode out;
-  auto inverse_step = [&](const Eigen::VectorXd& q) {
+  auto inverse_step = [&](const Eigen::VectorXcd& q) {
     ++out.solves;
-    return Eigen::VectorXd(chol.solve(mass.cwiseProduct(q)));
+    return Eigen::VectorXcd(chol.solve(Eigen::VectorXcd(mass.cwiseProduct(q))));
   };
   out.vector = start / std::sqrt(inner(start, start));
   bool converged = false;
   for (int cycle = 0; cycle < kCycles && !converged; ++cycle) {
-    std::vector<Eigen::VectorXd> basis{out.vector};
+    std::vector<Eigen::VectorXcd> basis{out.vector};
     Eigen::MatrixXd T = Eigen::MatrixXd::Zero(kSteps, kSteps);
     for (int j = 0; j < kSteps; ++j) {
-      Eigen::VectorXd w = inverse_step(basis[j]);
+      Eigen::VectorXcd w = inverse_step(basis[j]);
       T(j, j) = inner(w, basis[j]);
       for (int pass = 0; pass < 2; ++pass)
-        for (const Eigen::VectorXd& q : basis) w -= inner(w, q) * q;
+        for (const Eigen::VectorXcd& q : basis) w -= inner(w, q) * q;
       const double beta = std::sqrt(inner(w, w));
       const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> ritz(T.topLeftCorner(j + 1, j + 1));
       const double theta = ritz.eigenvalues()[j];  // largest of H^-1 M: the lowest lambda
       const Eigen::VectorXd s = ritz.eigenvectors().col(j);
       converged = beta * std::abs(s[j]) <= kTolerance * theta || beta <= 1e-14 * theta;  // or an invariant subspace
       if (converged || j + 1 == kSteps) {
-        Eigen::VectorXd y = Eigen::VectorXd::Zero(start.size());
+        Eigen::VectorXcd y = Eigen::VectorXcd::Zero(start.size());
         for (int i = 0; i <= j; ++i) y += s[i] * basis[i];
         out.vector = y / std::sqrt(inner(y, y));
         out.eigenvalue = 1 / theta;
@@ -77,7 +72,7 @@ LowestMode lowest_mode(const Cholesky& chol, const Eigen::VectorXd& mass, const 
     }
   }
   for (int k = 0; k < kPolish; ++k) {
-    const Eigen::VectorXd w = inverse_step(out.vector);
+    const Eigen::VectorXcd w = inverse_step(out.vector);
     out.vector = w / std::sqrt(inner(w, w));
   }
   return out;
@@ -106,11 +101,10 @@ SmoothField smooth_field(const TriMesh& mesh, const Frames& fr, const SmoothFiel
   for (int f = 0; f < nf; ++f) var[f] = var[f] == 0 ? n++ : -1;
 
   const std::vector<double> w = edge_weights(mesh, in.weights);
-  std::vector<Eigen::Triplet<double>> t;
-  t.reserve(static_cast<size_t>(mesh.n_edges()) * 16 + 2 * n);
-  Eigen::VectorXd b = Eigen::VectorXd::Zero(2 * n);
+  std::vector<Eigen::Triplet<Complex>> t;
+  t.reserve(static_cast<size_t>(mesh.n_edges()) * 2 + n);
+  Eigen::VectorXcd b = Eigen::VectorXcd::Zero(n);
   std::vector<double> diag(n, 0.0);
-  auto add_rhs = [&](int i, Complex z) { b[2 * i] += z.real(), b[2 * i + 1] += z.imag(); };
   for (auto e : mesh.edges()) {
     if (mesh.is_boundary(e)) continue;
     const auto h = mesh.halfedge_handle(e, 0);
@@ -122,12 +116,12 @@ SmoothField smooth_field(const TriMesh& mesh, const Frames& fr, const SmoothFiel
     if (vf >= 0) diag[vf] += we;
     if (vg >= 0) diag[vg] += we;
     if (vf >= 0 && vg >= 0) {
-      add_block(t, vg, vf, -we * r);
-      add_block(t, vf, vg, -we * std::conj(r));
+      t.emplace_back(vg, vf, -we * r);
+      t.emplace_back(vf, vg, -we * std::conj(r));
     } else if (vg >= 0) {
-      add_rhs(vg, we * r * fixed[f]);
+      b[vg] += we * r * fixed[f];
     } else if (vf >= 0) {
-      add_rhs(vf, we * std::conj(r) * fixed[g]);
+      b[vf] += we * std::conj(r) * fixed[g];
     }
   }
   // A tiny shift keeps the matrix definite on a flat torus (whose parallel field has zero energy);
@@ -140,25 +134,25 @@ SmoothField smooth_field(const TriMesh& mesh, const Frames& fr, const SmoothFiel
     if (var[f] < 0) continue;
     mass[f] = fr.area[f] / total_area * nf;
     diag[var[f]] += align[f] + 1e-9 * mean_diag * mass[f];
-    if (align[f] > 0) add_rhs(var[f], align[f] * std::polar(1.0, N * in.align_angle[f]));
+    if (align[f] > 0) b[var[f]] += align[f] * std::polar(1.0, N * in.align_angle[f]);
   }
-  for (int i = 0; i < n; ++i) add_block(t, i, i, diag[i]);
-  Eigen::VectorXd mass_diagonal(2 * n);
+  for (int i = 0; i < n; ++i) t.emplace_back(i, i, diag[i]);
+  Eigen::VectorXd mass_diagonal(n);
   for (int f = 0; f < nf; ++f)
-    if (var[f] >= 0) mass_diagonal[2 * var[f]] = mass_diagonal[2 * var[f] + 1] = mass[f];
+    if (var[f] >= 0) mass_diagonal[var[f]] = mass[f];
 
   SmoothField out;
   std::vector<Complex> u = fixed;
   if (n > 0) {
     auto t0 = Clock::now();
-    Eigen::SparseMatrix<double> H(2 * n, 2 * n);
+    Eigen::SparseMatrix<Complex> H(n, n);
     H.setFromTriplets(t.begin(), t.end());
     Cholesky chol;
     chol.compute(H);
     if (chol.info() != Eigen::Success) throw std::runtime_error("smooth field: the system is not positive definite");
     out.seconds_factorize = seconds_since(t0);
     t0 = Clock::now();
-    Eigen::VectorXd x = chol.solve(b);
+    Eigen::VectorXcd x = chol.solve(b);
     // Where the alignment binds, |x| ~ 1 (it follows |q| = 1). Where it is weak or absent, x is
     // small and merely the smoothing of the targets, noise included; there the smoothest field
     // takes over: the smallest eigenvector y of the same matrix (Lanczos on the same
@@ -168,7 +162,7 @@ SmoothField smooth_field(const TriMesh& mesh, const Frames& fr, const SmoothFiel
     for (int f = 0; f < nf; ++f)
       if (var[f] >= 0) {
         const int c = topo.face_component[f];
-        x_norm2[c] += mass[f] * x.segment<2>(2 * var[f]).squaredNorm();
+        x_norm2[c] += mass[f] * std::norm(x[var[f]]);
         comp_mass[c] += mass[f];
       }
     bool any_eigen = false;
@@ -183,15 +177,15 @@ SmoothField smooth_field(const TriMesh& mesh, const Frames& fr, const SmoothFiel
       // The matrix is block diagonal by component: the lowest mode of each component is found on
       // vectors supported on it. The start is the linear solution (it already leans towards the
       // smooth modes the alignment favours), or a constant where that is zero.
-      Eigen::VectorXd y = Eigen::VectorXd::Zero(2 * n);
+      Eigen::VectorXcd y = Eigen::VectorXcd::Zero(n);
       for (int c = 0; c < nc; ++c) {
         if (gamma[c] <= 0) continue;
-        Eigen::VectorXd start = Eigen::VectorXd::Zero(2 * n);
+        Eigen::VectorXcd start = Eigen::VectorXcd::Zero(n);
         for (int f = 0; f < nf; ++f)
-          if (var[f] >= 0 && topo.face_component[f] == c) start.segment<2>(2 * var[f]) = x.segment<2>(2 * var[f]);
+          if (var[f] >= 0 && topo.face_component[f] == c) start[var[f]] = x[var[f]];
         if (x_norm2[c] <= 0)
           for (int f = 0; f < nf; ++f)
-            if (var[f] >= 0 && topo.face_component[f] == c) start[2 * var[f]] = 1;
+            if (var[f] >= 0 && topo.face_component[f] == c) start[var[f]] = 1;
         const LowestMode mode = lowest_mode(chol, mass_diagonal, start);
         out.eigen_iterations += mode.solves;
         out.eigenvalue = std::max(out.eigenvalue, mode.eigenvalue);
@@ -202,19 +196,17 @@ SmoothField smooth_field(const TriMesh& mesh, const Frames& fr, const SmoothFiel
       std::vector<Complex> overlap(nc, 0.0);
       for (int f = 0; f < nf; ++f)
         if (in_eigen(f)) {
-          const Complex yf(y[2 * var[f]], y[2 * var[f] + 1]), xf(x[2 * var[f]], x[2 * var[f] + 1]);
-          overlap[topo.face_component[f]] += mass[f] * std::conj(yf) * xf;
+          overlap[topo.face_component[f]] += mass[f] * std::conj(y[var[f]]) * x[var[f]];
         }
       for (int f = 0; f < nf; ++f)
         if (in_eigen(f)) {
           const int c = topo.face_component[f];
           const Complex phase = std::abs(overlap[c]) > 0 ? overlap[c] / std::abs(overlap[c]) : Complex(1.0);
-          const Complex add = gamma[c] * phase * Complex(y[2 * var[f]], y[2 * var[f] + 1]);
-          x[2 * var[f]] += add.real(), x[2 * var[f] + 1] += add.imag();
+          x[var[f]] += gamma[c] * phase * y[var[f]];
         }
     }
     for (int f = 0; f < nf; ++f)
-      if (var[f] >= 0) u[f] = Complex(x[2 * var[f]], x[2 * var[f] + 1]);
+      if (var[f] >= 0) u[f] = x[var[f]];
     out.seconds_solve = seconds_since(t0);
   }
   out.theta.resize(nf);

@@ -34,8 +34,8 @@ struct SmoothField {
   double seconds_factorize = 0, seconds_solve = 0;
 };
 
-// Minimizes E (above) with one sparse Cholesky factorization (CHOLMOD) of the real 2F x 2F form
-// of the Hermitian system.
+// Minimizes E (above) with one sparse Cholesky factorization (CHOLMOD, complex) of the F x F
+// Hermitian system.
 SmoothField smooth_field(const TriMesh& mesh, const Frames& frames, const SmoothFieldInput& input);
 
 }  // namespace qr
