@@ -31,8 +31,9 @@ struct Reached {
 };
 
 // Vertices within graph distance `radius` of the nearest of `sources` (Dijkstra along edges), in
-// the order they are settled (increasing distance).
-std::vector<Reached> vertices_within(const TriMesh& mesh, const std::vector<int>& sources, double radius) {
+// the order they are settled (increasing distance), up to the first for which `enough` is true.
+template <class Enough>
+std::vector<Reached> vertices_within(const TriMesh& mesh, const std::vector<int>& sources, double radius, Enough enough) {
   std::map<int, std::pair<double, int>> best;  // vertex -> distance, source (sparse: balls are small)
   using Item = std::pair<double, int>;
   std::priority_queue<Item, std::vector<Item>, std::greater<>> heap;
@@ -44,6 +45,7 @@ std::vector<Reached> vertices_within(const TriMesh& mesh, const std::vector<int>
     const auto [dv, source] = best.at(v);
     if (d > dv) continue;
     out.push_back({v, source, d});
+    if (enough(out.back())) break;
     for (auto w : mesh.vv_range(mesh.vertex_handle(v))) {
       const double dw = d + (mesh.point(w) - mesh.point(mesh.vertex_handle(v))).norm();
       if (dw > radius) continue;
@@ -54,6 +56,10 @@ std::vector<Reached> vertices_within(const TriMesh& mesh, const std::vector<int>
     }
   }
   return out;
+}
+
+std::vector<Reached> vertices_within(const TriMesh& mesh, const std::vector<int>& sources, double radius) {
+  return vertices_within(mesh, sources, radius, [](const Reached&) { return false; });
 }
 
 // Singularities whose indices sum to 0 (an opposite pair, or e.g. a +1/2 between two -1/4), all
@@ -77,9 +83,13 @@ std::vector<Cluster> cancelling_clusters(const TriMesh& mesh, const std::map<int
   constexpr int kOthers = 3;
   std::vector<Cluster> candidates;
   for (const auto& [v, k] : numerator) {
-    std::vector<std::pair<int, double>> near;  // in increasing distance (Dijkstra order)
-    for (const Reached& r : vertices_within(mesh, {v}, radius))
-      if (r.vertex != v && numerator.count(r.vertex) && near.size() < kNeighbours) near.push_back({r.vertex, r.distance});
+    // The nearest ones in increasing distance (Dijkstra order): the search stops at the last
+    // needed, which matters once the wider stages' radius spans the whole surface.
+    std::vector<std::pair<int, double>> near;
+    vertices_within(mesh, {v}, radius, [&](const Reached& r) {
+      if (r.vertex != v && numerator.count(r.vertex)) near.push_back({r.vertex, r.distance});
+      return near.size() == kNeighbours;
+    });
     const int m = static_cast<int>(near.size());
     for (unsigned mask = 1; mask < (1u << m); ++mask) {
       if (std::popcount(mask) > kOthers) continue;
