@@ -412,8 +412,10 @@ long long place_on_phong_surface(Surface& surface, const Surface::Property_map<S
 
 // Isotropic remeshing of every component that needs it, keeping border and sharp edges as
 // polylines (split, never moved off) and their corners (vertices on != 2 kept edges) fixed.
+// `reference` receives the surface before remeshing when vertices were placed off its facets.
 void remesh_components(Surface& surface, Surface::Property_map<Surface::Face_index, std::size_t> component,
-                       double h, double zero_area, const ConditioningOptions& options, ConditioningReport& report) {
+                       double h, double zero_area, const ConditioningOptions& options, ConditioningReport& report,
+                       TriMesh& reference) {
   if (!(h > 0) || surface.number_of_faces() == 0) return;
 
   std::size_t n = 0;
@@ -486,6 +488,7 @@ void remesh_components(Surface& surface, Surface::Property_map<Surface::Face_ind
                                .vertex_is_constrained_map(corner)
                                .protect_constraints(false));
   const long long moved = place_on_phong_surface(surface, constrained, phong);
+  if (moved > 0) reference = coarse_mesh;
   surface.remove_property_map(constrained);
   surface.remove_property_map(corner);
   surface.collect_garbage();
@@ -554,7 +557,7 @@ ConditionedMesh condition_soup(const std::string& path, const PolygonSoup& soup,
   const double h = quad_edge_length(surface, options);
   const double zero_area = zero_area_tolerance(surface);
   auto component = drop_junk_components(surface, h, zero_area, options, report);
-  remesh_components(surface, component, h, zero_area, options, report);
+  remesh_components(surface, component, h, zero_area, options, report, result.reference);
   if (as_loaded && !report.changed()) return finish(std::move(*as_loaded));
   // The file's numbering is lost now, and with it the only reason to keep unused vertices: they
   // would stretch the bounding box and count as surface samples in the distances.

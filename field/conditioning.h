@@ -87,6 +87,9 @@ nlohmann::json to_json(const ConditioningReport& report);
 struct ConditionedMesh {
   TriMesh mesh;
   ConditioningReport report;
+  // The repaired surface before remeshing, when the remeshing moved vertices off its facets
+  // (folds_smoothed); empty otherwise. Distances to "the input" are measured to it, not to `mesh`.
+  TriMesh reference;
 };
 
 // Reads `path` as a raw polygon soup (read_polygon_soup), repairs it and returns the mesh with the

@@ -43,8 +43,11 @@ namespace {
 constexpr int kDefaultQuads = 2000;
 constexpr double kMaxQuads = 2e7;       // larger requests are refused before any work (memory)
 constexpr double kNyquistEdges = 2;     // PGP aliases when h is below this many mesh edge lengths
-// Finer spacings of the integer-grid map when its quads fail validation at the requested one
-// (2x and 4x the quads).
+// When the integer-grid map's quads fail validation at a spacing, spacings a few % off it are
+// tried first: such failures are often local accidents of the rounding (elephant_with_holes at
+// 2000 quads, rounded facets: valid at h = 0.0255 and 0.0263, not at 0.0259); then finer ones
+// (2x and 4x the quads), where features and cones closer than a quad apart get room.
+constexpr double kNudgeSteps[] = {0.97, 1.03};
 constexpr double kRefineSteps[] = {0.7071067811865476, 0.5};
 // With --faces, a valid map whose face count misses the request by more than this is redone once
 // at the spacing that count calls for.
@@ -65,6 +68,7 @@ constexpr double kSizedCountTolerance = 0.15;
 // Why an attempt was made (param.attempts[].reason; the finer ones are warned about).
 constexpr const char* kWhyRequested = "the requested spacing";
 constexpr const char* kWhyFallback = "the integer-grid map failed: PGP at the same spacing";
+constexpr const char* kWhyNudge = "no valid map yet: a spacing 3 % off";
 constexpr const char* kWhyFiner = "no valid map yet: a finer spacing";
 constexpr const char* kWhyCalibration = "face count more than 8 % off: the spacing corrected";
 constexpr const char* kWhyKeepInput = "no map valid: the regions it cannot cover keep the input's faces";
@@ -443,6 +447,7 @@ int main(int argc, char** argv) {
     // Conditioning (field/conditioning.h): repairs, drops tiny components, remeshes components
     // much coarser than h; --strict and --no-conditioning read the file as the loader does.
     std::optional<qr::ConditioningReport> conditioning;
+    qr::TriMesh reference;  // the file's facets, when conditioning moved the surface off them
     const qr::TriMesh input = [&] {
       if (no_conditioning) return qr::load_mesh(input_path);
       qr::ConditioningOptions options;
@@ -453,6 +458,7 @@ int main(int argc, char** argv) {
       options.min_component_quads = min_component;
       qr::ConditionedMesh conditioned = qr::load_and_condition(input_path, options);
       conditioning = conditioned.report;
+      reference = std::move(conditioned.reference);
       return std::move(conditioned.mesh);
     }();
     if (conditioning && !quiet)
@@ -652,6 +658,12 @@ int main(int argc, char** argv) {
     // One tree of the input for projection, smoothing, the limit distance and the metrics (at 1M
     // input faces each tree costs about 1.3 s and 200 MB; there used to be three of them).
     const qr::SurfaceTree input_tree(input);
+    // Distances are the user's: to the file's surface. Conditioning that rounds a coarse smooth
+    // input's facets (folds_smoothed) places the quads on the rounded surface, measured to the facets.
+    const qr::TriMesh& measured = reference.n_faces() > 0 ? reference : input;
+    const std::optional<qr::SurfaceTree> reference_tree =
+        &measured == &input ? std::nullopt : std::make_optional<qr::SurfaceTree>(measured);
+    const qr::SurfaceTree& measured_tree = reference_tree ? *reference_tree : input_tree;
     // Features are the edges of `mesh`; coarsening kept them as they are in `input`. Without any,
     // no vertex is held and the coarse mesh needs no tree.
     const bool has_features =
@@ -676,7 +688,7 @@ int main(int argc, char** argv) {
       a.place_seconds = seconds_since(t);
     };
     auto measure = [&](MapAttempt& a) {
-      a.metrics = qr::quad_metrics(a.quads, &input, &input_tree);
+      a.metrics = qr::quad_metrics(a.quads, &measured, &measured_tree);
       a.hausdorff = std::max(a.metrics->quads_to_input, a.metrics->input_to_quads);
       return a.hausdorff;
     };
@@ -697,11 +709,17 @@ int main(int argc, char** argv) {
              " fails validation; falling back to periodic global parameterization");
       add(pgp_attempt(h), attempts.empty() ? kWhyRequested : kWhyFallback);
     }
-    if (param_method == "igm" && !attempts.back().extraction.valid && attempts[0].integrable)
-      for (const double refine : kRefineSteps) {
-        add(igm_attempt(h * refine), kWhyFiner);
+    if (param_method == "igm" && !attempts.back().extraction.valid && attempts[0].integrable) {
+      for (const double nudge : kNudgeSteps) {
+        add(igm_attempt(h * nudge), kWhyNudge);
         if (attempts.back().extraction.valid) break;
       }
+      if (!attempts.back().extraction.valid)
+        for (const double refine : kRefineSteps) {
+          add(igm_attempt(h * refine), kWhyFiner);
+          if (attempts.back().extraction.valid) break;
+        }
+    }
     // No map is valid by joins and polygons (features, cones or handles closer than a quad apart:
     // boot, sf129110_genus24): the map at the requested spacing (the integer-grid map when it
     // exists) is extracted again with the regions it cannot cover kept as the input's own faces
@@ -736,11 +754,17 @@ int main(int argc, char** argv) {
       const auto miss = [&](const MapAttempt& a) { return std::abs(double(a.quads.faces.size()) / target_faces - 1); };
       if (miss(attempts[kept]) > kCountTolerance) {
         const double spacing = h * std::sqrt(double(attempts[kept].quads.faces.size()) / target_faces);
-        MapAttempt calibrated = attempts[kept].pgp ? pgp_attempt(spacing) : igm_attempt(spacing);
-        calibrated.calibration = true;
-        const bool better = calibrated.extraction.valid && miss(calibrated) < miss(attempts[kept]);
-        add(std::move(calibrated), kWhyCalibration);
-        if (better) kept = attempts.size() - 1;
+        const bool pgp = attempts[kept].pgp.has_value();
+        const std::size_t uncalibrated = kept;
+        for (const double nudge : {1.0, kNudgeSteps[0], kNudgeSteps[1]}) {
+          MapAttempt calibrated = pgp ? pgp_attempt(spacing * nudge) : igm_attempt(spacing * nudge);
+          calibrated.calibration = true;
+          const bool valid = calibrated.extraction.valid;
+          const bool better = valid && miss(calibrated) < miss(attempts[uncalibrated]);
+          add(std::move(calibrated), nudge == 1.0 ? kWhyCalibration : kWhyNudge);
+          if (better) kept = attempts.size() - 1;
+          if (valid || pgp) break;
+        }
       }
     }
     // Uniform quads cut through the surface where it is curved at their scale (tips, fingers,
@@ -771,7 +795,7 @@ int main(int argc, char** argv) {
           error_options.edge_length = from.h;
           error_options.target = kErrorAim * kHausdorffTarget / 100 * diagonal;
           face_scale = qr::error_size_field(mesh, design.frames, from.scale,
-                                            face_errors(from.quads, input, input_tree, mesh, mesh_tree), error_options);
+                                            face_errors(from.quads, measured, measured_tree, mesh, mesh_tree), error_options);
           // The shrunk faces' quads come from the faces with slack, but a seamless map follows the
           // field only in part: the spacing is corrected for the count the measured map had.
           if (!length_option->count()) spacing *= std::sqrt(double(from.quads.faces.size()) / target_faces);
@@ -851,7 +875,7 @@ int main(int argc, char** argv) {
     const qr::Subdivision subdivision = qr::subdivide(quads, levels);
     const bool subdivision_valid = subdivision.check.valid;
     const double limit_distance =
-        subdivision_valid ? qr::max_distance_percent(subdivision.limit_points, input, &input_tree) : 0;
+        subdivision_valid ? qr::max_distance_percent(subdivision.limit_points, measured, &measured_tree) : 0;
     finish_stage("subdivision", subdivision_valid ? "OpenSubdiv accepts, limit distance " +
                                                         fixed(limit_distance, 3) + "% of diagonal"
                                                   : "OpenSubdiv REJECTS: " + subdivision.check.message);
@@ -859,8 +883,8 @@ int main(int argc, char** argv) {
       warn("OpenSubdiv rejects the quad mesh of " + input_path + " (" + qr::one_line(subdivision.check.message) +
            "); it is written anyway" + (preview_path.empty() ? "" : ", the preview is not"));
 
-    const qr::QuadMetrics metrics = map.metrics ? *map.metrics : qr::quad_metrics(quads, &input, &input_tree);
-    const double mean_quads_to_input = mean_distance_percent(quad_samples(quads), input_tree, diagonal);
+    const qr::QuadMetrics metrics = map.metrics ? *map.metrics : qr::quad_metrics(quads, &measured, &measured_tree);
+    const double mean_quads_to_input = mean_distance_percent(quad_samples(quads), measured_tree, diagonal);
     const double mean_input_to_quads = metrics.mean_input_to_quads;
     finish_stage("metrics");
 

@@ -179,12 +179,14 @@ TEST_CASE("quadremesh: a map that fails validation at the requested size is retr
 }
 
 TEST_CASE("quadremesh: the spacing is corrected once when the face count misses the request", "[quadremesh][slow]") {
-  // elephant_with_holes (106 holes) at 2000 quads: its border cells give 2651 faces at h from the
-  // area; the map at h * sqrt(2651 / 2000) is valid and nearer the request. (--adaptive-size 0:
-  // without the size-field retry, which its quads more than 1 % from the input would add.)
+  // elephant_with_holes (106 holes) at 2000 quads, as in the file: its border cells give 2679
+  // faces at h from the area; the map at h * sqrt(2679 / 2000) is valid and nearer the request.
+  // (--adaptive-size 0: without the size-field retry, which its quads more than 1 % from the input
+  // would add. --no-conditioning: rounded by conditioning, its calibrated maps at that spacing and
+  // 3 % either side all fail validation, and the first map, 2740 faces, is kept.)
   Sandbox box("calibrate");
   const Run run = box.run(quoted(kData + "/elephant_with_holes.obj") +
-                          " out.obj --faces 2000 --report r.json --quiet --adaptive-size 0");
+                          " out.obj --faces 2000 --report r.json --quiet --adaptive-size 0 --no-conditioning");
   INFO("stderr: " << run.err);
   REQUIRE(run.exit_code == 0);
   const auto report = nlohmann::json::parse(contents(box.dir / "r.json"));
