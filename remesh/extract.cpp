@@ -324,8 +324,8 @@ class Extractor {
 
   // Per region, V - E + F plus the input border loops it surrounds (1 for a disk, the holes it
   // surrounds being kept as holes of the polygon closing it).
-  std::vector<int> region_euler(const std::vector<int>& of_face, int count) const {
-    std::vector<int> euler = surrounded_holes(of_face, count);
+  // Adds to euler[r] the faces of region r (of_face) minus the edges it touches.
+  void add_faces_minus_edges(const std::vector<int>& of_face, std::vector<int>& euler) const {
     for (auto f : mesh_.faces())
       if (of_face[f.idx()] >= 0) ++euler[of_face[f.idx()]];
     for (auto e : mesh_.edges()) {
@@ -333,6 +333,11 @@ class Extractor {
       const int r = a.is_valid() && of_face[a.idx()] >= 0 ? of_face[a.idx()] : b.is_valid() ? of_face[b.idx()] : -1;
       if (r >= 0) --euler[r];
     }
+  }
+
+  std::vector<int> region_euler(const std::vector<int>& of_face, int count) const {
+    std::vector<int> euler = surrounded_holes(of_face, count);
+    add_faces_minus_edges(of_face, euler);
     for (auto v : mesh_.vertices()) {
       int region = -1;
       for (auto f : mesh_.vf_range(v))
@@ -440,13 +445,7 @@ class Extractor {
   template <class MakeSingular>
   bool keep_non_disk_pieces(const std::vector<int>& piece, int count, MakeSingular&& make_singular) const {
     std::vector<int> euler(count, 0);
-    for (auto f : mesh_.faces())
-      if (piece[f.idx()] >= 0) ++euler[piece[f.idx()]];
-    for (auto e : mesh_.edges()) {
-      const FH a = mesh_.face_handle(mesh_.halfedge_handle(e, 0)), b = mesh_.face_handle(mesh_.halfedge_handle(e, 1));
-      const int p = a.is_valid() && piece[a.idx()] >= 0 ? piece[a.idx()] : b.is_valid() ? piece[b.idx()] : -1;
-      if (p >= 0) --euler[p];
-    }
+    add_faces_minus_edges(piece, euler);
     for (auto v : mesh_.vertices()) {
       int p = -1;
       for (auto f : mesh_.vf_range(v))
