@@ -8,9 +8,11 @@
 #include <cmath>
 #include <cstdint>
 #include <functional>
+#include <iomanip>
 #include <limits>
 #include <numeric>
 #include <set>
+#include <sstream>
 #include <stdexcept>
 
 namespace qr {
@@ -1445,6 +1447,29 @@ struct Validation {
   bool matches(const Shape& input) const { return bad_vertices.empty() && shape == input; }
 };
 
+// The checks of `v` that fail against `input`, with their counts and the first bad vertex's
+// position, for the report (ExtractStats::failure); "" when none does.
+std::string describe_failure(const Validation& v, const Shape& input, const QuadMesh& q) {
+  std::vector<std::string> parts;
+  if (q.faces.empty()) parts.push_back("no faces");
+  auto in_out = [&](const char* what, int a, int b) {
+    if (a != b) parts.push_back(std::string(what) + " " + std::to_string(a) + " -> " + std::to_string(b));
+  };
+  if (!v.bad_vertices.empty()) {
+    const Vec3 p = q.points[v.bad_vertices.front()];
+    std::ostringstream where;
+    where << std::setprecision(6) << "(" << p[0] << ", " << p[1] << ", " << p[2] << ")";
+    parts.push_back(std::to_string(v.nonmanifold_edges) + " non-manifold edges, " +
+                    std::to_string(v.bad_vertices.size()) + " non-manifold vertices, the first at " + where.str());
+  }
+  in_out("chi", input.euler, v.shape.euler);
+  in_out("border loops", input.borders, v.shape.borders);
+  in_out("components", input.components, v.shape.components);
+  std::string s;
+  for (const std::string& x : parts) s += (s.empty() ? "" : "; ") + x;
+  return s;
+}
+
 Shape input_shape(const TriMesh& mesh) {
   const Topology t = compute_topology(mesh);
   Shape s;
@@ -1718,6 +1743,7 @@ QuadMesh extract_on(const TriMesh& mesh, const Parameterization& param, const Ex
     s.nonmanifold_edges = v.nonmanifold_edges;
     s.nonmanifold_vertices = int(v.bad_vertices.size());
     s.valid = v.matches(input);
+    s.failure = describe_failure(v, input, out);
     const int regions = int(extractor.region_singularities_.size());
     std::map<int, int> valence;  // faces per vertex (the valence of an interior vertex)
     for (const auto& f : out.faces)

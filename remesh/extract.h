@@ -20,6 +20,7 @@
 #include "field/field.h"
 #include "remesh/quad_mesh.h"
 #include <map>
+#include <string>
 #include <vector>
 
 namespace qr {
@@ -70,6 +71,10 @@ struct ExtractStats {
   int input_euler = 0, output_euler = 0;
   int nonmanifold_vertices = 0, nonmanifold_edges = 0;  // of the output (0 unless all fallbacks failed)
   bool valid = false;           // output manifold with the input's Euler characteristic, border loops, components
+  // Why validation failed ("" when valid): the checks that failed with their counts, input -> output
+  // ("2 non-manifold edges, 3 non-manifold vertices, the first at (x, y, z); chi 2 -> 0; border
+  // loops 53 -> 49; components 20 -> 19"), of the last attempt (the one returned).
+  std::string failure;
   std::map<int, int> faces_by_size;
 };
 

@@ -42,6 +42,8 @@ TEST_CASE("a singular band around a torus's tube keeps the genus with the input'
   ExtractStats before;
   extract_quads(shape.mesh, shape.param, options, &before);
   CHECK_FALSE(before.valid);  // joins and polygons: the genus is lost
+  // The failure names the checks: grown around the tube until it covers the torus, the band leaves no face.
+  CHECK(before.failure == "no faces; components 1 -> 0");
 
   options.keep_input_faces = true;
   ExtractStats stats;
@@ -73,6 +75,7 @@ TEST_CASE("a wholly singular surface comes out as its own faces, not empty", "[e
   ExtractOptions options;
   ExtractStats before;
   CHECK(extract_quads(shape.mesh, shape.param, options, &before).faces.empty());
+  CHECK(before.failure == "no faces; components 1 -> 0");
 
   options.keep_input_faces = true;
   ExtractStats stats;
@@ -90,5 +93,6 @@ TEST_CASE("a valid map is extracted the same with keep_input_faces", "[extract][
   const QuadMesh q = extract_quads(shape.mesh, shape.param, options, &stats);
   check_topology(q, shape.mesh, stats);
   CHECK(stats.input_regions == 0);
+  CHECK(stats.failure.empty());
   CHECK(q.faces.size() == 12 * 6);
 }
