@@ -27,59 +27,107 @@ using Triplets = std::vector<Eigen::Triplet<double>>;
 
 int mod4(int k) { return ((k % 4) + 4) % 4; }
 
-// CHOLMOD's supernodal P A P^T = L L^T of the continuous block, which also forms the Schur
-// complement onto the lattice coordinates: factoring the whole system [[A, G], [G^T, C]] with A's
-// own ordering first and the lattice coordinates last gives L = [[L11, 0], [L21, L22]] with
-// L21 L21^T = G^T A^-1 G, so S = C - G^T A^-1 G = L22 L22^T. The supernodal factorization forms
-// L21 L21^T with dense kernels on the supernodes; the earlier way (Y = L11^-1 P G column block by
-// column block, then the sparse product Y^T Y) took 161 s of the map's 195 (wall, loaded machine) on
-// tower_holes at 5000 quads, now 6 s.
-class SupernodalFactor : public Eigen::CholmodSupernodalLLT<SpMat, Eigen::Lower> {
+// One CHOLMOD supernodal factorization serves both the solves with the continuous block A and the
+// Schur complement onto the lattice coordinates: factoring the whole system [[A, G], [G^T, C]] in
+// A's own (AMD) ordering with the lattice coordinates appended last gives L = [[L11, 0], [L21, L22]]
+// with L11 L11^T = P A P^T and L21 L21^T = G^T A^-1 G, so S = C - G^T A^-1 G = L22 L22^T, read from
+// the factor's last m columns. The supernodal factorization forms L21 L21^T with dense kernels on
+// the supernodes (the earlier way, Y = L11^-1 P G by blocks of solves and the sparse product Y^T Y,
+// took 161 s of the map's 195 on tower_holes at 5000 quads, this 6 s). A x = b is solved with L11
+// alone: L w = P [b; 0], the lattice part of w set to 0, L^T v = w leaves v = [P x; 0]. Until
+// session 7 A was factored on its own as well, for the solves: twice the time and, at 1M faces,
+// two factors (and a simplicial copy of the second) alive at once.
+class LatticeFactor {
  public:
-  // S = C - G^T A^-1 G for this factor's A (n x n), G (n x m) and C (m x m, symmetric).
-  Eigen::MatrixXd schur_complement(const SpMat& A, const SpMat& G, const SpMat& C) {
-    const int n = static_cast<int>(A.rows()), m = static_cast<int>(C.rows());
+  LatticeFactor() { cholmod_start(&common_); }
+  ~LatticeFactor() {
+    cholmod_free_factor(&factor_, &common_);
+    cholmod_finish(&common_);
+  }
+  LatticeFactor(const LatticeFactor&) = delete;
+  LatticeFactor& operator=(const LatticeFactor&) = delete;
+
+  // Factors [[A, G], [G^T, C]] (A n x n and C m x m symmetric, their lower triangles are read; G
+  // n x m) and returns S = C - G^T A^-1 G. Throws std::runtime_error when it is not positive definite.
+  Eigen::MatrixXd factor(const SpMat& A, const SpMat& G, const SpMat& C) {
+    n_ = static_cast<int>(A.rows());
+    const int m = static_cast<int>(C.rows());
+    // A's fill-reducing ordering (AMD, postordered: what a factorization of A alone would use).
+    cholmod_sparse view = Eigen::viewAsCholmod(A);
+    view.stype = -1;  // CHOLMOD reads the lower triangle
+    common_.supernodal = CHOLMOD_SUPERNODAL;
+    common_.nmethods = 1;
+    common_.method[0].ordering = CHOLMOD_AMD;
+    cholmod_factor* symbolic = cholmod_analyze(&view, &common_);
+    if (!symbolic) throw std::runtime_error("integer grid map: the ordering failed");
+    std::vector<int> order(n_ + m);
+    const int* perm = static_cast<const int*>(symbolic->Perm);
+    std::copy(perm, perm + n_, order.begin());
+    std::iota(order.begin() + n_, order.end(), n_);
+    cholmod_free_factor(&symbolic, &common_);
+    // The whole system's lower triangle, A's columns first.
     Triplets t;
     t.reserve(A.nonZeros() + G.nonZeros() + C.nonZeros());
-    for (int k = 0; k < n; ++k)  // lower triangles only (CHOLMOD reads stype -1)
+    for (int k = 0; k < n_; ++k)
       for (SpMat::InnerIterator it(A, k); it; ++it)
         if (it.row() >= k) t.emplace_back(it.row(), k, it.value());
     for (int k = 0; k < m; ++k) {
-      for (SpMat::InnerIterator it(G, k); it; ++it) t.emplace_back(n + k, it.row(), it.value());
+      for (SpMat::InnerIterator it(G, k); it; ++it) t.emplace_back(n_ + k, it.row(), it.value());
       for (SpMat::InnerIterator it(C, k); it; ++it)
-        if (it.row() >= k) t.emplace_back(n + it.row(), n + k, it.value());
+        if (it.row() >= k) t.emplace_back(n_ + it.row(), n_ + k, it.value());
     }
-    SpMat whole(n + m, n + m);
+    SpMat whole(n_ + m, n_ + m);
     whole.setFromTriplets(t.begin(), t.end());
-    cholmod_sparse view = Eigen::viewAsCholmod(whole);
+    Triplets().swap(t);
+    view = Eigen::viewAsCholmod(whole);
     view.stype = -1;
-    std::vector<int> order(n + m);
-    const int* perm = static_cast<const int*>(m_cholmodFactor->Perm);
-    std::copy(perm, perm + n, order.begin());
-    std::iota(order.begin() + n, order.end(), n);
-    cholmod_common& c = cholmod();
-    const int nmethods = c.nmethods, ordering = c.method[0].ordering, postorder = c.postorder;
-    c.nmethods = 1, c.method[0].ordering = CHOLMOD_GIVEN, c.postorder = false;  // keep the lattice block last
-    cholmod_factor* L = cholmod_analyze_p(&view, order.data(), nullptr, 0, &c);
-    c.nmethods = nmethods, c.method[0].ordering = ordering, c.postorder = postorder;
-    const bool factored = L && cholmod_factorize(&view, L, &c) && L->minor == L->n &&
-                          cholmod_change_factor(CHOLMOD_REAL, true, false, true, true, L, &c);
+    common_.method[0].ordering = CHOLMOD_GIVEN, common_.postorder = false;  // keep the lattice block last
+    factor_ = cholmod_analyze_p(&view, order.data(), nullptr, 0, &common_);
+    if (!factor_ || !cholmod_factorize(&view, factor_, &common_) || factor_->minor != factor_->n)
+      throw std::runtime_error("integer grid map: the system is not positive definite");
+    const int* last = static_cast<const int*>(factor_->Perm) + n_;
+    if (!std::equal(last, last + m, order.begin() + n_)) throw std::logic_error("integer grid map: lattice block moved");
+    // L22 from the supernodes holding columns n.. (each column-major, its rows from the diagonal down).
     Eigen::MatrixXd L22 = Eigen::MatrixXd::Zero(m, m);
-    if (factored) {
-      const int* last = static_cast<const int*>(L->Perm) + n;
-      if (!std::equal(last, last + m, order.begin() + n)) throw std::logic_error("integer grid map: lattice block moved");
-      const int* p = static_cast<const int*>(L->p);
-      const int* i = static_cast<const int*>(L->i);
-      const double* x = static_cast<const double*>(L->x);
-      for (int j = 0; j < m; ++j)
-        for (int k = p[n + j]; k < p[n + j + 1]; ++k) L22(i[k] - n, j) = x[k];
+    const int* super = static_cast<const int*>(factor_->super);
+    const int* pi = static_cast<const int*>(factor_->pi);
+    const int* px = static_cast<const int*>(factor_->px);
+    const int* rows = static_cast<const int*>(factor_->s);
+    const double* x = static_cast<const double*>(factor_->x);
+    for (std::size_t s = 0; s < factor_->nsuper; ++s) {
+      const int k1 = super[s], k2 = super[s + 1], nsrow = pi[s + 1] - pi[s];
+      for (int k = std::max(k1, n_); k < k2; ++k)
+        for (int r = k - k1; r < nsrow; ++r) L22(rows[pi[s] + r] - n_, k - n_) = x[px[s] + (k - k1) * nsrow + r];
     }
-    cholmod_free_factor(&L, &c);
-    if (!factored) throw std::runtime_error("integer grid map: the system is not positive definite");
     Eigen::MatrixXd S = Eigen::MatrixXd::Zero(m, m);
     S.selfadjointView<Eigen::Lower>().rankUpdate(L22);
     return S.selfadjointView<Eigen::Lower>();
   }
+
+  // A^-1 b for the factored A.
+  Eigen::VectorXd solve(const Eigen::VectorXd& b) const {
+    const int size = static_cast<int>(factor_->n);
+    cholmod_dense* w = cholmod_zeros(size, 1, CHOLMOD_REAL, &common_);
+    const int* perm = static_cast<const int*>(factor_->Perm);
+    double* wx = static_cast<double*>(w->x);
+    for (int k = 0; k < n_; ++k) wx[k] = b[perm[k]];
+    cholmod_dense* forward = cholmod_solve(CHOLMOD_L, factor_, w, &common_);
+    cholmod_free_dense(&w, &common_);
+    double* fx = static_cast<double*>(forward->x);
+    std::fill(fx + n_, fx + size, 0.0);
+    cholmod_dense* back = cholmod_solve(CHOLMOD_Lt, factor_, forward, &common_);
+    cholmod_free_dense(&forward, &common_);
+    const double* bx = static_cast<const double*>(back->x);
+    Eigen::VectorXd out(n_);
+    for (int k = 0; k < n_; ++k) out[perm[k]] = bx[k];
+    cholmod_free_dense(&back, &common_);
+    return out;
+  }
+
+ private:
+  mutable cholmod_common common_;  // the solves' workspace
+  cholmod_factor* factor_ = nullptr;
+  int n_ = 0;
 };
 
 // Coordinate c of R^k x as (component of x, sign), R (u, v) = (-v, u).
@@ -198,9 +246,9 @@ std::vector<IntRow> integer_kernel(int n, const std::vector<IntRow>& rows) {
 // Q = S^-1, which is then updated by Q -= Q_j Q_j^T / Q_jj (the inverse of S restricted to the
 // variables still free). The free variables are kept in the leading block of Q (a fixed one is
 // swapped to the end of it), so each update costs (free count)^2: m^3 / 3 in all instead of m^3.
-std::vector<long long> greedy_rounding(const Eigen::MatrixXd& S, const Eigen::VectorXd& b, double& max_change) {
-  const int m = static_cast<int>(S.rows());
-  Eigen::MatrixXd Q = S.ldlt().solve(Eigen::MatrixXd::Identity(m, m));
+// Q is S^-1 (a copy: the rounding consumes it).
+std::vector<long long> greedy_rounding(Eigen::MatrixXd Q, const Eigen::VectorXd& b, double& max_change) {
+  const int m = static_cast<int>(Q.rows());
   Eigen::VectorXd y = Q * b;
   std::vector<int> variable(m);  // position in Q and y -> variable number
   std::iota(variable.begin(), variable.end(), 0);
@@ -234,6 +282,16 @@ Vec3 edge_vector(const TriMesh& mesh, HalfedgeHandle h) {
   return mesh.point(mesh.to_vertex_handle(h)) - mesh.point(mesh.from_vertex_handle(h));
 }
 
+// The halfedges h[i] of face fh (corner i = to_vertex(h[i])) and the gradients of its linear basis
+// functions, grad B_i = n x e_i / (2 A_f), e_i the edge opposite corner i.
+void face_gradients(const TriMesh& mesh, const Frames& frames, OpenMesh::FaceHandle fh, HalfedgeHandle h[3], Vec3 grad[3]) {
+  h[0] = mesh.halfedge_handle(fh);
+  h[1] = mesh.next_halfedge_handle(h[0]);
+  h[2] = mesh.next_halfedge_handle(h[1]);
+  for (int i = 0; i < 3; ++i)
+    grad[i] = OpenMesh::cross(frames.normal[fh.idx()], edge_vector(mesh, h[(i + 2) % 3])) / (2 * frames.area[fh.idx()]);
+}
+
 // The halfedge out of v whose face the counterclockwise walk starts in: after the border on
 // border vertices, else the first one with a face (invalid for isolated vertices).
 HalfedgeHandle walk_start(const TriMesh& mesh, OpenMesh::VertexHandle v) {
@@ -264,7 +322,8 @@ bool walk_corners(const TriMesh& mesh, OpenMesh::VertexHandle v, Visit visit) {
   }
 }
 
-void check_options(const TriMesh& mesh, const DirectionField& field, const IgmOptions& options) {
+// The options the solve reads (spacing and face scale).
+void check_solve_options(const TriMesh& mesh, const IgmOptions& options) {
   if (!(options.edge_length > 0) || !std::isfinite(options.edge_length))
     throw InputError("param: the edge length must be positive and finite");
   if (!options.face_scale.empty() && options.face_scale.size() != mesh.n_faces())
@@ -272,26 +331,106 @@ void check_options(const TriMesh& mesh, const DirectionField& field, const IgmOp
                      std::to_string(mesh.n_faces()) + " faces");
   for (double s : options.face_scale)
     if (!(s > 0) || !std::isfinite(s)) throw InputError("param: face_scale values must be positive and finite");
+}
+
+// The options and field the prepare reads.
+void check_prepare_options(const TriMesh& mesh, const DirectionField& field, const IgmOptions& options) {
   if (!options.feature_edge.empty() && options.feature_edge.size() != mesh.n_edges())
     throw InputError("param: feature_edge has " + std::to_string(options.feature_edge.size()) + " values for " +
                      std::to_string(mesh.n_edges()) + " edges");
   if (field.N != 4) throw InputError("param: the field must be a 4-field (N = " + std::to_string(field.N) + ")");
 }
 
+// Per face the field's combed axes (U, V) / (h s_f): the target gradients of u and v.
+std::vector<std::array<Vec3, 2>> combed_targets(const TriMesh& mesh, const Frames& frames, const DirectionField& field,
+                                                const std::vector<int>& comb, double edge_length,
+                                                const std::vector<double>& face_scale) {
+  const int F = mesh.n_faces();
+  std::vector<std::array<Vec3, 2>> target(F);
+  for (int f = 0; f < F; ++f) {
+    const double inv_h = 1.0 / (edge_length * (face_scale.empty() ? 1.0 : face_scale[f]));
+    Vec3 U = direction_in_face(frames, f, field.theta[f]) * inv_h;
+    Vec3 W = OpenMesh::cross(frames.normal[f], U);
+    for (int k = 0; k < comb[f]; ++k) std::tie(U, W) = std::pair{-W, U};
+    target[f] = {U, W};
+  }
+  return target;
+}
+
+// Coordinate c of a corner (combed chart) as (unknown, coefficient) terms: sign * slot +
+// sum_k T[c][k] t_k, unknowns numbered continuous first, then z (offset by the continuous count).
+struct Term {
+  int unknown;
+  double coefficient;
+};
+
 }  // namespace
 
-Parameterization integer_grid_map(const TriMesh& mesh, const Frames& frames, const DirectionField& field,
-                                  const IgmOptions& options, IgmStats* stats_out) {
-  check_options(mesh, field, options);
+// Everything of the map that does not depend on the spacing (see prepare_integer_grid_map).
+struct IntegerGridMapSystem::Data {
+  const TriMesh* mesh = nullptr;
+  const Frames* frames = nullptr;
+  const DirectionField* field = nullptr;
+  IgmStats stats;                      // the counts (no times)
+  std::vector<int> matching, comb;     // per edge; per face the combing rotation
+  std::vector<bool> singular, cut;     // per vertex; per edge (pruned cut graph)
+  std::vector<int> cut_index;          // per edge: its number among the cut edges, or -1
+  std::vector<WedgeMap> wedges;
+  std::vector<int> corner_wedge;       // per halfedge
+  std::vector<int> slot_integer, slot_continuous;  // per vertex coordinate: its z or continuous number, or -1
+  int continuous = 0, nz = 0, translation0 = 0, m = 0;
+  std::vector<IntRow> basis;           // z = B y, y the lattice coordinates
+  SpMat Hcc, Hcz, Hzz, B, G;           // G = Hcz B
+  LatticeFactor factor;                // of [[Hcc, G], [G^T, B^T Hzz B]]
+  Eigen::LDLT<Eigen::MatrixXd> schur;  // of S
+  Eigen::MatrixXd schur_inverse;       // S^-1, where the greedy rounding starts
+
+  Eigen::VectorXd solve(const Eigen::VectorXd& b) const { return continuous > 0 ? factor.solve(b) : Eigen::VectorXd(0); }
+
+  void corner_terms(HalfedgeHandle p, int c, std::vector<Term>& terms) const {
+    terms.clear();
+    const WedgeMap& w = wedges[corner_wedge[p.idx()]];
+    const auto [component, sign] = turned_component(w.rot, c);
+    const int s = 2 * mesh->to_vertex_handle(p).idx() + component;
+    terms.push_back({slot_integer[s] >= 0 ? continuous + slot_integer[s] : slot_continuous[s], double(sign)});
+    for (const auto& [k, a] : w.T[c]) terms.push_back({continuous + translation0 + k, double(a)});
+  }
+
+  // Corner (u, v) in the combed chart for continuous values xc and integer values zc (the integer
+  // part summed first: exact when zc holds integers).
+  UV corner_uv(HalfedgeHandle p, const Eigen::VectorXd& xc, const Eigen::VectorXd& zc) const {
+    const WedgeMap& w = wedges[corner_wedge[p.idx()]];
+    double value[2];
+    for (int c = 0; c < 2; ++c) {
+      const auto [component, sign] = turned_component(w.rot, c);
+      const int s = 2 * mesh->to_vertex_handle(p).idx() + component;
+      double shift = 0;
+      for (const auto& [k, a] : w.T[c]) shift += double(a) * zc[translation0 + k];
+      value[c] = sign * (slot_integer[s] >= 0 ? zc[slot_integer[s]] : xc[slot_continuous[s]]) + shift;
+    }
+    return UV{value[0], value[1]};
+  }
+};
+
+IntegerGridMapSystem prepare_integer_grid_map(const TriMesh& mesh, const Frames& frames, const DirectionField& field,
+                                              const IgmOptions& options, IgmStats* stats_out) {
+  check_prepare_options(mesh, field, options);
+  auto data = std::make_shared<IntegerGridMapSystem::Data>();
+  IntegerGridMapSystem::Data& sys = *data;
+  sys.mesh = &mesh, sys.frames = &frames, sys.field = &field;
   const int V = mesh.n_vertices(), E = mesh.n_edges(), F = mesh.n_faces();
-  IgmStats stats;
+  IgmStats& stats = sys.stats;
   stats.faces = F;
-  StageTimer timer(options.quiet, "igm", stats.times);
+  std::vector<StageTime> times = stats_out ? stats_out->times : std::vector<StageTime>{};
+  StageTimer timer(options.quiet, "igm", times);
 
   // 1. Combing along a dual spanning tree (BFS in face order): combed chart y = R^comb[f] x_f, so
   // the combed matching r'(e) = r(e) + comb[face(h1)] - comb[face(h0)] is 0 on tree edges.
-  const std::vector<int> matching = field_matching(mesh, frames, field, &stats.matching_residual);
-  std::vector<int> comb(F, -1), roots;
+  std::vector<int>& matching = sys.matching;
+  std::vector<int>& comb = sys.comb;
+  matching = field_matching(mesh, frames, field, &stats.matching_residual);
+  comb.assign(F, -1);
+  std::vector<int> roots;
   std::vector<bool> tree(E, false);
   for (int f0 = 0; f0 < F; ++f0) {
     if (comb[f0] >= 0) continue;
@@ -321,7 +460,8 @@ Parameterization integer_grid_map(const TriMesh& mesh, const Frames& frames, con
                              comb[mesh.face_handle(mesh.halfedge_handle(e, 0)).idx()]);
 
   // Singular vertices: the field's, and every interior vertex whose combed holonomy is not 0 mod 4.
-  std::vector<bool> singular(V, false);
+  std::vector<bool>& singular = sys.singular;
+  singular.assign(V, false);
   for (const Singularity& s : singularities(mesh, frames, field)) singular[s.vertex] = true;
   for (auto v : mesh.vertices()) {
     int holonomy = 0;
@@ -335,7 +475,8 @@ Parameterization integer_grid_map(const TriMesh& mesh, const Frames& frames, con
 
   // 2. Cut graph: interior edges off the tree, pruned of dangling edges at regular interior tips
   // (their combed matching is 0, the holonomy of a regular vertex being 0).
-  std::vector<bool> cut(E, false);
+  std::vector<bool>& cut = sys.cut;
+  cut.assign(E, false);
   std::vector<int> cut_degree(V, 0);
   for (auto e : mesh.edges())
     if (!mesh.is_boundary(e) && !tree[e.idx()]) {
@@ -361,15 +502,17 @@ Parameterization integer_grid_map(const TriMesh& mesh, const Frames& frames, con
         break;
       }
   }
-  std::vector<int> cut_index(E, -1);
+  std::vector<int>& cut_index = sys.cut_index;
+  cut_index.assign(E, -1);
   int cuts = 0;
   for (int e = 0; e < E; ++e)
     if (cut[e]) cut_index[e] = cuts++;
   stats.cut_edges = cuts;
 
   // 3. Wedges: each vertex's corners, walked counterclockwise, as affine maps of its unknowns.
-  std::vector<WedgeMap> wedges;
-  std::vector<int> corner_wedge(mesh.n_halfedges(), -1);
+  std::vector<WedgeMap>& wedges = sys.wedges;
+  std::vector<int>& corner_wedge = sys.corner_wedge;
+  corner_wedge.assign(mesh.n_halfedges(), -1);
   std::vector<std::pair<int, WedgeMap>> closures;  // interior vertices: the map back to the first wedge
   for (auto v : mesh.vertices()) {
     WedgeMap current;
@@ -390,18 +533,10 @@ Parameterization integer_grid_map(const TriMesh& mesh, const Frames& frames, con
     });
   }
 
-  // Face targets in the combed chart: R^comb applied to (U, V) / (h s_f), (U, V) -> (-V, U).
-  std::vector<std::array<Vec3, 2>> target(F);
-  for (int f = 0; f < F; ++f) {
-    const double inv_h = 1.0 / (options.edge_length * (options.face_scale.empty() ? 1.0 : options.face_scale[f]));
-    Vec3 U = direction_in_face(frames, f, field.theta[f]) * inv_h;
-    Vec3 W = OpenMesh::cross(frames.normal[f], U);
-    for (int k = 0; k < comb[f]; ++k) std::tie(U, W) = std::pair{-W, U};
-    target[f] = {U, W};
-  }
-
   // Held coordinates: on border and feature edges the field follows (as PGP's hold_tolerance), the
-  // combed coordinate constant along the edge is an integer at both ends.
+  // combed coordinate constant along the edge is an integer at both ends. Measured on the unit
+  // axes: a spacing scales both components alike, so the held edges are those of every h.
+  const std::vector<std::array<Vec3, 2>> axes = combed_targets(mesh, frames, field, comb, 1.0, {});
   std::vector<unsigned char> held_slot(2 * V, 0);
   std::vector<std::pair<HalfedgeHandle, int>> held_edges;  // (halfedge with a face, combed coordinate)
   for (auto h : mesh.halfedges()) {
@@ -409,8 +544,8 @@ Parameterization integer_grid_map(const TriMesh& mesh, const Frames& frames, con
     const auto e = mesh.edge_handle(h);
     if (!mesh.is_boundary(e) && !(!options.feature_edge.empty() && options.feature_edge[e.idx()])) continue;
     const int f = mesh.face_handle(h).idx();
-    const Vec3 d = edge_vector(mesh, h);
-    const double du = std::abs(OpenMesh::dot(d, target[f][0])), dv = std::abs(OpenMesh::dot(d, target[f][1]));
+    const Vec3 along = edge_vector(mesh, h);
+    const double du = std::abs(OpenMesh::dot(along, axes[f][0])), dv = std::abs(OpenMesh::dot(along, axes[f][1]));
     if (std::min(du, dv) > options.hold_tolerance * std::max(du, dv)) continue;  // the field does not follow it
     const int c = du >= dv ? 1 : 0;
     held_edges.push_back({h, c});
@@ -423,7 +558,9 @@ Parameterization integer_grid_map(const TriMesh& mesh, const Frames& frames, con
   // 4. Unknowns. Integer variables z: singular and held vertex coordinates (vertex order), then
   // the two translation components of each cut edge. The other coordinates of vertices with faces
   // are continuous. Unknown numbers: continuous first, then z (offset by the continuous count).
-  std::vector<int> slot_integer(2 * V, -1), slot_continuous(2 * V, -1);
+  std::vector<int>& slot_integer = sys.slot_integer;
+  std::vector<int>& slot_continuous = sys.slot_continuous;
+  slot_integer.assign(2 * V, -1), slot_continuous.assign(2 * V, -1);
   int slots_integer = 0, continuous = 0;
   for (auto v : mesh.vertices()) {
     if (!walk_start(mesh, v).is_valid()) continue;
@@ -438,22 +575,10 @@ Parameterization integer_grid_map(const TriMesh& mesh, const Frames& frames, con
   stats.integer_variables = nz;
   stats.continuous_variables = continuous;
   const int translation0 = slots_integer;  // z number of translation component 0
+  sys.continuous = continuous, sys.nz = nz, sys.translation0 = translation0;
 
-  // Coordinate c of a corner (combed chart): sign * slot + sum_k T[c][k] t_k, as (z or continuous
-  // unknown, coefficient) terms for the energy; corner_row adds the same form to a row over z
-  // (constraint rows, whose slots are all integer).
-  struct Term {
-    int unknown;  // < continuous: continuous; else continuous + z
-    double coefficient;
-  };
-  auto corner_terms = [&](HalfedgeHandle p, int c, std::vector<Term>& terms) {
-    terms.clear();
-    const WedgeMap& w = wedges[corner_wedge[p.idx()]];
-    const auto [component, sign] = turned_component(w.rot, c);
-    const int s = 2 * mesh.to_vertex_handle(p).idx() + component;
-    terms.push_back({slot_integer[s] >= 0 ? continuous + slot_integer[s] : slot_continuous[s], double(sign)});
-    for (const auto& [k, a] : w.T[c]) terms.push_back({continuous + translation0 + k, double(a)});
-  };
+  // corner_row adds the coordinate c of a corner (sys.corner_terms) to a row over z (constraint
+  // rows, whose slots are all integer).
   auto corner_row = [&](HalfedgeHandle p, int c, long long factor, IntRow& row) {
     const WedgeMap& w = wedges[corner_wedge[p.idx()]];
     const auto [component, sign] = turned_component(w.rot, c);
@@ -480,35 +605,27 @@ Parameterization integer_grid_map(const TriMesh& mesh, const Frames& frames, con
     corner_row(mesh.prev_halfedge_handle(h), c, -1, row);
     if (!row.empty()) rows.push_back(std::move(row));
   }
-  const std::vector<IntRow> basis = integer_kernel(nz, rows);
-  const int m = static_cast<int>(basis.size());
+  sys.basis = integer_kernel(nz, rows);
+  const std::vector<IntRow>& basis = sys.basis;
+  const int m = sys.m = static_cast<int>(basis.size());
   stats.lattice_variables = m;
   timer.done("cut graph and lattice");
 
   // 5. Energy (MIQ eq. 3) per face and coordinate: A_f |grad phi - g|^2 with phi linear,
-  // grad phi = sum_i phi_i grad B_i, grad B_i = n x e_i / (2 A_f) (e_i the edge opposite corner i).
+  // grad phi = sum_i phi_i grad B_i, grad B_i = n x e_i / (2 A_f) (e_i the edge opposite corner i);
+  // here its matrix (the target g, which holds h, is the solve's right-hand side).
   Triplets cc, cz, zz;
-  Eigen::VectorXd bc = Eigen::VectorXd::Zero(continuous), bz = Eigen::VectorXd::Zero(nz);
-  double constant = 0, diagonal = 0;
+  double diagonal = 0;
   std::vector<Term> terms[3];
   for (auto fh : mesh.faces()) {
     const int f = fh.idx();
     HalfedgeHandle h[3];
-    h[0] = mesh.halfedge_handle(fh);
-    h[1] = mesh.next_halfedge_handle(h[0]);
-    h[2] = mesh.next_halfedge_handle(h[1]);
-    const double area = frames.area[f];
     Vec3 grad[3];
-    for (int i = 0; i < 3; ++i) grad[i] = OpenMesh::cross(frames.normal[f], edge_vector(mesh, h[(i + 2) % 3])) / (2 * area);
+    face_gradients(mesh, frames, fh, h, grad);
+    const double area = frames.area[f];
     for (int c = 0; c < 2; ++c) {
-      constant += area * target[f][c].sqrnorm();
-      for (int i = 0; i < 3; ++i) corner_terms(h[i], c, terms[i]);
-      for (int i = 0; i < 3; ++i) {
-        const double rhs = area * OpenMesh::dot(grad[i], target[f][c]);
-        for (const Term& a : terms[i]) {
-          if (a.unknown < continuous) bc[a.unknown] += rhs * a.coefficient;
-          else bz[a.unknown - continuous] += rhs * a.coefficient;
-        }
+      for (int i = 0; i < 3; ++i) sys.corner_terms(h[i], c, terms[i]);
+      for (int i = 0; i < 3; ++i)
         for (int j = 0; j < 3; ++j) {
           const double k = area * OpenMesh::dot(grad[i], grad[j]);
           if (i == j) diagonal += k;
@@ -520,7 +637,6 @@ Parameterization integer_grid_map(const TriMesh& mesh, const Frames& frames, con
               else if (b.unknown >= continuous) zz.emplace_back(a.unknown - continuous, b.unknown - continuous, value);
             }
         }
-      }
     }
   }
   // A soft anchor per component (the root face's first vertex): the relaxed problem is invariant
@@ -533,50 +649,75 @@ Parameterization integer_grid_map(const TriMesh& mesh, const Frames& frames, con
       else zz.emplace_back(slot_integer[2 * v + c], slot_integer[2 * v + c], anchor);
     }
   }
-  SpMat Hcc(continuous, continuous), Hcz(continuous, nz), Hzz(nz, nz), B(nz, m);
-  Hcc.setFromTriplets(cc.begin(), cc.end());
-  Hcz.setFromTriplets(cz.begin(), cz.end());
-  Hzz.setFromTriplets(zz.begin(), zz.end());
+  sys.Hcc.resize(continuous, continuous), sys.Hcz.resize(continuous, nz), sys.Hzz.resize(nz, nz), sys.B.resize(nz, m);
+  sys.Hcc.setFromTriplets(cc.begin(), cc.end());
+  sys.Hcz.setFromTriplets(cz.begin(), cz.end());
+  sys.Hzz.setFromTriplets(zz.begin(), zz.end());
+  Triplets().swap(cc), Triplets().swap(cz), Triplets().swap(zz);  // not alive during the factorization
   Triplets bt;
   for (int j = 0; j < m; ++j)
     for (const auto& [var, a] : basis[j]) bt.emplace_back(var, j, double(a));
-  B.setFromTriplets(bt.begin(), bt.end());
+  sys.B.setFromTriplets(bt.begin(), bt.end());
   timer.done("assembly");
 
-  // 6. One factorization of the continuous block; Schur complement onto the lattice coordinates y
-  // (z = B y): S = B^T Hzz B - G^T Hcc^-1 G, G = Hcz B, from the factor of the whole system.
-  SupernodalFactor solver;
-  solver.cholmod().nmethods = 1;
-  solver.cholmod().method[0].ordering = CHOLMOD_AMD;
-  if (continuous > 0) {
-    solver.compute(Hcc);
-    if (solver.info() != Eigen::Success) throw std::runtime_error("integer grid map: the system is not positive definite");
-  }
-  timer.done("factorization");
-  auto solve = [&](const Eigen::MatrixXd& rhs) {
-    return continuous > 0 ? Eigen::MatrixXd(solver.solve(rhs)) : Eigen::MatrixXd(0, rhs.cols());
-  };
-  const SpMat G = Hcz * B, C = B.transpose() * Hzz * B;
-  Eigen::MatrixXd S = continuous > 0 ? solver.schur_complement(Hcc, G, C) : Eigen::MatrixXd(C);
+  // 6. One factorization of the whole system, the continuous block's factor and the Schur
+  // complement onto the lattice coordinates y (z = B y): S = B^T Hzz B - G^T Hcc^-1 G, G = Hcz B.
+  sys.G = sys.Hcz * sys.B;
+  const SpMat C = sys.B.transpose() * sys.Hzz * sys.B;
+  Eigen::MatrixXd S = continuous > 0 ? sys.factor.factor(sys.Hcc, sys.G, C) : Eigen::MatrixXd(C);
   S = 0.5 * (S + S.transpose()).eval();
-  const Eigen::VectorXd x0 = solve(Eigen::MatrixXd(bc)).col(0);
-  Eigen::VectorXd rhs = B.transpose() * bz - G.transpose() * x0;
-  timer.done("Schur complement");
+  sys.schur.compute(S);
+  sys.schur_inverse = sys.schur.solve(Eigen::MatrixXd::Identity(m, m));
+  timer.done("factorization and Schur");
+  if (stats_out) {
+    *stats_out = stats;
+    stats_out->times = std::move(times);
+  }
+  return {std::move(data)};
+}
 
-  // Corner (u, v) in the combed chart for continuous values xc and integer values zc (the integer
-  // part summed first: exact when zc holds integers).
-  auto corner_uv = [&](HalfedgeHandle p, const Eigen::VectorXd& xc, const Eigen::VectorXd& zc) {
-    const WedgeMap& w = wedges[corner_wedge[p.idx()]];
-    double value[2];
+Parameterization integer_grid_map(const IntegerGridMapSystem& system, const IgmOptions& options, IgmStats* stats_out) {
+  if (!system.data) throw std::logic_error("integer grid map: the system was not prepared");
+  const IntegerGridMapSystem::Data& sys = *system.data;
+  const TriMesh& mesh = *sys.mesh;
+  const Frames& frames = *sys.frames;
+  check_solve_options(mesh, options);
+  const int E = mesh.n_edges(), F = mesh.n_faces();
+  const int continuous = sys.continuous, nz = sys.nz, m = sys.m;
+  const SpMat &Hcc = sys.Hcc, &Hcz = sys.Hcz, &Hzz = sys.Hzz, &B = sys.B, &G = sys.G;
+  IgmStats stats = sys.stats;
+  if (stats_out) stats.times = stats_out->times;
+  StageTimer timer(options.quiet, "igm", stats.times);
+
+  // The energy's right-hand side and constant for the target of this spacing and face scale
+  // (face targets in the combed chart: R^comb applied to (U, V) / (h s_f)), summed in the order of
+  // the energy's terms.
+  const std::vector<std::array<Vec3, 2>> target =
+      combed_targets(mesh, frames, *sys.field, sys.comb, options.edge_length, options.face_scale);
+  Eigen::VectorXd bc = Eigen::VectorXd::Zero(continuous), bz = Eigen::VectorXd::Zero(nz);
+  double constant = 0;
+  std::vector<Term> terms;
+  for (auto fh : mesh.faces()) {
+    const int f = fh.idx();
+    HalfedgeHandle h[3];
+    Vec3 grad[3];
+    face_gradients(mesh, frames, fh, h, grad);
+    const double area = frames.area[f];
     for (int c = 0; c < 2; ++c) {
-      const auto [component, sign] = turned_component(w.rot, c);
-      const int s = 2 * mesh.to_vertex_handle(p).idx() + component;
-      double shift = 0;
-      for (const auto& [k, a] : w.T[c]) shift += double(a) * zc[translation0 + k];
-      value[c] = sign * (slot_integer[s] >= 0 ? zc[slot_integer[s]] : xc[slot_continuous[s]]) + shift;
+      constant += area * target[f][c].sqrnorm();
+      for (int i = 0; i < 3; ++i) {
+        const double rhs = area * OpenMesh::dot(grad[i], target[f][c]);
+        sys.corner_terms(h[i], c, terms);
+        for (const Term& a : terms) {
+          if (a.unknown < continuous) bc[a.unknown] += rhs * a.coefficient;
+          else bz[a.unknown - continuous] += rhs * a.coefficient;
+        }
+      }
     }
-    return UV{value[0], value[1]};
-  };
+  }
+  timer.done("right-hand side");
+  const Eigen::VectorXd x0 = sys.solve(bc);
+  Eigen::VectorXd rhs = B.transpose() * bz - G.transpose() * x0;
   auto energy = [&](const Eigen::VectorXd& xc, const Eigen::VectorXd& zc) {
     const double e = xc.dot(Hcc * xc) + 2 * xc.dot(Hcz * zc) + zc.dot(Hzz * zc) - 2 * bc.dot(xc) - 2 * bz.dot(zc) + constant;
     return constant > 0 ? e / constant : 0.0;
@@ -584,8 +725,8 @@ Parameterization integer_grid_map(const TriMesh& mesh, const Frames& frames, con
 
   // The relaxed solution (all integers real): its energy tells whether the field has a seamless
   // grid at all, its (u, v) area how much the least squares shrank the map.
-  const Eigen::VectorXd zr = B * Eigen::VectorXd(S.ldlt().solve(rhs));
-  const Eigen::VectorXd xr = solve(Eigen::MatrixXd(bc - Hcz * zr)).col(0);
+  const Eigen::VectorXd zr = B * Eigen::VectorXd(sys.schur.solve(rhs));
+  const Eigen::VectorXd xr = sys.solve(bc - Hcz * zr);
   stats.energy_relaxed = energy(xr, zr);
   // A field whose rotations along the surface's loops need singularities it does not have (e.g. a
   // quarter or half turn around a torus without singular vertices) admits no seamless grid: the
@@ -601,7 +742,7 @@ Parameterization integer_grid_map(const TriMesh& mesh, const Frames& frames, con
   for (auto fh : mesh.faces()) {
     UV c[3];
     int i = 0;
-    for (auto p : mesh.fh_range(fh)) c[i++] = corner_uv(p, xr, zr);
+    for (auto p : mesh.fh_range(fh)) c[i++] = sys.corner_uv(p, xr, zr);
     const double det = (c[1].u - c[0].u) * (c[2].v - c[0].v) - (c[1].v - c[0].v) * (c[2].u - c[0].u);
     uv_area += std::max(det, 0.0) / 2;
     target_area += frames.area[fh.idx()] * OpenMesh::cross(target[fh.idx()][0], target[fh.idx()][1]).norm();
@@ -610,16 +751,18 @@ Parameterization integer_grid_map(const TriMesh& mesh, const Frames& frames, con
   const double scale = std::clamp(1 / std::sqrt(std::max(stats.area_ratio, 1e-12)), 0.5, 2.0);
   bc *= scale, bz *= scale, rhs *= scale, constant *= scale * scale;
 
-  const std::vector<long long> y = greedy_rounding(S, rhs, stats.max_rounding_change);
+  timer.done("relaxed map");
+
+  const std::vector<long long> y = greedy_rounding(sys.schur_inverse, rhs, stats.max_rounding_change);
   timer.done("rounding");
 
   // Integer values z = B y exactly, then the continuous unknowns given them.
   std::vector<long long> z(nz, 0);
   for (int j = 0; j < m; ++j)
-    for (const auto& [var, a] : basis[j]) z[var] += a * y[j];
+    for (const auto& [var, a] : sys.basis[j]) z[var] += a * y[j];
   Eigen::VectorXd zd(nz);
   for (int k = 0; k < nz; ++k) zd[k] = double(z[k]);
-  const Eigen::VectorXd x = solve(Eigen::MatrixXd(bc - Hcz * zd)).col(0);
+  const Eigen::VectorXd x = sys.solve(bc - Hcz * zd);
   stats.energy = energy(x, zd);
   timer.done("back-substitution");
 
@@ -635,8 +778,8 @@ Parameterization integer_grid_map(const TriMesh& mesh, const Frames& frames, con
     bool touches = false;
     int i = 0;
     for (auto p : mesh.fh_range(fh)) {
-      touches = touches || singular[mesh.to_vertex_handle(p).idx()];
-      corner[i] = turn(corner_uv(p, x, zd), -comb[f]);
+      touches = touches || sys.singular[mesh.to_vertex_handle(p).idx()];
+      corner[i] = turn(sys.corner_uv(p, x, zd), -sys.comb[f]);
       param.halfedge_uv[p.idx()] = corner[i++];
     }
     const double det = (corner[1].u - corner[0].u) * (corner[2].v - corner[0].v) -
@@ -651,12 +794,12 @@ Parameterization integer_grid_map(const TriMesh& mesh, const Frames& frames, con
   for (auto e : mesh.edges()) {
     if (mesh.is_boundary(e)) continue;
     Transition& t = param.transition[e.idx()];
-    t.r = matching[e.idx()];
-    if (!cut[e.idx()]) continue;
-    const int k = cut_index[e.idx()];
+    t.r = sys.matching[e.idx()];
+    if (!sys.cut[e.idx()]) continue;
+    const int k = sys.cut_index[e.idx()];
     const int g = mesh.face_handle(mesh.halfedge_handle(e, 1)).idx();
-    const long long t0 = z[translation0 + 2 * k], t1 = z[translation0 + 2 * k + 1];
-    const UV shift = turn(UV{double(t0), double(t1)}, -comb[g]);
+    const long long t0 = z[sys.translation0 + 2 * k], t1 = z[sys.translation0 + 2 * k + 1];
+    const UV shift = turn(UV{double(t0), double(t1)}, -sys.comb[g]);
     t.t = {static_cast<int>(std::lround(shift.u)), static_cast<int>(std::lround(shift.v))};
   }
   timer.done("output");
@@ -664,8 +807,19 @@ Parameterization integer_grid_map(const TriMesh& mesh, const Frames& frames, con
     std::fprintf(stderr,
                  "[igm] %d faces: %d cut edges, %d singular vertices, %d held coordinates, %d -> %d integers, "
                  "max rounding %.3f, energy %.4f -> %.4f, %d singular faces (%d flipped)\n",
-                 F, cuts, stats.singular_vertices, stats.held_coordinates, nz, m, stats.max_rounding_change,
+                 F, stats.cut_edges, stats.singular_vertices, stats.held_coordinates, nz, m, stats.max_rounding_change,
                  stats.energy_relaxed, stats.energy, stats.singular_faces, stats.flipped_faces);
+  if (stats_out) *stats_out = std::move(stats);
+  return param;
+}
+
+Parameterization integer_grid_map(const TriMesh& mesh, const Frames& frames, const DirectionField& field,
+                                  const IgmOptions& options, IgmStats* stats_out) {
+  check_prepare_options(mesh, field, options);
+  check_solve_options(mesh, options);
+  IgmStats stats;
+  const IntegerGridMapSystem system = prepare_integer_grid_map(mesh, frames, field, options, &stats);
+  Parameterization param = integer_grid_map(system, options, &stats);
   if (stats_out) *stats_out = std::move(stats);
   return param;
 }

@@ -17,25 +17,31 @@
 //     coordinates of border and feature vertices; the linear constraints among them (a wedge walk
 //     around each vertex must close; a held coordinate is constant along its edge) are eliminated
 //     exactly by unimodular column operations (a lattice basis of their integer kernel);
-//  6. the continuous unknowns are factored once (CHOLMOD), the Schur complement onto the lattice
-//     coordinates is formed, the target rescaled so that the relaxed map covers area / h^2 (the
-//     least squares of a non-integrable target shrinks it), then rounded greedily (MIQ §4.3: the
-//     variable closest to an integer first, the others updated by the rank-1 conditional) and
-//     back-substituted.
+//  6. one CHOLMOD factorization of the whole system with the lattice coordinates last gives both
+//     the continuous block's factor and the Schur complement onto the lattice coordinates; the
+//     target is rescaled so that the relaxed map covers area / h^2 (the least squares of a
+//     non-integrable target shrinks it), then rounded greedily (MIQ §4.3: the variable closest to
+//     an integer first, the others updated by the rank-1 conditional) and back-substituted.
+// Steps 1-5 and the factorization depend on the mesh, the field and the held edges only; the
+// spacing h and the face scale enter through the target, i.e. the right-hand side. So a prepared
+// system (prepare_integer_grid_map) is solved at any number of spacings and size fields
+// (quadremesh's retries) for the cost of the right-hand side, the rounding and two solves.
 #pragma once
 #include "field/design.h"
 #include "param/parameterization.h"
+#include <memory>
 #include <stdexcept>
 #include <vector>
 
 namespace qr {
 
+// (prepare): read by prepare_integer_grid_map; (solve): by the solve of a prepared system.
 struct IgmOptions {
-  double edge_length = 0;          // target grid spacing h in model units (> 0)
-  std::vector<double> face_scale;  // optional per-face multiplier of h (empty = 1 everywhere)
-  std::vector<bool> feature_edge;  // optional per edge: hard features the quads must follow
-  double hold_tolerance = 0.18;    // hold where the edge is within atan(0.18) ~ 10° of the field (as PGP)
-  double max_relaxed_energy = 0.25;  // above this (relative) relaxed energy the field is not integrable: throw
+  double edge_length = 0;          // (solve) target grid spacing h in model units (> 0)
+  std::vector<double> face_scale;  // (solve) optional per-face multiplier of h (empty = 1 everywhere)
+  std::vector<bool> feature_edge;  // (prepare) optional per edge: hard features the quads must follow
+  double hold_tolerance = 0.18;    // (prepare) hold where the edge is within atan(0.18) ~ 10° of the field (as PGP)
+  double max_relaxed_energy = 0.25;  // (solve) above this (relative) relaxed energy the field is not integrable: throw
   bool quiet = true;               // no progress on stderr
 };
 
@@ -64,7 +70,32 @@ struct NotIntegrable : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// The integer-grid map of `mesh` by the field (its representative angles and period jumps; N = 4).
+// The spacing-independent part of the integer-grid map (steps 1-5 and the factorization, with the
+// Schur complement and its inverse for the rounding): an opaque value, cheap to copy (shared), that
+// refers to the mesh, frames and field it was made from (they must outlive it and stay unchanged).
+struct IntegerGridMapSystem {
+  struct Data;
+  std::shared_ptr<const Data> data;
+};
+
+// Prepares the system of `mesh` and the field (options.feature_edge, hold_tolerance; which edges
+// are held does not depend on h). `stats` (optional) gets the counts (cut edges, singular
+// vertices, held coordinates, integer, lattice and continuous variables, matching residual) and the
+// stage times so far. Throws InputError on option vectors of the wrong size or N != 4,
+// std::runtime_error when the system is not positive definite.
+IntegerGridMapSystem prepare_integer_grid_map(const TriMesh& mesh, const Frames& frames, const DirectionField& field,
+                                              const IgmOptions& options, IgmStats* stats = nullptr);
+
+// The integer-grid map of a prepared system at options.edge_length and options.face_scale (the
+// other options were the prepare's). `stats` (optional) gets the system's counts and this map's
+// figures; the solve's stage times are appended to the times already in *stats (so passing the
+// prepare's stats keeps its times first). Throws InputError on a non-positive edge length or a
+// face_scale of the wrong size, NotIntegrable as below.
+Parameterization integer_grid_map(const IntegerGridMapSystem& system, const IgmOptions& options,
+                                  IgmStats* stats = nullptr);
+
+// The integer-grid map of `mesh` by the field (its representative angles and period jumps; N = 4),
+// prepare_integer_grid_map and one solve.
 // Output as param/parameterization.h: per-halfedge corner (u, v) in each face's own field chart
 // (units of h), per-edge transitions (r = field_matching, t exact integers), faces touching a
 // singular vertex and flipped faces flagged singular. Throws InputError on a non-positive edge

@@ -3,7 +3,7 @@
 // With --param, the scaling table of the pipeline's solvers instead: per mesh and size, the field
 // core (design_field), PGP and the integer-grid map on that field, wall and CPU seconds each.
 // Each mesh runs in its own child process so peak memory is per mesh.
-//   bench [--subdivide K...] [--param [--faces-per-quad R]] MESH...
+//   bench [--subdivide K...] [--param [--faces-per-quad R] [--stages]] MESH...
 //   (each K: a row after K midpoint subdivisions, faces x 4^K)
 #include "field/design.h"
 #include "field/field_io.h"
@@ -110,7 +110,8 @@ void run(const std::string& path, int subdivisions) {
 // One row of the --param table: the field core, then PGP and the integer-grid map (default options,
 // h for faces / faces_per_quad quads) on its field. IGM's NotIntegrable (or any failure) prints
 // its time and "fail".
-void run_param(const std::string& path, int subdivisions, double faces_per_quad) {
+// With `stages`, PGP and the integer-grid map print their stage times on stderr.
+void run_param(const std::string& path, int subdivisions, double faces_per_quad, bool stages) {
   TriMesh mesh = load_mesh(path);
   for (int i = 0; i < subdivisions; ++i) mesh = subdivide(mesh);
   const Topology topo = compute_topology(mesh);
@@ -121,10 +122,12 @@ void run_param(const std::string& path, int subdivisions, double faces_per_quad)
   const double h = edge_length_for_quads(mesh, quads);
   PgpOptions pgp_options;
   pgp_options.edge_length = h;
+  pgp_options.quiet = !stages;
   PgpStats pgp_stats;
   const auto pgp = timed([&] { periodic_parameterization(mesh, r.frames, r.field, pgp_options, &pgp_stats); });
   IgmOptions igm_options;
   igm_options.edge_length = h;
+  igm_options.quiet = !stages;
   IgmStats igm_stats;
   std::string igm_result;
   const auto igm = timed([&] {
@@ -146,13 +149,14 @@ int main(int argc, char** argv) {
   CLI::App app{"Benchmark of the field core, or with --param of the field core, PGP and IGM (prints a table)"};
   std::vector<std::string> meshes;
   std::vector<int> subdivisions{0};
-  bool param = false;
+  bool param = false, stages = false;
   double faces_per_quad = 13.4;
   app.add_option("meshes", meshes, "meshes to time")->required();
   app.add_option("--subdivide", subdivisions, "midpoint subdivisions applied after loading (faces x 4^K), one row per K");
   app.add_flag("--param", param, "time the field core, PGP and the integer-grid map (wall and CPU seconds)");
   app.add_option("--faces-per-quad", faces_per_quad, "with --param: input faces per target quad (13.4: 80k quads at 1.07M)")
       ->check(CLI::PositiveNumber);
+  app.add_flag("--stages", stages, "with --param: print PGP's and the integer-grid map's stage times on stderr");
   CLI11_PARSE(app, argc, argv);
   if (param)
     std::printf("%-28s %9s %7s %7s %7s %7s %7s %7s %7s %7s %7s %7s\n", "mesh", "faces", "quads", "field", "cpu", "PGP",
@@ -165,7 +169,7 @@ int main(int argc, char** argv) {
       std::fflush(stdout);
       if (const pid_t pid = fork(); pid == 0) {
         try {
-          if (param) run_param(m, k, faces_per_quad);
+          if (param) run_param(m, k, faces_per_quad, stages);
           else run(m, k);
         } catch (const std::exception& e) {
           std::fprintf(stderr, "bench: %s: %s\n", m.c_str(), e.what());

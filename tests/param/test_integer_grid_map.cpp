@@ -157,3 +157,48 @@ TEST_CASE("igm: bad options are refused", "[param][igm]") {
   options.feature_edge = {true};
   CHECK_THROWS_AS(integer_grid_map(mesh, frames, field, options), InputError);
 }
+
+TEST_CASE("igm: a prepared system solved at other spacings and face scales is the one-shot map", "[param][igm]") {
+  // The spacing and the face scale only change the right-hand side, so one prepared system (one
+  // factorization) serves quadremesh's retries; each solve must be exactly the map made from scratch.
+  const TriMesh mesh = make_cube(8);
+  DesignConstraints constraints;
+  for (auto v : mesh.vertices()) {
+    const Vec3 p = mesh.point(v);
+    if (std::abs(std::abs(p[0]) - 0.5) < 1e-12 && std::abs(std::abs(p[1]) - 0.5) < 1e-12 &&
+        std::abs(std::abs(p[2]) - 0.5) < 1e-12)
+      constraints.singularities.push_back({v.idx(), 1});
+  }
+  const DesignResult design = design_field(mesh, constraints);
+  IgmOptions options;
+  IgmStats prepared_stats;
+  const IntegerGridMapSystem system = prepare_integer_grid_map(mesh, design.frames, design.field, options, &prepared_stats);
+  const std::size_t prepare_stages = prepared_stats.times.size();
+  CHECK(prepare_stages > 0);
+  std::vector<double> scale(mesh.n_faces());
+  for (auto f : mesh.faces()) scale[f.idx()] = mesh.calc_face_centroid(f)[0] > 0 ? 0.7 : 1.2;
+  for (const auto& [h, face_scale] : {std::pair{1.0 / 4, std::vector<double>{}}, std::pair{1.0 / 6, std::vector<double>{}},
+                                      std::pair{1.0 / 4, scale}}) {
+    options.edge_length = h;
+    options.face_scale = face_scale;
+    IgmStats solved = prepared_stats, direct;
+    const Parameterization a = integer_grid_map(system, options, &solved);
+    const Parameterization b = integer_grid_map(mesh, design.frames, design.field, options, &direct);
+    CHECK(solved.times.size() == direct.times.size());  // the prepare's stages first, then the solve's
+    CHECK(solved.energy == direct.energy);
+    CHECK(solved.lattice_variables == direct.lattice_variables);
+    REQUIRE(a.halfedge_uv.size() == b.halfedge_uv.size());
+    int different = 0;
+    for (std::size_t k = 0; k < a.halfedge_uv.size(); ++k)
+      different += a.halfedge_uv[k].u != b.halfedge_uv[k].u || a.halfedge_uv[k].v != b.halfedge_uv[k].v;
+    CHECK(different == 0);
+    CHECK(a.singular == b.singular);
+    int transitions = 0;
+    for (std::size_t e = 0; e < a.transition.size(); ++e)
+      transitions += a.transition[e].r != b.transition[e].r || a.transition[e].t != b.transition[e].t;
+    CHECK(transitions == 0);
+  }
+  options.edge_length = 0;
+  CHECK_THROWS_AS(integer_grid_map(system, options), InputError);
+  CHECK_THROWS_AS(integer_grid_map(IntegerGridMapSystem{}, options), std::logic_error);
+}
