@@ -151,12 +151,16 @@ class Extractor {
     int round = 0;
     for (;; ++round) {
       if (round == kMaxRounds) throw std::runtime_error("extract_quads: degenerate predicates persist");
-      for (int growth = 0;; ++growth) {
-        while (sanitize(round)) {
+      bool points = false;
+      do {
+        for (int growth = 0;; ++growth) {
+          while (sanitize(round)) {
+          }
+          if (growth == kMaxGrowth || !grow_regions(stats)) break;
         }
-        if (growth == kMaxGrowth || !grow_regions(stats)) break;
-      }
-      if (find_grid_points()) break;
+        points = find_grid_points();
+      } while (points && keep_gridless_components(stats));
+      if (points) break;
     }
     stats.perturbation_rounds = round + 1;
     stats.singular_faces = int(std::count(valid_.begin(), valid_.end(), false));
@@ -464,6 +468,35 @@ class Extractor {
     for (auto f : mesh_.faces())
       if (piece[f.idx()] >= 0 && euler[piece[f.idx()]] != 1) {
         make_singular(f);
+        changed = true;
+      }
+    return changed;
+  }
+
+  // When regions keep the input's faces: a component smaller than a cell (its non-singular faces'
+  // (u, v) area below 1, or no grid point in them: a pin, a washer, a lone triangle) makes no
+  // whole cell, only iso-line stubs against its border, and the face walk loses it or frames its
+  // border loops into a face of another part (b9_multicomponent --no-conditioning: a one-triangle
+  // component of area 0.06 with the grid point at its corner, chi 10 -> 9, components 47 -> 46).
+  // All its faces become singular, so that it is one region keeping its own faces. True if a face
+  // changed.
+  bool keep_gridless_components(ExtractStats& stats) {
+    if (keep_ == KeepInput::none) return false;
+    const Topology topology = compute_topology(mesh_);
+    std::vector<bool> reached(topology.components.size(), false);
+    std::vector<double> area(topology.components.size(), 0);
+    for (auto f : mesh_.faces()) {
+      if (!valid(f)) continue;
+      const int k = topology.face_component[f.idx()];
+      const auto c = corners(f);
+      area[k] += 0.5 * ((c[1].u - c[0].u) * (c[2].v - c[0].v) - (c[1].v - c[0].v) * (c[2].u - c[0].u));
+      reached[k] = reached[k] || !face_points_[f.idx()].empty();
+    }
+    bool changed = false;
+    for (auto f : mesh_.faces())
+      if (const int k = topology.face_component[f.idx()]; valid(f) && (!reached[k] || area[k] < 1)) {
+        valid_[f.idx()] = false;
+        ++stats.grown_faces;
         changed = true;
       }
     return changed;

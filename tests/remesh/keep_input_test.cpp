@@ -96,3 +96,33 @@ TEST_CASE("a valid map is extracted the same with keep_input_faces", "[extract][
   CHECK(stats.failure.empty());
   CHECK(q.faces.size() == 12 * 6);
 }
+
+TEST_CASE("a part smaller than a cell keeps its own face when regions keep the input's faces", "[extract][keep]") {
+  // The torus with a band around its tube (a region kept as the input's faces) and a lone triangle
+  // of 0.06 cells beside it with its grid point at a corner (b9_multicomponent --no-conditioning).
+  // It made no whole cell and was lost (components 2 -> 1), so every region, the torus's grid
+  // too, kept the input's faces (no quads); now the triangle is kept as it is.
+  test::Shape s = torus_with([](int i, int) { return i == 5 || i == 6; });
+  const auto a = s.mesh.add_vertex(Vec3(5, 0, 0)), b = s.mesh.add_vertex(Vec3(4.5, 0, 0)),
+             c = s.mesh.add_vertex(Vec3(4.5, -0.3, 0));
+  const auto f = s.mesh.add_face(a, b, c);
+  s.param.halfedge_uv.resize(s.mesh.n_halfedges());
+  s.param.transition.resize(s.mesh.n_edges());
+  s.param.singular.push_back(false);
+  for (auto h : s.mesh.fh_range(f)) {
+    const auto v = s.mesh.to_vertex_handle(h);
+    s.param.halfedge_uv[h.idx()] = v == a ? UV{0.45, 0} : v == b ? UV{0, 0} : UV{0, -0.28};
+  }
+  ExtractOptions options;
+  options.keep_input_faces = true;
+  ExtractStats stats;
+  const QuadMesh q = extract_quads(s.mesh, s.param, options, &stats);
+  CHECK(stats.valid);
+  CHECK(stats.failure.empty());
+  QuadMetrics k = quad_metrics(q, &s.mesh);
+  CHECK(k.components == 2);
+  CHECK(k.euler == 1);
+  CHECK(k.borders == 1);
+  CHECK(k.faces_by_size[3] >= 1);
+  CHECK(k.faces_by_size[4] >= 10 * 6);  // the torus's grid away from the band stays quads
+}
