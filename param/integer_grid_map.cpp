@@ -615,6 +615,7 @@ IntegerGridMapSystem prepare_integer_grid_map(const TriMesh& mesh, const Frames&
   // grad phi = sum_i phi_i grad B_i, grad B_i = n x e_i / (2 A_f) (e_i the edge opposite corner i);
   // here its matrix (the target g, which holds h, is the solve's right-hand side).
   Triplets cc, cz, zz;
+  cc.reserve(18 * std::size_t(F));  // 2 coordinates x 3 x 3 corner pairs per face: no regrowth at 1M faces
   double diagonal = 0;
   std::vector<Term> terms[3];
   for (auto fh : mesh.faces()) {
