@@ -602,6 +602,8 @@ int main(int argc, char** argv) {
     auto progress = [&](const std::string& detail) {
       if (!quiet) std::cerr << "[quadremesh] param " << fixed(seconds_since(stage_start), 2) << " s (" << detail << ")\n";
     };
+    // Prepared once: the retries' spacings and size fields change only its right-hand side.
+    std::optional<qr::IntegerGridMapSystem> igm_system;
     auto igm_attempt = [&](double spacing) {
       MapAttempt a;
       a.h = spacing;
@@ -613,7 +615,8 @@ int main(int argc, char** argv) {
       igm_options.face_scale = face_scale;
       try {
         qr::IgmStats stats;
-        a.param = qr::integer_grid_map(mesh, design.frames, design.field, igm_options, &stats);
+        if (!igm_system) igm_system = qr::prepare_integer_grid_map(mesh, design.frames, design.field, igm_options, &stats);
+        a.param = qr::integer_grid_map(*igm_system, igm_options, &stats);
         a.igm = stats;
         progress("integer-grid map, h = " + fixed(spacing, 6) + ", " + std::to_string(stats.singular_faces) +
                  " singular faces (" + std::to_string(stats.flipped_faces) + " flipped), " +
