@@ -331,17 +331,53 @@ TriMesh trimesh_of(const Surface& surface) {
 // tangents); the paper's 3/4 overshoots. Corner normals are angle-weighted means of the face
 // normals around the vertex within its sector between kept edges (creases and borders), so that a
 // crease stays sharp and the surface is continuous across every other edge.
+//
+// The lift is limited to `max_lift` (phong_lift_limit * h). The Phong surface spreads the turn of
+// the normals at a facet's corners over the whole facet, so its height grows with the facet's size:
+// helmet (1000 faces) has a flat bottom of 12 coplanar facets up to 36 h long whose rim bends by
+// 18-25 degrees (below the feature angle, so no crease), and its corner normals, tilted by the rim,
+// lifted the bottom's middle 2.9 h (4.3 % of the diagonal) off the file's facets, which the quads
+// then followed (Hausdorff 0.81 -> 4.29 % at 5000 quads). Where a facet's largest lift (sampled on a
+// barycentric grid) exceeds the limit, its corners' lift scales drop to limit / largest, or to 0 on
+// a flat part (at least planar_facets facets joined across edges where their normals agree within
+// planar_angle_deg: its lift comes from its rim only); a vertex takes the smallest scale of its
+// facets and the scale is interpolated barycentrically inside a facet, so the surface stays
+// continuous across edges (on an edge both lift and scale depend on its two corners only) and no
+// facet lifts by more than the limit (to the grid's precision).
 struct PhongSurface {
   Surface facets;                            // a copy of the surface before remeshing
   std::vector<Kernel::Vector_3> normal;      // per halfedge of `facets`: the normal at its target in its face
   std::vector<char> smoothed;                // per face of `facets`: on a component to smooth
+  std::vector<double> scale;                 // per vertex of `facets`: the factor on its lift (1: unlimited)
+  long long limited = 0;                     // facets whose largest lift exceeded the limit
+  double largest = 0;                        // the largest lift of a facet before limiting
+  long long flat = 0;                        // facets of flat parts, not lifted
 };
+
+// A facet's corners as the halfedges whose target they are, the indexing of PhongSurface::normal.
+std::array<Surface::Halfedge_index, 3> corners_of(const Surface& facets, Surface::Face_index f) {
+  const auto h0 = facets.halfedge(f);
+  return {h0, facets.next(h0), facets.prev(h0)};
+}
+
+// The unlimited Phong lift at the point p of barycentric coordinates l (summing to 1) of the facet
+// with corners `corner`: -alpha sum_i l_i ((p - p_i) . n_i) n_i, alpha = 1/2.
+Kernel::Vector_3 phong_lift(const PhongSurface& phong, const std::array<Surface::Halfedge_index, 3>& corner,
+                            const Point& p, const std::array<double, 3>& l) {
+  Kernel::Vector_3 offset = CGAL::NULL_VECTOR;
+  for (int i = 0; i < 3; ++i) {
+    const Kernel::Vector_3& n = phong.normal[corner[i].idx()];
+    offset = offset - l[i] * ((p - phong.facets.point(phong.facets.target(corner[i]))) * n) * n;
+  }
+  return 0.5 * offset;
+}
 
 PhongSurface phong_surface(const Surface& surface, const Surface::Property_map<Surface::Edge_index, bool>& kept,
                            const Surface::Property_map<Surface::Face_index, std::size_t>& component,
-                           const std::vector<char>& smoothed_component) {
+                           const std::vector<char>& smoothed_component, double max_lift, double planar_angle_deg,
+                           int planar_facets) {
   PhongSurface out{surface, std::vector<Kernel::Vector_3>(surface.number_of_halfedges(), CGAL::NULL_VECTOR),
-                   std::vector<char>(surface.number_of_faces(), 0)};
+                   std::vector<char>(surface.number_of_faces(), 0), std::vector<double>(surface.number_of_vertices(), 1.0)};
   bool any = false;
   for (auto f : surface.faces()) any |= (out.smoothed[f.idx()] = smoothed_component[component[f]]);
   if (!any) return out;
@@ -366,11 +402,51 @@ PhongSurface phong_surface(const Surface& surface, const Surface::Property_map<S
     }
     if (const double length = std::sqrt(sum.squared_length()); length > 0) out.normal[start.idx()] = sum / length;
   }
+  // Flat parts: smoothed facets joined across edges along which they are coplanar (union-find).
+  std::vector<int> parent(surface.number_of_faces());
+  for (std::size_t i = 0; i < parent.size(); ++i) parent[i] = static_cast<int>(i);
+  auto root = [&](int i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  };
+  const double coplanar = std::cos(planar_angle_deg * M_PI / 180);
+  for (auto e : surface.edges()) {
+    if (surface.is_border(e)) continue;
+    const auto f = surface.face(surface.halfedge(e)), g = surface.face(surface.opposite(surface.halfedge(e)));
+    if (out.smoothed[f.idx()] && out.smoothed[g.idx()] &&
+        PMP::compute_face_normal(f, surface) * PMP::compute_face_normal(g, surface) >= coplanar)
+      parent[root(static_cast<int>(f.idx()))] = root(static_cast<int>(g.idx()));
+  }
+  std::vector<int> size(parent.size(), 0);
+  for (std::size_t i = 0; i < parent.size(); ++i) ++size[root(static_cast<int>(i))];
+  constexpr int steps = 8;  // the barycentric sampling grid: 45 points per facet, corners included
+  for (auto f : surface.faces()) {
+    if (!out.smoothed[f.idx()]) continue;
+    const auto corner = corners_of(surface, f);
+    double largest = 0;
+    for (int a = 0; a <= steps; ++a)
+      for (int b = 0; a + b <= steps; ++b) {
+        const std::array<double, 3> l{double(a) / steps, double(b) / steps, double(steps - a - b) / steps};
+        const Point p = CGAL::barycenter(surface.point(surface.target(corner[0])), l[0],
+                                         surface.point(surface.target(corner[1])), l[1],
+                                         surface.point(surface.target(corner[2])), l[2]);
+        largest = std::max(largest, std::sqrt(phong_lift(out, corner, p, l).squared_length()));
+      }
+    out.largest = std::max(out.largest, largest);
+    if (!(largest > max_lift)) continue;
+    const bool flat = size[root(static_cast<int>(f.idx()))] >= planar_facets;
+    ++(flat ? out.flat : out.limited);
+    for (auto hh : corner) {
+      double& scale = out.scale[surface.target(hh).idx()];
+      scale = std::min(scale, flat ? 0.0 : max_lift / largest);
+    }
+  }
   return out;
 }
 
 // Moves every vertex of the smoothed components that is not on a kept edge from its place on the
-// facets to the Phong surface above it. Returns how many moved.
+// facets to the Phong surface above it, its lift scaled by the limit (PhongSurface). Returns how
+// many moved.
 long long place_on_phong_surface(Surface& surface, const Surface::Property_map<Surface::Edge_index, bool>& kept,
                                  const PhongSurface& phong) {
   if (std::find(phong.smoothed.begin(), phong.smoothed.end(), 1) == phong.smoothed.end()) return 0;
@@ -389,8 +465,7 @@ long long place_on_phong_surface(Surface& surface, const Surface::Property_map<S
     const auto [q, f] = tree.closest_point_and_primitive(p);
     // Only vertices lying on a smoothed facet (the others belong to components left as they are).
     if (CGAL::squared_distance(p, q) > 1e-20 * (1 + p.x() * p.x() + p.y() * p.y() + p.z() * p.z())) continue;
-    const auto h0 = phong.facets.halfedge(f);
-    const std::array<Surface::Halfedge_index, 3> corner{h0, phong.facets.next(h0), phong.facets.prev(h0)};
+    const auto corner = corners_of(phong.facets, f);
     std::array<Point, 3> c;
     for (int i = 0; i < 3; ++i) c[i] = phong.facets.point(phong.facets.target(corner[i]));
     // Barycentric coordinates of q: sub-triangle areas against the facet normal.
@@ -399,12 +474,16 @@ long long place_on_phong_surface(Surface& surface, const Surface::Property_map<S
     for (int i = 0; i < 3; ++i) l[i] = CGAL::cross_product(c[(i + 1) % 3] - q, c[(i + 2) % 3] - q) * normal;
     const double total = l[0] + l[1] + l[2];
     if (!(std::abs(total) > 0)) continue;
-    Kernel::Vector_3 offset = CGAL::NULL_VECTOR;
+    // The scale is exactly 1 where no corner is limited, so that unlimited facets place their
+    // vertices bit for bit as before the limit existed.
+    double scale = 0;
+    bool limited = false;
     for (int i = 0; i < 3; ++i) {
-      const Kernel::Vector_3& n = phong.normal[corner[i].idx()];
-      offset = offset - (l[i] / total) * ((q - c[i]) * n) * n;
+      const double s = phong.scale[phong.facets.target(corner[i]).idx()];
+      scale += (l[i] /= total) * s;
+      limited = limited || s < 1;
     }
-    moves.push_back({v, q + 0.5 * offset});
+    moves.push_back({v, q + (limited ? scale : 1.0) * phong_lift(phong, corner, q, l)});
   }
   for (const auto& [v, p] : moves) surface.point(v) = p;
   return static_cast<long long>(moves.size());
@@ -481,7 +560,8 @@ void remesh_components(Surface& surface, Surface::Property_map<Surface::Face_ind
   std::vector<Surface::Face_index> patch;
   for (std::size_t c : chosen) patch.insert(patch.end(), faces[c].begin(), faces[c].end());
   const long long before = static_cast<long long>(patch.size());
-  const PhongSurface phong = phong_surface(surface, constrained, component, smoothed);
+  const PhongSurface phong = phong_surface(surface, constrained, component, smoothed, options.phong_lift_limit * h,
+                                           options.planar_angle_deg, options.planar_facets);
   PMP::isotropic_remeshing(patch, length, surface,
                            CGAL::parameters::number_of_iterations(options.remesh_iterations)
                                .edge_is_constrained_map(constrained)
@@ -500,7 +580,10 @@ void remesh_components(Surface& surface, Surface::Property_map<Surface::Face_ind
        "sharp edges on open lines shorter than " + std::to_string(options.crease_line_length) + " h in " +
            std::to_string(std::count(smoothed.begin(), smoothed.end(), 1)) +
            " remeshed components that are coarse smooth surfaces, not kept: " + std::to_string(moved) +
-           " refined vertices placed on the Phong surface of the facets");
+           " refined vertices placed on the Phong surface of the facets, its lift limited to " +
+           std::to_string(options.phong_lift_limit) + " h on " + std::to_string(phong.limited) +
+           " facets (the largest " + std::to_string(phong.largest / h) + " h), " + std::to_string(phong.flat) +
+           " facets of flat parts not lifted");
 }
 
 }  // namespace

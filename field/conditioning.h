@@ -60,6 +60,16 @@ struct ConditioningOptions {
   double crease_line_turn_deg = 20;
   double fold_share = 0.3;
   double fold_length = 1;
+  // The Phong surface of a smoothed component leaves its facets by at most phong_lift_limit * h:
+  // on a large facet it spreads the bend of the facet's corners over the whole facet (helmet's flat
+  // bottom, 36 h across, rose 2.9 h off the file's facets), while on the coarse organic meshes the
+  // lift stays below 0.6 h but for decimated_knight (0.9 h) and suzanne (1.4 h). A facet that would
+  // rise above the limit is not lifted at all when it belongs to a flat part: at least
+  // planar_facets facets joined across edges where their normals agree within planar_angle_deg.
+  // 0.5 h left the halved folds of a 72-degree coarse torus (lift 0.95 h) sharp, as features.
+  double phong_lift_limit = 1.0;
+  double planar_angle_deg = 1;
+  int planar_facets = 3;
   int remesh_iterations = 3;
 };
 

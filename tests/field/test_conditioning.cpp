@@ -2,7 +2,13 @@
 // loading them again), with counts of what was repaired; unrepairable faults and --strict refuse
 // with the loader's own message; clean meshes come out untouched.
 #include "field/conditioning.h"
+
+#include <CGAL/AABB_traits.h>
+#include <CGAL/AABB_tree.h>
+#include <CGAL/AABB_triangle_primitive.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <catch2/catch.hpp>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -73,6 +79,24 @@ double volume(const qr::TriMesh& mesh) {
     v += dot(a, cross(b, c)) / 6;
   }
   return v;
+}
+
+// Largest distance from the vertices of `from` to the facets of `to` (CGAL AABB tree).
+double max_vertex_distance(const qr::TriMesh& from, const qr::TriMesh& to) {
+  using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
+  using Triangles = std::vector<Kernel::Triangle_3>;
+  using Tree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, CGAL::AABB_triangle_primitive<Kernel, Triangles::const_iterator>>>;
+  auto point = [](const qr::Vec3& p) { return Kernel::Point_3(p[0], p[1], p[2]); };
+  Triangles triangles;
+  for (auto f : to.faces()) {
+    std::vector<Kernel::Point_3> corners;
+    for (auto v : to.fv_range(f)) corners.push_back(point(to.point(v)));
+    triangles.emplace_back(corners[0], corners[1], corners[2]);
+  }
+  const Tree tree(triangles.begin(), triangles.end());
+  double distance = 0;
+  for (auto v : from.vertices()) distance = std::max(distance, std::sqrt(tree.squared_distance(point(from.point(v)))));
+  return distance;
 }
 
 }  // namespace
@@ -274,4 +298,23 @@ TEST_CASE("the report converts to JSON", "[conditioning]") {
   CHECK(j["changes"].is_array());
   CHECK(j["changes"][0].contains("key"));
   CHECK(j["output"]["faces"].get<int>() > 0);
+}
+
+TEST_CASE("a rounded coarse mesh stays within the lift limit of its facets", "[conditioning]") {
+  // helmet (1000 faces) is rounded as a coarse smooth surface; its flat bottom, 12 coplanar facets
+  // up to 0.75 long, has corner normals tilted by its rim (18-25 degrees, no crease), and the
+  // unlimited Phong surface rose above the bottom's middle by 1.8 h at 2000 quads (2.9 h at 5000).
+  qr::ConditioningOptions options;
+  options.target_quads = 2000;
+  const qr::ConditionedMesh c = qr::load_and_condition(data("helmet.obj"), options);
+  REQUIRE(c.report.count("folds_smoothed") > 0);
+  REQUIRE(c.reference.n_faces() == 1000);
+  const double h = c.report.remesh_edge_length / options.remesh_edge_ratio;
+  const double farthest = max_vertex_distance(c.mesh, c.reference);
+  CHECK(farthest <= 1.01 * options.phong_lift_limit * h);  // the 45-point grid's precision
+  CHECK(farthest > 0.25 * h);                               // still rounded
+  // The limit is what holds it: unlimited, the bottom rises by more than 1.5 quads.
+  options.phong_lift_limit = 1e9;
+  const qr::ConditionedMesh unlimited = qr::load_and_condition(data("helmet.obj"), options);
+  CHECK(max_vertex_distance(unlimited.mesh, unlimited.reference) > 1.5 * h);
 }
