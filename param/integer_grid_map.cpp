@@ -107,16 +107,22 @@ class LatticeFactor {
   // A^-1 b for the factored A.
   Eigen::VectorXd solve(const Eigen::VectorXd& b) const {
     const int size = static_cast<int>(factor_->n);
+    const auto check = [](const cholmod_dense* d) {
+      if (!d) throw std::runtime_error("integer grid map: out of memory in a solve");
+    };
     cholmod_dense* w = cholmod_zeros(size, 1, CHOLMOD_REAL, &common_);
+    check(w);
     const int* perm = static_cast<const int*>(factor_->Perm);
     double* wx = static_cast<double*>(w->x);
     for (int k = 0; k < n_; ++k) wx[k] = b[perm[k]];
     cholmod_dense* forward = cholmod_solve(CHOLMOD_L, factor_, w, &common_);
     cholmod_free_dense(&w, &common_);
+    check(forward);
     double* fx = static_cast<double*>(forward->x);
     std::fill(fx + n_, fx + size, 0.0);
     cholmod_dense* back = cholmod_solve(CHOLMOD_Lt, factor_, forward, &common_);
     cholmod_free_dense(&forward, &common_);
+    check(back);
     const double* bx = static_cast<const double*>(back->x);
     Eigen::VectorXd out(n_);
     for (int k = 0; k < n_; ++k) out[perm[k]] = bx[k];
