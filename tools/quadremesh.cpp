@@ -342,7 +342,8 @@ nlohmann::json extract_json(const qr::ExtractStats& s) {
           {"output_euler", s.output_euler},
           {"nonmanifold_vertices", s.nonmanifold_vertices},
           {"nonmanifold_edges", s.nonmanifold_edges},
-          {"valid", s.valid}};
+          {"valid", s.valid},
+          {"failure", s.failure}};
 }
 
 std::string read_text(const std::string& path) {
@@ -622,7 +623,7 @@ int main(int argc, char** argv) {
                  " singular faces (" + std::to_string(stats.flipped_faces) + " flipped), " +
                  std::to_string(stats.lattice_variables) + " integers rounded");
         extract(a);
-        if (!a.extraction.valid) a.failure = "its quad mesh fails validation";
+        if (!a.extraction.valid) a.failure = "its quad mesh fails validation: " + a.extraction.failure;
       } catch (const qr::NotIntegrable& e) {
         // A property of the field, not a failure: PGP's dislocations are the only way (reported, no warning).
         a.failure = qr::one_line(e.what());
@@ -733,7 +734,7 @@ int main(int argc, char** argv) {
       extract_options.keep_input_faces = true;
       extract(keeping);
       extract_options.keep_input_faces = false;
-      keeping.failure = keeping.extraction.valid ? "" : "its quad mesh fails validation";
+      keeping.failure = keeping.extraction.valid ? "" : "its quad mesh fails validation: " + keeping.extraction.failure;
       add(std::move(keeping), kWhyKeepInput);
     }
     // The first valid map; else the last resort at the requested spacing, unless it has no faces
@@ -983,7 +984,10 @@ int main(int argc, char** argv) {
                          {"h", a.h},
                          {"valid", a.extraction.valid},
                          {"faces", a.quads.faces.size()},
-                         {"failure", a.failure},
+                         // An invalid PGP map has no failure of its own (it is not a fallback's reason).
+                         {"failure", !a.failure.empty() || a.extraction.valid
+                                         ? a.failure
+                                         : "its quad mesh fails validation: " + a.extraction.failure},
                          {"reason", a.reason},
                          {"calibration", a.calibration},
                          {"size_field", a.size_field},
