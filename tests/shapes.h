@@ -189,6 +189,18 @@ inline TriMesh make_cube(int n) {
   return mesh;
 }
 
+// The 8 corner vertices of make_cube's mesh, in vertex order.
+inline std::vector<int> cube_corners(const TriMesh& mesh) {
+  std::vector<int> corners;
+  for (auto v : mesh.vertices()) {
+    const Vec3 p = mesh.point(v);
+    if (std::abs(std::abs(p[0]) - 0.5) < 1e-12 && std::abs(std::abs(p[1]) - 0.5) < 1e-12 &&
+        std::abs(std::abs(p[2]) - 0.5) < 1e-12)
+      corners.push_back(v.idx());
+  }
+  return corners;
+}
+
 // Closed genus-2 surface: the boundary of a 5 x 3 x 1 slab of unit voxels with two voxel holes
 // through it (a thickened figure-eight), each voxel face split into resolution^2 quads.
 inline TriMesh make_genus2(int resolution) {

@@ -4,12 +4,9 @@
 #include "field/coarsen.h"
 #include "field/mesh.h"
 #include "field/topology.h"
+#include "tests/distance.h"
 #include "tests/shapes.h"
 
-#include <CGAL/AABB_traits.h>
-#include <CGAL/AABB_tree.h>
-#include <CGAL/AABB_triangle_primitive.h>
-#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <catch2/catch.hpp>
 
 #include <algorithm>
@@ -20,28 +17,9 @@
 
 namespace {
 
-using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
-using Triangles = std::vector<Kernel::Triangle_3>;
-using Tree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, CGAL::AABB_triangle_primitive<Kernel, Triangles::const_iterator>>>;
+using qr::test::max_vertex_distance;
 
 std::string data(const std::string& name) { return std::string(QR_DATA_DIR) + "/" + name; }
-
-Kernel::Point_3 point(const qr::Vec3& p) { return {p[0], p[1], p[2]}; }
-
-// Largest distance from the vertices of `from` to the surface of `to`.
-double max_vertex_distance(const qr::TriMesh& from, const qr::TriMesh& to) {
-  Triangles triangles;
-  for (const auto f : to.faces()) {
-    std::vector<Kernel::Point_3> corners;
-    for (const auto v : to.fv_range(f)) corners.push_back(point(to.point(v)));
-    triangles.emplace_back(corners[0], corners[1], corners[2]);
-  }
-  const Tree tree(triangles.begin(), triangles.end());
-  double distance = 0;
-  for (const auto v : from.vertices())
-    distance = std::max(distance, std::sqrt(tree.squared_distance(point(from.point(v)))));
-  return distance;
-}
 
 double diagonal(const qr::TriMesh& mesh) {
   qr::Vec3 lo(1e300, 1e300, 1e300), hi(-1e300, -1e300, -1e300);

@@ -2,11 +2,8 @@
 // loading them again), with counts of what was repaired; unrepairable faults and --strict refuse
 // with the loader's own message; clean meshes come out untouched.
 #include "field/conditioning.h"
+#include "tests/distance.h"
 
-#include <CGAL/AABB_traits.h>
-#include <CGAL/AABB_tree.h>
-#include <CGAL/AABB_triangle_primitive.h>
-#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <catch2/catch.hpp>
 #include <algorithm>
 #include <cmath>
@@ -81,23 +78,7 @@ double volume(const qr::TriMesh& mesh) {
   return v;
 }
 
-// Largest distance from the vertices of `from` to the facets of `to` (CGAL AABB tree).
-double max_vertex_distance(const qr::TriMesh& from, const qr::TriMesh& to) {
-  using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
-  using Triangles = std::vector<Kernel::Triangle_3>;
-  using Tree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, CGAL::AABB_triangle_primitive<Kernel, Triangles::const_iterator>>>;
-  auto point = [](const qr::Vec3& p) { return Kernel::Point_3(p[0], p[1], p[2]); };
-  Triangles triangles;
-  for (auto f : to.faces()) {
-    std::vector<Kernel::Point_3> corners;
-    for (auto v : to.fv_range(f)) corners.push_back(point(to.point(v)));
-    triangles.emplace_back(corners[0], corners[1], corners[2]);
-  }
-  const Tree tree(triangles.begin(), triangles.end());
-  double distance = 0;
-  for (auto v : from.vertices()) distance = std::max(distance, std::sqrt(tree.squared_distance(point(from.point(v)))));
-  return distance;
-}
+using qr::test::max_vertex_distance;
 
 }  // namespace
 

@@ -116,12 +116,7 @@ TEST_CASE("igm: torus, field along the principal circles: seamless, exact intege
 TEST_CASE("igm: cube with +1/4 at the corners: corners on integer points, no flips", "[param][igm]") {
   const TriMesh mesh = make_cube(12);
   DesignConstraints constraints;
-  for (auto v : mesh.vertices()) {
-    const Vec3 p = mesh.point(v);
-    if (std::abs(std::abs(p[0]) - 0.5) < 1e-12 && std::abs(std::abs(p[1]) - 0.5) < 1e-12 &&
-        std::abs(std::abs(p[2]) - 0.5) < 1e-12)
-      constraints.singularities.push_back({v.idx(), 1});
-  }
+  for (const int v : cube_corners(mesh)) constraints.singularities.push_back({v, 1});
   REQUIRE(constraints.singularities.size() == 8);
   const DesignResult design = design_field(mesh, constraints);
   IgmOptions options;
@@ -163,12 +158,7 @@ TEST_CASE("igm: a prepared system solved at other spacings and face scales is th
   // factorization) serves quadremesh's retries; each solve must be exactly the map made from scratch.
   const TriMesh mesh = make_cube(8);
   DesignConstraints constraints;
-  for (auto v : mesh.vertices()) {
-    const Vec3 p = mesh.point(v);
-    if (std::abs(std::abs(p[0]) - 0.5) < 1e-12 && std::abs(std::abs(p[1]) - 0.5) < 1e-12 &&
-        std::abs(std::abs(p[2]) - 0.5) < 1e-12)
-      constraints.singularities.push_back({v.idx(), 1});
-  }
+  for (const int v : cube_corners(mesh)) constraints.singularities.push_back({v, 1});
   const DesignResult design = design_field(mesh, constraints);
   IgmOptions options;
   IgmStats prepared_stats;

@@ -169,14 +169,7 @@ TEST_CASE("torus, field along the major circles: a seamless grid with integer pe
 TEST_CASE("cube with +1/4 at the corners: no flips outside the singular triangles", "[param]") {
   const TriMesh mesh = make_cube(12);
   DesignConstraints constraints;
-  for (auto v : mesh.vertices()) {
-    int faces = 0;
-    for (auto f : mesh.vf_range(v)) (void)f, ++faces;
-    const Vec3 p = mesh.point(v);
-    if (std::abs(std::abs(p[0]) - 0.5) < 1e-12 && std::abs(std::abs(p[1]) - 0.5) < 1e-12 &&
-        std::abs(std::abs(p[2]) - 0.5) < 1e-12)
-      constraints.singularities.push_back({v.idx(), 1});
-  }
+  for (const int v : cube_corners(mesh)) constraints.singularities.push_back({v, 1});
   REQUIRE(constraints.singularities.size() == 8);
   const DesignResult design = design_field(mesh, constraints);
   const Run run = parameterize(mesh, design, 1.0 / 12);

@@ -82,12 +82,7 @@ TEST_CASE("igm + extraction: torus with the principal field gives an all-regular
 TEST_CASE("igm + extraction: cube with 8 x +1/4 gives quads with exactly 8 valence-3 vertices", "[extract][igm]") {
   const TriMesh mesh = make_cube(12);
   DesignConstraints constraints;
-  for (auto v : mesh.vertices()) {
-    const Vec3 p = mesh.point(v);
-    if (std::abs(std::abs(p[0]) - 0.5) < 1e-12 && std::abs(std::abs(p[1]) - 0.5) < 1e-12 &&
-        std::abs(std::abs(p[2]) - 0.5) < 1e-12)
-      constraints.singularities.push_back({v.idx(), 1});
-  }
+  for (const int v : cube_corners(mesh)) constraints.singularities.push_back({v, 1});
   const DesignResult design = design_field(mesh, constraints);
   const Outcome o = remesh(mesh, design.frames, design.field, 1.0 / 6);
   print("cube 12", o);
