@@ -11,6 +11,7 @@
 // means exactly "accepted by the loader".
 #include "field/conditioning.h"
 #include "field/features.h"
+#include "field/union_find.h"
 
 #include <CGAL/AABB_face_graph_triangle_primitive.h>
 #include <CGAL/AABB_traits.h>
@@ -403,22 +404,17 @@ PhongSurface phong_surface(const Surface& surface, const Surface::Property_map<S
     if (const double length = std::sqrt(sum.squared_length()); length > 0) out.normal[start.idx()] = sum / length;
   }
   // Flat parts: smoothed facets joined across edges along which they are coplanar (union-find).
-  std::vector<int> parent(surface.number_of_faces());
-  for (std::size_t i = 0; i < parent.size(); ++i) parent[i] = static_cast<int>(i);
-  auto root = [&](int i) {
-    while (parent[i] != i) i = parent[i] = parent[parent[i]];
-    return i;
-  };
+  UnionFind parts(surface.number_of_faces());
   const double coplanar = std::cos(planar_angle_deg * M_PI / 180);
   for (auto e : surface.edges()) {
     if (surface.is_border(e)) continue;
     const auto f = surface.face(surface.halfedge(e)), g = surface.face(surface.opposite(surface.halfedge(e)));
     if (out.smoothed[f.idx()] && out.smoothed[g.idx()] &&
         PMP::compute_face_normal(f, surface) * PMP::compute_face_normal(g, surface) >= coplanar)
-      parent[root(static_cast<int>(f.idx()))] = root(static_cast<int>(g.idx()));
+      parts.unite(static_cast<int>(f.idx()), static_cast<int>(g.idx()));
   }
-  std::vector<int> size(parent.size(), 0);
-  for (std::size_t i = 0; i < parent.size(); ++i) ++size[root(static_cast<int>(i))];
+  std::vector<int> size(parts.parent.size(), 0);
+  for (std::size_t i = 0; i < size.size(); ++i) ++size[parts.find(static_cast<int>(i))];
   constexpr int steps = 8;  // the barycentric sampling grid: 45 points per facet, corners included
   for (auto f : surface.faces()) {
     if (!out.smoothed[f.idx()]) continue;
@@ -434,7 +430,7 @@ PhongSurface phong_surface(const Surface& surface, const Surface::Property_map<S
       }
     out.largest = std::max(out.largest, largest);
     if (!(largest > max_lift)) continue;
-    const bool flat = size[root(static_cast<int>(f.idx()))] >= planar_facets;
+    const bool flat = size[parts.find(static_cast<int>(f.idx()))] >= planar_facets;
     ++(flat ? out.flat : out.limited);
     for (auto hh : corner) {
       double& scale = out.scale[surface.target(hh).idx()];

@@ -1,4 +1,5 @@
 #include "field/topology.h"
+#include "field/union_find.h"
 
 #include <algorithm>
 #include <numeric>
@@ -7,20 +8,6 @@ namespace qr {
 namespace {
 using HH = OpenMesh::HalfedgeHandle;
 
-struct UnionFind {
-  std::vector<int> parent;
-  explicit UnionFind(size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
-  int find(int x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  }
-  bool unite(int a, int b) {
-    a = find(a), b = find(b);
-    if (a == b) return false;
-    parent[std::max(a, b)] = std::min(a, b);
-    return true;
-  }
-};
 }  // namespace
 
 Topology compute_topology(const TriMesh& mesh) {

@@ -288,14 +288,22 @@ Vec3 edge_vector(const TriMesh& mesh, HalfedgeHandle h) {
   return mesh.point(mesh.to_vertex_handle(h)) - mesh.point(mesh.from_vertex_handle(h));
 }
 
-// The halfedges h[i] of face fh (corner i = to_vertex(h[i])) and the gradients of its linear basis
-// functions, grad B_i = n x e_i / (2 A_f), e_i the edge opposite corner i.
-void face_gradients(const TriMesh& mesh, const Frames& frames, OpenMesh::FaceHandle fh, HalfedgeHandle h[3], Vec3 grad[3]) {
-  h[0] = mesh.halfedge_handle(fh);
-  h[1] = mesh.next_halfedge_handle(h[0]);
-  h[2] = mesh.next_halfedge_handle(h[1]);
-  for (int i = 0; i < 3; ++i)
-    grad[i] = OpenMesh::cross(frames.normal[fh.idx()], edge_vector(mesh, h[(i + 2) % 3])) / (2 * frames.area[fh.idx()]);
+// Calls visit(f, h, grad, area) for every face f: its halfedges h[i] (corner i = to_vertex(h[i])),
+// the gradients of its linear basis functions, grad B_i = n x e_i / (2 A_f) (e_i the edge opposite
+// corner i), and its area; the energy's matrix and its right-hand side are sums over these.
+template <class Visit>
+void for_each_face_gradients(const TriMesh& mesh, const Frames& frames, Visit visit) {
+  for (auto fh : mesh.faces()) {
+    const int f = fh.idx();
+    HalfedgeHandle h[3];
+    h[0] = mesh.halfedge_handle(fh);
+    h[1] = mesh.next_halfedge_handle(h[0]);
+    h[2] = mesh.next_halfedge_handle(h[1]);
+    Vec3 grad[3];
+    for (int i = 0; i < 3; ++i)
+      grad[i] = OpenMesh::cross(frames.normal[f], edge_vector(mesh, h[(i + 2) % 3])) / (2 * frames.area[f]);
+    visit(f, h, grad, frames.area[f]);
+  }
 }
 
 // The halfedge out of v whose face the counterclockwise walk starts in: after the border on
@@ -624,12 +632,7 @@ IntegerGridMapSystem prepare_integer_grid_map(const TriMesh& mesh, const Frames&
   cc.reserve(18 * std::size_t(F));  // 2 coordinates x 3 x 3 corner pairs per face: no regrowth at 1M faces
   double diagonal = 0;
   std::vector<Term> terms[3];
-  for (auto fh : mesh.faces()) {
-    const int f = fh.idx();
-    HalfedgeHandle h[3];
-    Vec3 grad[3];
-    face_gradients(mesh, frames, fh, h, grad);
-    const double area = frames.area[f];
+  for_each_face_gradients(mesh, frames, [&](int, const HalfedgeHandle* h, const Vec3* grad, double area) {
     for (int c = 0; c < 2; ++c) {
       for (int i = 0; i < 3; ++i) sys.corner_terms(h[i], c, terms[i]);
       for (int i = 0; i < 3; ++i)
@@ -645,7 +648,7 @@ IntegerGridMapSystem prepare_integer_grid_map(const TriMesh& mesh, const Frames&
             }
         }
     }
-  }
+  });
   // A soft anchor per component (the root face's first vertex): the relaxed problem is invariant
   // under translations, which this picks without changing the energy of anything else.
   const double anchor = 1e-6 * diagonal / std::max(1, V);
@@ -704,12 +707,7 @@ Parameterization integer_grid_map(const IntegerGridMapSystem& system, const IgmO
   Eigen::VectorXd bc = Eigen::VectorXd::Zero(continuous), bz = Eigen::VectorXd::Zero(nz);
   double constant = 0;
   std::vector<Term> terms;
-  for (auto fh : mesh.faces()) {
-    const int f = fh.idx();
-    HalfedgeHandle h[3];
-    Vec3 grad[3];
-    face_gradients(mesh, frames, fh, h, grad);
-    const double area = frames.area[f];
+  for_each_face_gradients(mesh, frames, [&](int f, const HalfedgeHandle* h, const Vec3* grad, double area) {
     for (int c = 0; c < 2; ++c) {
       constant += area * target[f][c].sqrnorm();
       for (int i = 0; i < 3; ++i) {
@@ -721,7 +719,7 @@ Parameterization integer_grid_map(const IntegerGridMapSystem& system, const IgmO
         }
       }
     }
-  }
+  });
   timer.done("right-hand side");
   const Eigen::VectorXd x0 = sys.solve(bc);
   Eigen::VectorXd rhs = B.transpose() * bz - G.transpose() * x0;
@@ -822,6 +820,7 @@ Parameterization integer_grid_map(const IntegerGridMapSystem& system, const IgmO
 
 Parameterization integer_grid_map(const TriMesh& mesh, const Frames& frames, const DirectionField& field,
                                   const IgmOptions& options, IgmStats* stats_out) {
+  // Both checked here, so that a bad spacing is refused before the prepare's work.
   check_prepare_options(mesh, field, options);
   check_solve_options(mesh, options);
   IgmStats stats;

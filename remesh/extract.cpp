@@ -148,6 +148,8 @@ class Extractor {
     valid_.assign(mesh_.n_faces(), true);
     for (size_t f = 0; f < mesh_.n_faces(); ++f) valid_[f] = !param_.singular[f];
     const int given_singular = int(std::count(valid_.begin(), valid_.end(), false));
+    // The input's components, for keep_gridless_components (only when regions keep the input's faces).
+    const Topology topology = keep_ == KeepInput::none ? Topology{} : compute_topology(mesh_);
     int round = 0;
     for (;; ++round) {
       if (round == kMaxRounds) throw std::runtime_error("extract_quads: degenerate predicates persist");
@@ -159,7 +161,7 @@ class Extractor {
           if (growth == kMaxGrowth || !grow_regions(stats)) break;
         }
         points = find_grid_points();
-      } while (points && keep_gridless_components(stats));
+      } while (points && keep_gridless_components(topology, stats));
       if (points) break;
     }
     stats.perturbation_rounds = round + 1;
@@ -478,11 +480,10 @@ class Extractor {
   // whole cell, only iso-line stubs against its border, and the face walk loses it or frames its
   // border loops into a face of another part (b9_multicomponent --no-conditioning: a one-triangle
   // component of area 0.06 with the grid point at its corner, chi 10 -> 9, components 47 -> 46).
-  // All its faces become singular, so that it is one region keeping its own faces. True if a face
-  // changed.
-  bool keep_gridless_components(ExtractStats& stats) {
+  // All its faces become singular, so that it is one region keeping its own faces. `topology` is
+  // the input's. True if a face changed.
+  bool keep_gridless_components(const Topology& topology, ExtractStats& stats) {
     if (keep_ == KeepInput::none) return false;
-    const Topology topology = compute_topology(mesh_);
     std::vector<bool> reached(topology.components.size(), false);
     std::vector<double> area(topology.components.size(), 0);
     for (auto f : mesh_.faces()) {

@@ -36,6 +36,7 @@
 #include <iostream>
 #include <map>
 #include <optional>
+#include <span>
 #include <sstream>
 
 namespace {
@@ -307,6 +308,11 @@ nlohmann::json igm_json(const qr::IgmStats& s) {
           {"area_ratio", s.area_ratio},
           {"matching_residual", s.matching_residual},
           {"times", times_json(s.times)}};
+}
+
+// An attempt's failure when its quads fail validation ("" when they pass), with the checks that failed.
+std::string validation_failure(const qr::ExtractStats& s) {
+  return s.valid ? "" : "its quad mesh fails validation: " + s.failure;
 }
 
 nlohmann::json extract_json(const qr::ExtractStats& s) {
@@ -623,7 +629,7 @@ int main(int argc, char** argv) {
                  " singular faces (" + std::to_string(stats.flipped_faces) + " flipped), " +
                  std::to_string(stats.lattice_variables) + " integers rounded");
         extract(a);
-        if (!a.extraction.valid) a.failure = "its quad mesh fails validation: " + a.extraction.failure;
+        a.failure = validation_failure(a.extraction);
       } catch (const qr::NotIntegrable& e) {
         // A property of the field, not a failure: PGP's dislocations are the only way (reported, no warning).
         a.failure = qr::one_line(e.what());
@@ -713,17 +719,17 @@ int main(int argc, char** argv) {
              " fails validation; falling back to periodic global parameterization");
       add(pgp_attempt(h), attempts.empty() ? kWhyRequested : kWhyFallback);
     }
-    if (param_method == "igm" && !attempts.back().extraction.valid && attempts[0].integrable) {
-      for (const double nudge : kNudgeSteps) {
-        add(igm_attempt(h * nudge), kWhyNudge);
-        if (attempts.back().extraction.valid) break;
+    // The integer-grid map at h times each step until one validates; true if one did.
+    auto until_valid = [&](std::span<const double> steps, const char* why) {
+      for (const double step : steps) {
+        add(igm_attempt(h * step), why);
+        if (attempts.back().extraction.valid) return true;
       }
-      if (!attempts.back().extraction.valid)
-        for (const double refine : kRefineSteps) {
-          add(igm_attempt(h * refine), kWhyFiner);
-          if (attempts.back().extraction.valid) break;
-        }
-    }
+      return false;
+    };
+    if (param_method == "igm" && !attempts.back().extraction.valid && attempts[0].integrable &&
+        !until_valid(kNudgeSteps, kWhyNudge))
+      until_valid(kRefineSteps, kWhyFiner);
     // No map is valid by joins and polygons (features, cones or handles closer than a quad apart:
     // boot, sf129110_genus24): the map at the requested spacing (the integer-grid map when it
     // exists) is extracted again with the regions it cannot cover kept as the input's own faces
@@ -734,7 +740,7 @@ int main(int argc, char** argv) {
       extract_options.keep_input_faces = true;
       extract(keeping);
       extract_options.keep_input_faces = false;
-      keeping.failure = keeping.extraction.valid ? "" : "its quad mesh fails validation: " + keeping.extraction.failure;
+      keeping.failure = validation_failure(keeping.extraction);
       add(std::move(keeping), kWhyKeepInput);
     }
     // The first valid map; else the last resort at the requested spacing, unless it has no faces
@@ -985,9 +991,7 @@ int main(int argc, char** argv) {
                          {"valid", a.extraction.valid},
                          {"faces", a.quads.faces.size()},
                          // An invalid PGP map has no failure of its own (it is not a fallback's reason).
-                         {"failure", !a.failure.empty() || a.extraction.valid
-                                         ? a.failure
-                                         : "its quad mesh fails validation: " + a.extraction.failure},
+                         {"failure", a.failure.empty() ? validation_failure(a.extraction) : a.failure},
                          {"reason", a.reason},
                          {"calibration", a.calibration},
                          {"size_field", a.size_field},
