@@ -611,6 +611,7 @@ int main(int argc, char** argv) {
     };
     // Prepared once: the retries' spacings and size fields change only its right-hand side.
     std::optional<qr::IntegerGridMapSystem> igm_system;
+    qr::IgmStats igm_prepare_stats;  // the prepare's stage times, reported once (each attempt's are its solve's)
     auto igm_attempt = [&](double spacing) {
       MapAttempt a;
       a.h = spacing;
@@ -622,7 +623,8 @@ int main(int argc, char** argv) {
       igm_options.face_scale = face_scale;
       try {
         qr::IgmStats stats;
-        if (!igm_system) igm_system = qr::prepare_integer_grid_map(mesh, design.frames, design.field, igm_options, &stats);
+        if (!igm_system)
+          igm_system = qr::prepare_integer_grid_map(mesh, design.frames, design.field, igm_options, &igm_prepare_stats);
         a.param = qr::integer_grid_map(*igm_system, igm_options, &stats);
         a.igm = stats;
         progress("integer-grid map, h = " + fixed(spacing, 6) + ", " + std::to_string(stats.singular_faces) +
@@ -1000,6 +1002,7 @@ int main(int argc, char** argv) {
       param_report["h"] = map.h;
       param_report["attempts"] = tried;
       if (igm) param_report["igm"] = igm_json(*igm);
+      if (igm_system) param_report["igm_prepare_times"] = times_json(igm_prepare_stats.times);
       if (pgp) param_report["pgp"] = pgp_json(*pgp);
       report["param"] = param_report;
       report["extract"] = extract_json(extraction);
