@@ -70,6 +70,18 @@ void project_onto(QuadMesh& quads, const SurfaceTree& input) {
   for (auto& p : quads.points) p = input.closest_point(p);
 }
 
+int limit_distance(QuadMesh& quads, const SurfaceTree& reference, double max_distance) {
+  int moved = 0;
+  for (auto& p : quads.points) {
+    const Vec3 c = reference.closest_point(p);
+    const double d = (p - c).norm();
+    if (d <= max_distance) continue;
+    p = c + (p - c) * (max_distance / d);
+    ++moved;
+  }
+  return moved;
+}
+
 void smooth_on_surface(QuadMesh& quads, const SurfaceTree& input, int iterations, double step) {
   const double kSameSide = std::cos(M_PI / 6);
   // Neighbours from the polygon edges; a vertex is on the border when one of its edges has one face.

@@ -51,4 +51,13 @@ void smooth_on_surface(QuadMesh& quads, const SurfaceTree& input, int iterations
 int snap_to_missed_points(QuadMesh& quads, const TriMesh& input, const SurfaceTree& input_tree,
                           const std::vector<bool>& fixed, double tolerance, int rounds = 3);
 
+// Bounds the distance of the quads' vertices to `reference`, the surface they are judged against
+// when they were placed on another one (conditioning's rounding of a coarse smooth input onto the
+// Phong surface of its facets lifts it up to one quad edge off them: suzanne's eyes, 1 h = 1.3 % of
+// the diagonal at 5000 quads, docs/conditioning.md). Every vertex farther than `max_distance` from
+// `reference` moves along the segment to its closest point there until it is max_distance away:
+// the rounded surface keeps guiding the field, the map and the smoothing, and the lift is kept up
+// to max_distance, so the quads stay smooth where it is small. Returns the number of vertices moved.
+int limit_distance(QuadMesh& quads, const SurfaceTree& reference, double max_distance);
+
 }  // namespace qr

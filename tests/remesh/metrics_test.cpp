@@ -6,6 +6,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 
 using namespace qr;
@@ -70,4 +71,22 @@ TEST_CASE("border corners are compared with the border valences", "[metrics]") {
   std::vector<Singularity> concave = corners;
   concave.push_back({2, -1});  // a valence-4 border vertex the quads do not have
   CHECK(border_corner_check(m, concave)["missing"] == 1);
+}
+
+TEST_CASE("limit_distance pulls the vertices farther than the bound onto it, towards their closest points", "[metrics][project]") {
+  const TriMesh reference = make_grid(12, 12, 4, 4);  // plane z = 0
+  const SurfaceTree tree(reference);
+  QuadMesh quads = lifted_grid(4, 0.05);
+  int far = 0;
+  for (std::size_t v = 0; v < quads.points.size(); v += 3) quads.points[v][2] = 0.3, ++far;  // lifted above the bound
+  quads.points[1][2] = -0.2, ++far;                                                       // below the plane
+  const QuadMesh before = quads;
+  CHECK(limit_distance(quads, tree, 0.1) == far);
+  for (std::size_t v = 0; v < quads.points.size(); ++v) {
+    const Vec3 &p = quads.points[v], &q = before.points[v];
+    CHECK(p[0] == Approx(q[0]));  // the closest point of the plane is straight below: only z moves
+    CHECK(p[1] == Approx(q[1]));
+    CHECK(p[2] == Approx(std::clamp(q[2], -0.1, 0.1)));
+  }
+  CHECK(limit_distance(quads, tree, 0.1 + 1e-12) == 0);  // nothing left to move
 }
