@@ -54,6 +54,9 @@ constexpr double kRefineSteps[] = {0.7071067811865476, 0.5};
 // at the spacing that count calls for.
 constexpr double kCountTolerance = 0.08;
 constexpr int kSmoothingRounds = 5;
+// Quad vertices placed on conditioning's rounded surface are kept within this (% of the
+// bounding-box diagonal) of the file's facets: half the Hausdorff target, the rest for the chords.
+constexpr double kReferenceDistance = 0.5;
 // Input points farther than this many h from the smoothed quads get a vertex (remesh/project.h).
 constexpr double kSnapTolerance = 0.5;
 // Quads farther than this (Hausdorff, % of the bounding-box diagonal) from the input are redone
@@ -694,6 +697,8 @@ int main(int argc, char** argv) {
         a.feature_vertices = static_cast<int>(std::count(fixed.begin(), fixed.end(), true));
         smooth_keeping_features(a.quads, input_tree, fixed, kSmoothingRounds);
         a.snapped_vertices = qr::snap_to_missed_points(a.quads, input, input_tree, fixed, kSnapTolerance * a.h);
+        // Placed on conditioning's rounded surface, judged against the file's facets.
+        if (reference_tree) qr::limit_distance(a.quads, *reference_tree, kReferenceDistance / 100 * diagonal);
       }
       a.place_seconds = seconds_since(t);
     };
