@@ -61,12 +61,12 @@ constexpr double kReferenceDistance = 0.5;
 constexpr double kSnapTolerance = 0.5;
 // Quads farther than this (Hausdorff, % of the bounding-box diagonal) from the input are redone
 // with the error size field (param/size_field.h) driven by their measured distance, aiming at
-// kErrorAim of the target (the map follows a size field only in part), at most kErrorSteps times;
-// the nearest valid map within kSizedCountTolerance of --faces is kept. When the first error step
-// does not get nearer, the second is the curvature size field at kRetrySizeTolerance instead.
+// kErrorAim of the target (the map follows a size field only in part), at most kSizedSteps times;
+// the nearest valid map within kSizedCountTolerance of --faces is kept. When an error step does
+// not get nearer, the curvature size field at kRetrySizeTolerance and a half error step are tried.
 constexpr double kHausdorffTarget = 1.0;
 constexpr double kErrorAim = 0.8;
-constexpr int kErrorSteps = 2;
+constexpr int kSizedSteps = 4;
 constexpr double kRetrySizeTolerance = 0.05;
 constexpr double kSizedCountTolerance = 0.15;
 // Why an attempt was made (param.attempts[].reason; the finer ones are warned about).
@@ -225,9 +225,13 @@ std::vector<qr::Vec3> quad_samples(const qr::QuadMesh& quads) {
 }
 
 // Per face of `mesh` (the mesh the map runs on): the largest distance between the placed `quads`
-// and `input` among the samples nearest that face (by `mesh_tree`), both ways: the input's
-// vertices and face centroids to the quads, and the quads' vertices, edge midpoints and face
-// centres (the metrics' samples) to the input. Drives the error size field (param/size_field.h).
+// and `input` of the samples nearest that face (by `mesh_tree`), both ways: the input's vertices
+// and face centroids to the quads, and the quads' vertices, edge midpoints and face centres (the
+// metrics' samples) to the input. A quad's error, the largest of its own samples and of the input
+// points it is the closest quad of, goes to every one of its samples: the quad must shrink as a
+// whole, not only at the sample that misses (a quad stretched 3-4 h long, on skull's arches or
+// pegasus, misses the input at its middle, and the input vertices of bunny_closed_lowres' ear tips
+// lie under the middle of the quads spanning them). Drives the error size field (param/size_field.h).
 std::vector<double> face_errors(const qr::QuadMesh& quads, const qr::TriMesh& input, const qr::SurfaceTree& input_tree,
                                 const qr::TriMesh& mesh, const qr::SurfaceTree& mesh_tree) {
   std::vector<double> error(mesh.n_faces(), 0.0);
@@ -236,17 +240,29 @@ std::vector<double> face_errors(const qr::QuadMesh& quads, const qr::TriMesh& in
     mesh_tree.closest_point(p, &face);
     if (face >= 0) error[face] = std::max(error[face], distance);
   };
+  std::vector<double> quad_error(quads.faces.size(), 0.0);
   const qr::SurfaceTree quad_tree(quads);
-  for (const auto v : input.vertices()) attribute(input.point(v), quad_tree.distance(input.point(v)));
-  for (const auto f : input.faces()) {
-    const qr::Vec3 c = input.calc_face_centroid(f);
-    attribute(c, quad_tree.distance(c));
-  }
-  std::vector<qr::Vec3> samples = quad_samples(quads);
-  for (const auto& face : quads.faces)
+  const auto missed = [&](const qr::Vec3& p) {
+    int polygon = -1;
+    const double distance = (quad_tree.closest_point(p, &polygon) - p).norm();
+    attribute(p, distance);
+    if (polygon >= 0) quad_error[polygon] = std::max(quad_error[polygon], distance);
+  };
+  for (const auto v : input.vertices()) missed(input.point(v));
+  for (const auto f : input.faces()) missed(input.calc_face_centroid(f));
+  std::vector<double> vertex_gap(quads.points.size());
+  for (std::size_t v = 0; v < quads.points.size(); ++v) vertex_gap[v] = input_tree.distance(quads.points[v]);
+  for (std::size_t f = 0; f < quads.faces.size(); ++f) {
+    const auto& face = quads.faces[f];
+    std::vector<qr::Vec3> samples = {qr::polygon_centroid(quads, face)};
     for (std::size_t i = 0; i < face.size(); ++i)
       samples.push_back((quads.points[face[i]] + quads.points[face[(i + 1) % face.size()]]) / 2);
-  for (const auto& p : samples) attribute(p, input_tree.distance(p));
+    double e = quad_error[f];
+    for (const auto& p : samples) e = std::max(e, input_tree.distance(p));
+    for (const int v : face) e = std::max(e, vertex_gap[v]);
+    for (const int v : face) samples.push_back(quads.points[v]);
+    for (const auto& p : samples) attribute(p, e);
+  }
   return error;
 }
 
@@ -787,9 +803,10 @@ int main(int argc, char** argv) {
     // more than kHausdorffTarget % and no --adaptive-size was given, the map is redone with the
     // size field of their measured error (per face of `mesh`, both ways), at the spacing that
     // keeps the count, compounding on the nearest attempt so far while each step gets nearer;
-    // when the first step does not, the curvature size field is tried instead (it is nearer on
-    // some meshes where the error field is not: skull, plane_holes). The nearest valid map within
-    // kSizedCountTolerance of --faces is kept (docs/param.md, "Size field").
+    // when a step does not, the curvature size field (nearer on some meshes where the error field
+    // is not: skull, plane_holes) and then a half error step are tried, at most kSizedSteps maps
+    // in all. The nearest valid map within kSizedCountTolerance of --faces is kept (docs/param.md,
+    // "Size field").
     place(attempts[kept]);
     if (!adaptive_option->count() && attempts[kept].igm && attempts[kept].extraction.valid &&
         attempts[kept].reason != kWhyFiner && attempts[kept].reason != kWhyKeepInput &&
@@ -800,27 +817,36 @@ int main(int argc, char** argv) {
         return length_option->count() ||
                std::abs(double(a.quads.faces.size()) / target_faces - 1) <= kSizedCountTolerance;
       };
-      bool error_guides = true;  // no step yet, or the last error step got nearer
-      for (int step = 1; step <= kErrorSteps; ++step) {
+      // Each step is one map: the error size field of the nearest attempt so far while the steps
+      // get nearer; after a step that did not, a different one, each at most once: the curvature
+      // size field, then the error field's half step (its shrink's square root) from the nearest.
+      // The worst quad decides the distance (one stretched quad on pegasus, two on skull's arches)
+      // and each map places it elsewhere, so a step that does not help is followed by another
+      // kind, not by the same one again (which would give the same map).
+      enum class Step { error, curvature, half_error };
+      std::vector<Step> fallbacks = {Step::half_error, Step::curvature};  // taken from the back
+      Step next = Step::error;
+      for (int step = 1; step <= kSizedSteps; ++step) {
         const MapAttempt& from = attempts[kept];
         std::string reason = "attempt " + std::to_string(kept) + " is " + fixed(from.hausdorff, 2) + " % from the input: ";
         double spacing = from.h;
-        if (error_guides) {
+        if (next != Step::curvature) {
           qr::ErrorSizeOptions error_options;
           error_options.edge_length = from.h;
           error_options.target = kErrorAim * kHausdorffTarget / 100 * diagonal;
+          if (next == Step::half_error) error_options.exponent /= 2, error_options.min_factor = std::sqrt(error_options.min_factor);
           face_scale = qr::error_size_field(mesh, design.frames, from.scale,
                                             face_errors(from.quads, measured, measured_tree, mesh, mesh_tree), error_options);
           // The shrunk faces' quads come from the faces with slack, but a seamless map follows the
           // field only in part: the spacing is corrected for the count the measured map had.
           if (!length_option->count()) spacing *= std::sqrt(double(from.quads.faces.size()) / target_faces);
-          reason += "error size field, step " + std::to_string(step);
+          reason += std::string(next == Step::half_error ? "half " : "") + "error size field, step " + std::to_string(step);
         } else {
           face_scale = curvature_field(kRetrySizeTolerance);
           reason += "the error size field did not get nearer: curvature size field";
         }
         MapAttempt sized = igm_attempt(spacing);
-        if (error_guides) sized.size_field = "error";
+        if (next != Step::curvature) sized.size_field = "error";
         bool better = false;
         if (sized.extraction.valid) {
           place(sized);
@@ -828,8 +854,15 @@ int main(int argc, char** argv) {
         }
         add(std::move(sized), reason);
         if (better) kept = attempts.size() - 1;
-        if (!error_guides || attempts[kept].hausdorff <= kHausdorffTarget) break;
-        error_guides = better;
+        if (attempts[kept].hausdorff <= kHausdorffTarget) break;
+        if (better) {
+          next = Step::error;
+        } else if (!fallbacks.empty()) {
+          next = fallbacks.back();
+          fallbacks.pop_back();
+        } else {
+          break;
+        }
       }
     }
     MapAttempt& map = attempts[kept];
