@@ -3,7 +3,7 @@
 // periodic global parameterization, param/pgp.h, with --param pgp or as the fallback when the
 // integer-grid map's quads fail validation; then the map at finer spacings) -> quad extraction (remesh/extract.h) -> projection onto the input and tangential
 // smoothing, snapping of missed input corners (remesh/project.h); when the quads miss the input by
-// more than 1 %, again (at most twice) with the size field of their measured error (param/size_field.h) -> OpenSubdiv topology check and limit surface (remesh/subdivision.h)
+// more than 1 %, again (at most four times) with the size field of their measured error (param/size_field.h) -> OpenSubdiv topology check and limit surface (remesh/subdivision.h)
 // -> metrics (remesh/metrics.h) -> OBJ/OFF/PLY written atomically (remesh/quad_io.h).
 #include "field/auto_field.h"
 #include "field/coarsen.h"
@@ -63,12 +63,15 @@ constexpr double kSnapTolerance = 0.5;
 // with the error size field (param/size_field.h) driven by their measured distance, aiming at
 // kErrorAim of the target (the map follows a size field only in part), at most kSizedSteps times;
 // the nearest valid map within kSizedCountTolerance of --faces is kept. When an error step does
-// not get nearer, the curvature size field at kRetrySizeTolerance and a half error step are tried.
+// not get nearer, the curvature size field at kRetrySizeTolerance is tried once (and error steps
+// again on it when it got nearer).
 constexpr double kHausdorffTarget = 1.0;
 constexpr double kErrorAim = 0.8;
 constexpr int kSizedSteps = 4;
 constexpr double kRetrySizeTolerance = 0.05;
 constexpr double kSizedCountTolerance = 0.15;
+// A quad with an edge longer than this many h shrinks as a whole in the error size field.
+constexpr double kStretchedEdge = 1.5;
 // Why an attempt was made (param.attempts[].reason; the finer ones are warned about).
 constexpr const char* kWhyRequested = "the requested spacing";
 constexpr const char* kWhyFallback = "the integer-grid map failed: PGP at the same spacing";
@@ -91,11 +94,11 @@ onto input corners and tips the quads miss by more than h/2 -> OpenSubdiv
 
 Size: --faces N asks for about N quads (default 2000; a map whose count misses N by more than 8 %
 is redone once at the corrected spacing), --edge-length h for quads of side h in model units.
-Quads that miss the input by more than 1 % of the bounding-box diagonal (Hausdorff) are redone up
-to twice with an error size field: smaller quads where the placed quads were measured farther than
-0.8 % from the input, larger ones where they were within 0.4 %, the spacing corrected for the count
-(when the first such map is not nearer, the second is the curvature size field at 0.05 instead);
-the nearest valid result within 15 % of --faces is kept (the report's param.attempts say what was
+Quads that miss the input by more than 1 % of the bounding-box diagonal (Hausdorff) are redone,
+at most four times, with an error size field: smaller quads where the placed quads were measured
+farther than 0.8 % from the input, larger ones where they were within 0.4 %, the spacing corrected
+for the count (after the first map that is not nearer, the curvature size field at 0.05 once, then
+error steps on it); the nearest valid result within 15 % of --faces is kept (the report's param.attempts say what was
 tried and why). An explicit --adaptive-size T replaces that: the curvature size field at T
 (smaller quads where an edge of side h would miss the surface by more than T h), no retry;
 --adaptive-size 0 means uniform quads, no retry.
@@ -227,19 +230,29 @@ std::vector<qr::Vec3> quad_samples(const qr::QuadMesh& quads) {
 // Per face of `mesh` (the mesh the map runs on): the largest distance between the placed `quads`
 // and `input` of the samples nearest that face (by `mesh_tree`), both ways: the input's vertices
 // and face centroids to the quads, and the quads' vertices, edge midpoints and face centres (the
-// metrics' samples) to the input. A quad's error, the largest of its own samples and of the input
-// points it is the closest quad of, goes to every one of its samples: the quad must shrink as a
-// whole, not only at the sample that misses (a quad stretched 3-4 h long, on skull's arches or
-// pegasus, misses the input at its middle, and the input vertices of bunny_closed_lowres' ear tips
-// lie under the middle of the quads spanning them). Drives the error size field (param/size_field.h).
-std::vector<double> face_errors(const qr::QuadMesh& quads, const qr::TriMesh& input, const qr::SurfaceTree& input_tree,
-                                const qr::TriMesh& mesh, const qr::SurfaceTree& mesh_tree) {
+// metrics' samples) to the input. A stretched quad (an edge longer than kStretchedEdge h) must
+// shrink as a whole, not only at the sample that misses: its error, the largest of its own samples
+// and of the input points it is the closest quad of, goes to every one of its samples (quads 2.5-4.5
+// h long, next to cones or across skull's arches, miss the input at their middle; oblong_misoriented
+// at 5000 quads: 1.75 -> 0.95 %). Quads of about h keep each sample's own error (where the error
+// field already worked, cheburashka and armadillo, spreading it over their quads' footprint led
+// to worse maps). Drives the error size field (param/size_field.h).
+std::vector<double> face_errors(const qr::QuadMesh& quads, double h, const qr::TriMesh& input,
+                                const qr::SurfaceTree& input_tree, const qr::TriMesh& mesh,
+                                const qr::SurfaceTree& mesh_tree) {
   std::vector<double> error(mesh.n_faces(), 0.0);
   const auto attribute = [&](const qr::Vec3& p, double distance) {
     int face = -1;
     mesh_tree.closest_point(p, &face);
     if (face >= 0) error[face] = std::max(error[face], distance);
   };
+  std::vector<bool> stretched(quads.faces.size(), false);
+  for (std::size_t f = 0; f < quads.faces.size(); ++f) {
+    const auto& face = quads.faces[f];
+    for (std::size_t i = 0; i < face.size(); ++i)
+      stretched[f] = stretched[f] ||
+                     (quads.points[face[i]] - quads.points[face[(i + 1) % face.size()]]).norm() > kStretchedEdge * h;
+  }
   std::vector<double> quad_error(quads.faces.size(), 0.0);
   const qr::SurfaceTree quad_tree(quads);
   const auto missed = [&](const qr::Vec3& p) {
@@ -251,14 +264,22 @@ std::vector<double> face_errors(const qr::QuadMesh& quads, const qr::TriMesh& in
   for (const auto v : input.vertices()) missed(input.point(v));
   for (const auto f : input.faces()) missed(input.calc_face_centroid(f));
   std::vector<double> vertex_gap(quads.points.size());
-  for (std::size_t v = 0; v < quads.points.size(); ++v) vertex_gap[v] = input_tree.distance(quads.points[v]);
+  for (std::size_t v = 0; v < quads.points.size(); ++v) {
+    vertex_gap[v] = input_tree.distance(quads.points[v]);
+    attribute(quads.points[v], vertex_gap[v]);
+  }
   for (std::size_t f = 0; f < quads.faces.size(); ++f) {
     const auto& face = quads.faces[f];
     std::vector<qr::Vec3> samples = {qr::polygon_centroid(quads, face)};
     for (std::size_t i = 0; i < face.size(); ++i)
       samples.push_back((quads.points[face[i]] + quads.points[face[(i + 1) % face.size()]]) / 2);
-    double e = quad_error[f];
-    for (const auto& p : samples) e = std::max(e, input_tree.distance(p));
+    std::vector<double> gaps;
+    for (const auto& p : samples) gaps.push_back(input_tree.distance(p));
+    if (!stretched[f]) {
+      for (std::size_t i = 0; i < samples.size(); ++i) attribute(samples[i], gaps[i]);
+      continue;
+    }
+    double e = std::max(quad_error[f], *std::max_element(gaps.begin(), gaps.end()));
     for (const int v : face) e = std::max(e, vertex_gap[v]);
     for (const int v : face) samples.push_back(quads.points[v]);
     for (const auto& p : samples) attribute(p, e);
@@ -804,8 +825,7 @@ int main(int argc, char** argv) {
     // size field of their measured error (per face of `mesh`, both ways), at the spacing that
     // keeps the count, compounding on the nearest attempt so far while each step gets nearer;
     // when a step does not, the curvature size field (nearer on some meshes where the error field
-    // is not: skull, plane_holes) and then a half error step are tried, at most kSizedSteps maps
-    // in all. The nearest valid map within kSizedCountTolerance of --faces is kept (docs/param.md,
+    // is not: skull, plane_holes) is tried, then error steps on it, at most kSizedSteps maps in all. The nearest valid map within kSizedCountTolerance of --faces is kept (docs/param.md,
     // "Size field").
     place(attempts[kept]);
     if (!adaptive_option->count() && attempts[kept].igm && attempts[kept].extraction.valid &&
@@ -818,35 +838,36 @@ int main(int argc, char** argv) {
                std::abs(double(a.quads.faces.size()) / target_faces - 1) <= kSizedCountTolerance;
       };
       // Each step is one map: the error size field of the nearest attempt so far while the steps
-      // get nearer; after a step that did not, a different one, each at most once: the curvature
-      // size field, then the error field's half step (its shrink's square root) from the nearest.
-      // The worst quad decides the distance (one stretched quad on pegasus, two on skull's arches)
-      // and each map places it elsewhere, so a step that does not help is followed by another
-      // kind, not by the same one again (which would give the same map).
-      enum class Step { error, curvature, half_error };
-      std::vector<Step> fallbacks = {Step::half_error, Step::curvature};  // taken from the back
-      Step next = Step::error;
+      // get nearer; after the first step that does not, the curvature size field once, and error
+      // steps again from it when it got nearer. The worst quad decides the distance (a stretched
+      // quad next to cones on pegasus, two across skull's arches) and each map places it
+      // elsewhere: skull at 5000 quads went 1.35 (uniform), 1.54 (error), 1.25 (curvature), 1.16,
+      // 1.06 (error steps on it). (A half error step, the square root of the shrink, tried as a
+      // further fallback, was nearer on none of the five meshes it ran on: pegasus, skull,
+      // chassis_upright, mushroom_open, cheburashka.)
+      bool error_next = true, curvature_tried = false;
       for (int step = 1; step <= kSizedSteps; ++step) {
         const MapAttempt& from = attempts[kept];
         std::string reason = "attempt " + std::to_string(kept) + " is " + fixed(from.hausdorff, 2) + " % from the input: ";
         double spacing = from.h;
-        if (next != Step::curvature) {
+        if (error_next) {
           qr::ErrorSizeOptions error_options;
           error_options.edge_length = from.h;
           error_options.target = kErrorAim * kHausdorffTarget / 100 * diagonal;
-          if (next == Step::half_error) error_options.exponent /= 2, error_options.min_factor = std::sqrt(error_options.min_factor);
           face_scale = qr::error_size_field(mesh, design.frames, from.scale,
-                                            face_errors(from.quads, measured, measured_tree, mesh, mesh_tree), error_options);
+                                            face_errors(from.quads, from.h, measured, measured_tree, mesh, mesh_tree),
+                                            error_options);
           // The shrunk faces' quads come from the faces with slack, but a seamless map follows the
           // field only in part: the spacing is corrected for the count the measured map had.
           if (!length_option->count()) spacing *= std::sqrt(double(from.quads.faces.size()) / target_faces);
-          reason += std::string(next == Step::half_error ? "half " : "") + "error size field, step " + std::to_string(step);
+          reason += "error size field, step " + std::to_string(step);
         } else {
           face_scale = curvature_field(kRetrySizeTolerance);
+          curvature_tried = true;
           reason += "the error size field did not get nearer: curvature size field";
         }
         MapAttempt sized = igm_attempt(spacing);
-        if (next != Step::curvature) sized.size_field = "error";
+        if (error_next) sized.size_field = "error";
         bool better = false;
         if (sized.extraction.valid) {
           place(sized);
@@ -854,15 +875,8 @@ int main(int argc, char** argv) {
         }
         add(std::move(sized), reason);
         if (better) kept = attempts.size() - 1;
-        if (attempts[kept].hausdorff <= kHausdorffTarget) break;
-        if (better) {
-          next = Step::error;
-        } else if (!fallbacks.empty()) {
-          next = fallbacks.back();
-          fallbacks.pop_back();
-        } else {
-          break;
-        }
+        if (attempts[kept].hausdorff <= kHausdorffTarget || (!better && curvature_tried)) break;
+        error_next = better;
       }
     }
     MapAttempt& map = attempts[kept];
