@@ -3,7 +3,7 @@
 // periodic global parameterization, param/pgp.h, with --param pgp or as the fallback when the
 // integer-grid map's quads fail validation; then the map at finer spacings) -> quad extraction (remesh/extract.h) -> projection onto the input and tangential
 // smoothing, snapping of missed input corners (remesh/project.h); when the quads miss the input by
-// more than 1 %, again (at most four times) with the size field of their measured error (param/size_field.h) -> OpenSubdiv topology check and limit surface (remesh/subdivision.h)
+// more than 1 %, again (at most six times) with the size field of their measured error (param/size_field.h) -> OpenSubdiv topology check and limit surface (remesh/subdivision.h)
 // -> metrics (remesh/metrics.h) -> OBJ/OFF/PLY written atomically (remesh/quad_io.h).
 #include "field/auto_field.h"
 #include "field/coarsen.h"
@@ -67,7 +67,7 @@ constexpr double kSnapTolerance = 0.5;
 // again on it when it got nearer).
 constexpr double kHausdorffTarget = 1.0;
 constexpr double kErrorAim = 0.8;
-constexpr int kSizedSteps = 4;
+constexpr int kSizedSteps = 6;
 constexpr double kRetrySizeTolerance = 0.05;
 constexpr double kSizedCountTolerance = 0.15;
 // A quad with an edge longer than this many h shrinks as a whole in the error size field.
@@ -95,7 +95,7 @@ onto input corners and tips the quads miss by more than h/2 -> OpenSubdiv
 Size: --faces N asks for about N quads (default 2000; a map whose count misses N by more than 8 %
 is redone once at the corrected spacing), --edge-length h for quads of side h in model units.
 Quads that miss the input by more than 1 % of the bounding-box diagonal (Hausdorff) are redone,
-at most four times, with an error size field: smaller quads where the placed quads were measured
+at most six times, with an error size field: smaller quads where the placed quads were measured
 farther than 0.8 % from the input, larger ones where they were within 0.4 %, the spacing corrected
 for the count (after the first map that is not nearer, the curvature size field at 0.05 once, then
 error steps on it); the nearest valid result within 15 % of --faces is kept (the report's param.attempts say what was
