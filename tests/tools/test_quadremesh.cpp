@@ -281,8 +281,7 @@ TEST_CASE("quadremesh: quads more than 1 % from the input are redone with the si
   CHECK(plain["distances_percent_of_diagonal"]["hausdorff"] == attempts[0]["hausdorff"]);
 }
 
-TEST_CASE("quadremesh: stretched quads shrink as a whole; quads on a rounded input stay near its facets",
-          "[quadremesh][slow]") {
+TEST_CASE("quadremesh: stretched quads shrink as a whole in the error size field", "[quadremesh][slow]") {
   // oblong_misoriented at 5000 quads: the uniform map's quads 1.5-2.6 h long at the corners of its
   // top are 1.75 % from the input at their middle; with their error given to their whole footprint
   // one error step takes them to 0.95 % (session 8; before, three maps stayed at 1.75-1.86 %).
@@ -296,9 +295,12 @@ TEST_CASE("quadremesh: stretched quads shrink as a whole; quads on a rounded inp
   CHECK(report["distances_percent_of_diagonal"]["hausdorff"].get<double>() < 1.0);
   CHECK(std::abs(report["face_count"]["obtained"].get<int>() - 5000) < 0.08 * 5000);
   CHECK(report["faces_by_size"].size() == 1);  // quads only
+}
 
+TEST_CASE("quadremesh: quads placed on a rounded input stay near the file's facets", "[quadremesh][slow]") {
   // suzanne (968 faces) is rounded onto the Phong surface of its facets, which rises 1 h = 1.3 %
   // of the diagonal above them at its eyes; placed there, its quads were 1.29 % from the file.
+  Sandbox box("rounded");
   const Run rounded = box.run(quoted(kData + "/suzanne.obj") + " s.obj --faces 5000 --report s.json --quiet");
   REQUIRE(rounded.exit_code == 0);
   const auto s = nlohmann::json::parse(contents(box.dir / "s.json"));
