@@ -75,11 +75,14 @@ std::uint64_t mix(std::uint64_t x) {  // splitmix64
 // Offset of a few lattice steps of 2^-24 (about 1e-7 grid units), never zero, never integer:
 // pseudo-random, plus `push` (in the same units) to move border vertices off the surface, so that
 // grid points and iso-lines lying on the border end up inside.
+double on_lattice(double x) { return std::round(x * kLattice) / kLattice; }
+bool is_integer(double x) { return x == std::floor(x); }
+
 double offset_coordinate(double x, double push, std::uint64_t key) {
   const std::uint64_t h = mix(key);
   const double k = double(1 + (h >> 1) % 15) * ((h & 1) ? 1.0 : -1.0) + std::round(push);
-  double y = std::round(x * kLattice) / kLattice + k / 16777216.0;
-  if (y == std::floor(y)) y += 1 / kLattice;
+  double y = on_lattice(x) + k / 16777216.0;
+  if (is_integer(y)) y += 1 / kLattice;
   return y;
 }
 
@@ -181,6 +184,9 @@ class Extractor {
   const KeepInput keep_;
   std::vector<bool> valid_;
   std::vector<P2> uv_;  // per halfedge of a valid face: lattice coordinates of its to-vertex
+  // Per halfedge of a valid face: its to-vertex's lattice coordinates before the offset are an
+  // integer point (the same in every chart of its fan: the transitions map the grid to itself).
+  std::vector<bool> on_grid_;
   std::vector<std::vector<std::pair<P2, int>>> face_points_;  // integer points inside each face
 
   std::vector<Vec3> position_;
@@ -245,6 +251,7 @@ class Extractor {
   bool sanitize(int round) {
     bool changed = false;
     uv_.assign(mesh_.n_halfedges(), P2{});
+    on_grid_.assign(mesh_.n_halfedges(), false);
     for (auto v : mesh_.vertices()) {
       const auto out = outgoing_ccw(v);
       const int n = int(out.size());
@@ -272,11 +279,13 @@ class Extractor {
                                   std::uint64_t(mesh_.face_handle(out[s]).idx()) * 0x100000001ULL;
         const P2 push = mesh_.is_boundary(v) ? outward(out, s) : P2{};
         const P2 base{offset_coordinate(x.u, push.u, 2 * key), offset_coordinate(x.v, push.v, 2 * key + 1)};
+        const bool integer = is_integer(on_lattice(x.u)) && is_integer(on_lattice(x.v));
         GridMap m;
         int k = s;
         do {
           const HH in = mesh_.prev_halfedge_handle(out[k % n]);
           uv_[in.idx()] = apply(m, base);
+          on_grid_[in.idx()] = integer;
           m = after(transition(in), m);
           ++k;
         } while (ok(k) && k % n != s);
@@ -692,6 +701,7 @@ class Extractor {
     int cut = -1;         // the cut, or -1 for the input vertex at the end of loop[at]
     int at = -1;
     bool corner = false;  // an input vertex kept for the border's shape only (may merge into a grid point)
+    int grid = -1;        // the grid vertex lying at that input vertex (see grid_vertex_at), else -1
   };
   std::vector<std::vector<ChainVertex>> border_chains_;  // output vertices along each input border loop
   std::vector<int> chain_vertex_of_;                      // per input vertex: the chain vertex made there, else -1
@@ -843,6 +853,21 @@ class Extractor {
     return OpenMesh::dot(a, b) < std::cos(M_PI / 6) * a.norm() * b.norm();
   }
 
+  // The grid vertex lying at border vertex v, else -1: v's (u, v) before the offset is an integer
+  // point and the outward push put that point inside a face of v's fan (exact: the grid point of
+  // that face whose coordinates round v's corner there). It is the same point of the surface as v.
+  int grid_vertex_at(VH v) const {
+    for (const HH o : outgoing_ccw(v)) {
+      const FH f = mesh_.face_handle(o);
+      const HH in = mesh_.prev_halfedge_handle(o);
+      if (!valid(f) || !on_grid_[in.idx()]) continue;
+      const P2 corner{std::round(uv_[in.idx()].u), std::round(uv_[in.idx()].v)};
+      for (const auto& [p, id] : face_points_[f.idx()])
+        if (p == corner) return id;
+    }
+    return -1;
+  }
+
   // The chain of an input border loop, which becomes an output border loop: the cuts of the
   // iso-lines crossing it, the input vertices where singular regions meet it (their arcs end
   // there), its corners, and along stretches next to singular faces an input vertex about every
@@ -897,6 +922,7 @@ class Extractor {
       } else {
         const VH v = mesh_.to_vertex_handle(loop[c.at]);
         c.vertex = chain_vertex_of_[v.idx()] = add_vertex(mesh_.point(v), VertexType::border_cut);
+        c.grid = grid_vertex_at(v);
       }
     }
     const int forward = int(mesh_.n_halfedges());  // above every fan position
@@ -1419,7 +1445,10 @@ class Extractor {
   }
 
   // A border cut less than 0.3 grid units from its grid point is merged into it, and so are the
-  // corners between two cuts merged into the same grid point: a run of the chain. A grid point
+  // corners between two cuts merged into the same grid point: a run of the chain. An input vertex
+  // of the chain at which a grid point lies (ChainVertex::grid) is that grid point, corner or not:
+  // kept apart, the two are one point of the surface with two fans (a border fan at the chain
+  // vertex, and the grid point's cells around it), a pinch. A grid point
   // takes one run only (two would pinch the border there or join two borders), and a run leaves
   // at least three vertices to its chain (the loop stays a hole). The grid point moves to the
   // nearest of the merged vertices.
@@ -1432,11 +1461,13 @@ class Extractor {
       const size_t n = chain.size();
       auto snapped = [&](size_t k) {
         const int c = chain[k % n].cut;
-        return c >= 0 && cuts_[c].distance < kSnap ? cuts_[c].grid_vertex : -1;
+        if (c < 0) return chain[k % n].grid;
+        return cuts_[c].distance < kSnap ? cuts_[c].grid_vertex : -1;
       };
-      auto step = [&](size_t k, size_t by) {  // the next (by = 1) or previous (by = n - 1) non-corner position
+      // The next (by = 1) or previous (by = n - 1) position that is no corner, or one at a grid point.
+      auto step = [&](size_t k, size_t by) {
         do k = (k + by) % n;
-        while (chain[k].corner);
+        while (chain[k].corner && chain[k].grid < 0);
         return k;
       };
       for (size_t k = 0; k < n; ++k) {
