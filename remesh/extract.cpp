@@ -138,10 +138,13 @@ struct HalfEdge {
 class Extractor {
  public:
   // `polygon_regions`: ids of the singular regions to close by one polygon through their cuts;
-  // `keep`: the regions that keep the input's faces instead (then not grown around handles).
+  // `keep`: the regions that keep the input's faces instead (then not grown around handles);
+  // `merge_grid_points`: a border chain vertex at which a grid point lies is that grid point.
   Extractor(const TriMesh& mesh, const Parameterization& param, const ExtractOptions& options,
-            const std::vector<bool>& polygon_regions, KeepInput keep = KeepInput::none)
-      : mesh_(mesh), param_(param), options_(options), polygon_regions_(polygon_regions), keep_(keep) {
+            const std::vector<bool>& polygon_regions, KeepInput keep = KeepInput::none,
+            bool merge_grid_points = false)
+      : mesh_(mesh), param_(param), options_(options), polygon_regions_(polygon_regions), keep_(keep),
+        merge_grid_points_(merge_grid_points) {
     if (param.halfedge_uv.size() != mesh.n_halfedges() || param.transition.size() != mesh.n_edges() ||
         param.singular.size() != mesh.n_faces())
       throw std::invalid_argument("extract_quads: parameterization sizes do not match the mesh");
@@ -182,6 +185,7 @@ class Extractor {
   const ExtractOptions& options_;
   const std::vector<bool>& polygon_regions_;
   const KeepInput keep_;
+  const bool merge_grid_points_;
   std::vector<bool> valid_;
   std::vector<P2> uv_;  // per halfedge of a valid face: lattice coordinates of its to-vertex
   // Per halfedge of a valid face: its to-vertex's lattice coordinates before the offset are an
@@ -922,7 +926,7 @@ class Extractor {
       } else {
         const VH v = mesh_.to_vertex_handle(loop[c.at]);
         c.vertex = chain_vertex_of_[v.idx()] = add_vertex(mesh_.point(v), VertexType::border_cut);
-        c.grid = grid_vertex_at(v);
+        if (merge_grid_points_) c.grid = grid_vertex_at(v);
       }
     }
     const int forward = int(mesh_.n_halfedges());  // above every fan position
@@ -1174,7 +1178,7 @@ class Extractor {
                          (type_[v] == VertexType::center && slots_[v].size() < 3);
       target[v] = relay ? -1 : v;
     }
-    snap_border(target);
+    snap_border(target, stats);
     QuadMesh out;
     std::vector<int> index(position_.size(), -1);
     // Drops repeated vertices and spikes a-b-a, then splits a polygon that still visits a vertex
@@ -1452,7 +1456,7 @@ class Extractor {
   // takes one run only (two would pinch the border there or join two borders), and a run leaves
   // at least three vertices to its chain (the loop stays a hole). The grid point moves to the
   // nearest of the merged vertices.
-  void snap_border(std::vector<int>& target) {
+  void snap_border(std::vector<int>& target, ExtractStats& stats) {
     on_border_.assign(position_.size(), false);
     constexpr double kSnap = 0.3;
     std::vector<bool> claimed(position_.size(), false);
@@ -1481,6 +1485,7 @@ class Extractor {
         if (n - length + 1 < 3) continue;
         claimed[g] = true;
         for (size_t i = 0; i < length; ++i) {
+          stats.grid_point_chain_vertices += chain[(k + i) % n].grid >= 0;
           target[chain[(k + i) % n].vertex] = g;
           candidates[g].push_back(position_[chain[(k + i) % n].vertex]);
         }
@@ -1773,11 +1778,16 @@ QuadMesh extract_on(const TriMesh& mesh, const Parameterization& param, const Ex
   // (or everywhere if none is to blame); 2: polygons everywhere; 3: polygons in the disks, the
   // input's own faces in the regions that are not disks (around handles: a disk there changes the
   // genus); 4: the input's faces in every region (the topology is the input's whatever the map).
+  // When attempt 0 fails it is redone first with the border chain vertices at which grid points
+  // lie merged into them (`merge`, kept for the later attempts): that removes the pinches of
+  // borders lying on iso-lines, but changes outputs that were valid without it (more irregular
+  // vertices on blade and plane_holes), so it is not the first try.
   const int last_attempt = options.keep_input_faces ? 4 : 2;
+  bool merge = false;
   for (int attempt = 0;; ++attempt) {
     ExtractStats s;
     const KeepInput keep = attempt == 3 ? KeepInput::non_disks : attempt == 4 ? KeepInput::all : KeepInput::none;
-    Extractor extractor(mesh, param, options, polygon_regions, keep);
+    Extractor extractor(mesh, param, options, polygon_regions, keep, merge);
     out = extractor.run(s);
     Validation v = validate(out);
     std::vector<int> region = extractor.output_region;  // per output vertex
@@ -1819,6 +1829,11 @@ QuadMesh extract_on(const TriMesh& mesh, const Parameterization& param, const Ex
     }
     if (stats) *stats = s;
     if (s.valid || attempt == last_attempt) break;
+    if (!merge) {
+      merge = true;
+      attempt = -1;
+      continue;
+    }
     if (attempt >= 1) {  // the regions' numbering changes when they are not grown: all of them
       polygon_regions.assign(mesh.n_faces(), true);
       continue;

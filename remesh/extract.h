@@ -53,6 +53,8 @@ struct ExtractStats {
   int open_regions = 0;         // singular regions touching the input border (closed up to it)
   int split_faces = 0;          // loops visiting a vertex twice, split there into simple polygons
   int merged_short_edges = 0;   // edges shorter than 1e-3 h whose ends were merged
+  int grid_point_chain_vertices = 0;  // border chain vertices at which a grid point lies, merged into it
+                                      // (only when the extraction is redone: see extract_quads)
   int perturbation_rounds = 0;  // offsets drawn until no predicate was degenerate
   int grown_faces = 0;          // faces made singular so that every singular region is a disk
   int crossing_joins = 0;       // straight-through joins refused because they crossed another one
@@ -90,7 +92,9 @@ struct ExtractStats {
 // polygons up to it, and a hole no iso-line reaches is kept inside the face around it by a ring
 // of faces. The output is then validated (every edge in at most two faces, consistently oriented,
 // every vertex star a single fan; Euler characteristic, border loops and components equal to the
-// input's); regions around failing vertices, then all regions, are closed instead by one polygon
+// input's); if that fails, it is redone with each border chain vertex at which a grid point lies
+// (a border on an iso-line) merged into that grid point, which removes the pinch the two made;
+// then regions around failing vertices, then all regions, are closed instead by one polygon
 // through their cuts (a fan of quads round a centre from six cuts on), which keeps a disk a disk;
 // then, with `keep_input_faces`, the regions that are not disks (around a handle, or a whole
 // component), and at last every region, keep the input's own faces (triangles with the cuts of the

@@ -79,6 +79,7 @@ TEST_CASE("a border vertex on a grid point is one output vertex: manifold, the i
   const QuadMesh q = extract_quads(mesh, s.param, &stats);
   INFO(stats.failure);
   CHECK(stats.valid);
+  CHECK(stats.grid_point_chain_vertices > 0);
   const QuadMetrics m = quad_metrics(q, &mesh);
   CHECK(m.euler == int(mesh.n_vertices()) - int(mesh.n_edges()) + int(mesh.n_faces()));
   CHECK(m.nonmanifold_edges == 0);
