@@ -926,7 +926,9 @@ class Extractor {
       } else {
         const VH v = mesh_.to_vertex_handle(loop[c.at]);
         c.vertex = chain_vertex_of_[v.idx()] = add_vertex(mesh_.point(v), VertexType::border_cut);
-        if (merge_grid_points_) c.grid = grid_vertex_at(v);
+        const int g = grid_vertex_at(v);
+        grid_point_chain_candidates += g >= 0;
+        if (merge_grid_points_) c.grid = g;
       }
     }
     const int forward = int(mesh_.n_halfedges());  // above every fan position
@@ -1434,6 +1436,7 @@ class Extractor {
 
  public:
   std::vector<int> output_region;          // per output vertex: the singular region it was made for or next to, else -1
+  int grid_point_chain_candidates = 0;     // border chain vertices at which a grid point lies (merged or not)
   std::vector<int> region_singularities_;  // per region: field singularities inside
 
  private:
@@ -1829,7 +1832,8 @@ QuadMesh extract_on(const TriMesh& mesh, const Parameterization& param, const Ex
     }
     if (stats) *stats = s;
     if (s.valid || attempt == last_attempt) break;
-    if (!merge) {
+    // Without such a vertex the merge would change nothing.
+    if (!merge && extractor.grid_point_chain_candidates > 0) {
       merge = true;
       attempt = -1;
       continue;
