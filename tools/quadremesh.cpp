@@ -369,6 +369,7 @@ nlohmann::json extract_json(const qr::ExtractStats& s) {
           {"open_regions", s.open_regions},
           {"split_faces", s.split_faces},
           {"merged_short_edges", s.merged_short_edges},
+          {"grid_point_chain_vertices", s.grid_point_chain_vertices},
           {"perturbation_rounds", s.perturbation_rounds},
           {"grown_faces", s.grown_faces},
           {"crossing_joins", s.crossing_joins},
