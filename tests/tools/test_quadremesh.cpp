@@ -182,8 +182,8 @@ TEST_CASE("quadremesh: the spacing is corrected once when the face count misses 
   // elephant_with_holes (106 holes) at 2000 quads, as in the file: its border cells give 2679
   // faces at h from the area; the map at h * sqrt(2679 / 2000) is valid and nearer the request.
   // (--adaptive-size 0: without the size-field retry, which its quads more than 1 % from the input
-  // would add. --no-conditioning: rounded by conditioning, its calibrated maps at that spacing and
-  // 3 % either side all fail validation, and the first map, 2740 faces, is kept.)
+  // would add. --no-conditioning: the file's own triangles; rounded by conditioning, its
+  // calibrated maps validate only since border chain vertices merge with the grid points at them.)
   Sandbox box("calibrate");
   const Run run = box.run(quoted(kData + "/elephant_with_holes.obj") +
                           " out.obj --faces 2000 --report r.json --quiet --adaptive-size 0 --no-conditioning");
