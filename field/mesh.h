@@ -1,6 +1,7 @@
 // The triangle mesh every stage works on, and how it is read from disk.
 #pragma once
 #include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
+#include <array>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -60,5 +61,17 @@ TriMesh mesh_from_soup(const std::string& path, const PolygonSoup& soup, const L
 
 // Mean length of the edges of `mesh` (0 without edges).
 double mean_edge_length(const TriMesh& mesh);
+
+// The three halfedges of triangle f, from its own halfedge on (h[i + 1] = next(h[i]); corner i is
+// to_vertex(h[i])).
+inline std::array<OpenMesh::HalfedgeHandle, 3> face_halfedges(const TriMesh& mesh, OpenMesh::FaceHandle f) {
+  const OpenMesh::HalfedgeHandle h0 = mesh.halfedge_handle(f), h1 = mesh.next_halfedge_handle(h0);
+  return {h0, h1, mesh.next_halfedge_handle(h1)};
+}
+
+// Halfedge h as a vector, from its from-vertex to its to-vertex.
+inline Vec3 edge_vector(const TriMesh& mesh, OpenMesh::HalfedgeHandle h) {
+  return mesh.point(mesh.to_vertex_handle(h)) - mesh.point(mesh.from_vertex_handle(h));
+}
 
 }  // namespace qr

@@ -284,10 +284,6 @@ std::vector<long long> greedy_rounding(Eigen::MatrixXd Q, const Eigen::VectorXd&
   return result;
 }
 
-Vec3 edge_vector(const TriMesh& mesh, HalfedgeHandle h) {
-  return mesh.point(mesh.to_vertex_handle(h)) - mesh.point(mesh.from_vertex_handle(h));
-}
-
 // Calls visit(f, h, grad, area) for every face f: its halfedges h[i] (corner i = to_vertex(h[i])),
 // the gradients of its linear basis functions, grad B_i = n x e_i / (2 A_f) (e_i the edge opposite
 // corner i), and its area; the energy's matrix and its right-hand side are sums over these.
@@ -295,14 +291,11 @@ template <class Visit>
 void for_each_face_gradients(const TriMesh& mesh, const Frames& frames, Visit visit) {
   for (auto fh : mesh.faces()) {
     const int f = fh.idx();
-    HalfedgeHandle h[3];
-    h[0] = mesh.halfedge_handle(fh);
-    h[1] = mesh.next_halfedge_handle(h[0]);
-    h[2] = mesh.next_halfedge_handle(h[1]);
+    const auto h = face_halfedges(mesh, fh);
     Vec3 grad[3];
     for (int i = 0; i < 3; ++i)
       grad[i] = OpenMesh::cross(frames.normal[f], edge_vector(mesh, h[(i + 2) % 3])) / (2 * frames.area[f]);
-    visit(f, h, grad, frames.area[f]);
+    visit(f, h.data(), grad, frames.area[f]);
   }
 }
 

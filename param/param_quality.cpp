@@ -47,8 +47,7 @@ ParamQuality measure_parameterization(const TriMesh& mesh, const Frames& frames,
     if (param.singular[f]) continue;
     ++q.measured_faces;
     const Vec3 U = direction_in_face(frames, f, field.theta[f]), V = OpenMesh::cross(frames.normal[f], U);
-    const auto h0 = mesh.halfedge_handle(fh), h1 = mesh.next_halfedge_handle(h0),
-               h2 = mesh.next_halfedge_handle(h1);
+    const auto [h0, h1, h2] = face_halfedges(mesh, fh);
     const Vec3 X0 = mesh.point(mesh.to_vertex_handle(h0));
     const Vec3 e1 = mesh.point(mesh.to_vertex_handle(h1)) - X0, e2 = mesh.point(mesh.to_vertex_handle(h2)) - X0;
     const UV x0 = param.halfedge_uv[h0.idx()], x1 = param.halfedge_uv[h1.idx()], x2 = param.halfedge_uv[h2.idx()];

@@ -73,10 +73,6 @@ FaceAxes face_axes(const TriMesh& mesh, const Frames& frames, const DirectionFie
   return axes;
 }
 
-Vec3 edge_vector(const TriMesh& mesh, HalfedgeHandle h) {
-  return mesh.point(mesh.to_vertex_handle(h)) - mesh.point(mesh.from_vertex_handle(h));
-}
-
 // Matching of the dual edge of halfedge h, in the direction face(h) -> face(opposite(h)).
 int matching_along(const TriMesh& mesh, const std::vector<int>& matching, HalfedgeHandle h) {
   const auto e = mesh.edge_handle(h);
@@ -600,10 +596,7 @@ Parameterization periodic_parameterization(const TriMesh& mesh, const Frames& fr
   double energy = 0, weight = 0;
   for (auto fh : mesh.faces()) {
     const int f = fh.idx();
-    HalfedgeHandle h[3];
-    h[0] = mesh.halfedge_handle(fh);
-    h[1] = mesh.next_halfedge_handle(h[0]);
-    h[2] = mesh.next_halfedge_handle(h[1]);
+    const auto h = face_halfedges(mesh, fh);
     Vec4 P[3];
     UV phase[3];
     bool touches_singularity = false;

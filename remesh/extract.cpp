@@ -72,12 +72,13 @@ std::uint64_t mix(std::uint64_t x) {  // splitmix64
   return x ^ (x >> 31);
 }
 
-// Offset of a few lattice steps of 2^-24 (about 1e-7 grid units), never zero, never integer:
-// pseudo-random, plus `push` (in the same units) to move border vertices off the surface, so that
-// grid points and iso-lines lying on the border end up inside.
+// x rounded to the lattice of 1 / kLattice that every (u, v) is snapped to before its offset.
 double on_lattice(double x) { return std::round(x * kLattice) / kLattice; }
 bool is_integer(double x) { return x == std::floor(x); }
 
+// Offset of a few lattice steps of 2^-24 (about 1e-7 grid units), never zero, never integer:
+// pseudo-random, plus `push` (in the same units) to move border vertices off the surface, so that
+// grid points and iso-lines lying on the border end up inside.
 double offset_coordinate(double x, double push, std::uint64_t key) {
   const std::uint64_t h = mix(key);
   const double k = double(1 + (h >> 1) % 15) * ((h & 1) ? 1.0 : -1.0) + std::round(push);
@@ -517,8 +518,7 @@ class Extractor {
   }
 
   std::array<P2, 3> corners(FH f) const {
-    const HH h0 = mesh_.halfedge_handle(f), h1 = mesh_.next_halfedge_handle(h0),
-             h2 = mesh_.next_halfedge_handle(h1);
+    const auto [h0, h1, h2] = face_halfedges(mesh_, f);
     return {uv_[h0.idx()], uv_[h1.idx()], uv_[h2.idx()]};
   }
 
@@ -555,8 +555,7 @@ class Extractor {
   }
 
   Vec3 interpolate(FH f, const std::array<P2, 3>& c, P2 p) const {
-    const HH h0 = mesh_.halfedge_handle(f), h1 = mesh_.next_halfedge_handle(h0),
-             h2 = mesh_.next_halfedge_handle(h1);
+    const auto [h0, h1, h2] = face_halfedges(mesh_, f);
     auto area = [](P2 a, P2 b, P2 q) { return (b.u - a.u) * (q.v - a.v) - (b.v - a.v) * (q.u - a.u); };
     const double total = area(c[0], c[1], c[2]);
     const double w0 = area(c[1], c[2], p) / total, w1 = area(c[2], c[0], p) / total, w2 = 1 - w0 - w1;
