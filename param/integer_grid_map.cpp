@@ -342,9 +342,10 @@ void check_solve_options(const TriMesh& mesh, const IgmOptions& options) {
 
 // The options and field the prepare reads.
 void check_prepare_options(const TriMesh& mesh, const DirectionField& field, const IgmOptions& options) {
-  if (!options.feature_edge.empty() && options.feature_edge.size() != mesh.n_edges())
-    throw InputError("param: feature_edge has " + std::to_string(options.feature_edge.size()) + " values for " +
-                     std::to_string(mesh.n_edges()) + " edges");
+  for (const auto& [name, flags] : {std::pair{"feature_edge", &options.feature_edge}, {"released_edge", &options.released_edge}})
+    if (!flags->empty() && flags->size() != mesh.n_edges())
+      throw InputError(std::string("param: ") + name + " has " + std::to_string(flags->size()) + " values for " +
+                       std::to_string(mesh.n_edges()) + " edges");
   if (field.N != 4) throw InputError("param: the field must be a 4-field (N = " + std::to_string(field.N) + ")");
 }
 
@@ -385,6 +386,7 @@ struct IntegerGridMapSystem::Data {
   std::vector<WedgeMap> wedges;
   std::vector<int> corner_wedge;       // per halfedge
   std::vector<int> slot_integer, slot_continuous;  // per vertex coordinate: its z or continuous number, or -1
+  std::vector<std::pair<HalfedgeHandle, int>> held_edges;  // (halfedge with a face, combed coordinate)
   int continuous = 0, nz = 0, translation0 = 0, m = 0;
   std::vector<IntRow> basis;           // z = B y, y the lattice coordinates
   SpMat Hcc, Hcz, Hzz, B, G;           // G = Hcz B
@@ -545,7 +547,8 @@ IntegerGridMapSystem prepare_integer_grid_map(const TriMesh& mesh, const Frames&
   // axes: a spacing scales both components alike, so the held edges are those of every h.
   const std::vector<std::array<Vec3, 2>> axes = combed_targets(mesh, frames, field, comb, 1.0, {});
   std::vector<unsigned char> held_slot(2 * V, 0);
-  std::vector<std::pair<HalfedgeHandle, int>> held_edges;  // (halfedge with a face, combed coordinate)
+  std::vector<std::pair<HalfedgeHandle, int>>& held_edges = sys.held_edges;
+  std::vector<bool> released(E, false);
   for (auto h : mesh.halfedges()) {
     if (mesh.is_boundary(h)) continue;
     const auto e = mesh.edge_handle(h);
@@ -554,6 +557,10 @@ IntegerGridMapSystem prepare_integer_grid_map(const TriMesh& mesh, const Frames&
     const Vec3 along = edge_vector(mesh, h);
     const double du = std::abs(OpenMesh::dot(along, axes[f][0])), dv = std::abs(OpenMesh::dot(along, axes[f][1]));
     if (std::min(du, dv) > options.hold_tolerance * std::max(du, dv)) continue;  // the field does not follow it
+    if (!options.released_edge.empty() && options.released_edge[e.idx()]) {
+      released[e.idx()] = true;
+      continue;
+    }
     const int c = du >= dv ? 1 : 0;
     held_edges.push_back({h, c});
     for (auto p : {h, mesh.prev_halfedge_handle(h)}) {
@@ -561,6 +568,7 @@ IntegerGridMapSystem prepare_integer_grid_map(const TriMesh& mesh, const Frames&
       held_slot[2 * mesh.to_vertex_handle(p).idx() + slot] = 1;
     }
   }
+  stats.released_edges = static_cast<int>(std::count(released.begin(), released.end(), true));
 
   // 4. Unknowns. Integer variables z: singular and held vertex coordinates (vertex order), then
   // the two translation components of each cut edge. The other coordinates of vertices with faces
@@ -809,6 +817,21 @@ Parameterization integer_grid_map(const IntegerGridMapSystem& system, const IgmO
                  stats.energy_relaxed, stats.energy, stats.singular_faces, stats.flipped_faces);
   if (stats_out) *stats_out = std::move(stats);
   return param;
+}
+
+std::vector<bool> collapsed_held_edges(const IntegerGridMapSystem& system, const Parameterization& param) {
+  if (!system.data) throw std::logic_error("integer grid map: the system was not prepared");
+  const IntegerGridMapSystem::Data& sys = *system.data;
+  const TriMesh& mesh = *sys.mesh;
+  std::vector<bool> collapsed(mesh.n_edges(), false);
+  for (const auto& held : sys.held_edges) {
+    const auto f = mesh.face_handle(held.first);
+    if (!param.singular[f.idx()]) continue;
+    bool touches = false;
+    for (auto v : mesh.fv_range(f)) touches = touches || sys.singular[v.idx()];
+    if (!touches) collapsed[mesh.edge_handle(held.first).idx()] = true;
+  }
+  return collapsed;
 }
 
 Parameterization integer_grid_map(const TriMesh& mesh, const Frames& frames, const DirectionField& field,

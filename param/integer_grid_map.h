@@ -41,6 +41,7 @@ struct IgmOptions {
   std::vector<double> face_scale;  // (solve) optional per-face multiplier of h (empty = 1 everywhere)
   std::vector<bool> feature_edge;  // (prepare) optional per edge: hard features the quads must follow
   double hold_tolerance = 0.18;    // (prepare) hold where the edge is within atan(0.18) ~ 10° of the field (as PGP)
+  std::vector<bool> released_edge;  // (prepare) optional per edge: border or feature edges never held (collapsed_held_edges)
   double max_relaxed_energy = 0.25;  // (solve) above this (relative) relaxed energy the field is not integrable: throw
   bool quiet = true;               // no progress on stderr
 };
@@ -50,6 +51,7 @@ struct IgmStats {
   int cut_edges = 0;              // edges of the pruned cut graph
   int singular_vertices = 0;      // field singularities and vertices whose wedge walk does not close
   int held_coordinates = 0;       // vertex coordinates held at an integer (borders, features)
+  int released_edges = 0;         // border and feature edges the field follows but options.released_edge lets go
   int integer_variables = 0;      // before elimination: 2 per cut edge + singular and held coordinates
   int lattice_variables = 0;      // after elimination: the integers actually rounded
   int continuous_variables = 0;
@@ -93,6 +95,13 @@ IntegerGridMapSystem prepare_integer_grid_map(const TriMesh& mesh, const Frames&
 // face_scale of the wrong size, NotIntegrable as below.
 Parameterization integer_grid_map(const IntegerGridMapSystem& system, const IgmOptions& options,
                                   IgmStats* stats = nullptr);
+
+// The held edges of `system` that a wall thinner than a quad collapsed in `param` (a map of that
+// system): edges with a face whose (u, v) triangle is flipped or degenerate and touches no field
+// singularity. Both sides of such a wall are held on iso-lines of the same coordinate, and the
+// rounding, which costs least by giving them the same integer, folds the wall to a line; released
+// (IgmOptions::released_edge), the wall is crossed by the quads instead. Per edge of the mesh.
+std::vector<bool> collapsed_held_edges(const IntegerGridMapSystem& system, const Parameterization& param);
 
 // The integer-grid map of `mesh` by the field (its representative angles and period jumps; N = 4),
 // prepare_integer_grid_map and one solve.

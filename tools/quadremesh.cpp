@@ -339,6 +339,7 @@ nlohmann::json igm_json(const qr::IgmStats& s) {
           {"cut_edges", s.cut_edges},
           {"singular_vertices", s.singular_vertices},
           {"held_coordinates", s.held_coordinates},
+          {"released_edges", s.released_edges},
           {"integer_variables", s.integer_variables},
           {"lattice_variables", s.lattice_variables},
           {"continuous_variables", s.continuous_variables},
@@ -664,9 +665,30 @@ int main(int argc, char** argv) {
       igm_options.face_scale = face_scale;
       try {
         qr::IgmStats stats;
-        if (!igm_system)
+        const bool first = !igm_system;
+        if (first)
           igm_system = qr::prepare_integer_grid_map(mesh, design.frames, design.field, igm_options, &igm_prepare_stats);
         a.param = qr::integer_grid_map(*igm_system, igm_options, &stats);
+        // Walls thinner than a quad held on both sides fold to a line in the rounding (blade's rims:
+        // 1105 flat faces, 456 irregular vertices for a field without singularities): their holds
+        // are released once, and the system kept when fewer faces flip.
+        igm_options.released_edge = first ? qr::collapsed_held_edges(*igm_system, a.param) : std::vector<bool>{};
+        if (std::find(igm_options.released_edge.begin(), igm_options.released_edge.end(), true) !=
+            igm_options.released_edge.end()) {
+          qr::IgmStats prepare_stats = igm_prepare_stats, released_stats;
+          qr::IntegerGridMapSystem system =
+              qr::prepare_integer_grid_map(mesh, design.frames, design.field, igm_options, &prepare_stats);
+          qr::Parameterization param = qr::integer_grid_map(system, igm_options, &released_stats);
+          progress(std::to_string(released_stats.released_edges) + " held edges of collapsed walls released: " +
+                   std::to_string(stats.flipped_faces) + " -> " + std::to_string(released_stats.flipped_faces) +
+                   " flipped faces");
+          if (released_stats.flipped_faces < stats.flipped_faces) {
+            igm_system = std::move(system), a.param = std::move(param), stats = std::move(released_stats);
+            igm_prepare_stats = std::move(prepare_stats);
+          } else {
+            igm_prepare_stats.times = std::move(prepare_stats.times);
+          }
+        }
         a.igm = stats;
         progress("integer-grid map, h = " + fixed(spacing, 6) + ", " + std::to_string(stats.singular_faces) +
                  " singular faces (" + std::to_string(stats.flipped_faces) + " flipped), " +
