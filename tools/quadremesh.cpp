@@ -671,7 +671,9 @@ int main(int argc, char** argv) {
         a.param = qr::integer_grid_map(*igm_system, igm_options, &stats);
         // Walls thinner than a quad held on both sides fold to a line in the rounding (blade's rims:
         // 1105 flat faces, 456 irregular vertices for a field without singularities): their holds
-        // are released once, and the system kept when fewer faces flip.
+        // are released and the system prepared again, kept when that at least halves the flipped
+        // faces (couplingdown's folds are not walls: 969 -> 961 when released). Once: a second
+        // round was never kept on the CAD meshes (fandisk 2 -> 6, boot 55 -> 43).
         igm_options.released_edge = first ? qr::collapsed_held_edges(*igm_system, a.param) : std::vector<bool>{};
         if (std::find(igm_options.released_edge.begin(), igm_options.released_edge.end(), true) !=
             igm_options.released_edge.end()) {
@@ -679,14 +681,15 @@ int main(int argc, char** argv) {
           qr::IntegerGridMapSystem system =
               qr::prepare_integer_grid_map(mesh, design.frames, design.field, igm_options, &prepare_stats);
           qr::Parameterization param = qr::integer_grid_map(system, igm_options, &released_stats);
+          const bool better = 2 * released_stats.flipped_faces <= stats.flipped_faces;
           progress(std::to_string(released_stats.released_edges) + " held edges of collapsed walls released: " +
                    std::to_string(stats.flipped_faces) + " -> " + std::to_string(released_stats.flipped_faces) +
-                   " flipped faces");
-          if (released_stats.flipped_faces < stats.flipped_faces) {
+                   " flipped faces" + (better ? "" : ", not kept"));
+          if (better) {
             igm_system = std::move(system), a.param = std::move(param), stats = std::move(released_stats);
             igm_prepare_stats = std::move(prepare_stats);
           } else {
-            igm_prepare_stats.times = std::move(prepare_stats.times);
+            igm_prepare_stats.times = std::move(prepare_stats.times);  // its time is reported, its counts are not
           }
         }
         a.igm = stats;

@@ -192,3 +192,50 @@ TEST_CASE("igm: a prepared system solved at other spacings and face scales is th
   CHECK_THROWS_AS(integer_grid_map(system, options), InputError);
   CHECK_THROWS_AS(integer_grid_map(IntegerGridMapSystem{}, options), std::logic_error);
 }
+
+TEST_CASE("igm: two held lines closer than half a quad fold their strip; released, it is crossed", "[param][igm]") {
+  // A flat square with the field along x and two feature lines y = 0.50 and y = 0.52, 0.2 units of
+  // v apart at h = 0.1: both hold v at an integer, and the rounding gives them the same one, which
+  // folds the strip between them (blade's rims, thinner than a quad). collapsed_held_edges must
+  // name those lines and else only the strip's two border edges (held edges of folded faces); with
+  // them released no face flips, and the other borders stay held.
+  const int n = 50;
+  const TriMesh mesh = make_grid(n, n, 1.0, 1.0);
+  const Frames frames = compute_frames(mesh);
+  const DirectionField field = field_along(mesh, frames, [](const Vec3&) { return Vec3(1, 0, 0); });
+  auto on_line = [&](OpenMesh::SmartEdgeHandle e) {
+    const Vec3 a = mesh.point(e.v0()), b = mesh.point(e.v1());
+    return std::abs(a[1] - b[1]) < 1e-12 && (std::abs(a[1] - 0.50) < 1e-9 || std::abs(a[1] - 0.52) < 1e-9);
+  };
+  IgmOptions options;
+  options.edge_length = 0.1;
+  options.feature_edge.assign(mesh.n_edges(), false);
+  int line_edges = 0;
+  for (auto e : mesh.edges()) line_edges += (options.feature_edge[e.idx()] = on_line(e));
+  REQUIRE(line_edges == 2 * n);
+  IgmStats held;
+  const IntegerGridMapSystem system = prepare_integer_grid_map(mesh, frames, field, options, &held);
+  const Parameterization folded = integer_grid_map(system, options, &held);
+  CHECK(held.flipped_faces == 2 * n);  // the strip's faces, flat in (u, v)
+  const std::vector<bool> collapsed = collapsed_held_edges(system, folded);
+  auto strip_border = [&](OpenMesh::SmartEdgeHandle e) {
+    return e.is_boundary() && std::min(mesh.point(e.v0())[1], mesh.point(e.v1())[1]) > 0.50 - 1e-9 &&
+           std::max(mesh.point(e.v0())[1], mesh.point(e.v1())[1]) < 0.52 + 1e-9;
+  };
+  int named = 0, missed = 0, wrong = 0;
+  for (auto e : mesh.edges()) {
+    named += collapsed[e.idx()];
+    missed += on_line(e) && !collapsed[e.idx()];
+    wrong += collapsed[e.idx()] && !on_line(e) && !strip_border(e);
+  }
+  CHECK(missed == 0);
+  CHECK(wrong == 0);
+  CHECK(named == line_edges + 2);
+  options.released_edge = collapsed;
+  IgmStats released;
+  integer_grid_map(prepare_integer_grid_map(mesh, frames, field, options), options, &released);
+  CHECK(released.released_edges == named);
+  CHECK(released.flipped_faces == 0);
+  // The lines' v released; the strip's border vertices keep u through their other border edge.
+  CHECK(released.held_coordinates == held.held_coordinates - 2 * (n + 1));
+}
