@@ -125,6 +125,28 @@ TEST_CASE("quadremesh: torus", "[quadremesh]") { check_remesh("torus", 800, 0, 1
 
 TEST_CASE("quadremesh: cube", "[quadremesh]") { check_remesh("cube_meshed", 600, 2, 0, 2.0); }
 
+TEST_CASE("quadremesh: the rims of a slab thinner than a quad are crossed, not folded", "[quadremesh]") {
+  // data/thin_slab.obj: a box 8 x 8 x 0.08, its side walls about a tenth of a quad at 300 quads.
+  // Held on both sides, a wall folds to a line in the integer-grid map and its band of flat faces
+  // is re-quadrangulated with 3/5 pairs (32 irregular vertices before); released, the quads cross
+  // the rims and the only irregular vertices are the field's 8 corner cones.
+  Sandbox box("thin_slab");
+  const Run run = box.run(quoted(kData + "/thin_slab.obj") + " out.obj --faces 300 --report r.json --quiet");
+  INFO("stderr: " << run.err);
+  REQUIRE(run.exit_code == 0);
+  const auto report = nlohmann::json::parse(contents(box.dir / "r.json"));
+  CHECK(report["param"]["method"] == "igm");
+  CHECK(report["param"]["igm"]["released_edges"].get<int>() > 0);
+  CHECK(10 * report["param"]["igm"]["flipped_faces"].get<int>() < report["param"]["igm"]["released_edges"].get<int>());
+  CHECK(report["singularities"].size() == 8);
+  CHECK(report["irregular_vertices"]["interior"] == 8);
+  CHECK(report["irregular_vertices"]["interior_by_valence"] == nlohmann::json{{"3", 8}});
+  const ReadBack out = read_back(box / "out.obj");
+  CHECK(out.manifold);
+  CHECK(out.quads == out.faces);
+  CHECK(out.vertices - out.edges + out.faces == 2);
+}
+
 TEST_CASE("quadremesh: a torus whose smooth field turns along a loop still gets a seamless grid", "[quadremesh]") {
   // At 2000 quads the smooth field of data/torus.obj turns by a half along one generator loop;
   // a grid without irregular vertices needs whole turns, which the automatic field chooses.
