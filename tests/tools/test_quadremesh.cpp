@@ -174,11 +174,12 @@ TEST_CASE("quadremesh: a torus whose smooth field turns along a loop still gets 
 }
 
 TEST_CASE("quadremesh: a map that fails validation at the requested size is retried finer", "[quadremesh][slow]") {
-  // couplingdown (genus 9, CAD) at 2000 quads: its features and cones lie closer than a quad
-  // apart; the integer-grid map and PGP at that spacing both fail validation, the map at half of
-  // it validates. Without the retry the output was written invalid.
+  // couplingdown (genus 9, CAD) at 5000 quads: its features and cones lie closer than a quad
+  // apart (its folds are not thin walls: releasing their holds does not halve them); the
+  // integer-grid map and PGP at that spacing both fail validation, a finer map validates. Without
+  // the retry the output was written invalid. (At 2000 quads the released map now validates at h.)
   Sandbox box("refine_retry");
-  const Run run = box.run(quoted(kData + "/couplingdown.obj") + " out.obj --faces 2000 --report r.json --quiet");
+  const Run run = box.run(quoted(kData + "/couplingdown.obj") + " out.obj --faces 5000 --report r.json --quiet");
   INFO("stderr: " << run.err);
   REQUIRE(run.exit_code == 0);
   CHECK(run.err.find("validates only at h = ") != std::string::npos);
@@ -197,7 +198,7 @@ TEST_CASE("quadremesh: a map that fails validation at the requested size is retr
   CHECK(out.manifold);
   CHECK(out.faces == out.faces_in_file);
   CHECK(out.vertices - out.edges + out.faces == -16);
-  CHECK(out.quads > 2 * 2000);  // more quads than asked, said in the warning
+  CHECK(out.quads > 1.5 * 5000);  // more quads than asked, said in the warning
 }
 
 TEST_CASE("quadremesh: the spacing is corrected once when the face count misses the request", "[quadremesh][slow]") {
