@@ -62,24 +62,34 @@ bool keeps_normals(const TriMesh& mesh, OpenMesh::VertexHandle v, OpenMesh::Vert
   return true;
 }
 
+// An edge that the first pass may collapse (not deleted, not between two locked vertices), keyed
+// by its squared length and number: the order of the first pass.
+using EdgeKey = std::pair<double, int>;
+bool collapsible(const TriMesh& mesh, OpenMesh::SmartEdgeHandle e) {
+  return !mesh.status(e).deleted() && !(mesh.status(e.v0()).locked() && mesh.status(e.v1()).locked());
+}
+
 // The cheap first pass for inputs many times finer than the target (a 1M-face scan at 10k quads:
 // CGAL's queue-driven collapse costs about 28 us per collapse whatever the cost policy, 27 s there).
-// Rounds of independent collapses on `mesh`: each round sorts the edges by length and collapses
+// Rounds of independent collapses on `mesh`: each round takes the edges by length and collapses
 // the shortest ones whose ends no collapse of the round has touched (so the lengths stay valid),
 // to the midpoint, or onto the end that is `locked` (the vertices of kept edges never move nor
 // vanish, as with Constrained_placement). A collapse must pass OpenMesh's link condition and keep
 // the faces' normals within 90 degrees (the filter the Lindstrom-Turk pass uses). Stops at
 // `target_faces` or when a round collapses nothing. `mesh` needs vertex, edge and face status.
+// The edges are sorted once; after a round only the edges around the moved vertices have new
+// lengths, so they alone are sorted again and merged into the rest (the same order as sorting
+// every edge each round, which took half of this pass's time at 1M faces).
 void collapse_shortest(TriMesh& mesh, std::size_t target_faces) {
   std::size_t faces = mesh.n_faces();
-  while (faces > target_faces) {
-    std::vector<std::pair<double, int>> edges;
-    for (const auto e : mesh.edges())
-      if (!mesh.status(e).deleted() && !(mesh.status(e.v0()).locked() && mesh.status(e.v1()).locked()))
-        edges.emplace_back(mesh.calc_edge_sqr_length(e), e.idx());
-    std::sort(edges.begin(), edges.end());
+  std::vector<EdgeKey> edges;
+  for (const auto e : mesh.edges())
+    if (collapsible(mesh, e)) edges.emplace_back(mesh.calc_edge_sqr_length(e), e.idx());
+  std::sort(edges.begin(), edges.end());
+  std::vector<int> stale(mesh.n_edges(), -1);  // the round after which the edge's length changed
+  for (int round = 0; faces > target_faces; ++round) {
     std::vector<char> touched(mesh.n_vertices(), 0);
-    std::size_t collapsed = 0;
+    std::vector<OpenMesh::VertexHandle> moved;
     for (const auto& [length, index] : edges) {
       if (faces <= target_faces) break;
       const OpenMesh::EdgeHandle e(index);
@@ -96,9 +106,24 @@ void collapse_shortest(TriMesh& mesh, std::size_t target_faces) {
       faces -= mesh.is_boundary(e) ? 1 : 2;
       mesh.collapse(h);
       mesh.set_point(to, p);
-      ++collapsed;
+      moved.push_back(to);
     }
-    if (collapsed == 0) break;
+    if (moved.empty()) break;
+    // The new order: the unchanged edges as they were, merged with the re-measured ones.
+    std::vector<EdgeKey> remeasured;
+    for (const auto v : moved)
+      for (const auto e : mesh.ve_range(v))
+        if (stale[e.idx()] != round) {
+          stale[e.idx()] = round;
+          if (collapsible(mesh, e)) remeasured.emplace_back(mesh.calc_edge_sqr_length(e), e.idx());
+        }
+    std::sort(remeasured.begin(), remeasured.end());
+    std::erase_if(edges, [&](const EdgeKey& k) {
+      return stale[k.second] == round || mesh.status(OpenMesh::EdgeHandle(k.second)).deleted();
+    });
+    std::vector<EdgeKey> merged(edges.size() + remeasured.size());
+    std::merge(edges.begin(), edges.end(), remeasured.begin(), remeasured.end(), merged.begin());
+    edges = std::move(merged);
   }
   mesh.garbage_collection();
 }
@@ -176,13 +201,20 @@ CoarseningResult coarsen(const TriMesh& mesh, const CoarseningOptions& options) 
 
   // A closed triangle mesh has 3/2 edges per face; the stop predicate counts edges.
   const SMS::Count_stop_predicate<Surface> stop(static_cast<std::size_t>(1.5 * target_faces));
-  const SMS::Constrained_placement<SMS::LindstromTurk_placement<Surface>, decltype(kept)> placement(kept);
   const SMS::Bounded_normal_change_filter<> filter;
-  SMS::edge_collapse(surface, stop,
-                     CGAL::parameters::edge_is_constrained_map(kept)
-                         .get_cost(SMS::LindstromTurk_cost<Surface>())
-                         .get_placement(placement)
-                         .filter(filter));
+  auto collapse = [&](const auto& placement) {
+    SMS::edge_collapse(surface, stop,
+                       CGAL::parameters::edge_is_constrained_map(kept)
+                           .get_cost(SMS::LindstromTurk_cost<Surface>())
+                           .get_placement(placement)
+                           .filter(filter));
+  };
+  // Without kept edges Constrained_placement is the plain placement, after a walk around both ends
+  // of every edge whose cost is updated (a sixth of this pass's time on igea 1.07M).
+  if (result.kept_edges > 0)
+    collapse(SMS::Constrained_placement<SMS::LindstromTurk_placement<Surface>, decltype(kept)>(kept));
+  else
+    collapse(SMS::LindstromTurk_placement<Surface>());
 
   TriMesh coarse;
   std::vector<OpenMesh::VertexHandle> handle(surface.number_of_vertices() + surface.number_of_removed_vertices());

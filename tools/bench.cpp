@@ -5,6 +5,8 @@
 // Each mesh runs in its own child process so peak memory is per mesh.
 //   bench [--subdivide K...] [--param [--faces-per-quad R] [--stages]] MESH...
 //   (each K: a row after K midpoint subdivisions, faces x 4^K)
+//   bench --subdivide K --write OUT.obj MESH: writes MESH after K subdivisions instead (a large
+//   input for the whole pipeline, e.g. igea x4 = 1,074,744 faces).
 #include "field/design.h"
 #include "field/field_io.h"
 #include "param/integer_grid_map.h"
@@ -14,9 +16,11 @@
 #include <CLI/CLI.hpp>
 #include <Eigen/CholmodSupport>
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <map>
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -107,6 +111,32 @@ void run(const std::string& path, int subdivisions) {
   std::fflush(stdout);
 }
 
+// `path` after `subdivisions` midpoint subdivisions, as an OBJ with coordinates in the shortest
+// form that reads back to the same double (so the written mesh loads as exactly the subdivided one).
+void write_subdivided(const std::string& path, int subdivisions, const std::string& out_path) {
+  TriMesh mesh = load_mesh(path);
+  for (int i = 0; i < subdivisions; ++i) mesh = subdivide(mesh);
+  std::string text;
+  char number[32];
+  for (const auto v : mesh.vertices()) {
+    text += 'v';
+    for (int i = 0; i < 3; ++i) {
+      text += ' ';
+      text.append(number, std::to_chars(number, number + sizeof number, mesh.point(v)[i]).ptr);
+    }
+    text += '\n';
+  }
+  for (const auto f : mesh.faces()) {
+    text += 'f';
+    for (const auto v : mesh.fv_range(f)) text += ' ' + std::to_string(v.idx() + 1);
+    text += '\n';
+  }
+  std::ofstream out(out_path, std::ios::binary);
+  out << text;
+  if (!out.flush()) throw std::runtime_error("cannot write " + out_path);
+  std::printf("%s: %zu vertices, %zu faces\n", out_path.c_str(), mesh.n_vertices(), mesh.n_faces());
+}
+
 // One row of the --param table: the field core, then PGP and the integer-grid map (default options,
 // h for faces / faces_per_quad quads) on its field. IGM's NotIntegrable (or any failure) prints
 // its time and "fail".
@@ -150,6 +180,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> meshes;
   std::vector<int> subdivisions{0};
   bool param = false, stages = false;
+  std::string write_path;
   double faces_per_quad = 13.4;
   app.add_option("meshes", meshes, "meshes to time")->required();
   app.add_option("--subdivide", subdivisions, "midpoint subdivisions applied after loading (faces x 4^K), one row per K");
@@ -157,7 +188,21 @@ int main(int argc, char** argv) {
   app.add_option("--faces-per-quad", faces_per_quad, "with --param: input faces per target quad (13.4: 80k quads at 1.07M)")
       ->check(CLI::PositiveNumber);
   app.add_flag("--stages", stages, "with --param: print PGP's and the integer-grid map's stage times on stderr");
+  app.add_option("--write", write_path, "write the one MESH after the one --subdivide K as this OBJ instead of timing");
   CLI11_PARSE(app, argc, argv);
+  if (!write_path.empty()) {
+    if (meshes.size() != 1 || subdivisions.size() != 1) {
+      std::fprintf(stderr, "bench: --write takes one mesh and one --subdivide K\n");
+      return 2;
+    }
+    try {
+      write_subdivided(meshes[0], subdivisions[0], write_path);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "bench: %s\n", e.what());
+      return 1;
+    }
+    return 0;
+  }
   if (param)
     std::printf("%-28s %9s %7s %7s %7s %7s %7s %7s %7s %7s %7s %7s\n", "mesh", "faces", "quads", "field", "cpu", "PGP",
                 "cpu", "sing.", "IGM", "cpu", "sing.", "MiB");
