@@ -62,11 +62,21 @@ bool keeps_normals(const TriMesh& mesh, OpenMesh::VertexHandle v, OpenMesh::Vert
   return true;
 }
 
-// An edge that the first pass may collapse (not deleted, not between two locked vertices), keyed
-// by its squared length and number: the order of the first pass.
-using EdgeKey = std::pair<double, int>;
+// An edge that the first pass may collapse (not deleted, not between two locked vertices), in the
+// order of the first pass: by squared length, then number. Its ends are kept alongside, so that
+// the many edges a round skips because a collapse touched an end cost no lookup in the mesh.
+struct EdgeKey {
+  double sqr_length;
+  int edge, v0, v1;
+  bool operator<(const EdgeKey& other) const {
+    return sqr_length < other.sqr_length || (sqr_length == other.sqr_length && edge < other.edge);
+  }
+};
 bool collapsible(const TriMesh& mesh, OpenMesh::SmartEdgeHandle e) {
   return !mesh.status(e).deleted() && !(mesh.status(e.v0()).locked() && mesh.status(e.v1()).locked());
+}
+EdgeKey key(const TriMesh& mesh, OpenMesh::SmartEdgeHandle e) {
+  return {mesh.calc_edge_sqr_length(e), e.idx(), e.v0().idx(), e.v1().idx()};
 }
 
 // The cheap first pass for inputs many times finer than the target (a 1M-face scan at 10k quads:
@@ -84,19 +94,20 @@ void collapse_shortest(TriMesh& mesh, std::size_t target_faces) {
   std::size_t faces = mesh.n_faces();
   std::vector<EdgeKey> edges;
   for (const auto e : mesh.edges())
-    if (collapsible(mesh, e)) edges.emplace_back(mesh.calc_edge_sqr_length(e), e.idx());
+    if (collapsible(mesh, e)) edges.push_back(key(mesh, e));
   std::sort(edges.begin(), edges.end());
   std::vector<int> stale(mesh.n_edges(), -1);  // the round after which the edge's length changed
   for (int round = 0; faces > target_faces; ++round) {
     std::vector<char> touched(mesh.n_vertices(), 0);
     std::vector<OpenMesh::VertexHandle> moved;
-    for (const auto& [length, index] : edges) {
+    for (const EdgeKey& k : edges) {
       if (faces <= target_faces) break;
-      const OpenMesh::EdgeHandle e(index);
+      if (touched[k.v0] || touched[k.v1]) continue;
+      const OpenMesh::EdgeHandle e(k.edge);
       auto h = mesh.halfedge_handle(e, 0);
       if (mesh.status(mesh.from_vertex_handle(h)).locked()) h = mesh.opposite_halfedge_handle(h);
       const auto from = mesh.from_vertex_handle(h), to = mesh.to_vertex_handle(h);
-      if (touched[from.idx()] || touched[to.idx()] || !mesh.is_collapse_ok(h)) continue;
+      if (!mesh.is_collapse_ok(h)) continue;
       const Vec3 p = mesh.status(to).locked() ? mesh.point(to) : (mesh.point(from) + mesh.point(to)) / 2;
       if (!keeps_normals(mesh, from, to, p) || !keeps_normals(mesh, to, from, p)) continue;
       for (const auto v : {from, to}) {
@@ -115,11 +126,11 @@ void collapse_shortest(TriMesh& mesh, std::size_t target_faces) {
       for (const auto e : mesh.ve_range(v))
         if (stale[e.idx()] != round) {
           stale[e.idx()] = round;
-          if (collapsible(mesh, e)) remeasured.emplace_back(mesh.calc_edge_sqr_length(e), e.idx());
+          if (collapsible(mesh, e)) remeasured.push_back(key(mesh, e));
         }
     std::sort(remeasured.begin(), remeasured.end());
     std::erase_if(edges, [&](const EdgeKey& k) {
-      return stale[k.second] == round || mesh.status(OpenMesh::EdgeHandle(k.second)).deleted();
+      return stale[k.edge] == round || mesh.status(OpenMesh::EdgeHandle(k.edge)).deleted();
     });
     std::vector<EdgeKey> merged(edges.size() + remeasured.size());
     std::merge(edges.begin(), edges.end(), remeasured.begin(), remeasured.end(), merged.begin());

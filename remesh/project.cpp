@@ -23,20 +23,31 @@ Kernel::Point_3 to_cgal(const Vec3& p) { return {p[0], p[1], p[2]}; }
 struct SurfaceTree::Impl {
   std::vector<Triangle> triangles;
   std::vector<int> owner;  // polygon of each triangle
+  std::vector<int> first;  // first triangle of each polygon, and their number at the end
   Tree tree;
   void build() {
+    first.push_back(static_cast<int>(triangles.size()));
     tree.insert(triangles.begin(), triangles.end());
     tree.accelerate_distance_queries();
   }
 };
 
+// Reserved and filled without a per-face vector: at 1M faces the growing vectors took a quarter of
+// the construction (the tree itself is built at the first query).
 SurfaceTree::SurfaceTree(const TriMesh& mesh) : impl_(std::make_unique<Impl>()) {
+  impl_->triangles.reserve(mesh.n_faces());
+  impl_->owner.reserve(mesh.n_faces());
+  impl_->first.reserve(mesh.n_faces() + 1);
+  normals_.reserve(mesh.n_faces());
   for (auto f : mesh.faces()) {
-    std::vector<Vec3> p;
-    for (auto v : mesh.fv_range(f)) p.push_back(mesh.point(v));
-    impl_->triangles.emplace_back(to_cgal(p[0]), to_cgal(p[1]), to_cgal(p[2]));
+    const auto h = face_halfedges(mesh, f);
+    // The corners in the face-vertex circulator's order.
+    const Vec3 &a = mesh.point(mesh.to_vertex_handle(h[0])), &b = mesh.point(mesh.to_vertex_handle(h[1])),
+               &c = mesh.point(mesh.to_vertex_handle(h[2]));
+    impl_->first.push_back(static_cast<int>(impl_->triangles.size()));
+    impl_->triangles.emplace_back(to_cgal(a), to_cgal(b), to_cgal(c));
     impl_->owner.push_back(f.idx());
-    const Vec3 n = OpenMesh::cross(p[1] - p[0], p[2] - p[0]);
+    const Vec3 n = OpenMesh::cross(b - a, c - a);
     normals_.push_back(n.norm() > 0 ? n / n.norm() : n);
   }
   impl_->build();
@@ -49,6 +60,7 @@ SurfaceTree::SurfaceTree(const QuadMesh& mesh) : impl_(std::make_unique<Impl>())
     for (size_t i = 0; i < face.size(); ++i)
       n += OpenMesh::cross(mesh.points[face[i]], mesh.points[face[(i + 1) % face.size()]]);
     normals_.push_back(n.norm() > 0 ? n / n.norm() : n);
+    impl_->first.push_back(static_cast<int>(impl_->triangles.size()));
     for (size_t i = 1; i + 1 < face.size(); ++i) {
       impl_->triangles.emplace_back(to_cgal(mesh.points[face[0]]), to_cgal(mesh.points[face[i]]),
                                     to_cgal(mesh.points[face[i + 1]]));
@@ -64,6 +76,14 @@ Vec3 SurfaceTree::closest_point(const Vec3& p, int* triangle) const {
   const auto [point, it] = impl_->tree.closest_point_and_primitive(to_cgal(p));
   if (triangle) *triangle = impl_->owner[it - impl_->triangles.begin()];
   return Vec3(point.x(), point.y(), point.z());
+}
+
+double SurfaceTree::polygon_distance(const Vec3& p, int polygon) const {
+  const Kernel::Point_3 q = to_cgal(p);
+  double d = HUGE_VAL;
+  for (int t = impl_->first[polygon]; t < impl_->first[polygon + 1]; ++t)
+    d = std::min(d, CGAL::squared_distance(q, impl_->triangles[t]));
+  return std::sqrt(d);
 }
 
 void project_onto(QuadMesh& quads, const SurfaceTree& input) {
@@ -165,16 +185,26 @@ struct Gap {
 };
 
 // The input's vertices and face centroids farther than `tolerance` from the quads, farthest first
-// (ties in input order); `largest` receives the largest distance of all.
+// (ties in input order); `largest` receives the largest distance of all when there is such a gap,
+// else a distance of at most `tolerance` (all that snap_to_missed_points compares it with needs).
+// A point closer than `tolerance` to the polygon nearest the last point queried is no gap and
+// changes no largest gap: it needs no tree query. Input points come in runs of neighbours (file
+// order), so most are settled so (igea 1.07M at 10k quads: 1.6M queries, 1.2 s, before).
 std::vector<Gap> gaps(const QuadMesh& quads, const TriMesh& input, double tolerance, double& largest) {
   const SurfaceTree tree(quads);
   std::vector<Gap> result;
   largest = 0;
+  // Below this the bound settles a point whatever the rounding of either distance (relative to
+  // the distances, and absolute in the coordinates' magnitude).
+  double magnitude = 0;
+  for (const Vec3& p : quads.points) magnitude = std::max(magnitude, p.l8_norm());
+  const double settled = tolerance * (1 - 1e-9) - 1e-12 * magnitude;
+  int near = -1;  // polygon nearest the last point queried
   auto measure = [&](const Vec3& p) {
-    int polygon = -1;
-    const double d = (tree.closest_point(p, &polygon) - p).norm();
+    if (near >= 0 && tree.polygon_distance(p, near) < settled) return;
+    const double d = (tree.closest_point(p, &near) - p).norm();
     largest = std::max(largest, d);
-    if (d > tolerance) result.push_back({d, polygon, p});
+    if (d > tolerance) result.push_back({d, near, p});
   };
   for (auto v : input.vertices()) measure(input.point(v));
   for (auto f : input.faces()) measure(input.calc_face_centroid(f));

@@ -20,6 +20,9 @@ class SurfaceTree {
   // (the face index for a TriMesh, the polygon index for a QuadMesh).
   Vec3 closest_point(const Vec3& p, int* triangle = nullptr) const;
   double distance(const Vec3& p) const { return (closest_point(p) - p).norm(); }
+  // Distance from p to polygon / face `polygon` alone (no tree query): at least distance(p), up to
+  // rounding.
+  double polygon_distance(const Vec3& p, int polygon) const;
   // Unit normal of the polygon / face `triangle` as given to the tree.
   const Vec3& normal(int triangle) const { return normals_[triangle]; }
 
