@@ -1,0 +1,86 @@
+// Closest points and the snapping of missed input points (remesh/project.h): a polygon's own
+// distance bounds the surface distance (what lets the search for missed points skip tree queries),
+// and a quad corner pulled off the cube's corner is snapped back onto it.
+#include "remesh/project.h"
+#include "tests/shapes.h"
+
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+using namespace qr;
+
+namespace {
+
+// The cube [-1/2, 1/2]^3 as 6 quads: make_cube(1) splits each side into the triangle pair (a, b, c),
+// (a, c, d) of quad a-b-c-d.
+QuadMesh cube_quads() {
+  const TriMesh cube = make_cube(1);
+  QuadMesh q;
+  for (const auto v : cube.vertices()) q.points.push_back(cube.point(v));
+  std::vector<int> corners;
+  for (const auto f : cube.faces())
+    for (const auto v : cube.fv_range(f)) corners.push_back(v.idx());
+  for (size_t t = 0; t + 5 < corners.size(); t += 6)
+    q.faces.push_back({corners[t], corners[t + 1], corners[t + 2], corners[t + 5]});
+  return q;
+}
+
+// Deterministic points in [-1, 1]^3.
+std::vector<Vec3> scattered_points(int n) {
+  std::vector<Vec3> points;
+  unsigned state = 12345;
+  auto next = [&] {
+    state = state * 1103515245u + 12345u;
+    return double((state >> 8) & 0xffff) / 0xffff * 2 - 1;
+  };
+  for (int i = 0; i < n; ++i) points.push_back(Vec3(next(), next(), next()));
+  return points;
+}
+
+}  // namespace
+
+TEST_CASE("a polygon's distance bounds the distance to the surface and is it at the closest polygon", "[project]") {
+  const QuadMesh quads = cube_quads();
+  REQUIRE(quads.faces.size() == 6);
+  const TriMesh sphere = make_sphere(2);
+  const SurfaceTree quad_tree(quads), sphere_tree(sphere);
+  for (const Vec3& p : scattered_points(200)) {
+    int closest = -1;
+    const double d = (quad_tree.closest_point(p, &closest) - p).norm();
+    CHECK(quad_tree.polygon_distance(p, closest) == Approx(d).margin(1e-12));
+    for (int f = 0; f < 6; ++f) CHECK(quad_tree.polygon_distance(p, f) >= d - 1e-12);
+    const double e = (sphere_tree.closest_point(p, &closest) - p).norm();
+    CHECK(sphere_tree.polygon_distance(p, closest) == Approx(e).margin(1e-12));
+    for (int f = 0; f < int(sphere.n_faces()); f += 37) CHECK(sphere_tree.polygon_distance(p, f) >= e - 1e-12);
+  }
+}
+
+TEST_CASE("a quad corner cut off the input's corner is snapped back onto it", "[project]") {
+  const TriMesh input = make_cube(8);
+  const SurfaceTree input_tree(input);
+  QuadMesh quads = cube_quads();
+  const int pulled = 0;
+  const Vec3 corner = quads.points[pulled];
+  quads.points[pulled] = corner * 0.8;  // 0.17 inside, along the diagonal
+  const std::vector<bool> fixed(quads.points.size(), false);
+  const double tolerance = 0.05;
+  CHECK(snap_to_missed_points(quads, input, input_tree, fixed, tolerance) == 1);
+  CHECK(quads.points[pulled] == corner);
+  const SurfaceTree quad_tree(quads);
+  double gap = 0;
+  for (const auto v : input.vertices()) gap = std::max(gap, quad_tree.distance(input.point(v)));
+  CHECK(gap < 1e-12);
+}
+
+TEST_CASE("snapping keeps the quads when every input point is within the tolerance", "[project]") {
+  const TriMesh input = make_cube(8);
+  const SurfaceTree input_tree(input);
+  QuadMesh quads = cube_quads();
+  quads.points[0] *= 0.98;  // the corner cut by 0.017, within the tolerance
+  const QuadMesh before = quads;
+  CHECK(snap_to_missed_points(quads, input, input_tree, std::vector<bool>(quads.points.size(), false), 0.05) == 0);
+  CHECK(quads.points == before.points);
+}
