@@ -227,7 +227,8 @@ CoarseningResult coarsen(const TriMesh& mesh, const CoarseningOptions& options) 
   else
     collapse(SMS::LindstromTurk_placement<Surface>());
 
-  TriMesh coarse;
+  // Built in place: OpenMesh meshes have no move constructor, so a std::move would copy it.
+  TriMesh& coarse = result.mesh;
   std::vector<OpenMesh::VertexHandle> handle(surface.number_of_vertices() + surface.number_of_removed_vertices());
   for (const auto v : surface.vertices()) {
     const auto& p = surface.point(v);
@@ -254,11 +255,11 @@ CoarseningResult coarsen(const TriMesh& mesh, const CoarseningOptions& options) 
   if (component_signature(coarse) != component_signature(mesh)) {
     result.skipped = "the collapsed mesh's topology (chi, borders, components) differs from the input's";
     result.faces_after = result.faces_before;
+    coarse.clear();
     return result;
   }
   result.coarsened = true;
   result.faces_after = static_cast<int>(coarse.n_faces());
-  result.mesh = std::move(coarse);
   return result;
 }
 
