@@ -13,6 +13,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <optional>
 #include <utility>
 #include <vector>
@@ -62,52 +64,54 @@ bool keeps_normals(const TriMesh& mesh, OpenMesh::VertexHandle v, OpenMesh::Vert
   return true;
 }
 
-// An edge that the first pass may collapse (not deleted, not between two locked vertices), in the
-// order of the first pass: by squared length, then number. Its ends are kept alongside, so that
-// the many edges a round skips because a collapse touched an end cost no lookup in the mesh.
-struct EdgeKey {
-  double sqr_length;
-  int edge, v0, v1;
-  bool operator<(const EdgeKey& other) const {
-    return sqr_length < other.sqr_length || (sqr_length == other.sqr_length && edge < other.edge);
+// Sorts (squared length, edge) pairs that come in ascending edge order as std::sort would, in
+// linear time: a least-significant-digit radix sort on the bits of the length (those of a
+// non-negative double order as the double does), stable, so equal lengths stay in edge order.
+// std::sort of the 1.6M edges in each of the first pass's rounds took 0.6 of its 2.4 CPU s.
+void sort_by_length(std::vector<std::pair<double, int>>& edges) {
+  constexpr int kBits = 11, kBuckets = 1 << kBits;
+  std::vector<std::pair<double, int>> other(edges.size());
+  auto bits = [](double length) {
+    std::uint64_t b;
+    std::memcpy(&b, &length, sizeof b);
+    return b;
+  };
+  for (int shift = 0; shift < 64; shift += kBits) {
+    std::vector<std::size_t> start(kBuckets + 1, 0);
+    for (const auto& e : edges) ++start[((bits(e.first) >> shift) & (kBuckets - 1)) + 1];
+    if (std::find(start.begin(), start.end(), edges.size()) != start.end()) continue;  // one digit for all
+    for (int b = 0; b < kBuckets; ++b) start[b + 1] += start[b];
+    for (const auto& e : edges) other[start[(bits(e.first) >> shift) & (kBuckets - 1)]++] = e;
+    edges.swap(other);
   }
-};
-bool collapsible(const TriMesh& mesh, OpenMesh::SmartEdgeHandle e) {
-  return !mesh.status(e).deleted() && !(mesh.status(e.v0()).locked() && mesh.status(e.v1()).locked());
-}
-EdgeKey key(const TriMesh& mesh, OpenMesh::SmartEdgeHandle e) {
-  return {mesh.calc_edge_sqr_length(e), e.idx(), e.v0().idx(), e.v1().idx()};
 }
 
 // The cheap first pass for inputs many times finer than the target (a 1M-face scan at 10k quads:
 // CGAL's queue-driven collapse costs about 28 us per collapse whatever the cost policy, 27 s there).
-// Rounds of independent collapses on `mesh`: each round takes the edges by length and collapses
+// Rounds of independent collapses on `mesh`: each round sorts the edges by length and collapses
 // the shortest ones whose ends no collapse of the round has touched (so the lengths stay valid),
 // to the midpoint, or onto the end that is `locked` (the vertices of kept edges never move nor
 // vanish, as with Constrained_placement). A collapse must pass OpenMesh's link condition and keep
 // the faces' normals within 90 degrees (the filter the Lindstrom-Turk pass uses). Stops at
 // `target_faces` or when a round collapses nothing. `mesh` needs vertex, edge and face status.
-// The edges are sorted once; after a round only the edges around the moved vertices have new
-// lengths, so they alone are sorted again and merged into the rest (the same order as sorting
-// every edge each round, which took half of this pass's time at 1M faces).
 void collapse_shortest(TriMesh& mesh, std::size_t target_faces) {
   std::size_t faces = mesh.n_faces();
-  std::vector<EdgeKey> edges;
-  for (const auto e : mesh.edges())
-    if (collapsible(mesh, e)) edges.push_back(key(mesh, e));
-  std::sort(edges.begin(), edges.end());
-  std::vector<int> stale(mesh.n_edges(), -1);  // the round after which the edge's length changed
-  for (int round = 0; faces > target_faces; ++round) {
+  while (faces > target_faces) {
+    std::vector<std::pair<double, int>> edges;
+    edges.reserve(mesh.n_edges());
+    for (const auto e : mesh.edges())
+      if (!mesh.status(e).deleted() && !(mesh.status(e.v0()).locked() && mesh.status(e.v1()).locked()))
+        edges.emplace_back(mesh.calc_edge_sqr_length(e), e.idx());
+    sort_by_length(edges);
     std::vector<char> touched(mesh.n_vertices(), 0);
-    std::vector<OpenMesh::VertexHandle> moved;
-    for (const EdgeKey& k : edges) {
+    std::size_t collapsed = 0;
+    for (const auto& [length, index] : edges) {
       if (faces <= target_faces) break;
-      if (touched[k.v0] || touched[k.v1]) continue;
-      const OpenMesh::EdgeHandle e(k.edge);
+      const OpenMesh::EdgeHandle e(index);
       auto h = mesh.halfedge_handle(e, 0);
       if (mesh.status(mesh.from_vertex_handle(h)).locked()) h = mesh.opposite_halfedge_handle(h);
       const auto from = mesh.from_vertex_handle(h), to = mesh.to_vertex_handle(h);
-      if (!mesh.is_collapse_ok(h)) continue;
+      if (touched[from.idx()] || touched[to.idx()] || !mesh.is_collapse_ok(h)) continue;
       const Vec3 p = mesh.status(to).locked() ? mesh.point(to) : (mesh.point(from) + mesh.point(to)) / 2;
       if (!keeps_normals(mesh, from, to, p) || !keeps_normals(mesh, to, from, p)) continue;
       for (const auto v : {from, to}) {
@@ -117,24 +121,9 @@ void collapse_shortest(TriMesh& mesh, std::size_t target_faces) {
       faces -= mesh.is_boundary(e) ? 1 : 2;
       mesh.collapse(h);
       mesh.set_point(to, p);
-      moved.push_back(to);
+      ++collapsed;
     }
-    if (moved.empty()) break;
-    // The new order: the unchanged edges as they were, merged with the re-measured ones.
-    std::vector<EdgeKey> remeasured;
-    for (const auto v : moved)
-      for (const auto e : mesh.ve_range(v))
-        if (stale[e.idx()] != round) {
-          stale[e.idx()] = round;
-          if (collapsible(mesh, e)) remeasured.push_back(key(mesh, e));
-        }
-    std::sort(remeasured.begin(), remeasured.end());
-    std::erase_if(edges, [&](const EdgeKey& k) {
-      return stale[k.edge] == round || mesh.status(OpenMesh::EdgeHandle(k.edge)).deleted();
-    });
-    std::vector<EdgeKey> merged(edges.size() + remeasured.size());
-    std::merge(edges.begin(), edges.end(), remeasured.begin(), remeasured.end(), merged.begin());
-    edges = std::move(merged);
+    if (collapsed == 0) break;
   }
   mesh.garbage_collection();
 }
@@ -212,20 +201,13 @@ CoarseningResult coarsen(const TriMesh& mesh, const CoarseningOptions& options) 
 
   // A closed triangle mesh has 3/2 edges per face; the stop predicate counts edges.
   const SMS::Count_stop_predicate<Surface> stop(static_cast<std::size_t>(1.5 * target_faces));
+  const SMS::Constrained_placement<SMS::LindstromTurk_placement<Surface>, decltype(kept)> placement(kept);
   const SMS::Bounded_normal_change_filter<> filter;
-  auto collapse = [&](const auto& placement) {
-    SMS::edge_collapse(surface, stop,
-                       CGAL::parameters::edge_is_constrained_map(kept)
-                           .get_cost(SMS::LindstromTurk_cost<Surface>())
-                           .get_placement(placement)
-                           .filter(filter));
-  };
-  // Without kept edges Constrained_placement is the plain placement, after a walk around both ends
-  // of every edge whose cost is updated (a sixth of this pass's time on igea 1.07M).
-  if (result.kept_edges > 0)
-    collapse(SMS::Constrained_placement<SMS::LindstromTurk_placement<Surface>, decltype(kept)>(kept));
-  else
-    collapse(SMS::LindstromTurk_placement<Surface>());
+  SMS::edge_collapse(surface, stop,
+                     CGAL::parameters::edge_is_constrained_map(kept)
+                         .get_cost(SMS::LindstromTurk_cost<Surface>())
+                         .get_placement(placement)
+                         .filter(filter));
 
   // Built in place: OpenMesh meshes have no move constructor, so a std::move would copy it.
   TriMesh& coarse = result.mesh;
