@@ -13,6 +13,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <optional>
 #include <utility>
 #include <vector>
@@ -62,6 +64,28 @@ bool keeps_normals(const TriMesh& mesh, OpenMesh::VertexHandle v, OpenMesh::Vert
   return true;
 }
 
+// Sorts (squared length, edge) pairs that come in ascending edge order as std::sort would, in
+// linear time: a least-significant-digit radix sort on the bits of the length (those of a
+// non-negative double order as the double does), stable, so equal lengths stay in edge order.
+// std::sort of the 1.6M edges in each of the first pass's rounds took 0.6 of its 2.4 CPU s.
+void sort_by_length(std::vector<std::pair<double, int>>& edges) {
+  constexpr int kBits = 11, kBuckets = 1 << kBits;
+  std::vector<std::pair<double, int>> other(edges.size());
+  auto bits = [](double length) {
+    std::uint64_t b;
+    std::memcpy(&b, &length, sizeof b);
+    return b;
+  };
+  for (int shift = 0; shift < 64; shift += kBits) {
+    std::vector<std::size_t> start(kBuckets + 1, 0);
+    for (const auto& e : edges) ++start[((bits(e.first) >> shift) & (kBuckets - 1)) + 1];
+    if (std::find(start.begin(), start.end(), edges.size()) != start.end()) continue;  // one digit for all
+    for (int b = 0; b < kBuckets; ++b) start[b + 1] += start[b];
+    for (const auto& e : edges) other[start[(bits(e.first) >> shift) & (kBuckets - 1)]++] = e;
+    edges.swap(other);
+  }
+}
+
 // The cheap first pass for inputs many times finer than the target (a 1M-face scan at 10k quads:
 // CGAL's queue-driven collapse costs about 28 us per collapse whatever the cost policy, 27 s there).
 // Rounds of independent collapses on `mesh`: each round sorts the edges by length and collapses
@@ -74,10 +98,11 @@ void collapse_shortest(TriMesh& mesh, std::size_t target_faces) {
   std::size_t faces = mesh.n_faces();
   while (faces > target_faces) {
     std::vector<std::pair<double, int>> edges;
+    edges.reserve(mesh.n_edges());
     for (const auto e : mesh.edges())
       if (!mesh.status(e).deleted() && !(mesh.status(e.v0()).locked() && mesh.status(e.v1()).locked()))
         edges.emplace_back(mesh.calc_edge_sqr_length(e), e.idx());
-    std::sort(edges.begin(), edges.end());
+    sort_by_length(edges);
     std::vector<char> touched(mesh.n_vertices(), 0);
     std::size_t collapsed = 0;
     for (const auto& [length, index] : edges) {
@@ -184,7 +209,8 @@ CoarseningResult coarsen(const TriMesh& mesh, const CoarseningOptions& options) 
                          .get_placement(placement)
                          .filter(filter));
 
-  TriMesh coarse;
+  // Built in place: OpenMesh meshes have no move constructor, so a std::move would copy it.
+  TriMesh& coarse = result.mesh;
   std::vector<OpenMesh::VertexHandle> handle(surface.number_of_vertices() + surface.number_of_removed_vertices());
   for (const auto v : surface.vertices()) {
     const auto& p = surface.point(v);
@@ -211,11 +237,11 @@ CoarseningResult coarsen(const TriMesh& mesh, const CoarseningOptions& options) 
   if (component_signature(coarse) != component_signature(mesh)) {
     result.skipped = "the collapsed mesh's topology (chi, borders, components) differs from the input's";
     result.faces_after = result.faces_before;
+    coarse.clear();
     return result;
   }
   result.coarsened = true;
   result.faces_after = static_cast<int>(coarse.n_faces());
-  result.mesh = std::move(coarse);
   return result;
 }
 
