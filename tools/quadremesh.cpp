@@ -27,6 +27,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <malloc.h>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -416,6 +417,13 @@ struct WrittenFiles {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Large inputs allocate and free many blocks of tens of MiB (meshes, factors, trees); by default
+  // glibc maps each above 32 MiB afresh and trims the heap after each free, page faults that cost
+  // 1.5 of 16 CPU s at 1M faces. Kept mapped instead; the peak is the same (pages never touched
+  // are not resident).
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  mallopt(M_TOP_PAD, 256 << 20);
   CLI::App app(kDescription, "quadremesh");
   std::string input_path, output_path, constraints_path, preview_path, report_path, param_obj_path, glyphs_path;
   int target_faces = kDefaultQuads, levels = 2;
