@@ -64,6 +64,7 @@ constexpr double kLattice = 1073741824.0;  // 2^30
 constexpr double kMaxCoordinate = 2097152.0;  // 2^21
 constexpr int kMaxRounds = 16;
 constexpr int kMaxGrowth = 32;  // rounds of growing singular regions into disks
+constexpr double kSnap = 0.3;  // grid units: a border cut nearer its grid point is merged into it
 
 std::uint64_t mix(std::uint64_t x) {  // splitmix64
   x += 0x9e3779b97f4a7c15ULL;
@@ -140,12 +141,13 @@ class Extractor {
  public:
   // `polygon_regions`: ids of the singular regions to close by one polygon through their cuts;
   // `keep`: the regions that keep the input's faces instead (then not grown around handles);
-  // `merge_grid_points`: a border chain vertex at which a grid point lies is that grid point.
+  // `border_on_grid`: a border chain vertex at which a grid point lies is that grid point, and an
+  // iso-line that runs along the input border (a border edge lying on it) ends where it meets it.
   Extractor(const TriMesh& mesh, const Parameterization& param, const ExtractOptions& options,
             const std::vector<bool>& polygon_regions, KeepInput keep = KeepInput::none,
-            bool merge_grid_points = false)
+            bool border_on_grid = false)
       : mesh_(mesh), param_(param), options_(options), polygon_regions_(polygon_regions), keep_(keep),
-        merge_grid_points_(merge_grid_points) {
+        border_on_grid_(border_on_grid) {
     if (param.halfedge_uv.size() != mesh.n_halfedges() || param.transition.size() != mesh.n_edges() ||
         param.singular.size() != mesh.n_faces())
       throw std::invalid_argument("extract_quads: parameterization sizes do not match the mesh");
@@ -186,12 +188,13 @@ class Extractor {
   const ExtractOptions& options_;
   const std::vector<bool>& polygon_regions_;
   const KeepInput keep_;
-  const bool merge_grid_points_;
+  const bool border_on_grid_;
   std::vector<bool> valid_;
   std::vector<P2> uv_;  // per halfedge of a valid face: lattice coordinates of its to-vertex
-  // Per halfedge of a valid face: its to-vertex's lattice coordinates before the offset are an
-  // integer point (the same in every chart of its fan: the transitions map the grid to itself).
-  std::vector<bool> on_grid_;
+  // Per halfedge of a valid face: its to-vertex's lattice coordinates before the offset, in the
+  // same chart (an integer point there is one in every chart of its fan: the transitions map the
+  // grid to itself).
+  std::vector<P2> lattice_;
   std::vector<std::vector<std::pair<P2, int>>> face_points_;  // integer points inside each face
 
   std::vector<Vec3> position_;
@@ -256,7 +259,7 @@ class Extractor {
   bool sanitize(int round) {
     bool changed = false;
     uv_.assign(mesh_.n_halfedges(), P2{});
-    on_grid_.assign(mesh_.n_halfedges(), false);
+    lattice_.assign(mesh_.n_halfedges(), P2{});
     for (auto v : mesh_.vertices()) {
       const auto out = outgoing_ccw(v);
       const int n = int(out.size());
@@ -284,13 +287,13 @@ class Extractor {
                                   std::uint64_t(mesh_.face_handle(out[s]).idx()) * 0x100000001ULL;
         const P2 push = mesh_.is_boundary(v) ? outward(out, s) : P2{};
         const P2 base{offset_coordinate(x.u, push.u, 2 * key), offset_coordinate(x.v, push.v, 2 * key + 1)};
-        const bool integer = is_integer(on_lattice(x.u)) && is_integer(on_lattice(x.v));
+        const P2 lattice{on_lattice(x.u), on_lattice(x.v)};
         GridMap m;
         int k = s;
         do {
           const HH in = mesh_.prev_halfedge_handle(out[k % n]);
           uv_[in.idx()] = apply(m, base);
-          on_grid_[in.idx()] = integer;
+          lattice_[in.idx()] = apply(m, lattice);
           m = after(transition(in), m);
           ++k;
         } while (ok(k) && k % n != s);
@@ -570,6 +573,11 @@ class Extractor {
     int dc = d;
     HH entry;
     for (size_t steps = 0; steps <= 4 * mesh_.n_faces() + 4; ++steps) {
+      if (border_on_grid_) {
+        double th = 0;
+        if (const HH along = border_along(g, p, dc, th); along.is_valid())
+          return {TraceEnd::crossing, -1, 0, make_cut(vertex, d, g, along, p, dc, th)};
+      }
       if (inside(g, q)) {
         for (const auto& [point, id] : face_points_[g.idx()])
           if (point == q) return {TraceEnd::grid, id, (dc + 2) & 3, -1};
@@ -587,7 +595,11 @@ class Extractor {
       }
       if (!exit.is_valid()) return {};
       const HH opp = mesh_.opposite_halfedge_handle(exit);
-      if (!valid(mesh_.face_handle(opp))) return {TraceEnd::crossing, -1, 0, make_cut(vertex, d, g, exit, p, dc)};
+      if (!valid(mesh_.face_handle(opp))) {
+        const P2 x = uv_[mesh_.prev_halfedge_handle(exit).idx()], y = uv_[exit.idx()];
+        const double th = (dc & 1) == 0 ? (p.v - x.v) / (y.v - x.v) : (p.u - x.u) / (y.u - x.u);
+        return {TraceEnd::crossing, -1, 0, make_cut(vertex, d, g, exit, p, dc, th)};
+      }
       const GridMap m = transition(exit);
       p = apply(m, p);
       q = apply(m, q);
@@ -598,10 +610,34 @@ class Extractor {
     return {};
   }
 
-  int make_cut(int vertex, int dir, FH g, HH exit, P2 p, int dc) {
+  // The halfedge of face g on the input border (its opposite is a border halfedge) whose two ends,
+  // before the offset, lie on the iso-line from p in direction dc, when that stretch of border
+  // starts before the iso-line's next grid point (at 1) and reaches past p: the iso-line runs
+  // along the border there, so it is the border itself and ends where it meets it (at the first
+  // end, or at p when p lies on that edge; `th`: that place along the halfedge, 0 at its
+  // from-vertex). Traced inside instead (the outward push puts the line a few 1e-6 inside), it
+  // would give its grid point a sector the surface does not have there (a concave border corner
+  // on a grid point, a border cusp, a hole squeezed onto an iso-line). Invalid if there is none.
+  HH border_along(FH g, P2 p, int dc, double& th) const {
+    for (const HH h : face_halfedges(mesh_, g)) {
+      if (!mesh_.is_boundary(mesh_.opposite_halfedge_handle(h))) continue;
+      const P2 x = lattice_[mesh_.prev_halfedge_handle(h).idx()], y = lattice_[h.idx()];
+      const bool horizontal = (dc & 1) == 0;
+      if (horizontal ? x.v != p.v || y.v != p.v : x.u != p.u || y.u != p.u) continue;
+      const P2 e = step(dc);
+      const double sx = (x.u - p.u) * e.u + (x.v - p.v) * e.v, sy = (y.u - p.u) * e.u + (y.v - p.v) * e.v;
+      if (std::max(sx, sy) <= 0 || std::min(sx, sy) >= 1) continue;
+      th = (std::max(std::min(sx, sy), 0.0) - sx) / (sy - sx);
+      return h;
+    }
+    return HH();
+  }
+
+  // The cut of the iso-line from grid point `vertex` (direction dir; p, dc in the chart of face g)
+  // where it leaves g's side `exit` at th along it (0 at its from-vertex).
+  int make_cut(int vertex, int dir, FH g, HH exit, P2 p, int dc, double th) {
     const P2 x = uv_[mesh_.prev_halfedge_handle(exit).idx()], y = uv_[exit.idx()];
     const bool horizontal = (dc & 1) == 0;
-    const double th = horizontal ? (p.v - x.v) / (y.v - x.v) : (p.u - x.u) / (y.u - x.u);
     const P2 crossing{x.u + th * (y.u - x.u), x.v + th * (y.v - x.v)};
     Cut c;
     c.bh = mesh_.opposite_halfedge_handle(exit);
@@ -863,8 +899,8 @@ class Extractor {
     for (const HH o : outgoing_ccw(v)) {
       const FH f = mesh_.face_handle(o);
       const HH in = mesh_.prev_halfedge_handle(o);
-      if (!valid(f) || !on_grid_[in.idx()]) continue;
-      const P2 corner{std::round(uv_[in.idx()].u), std::round(uv_[in.idx()].v)};
+      const P2 corner = lattice_[in.idx()];
+      if (!valid(f) || !is_integer(corner.u) || !is_integer(corner.v)) continue;
       for (const auto& [p, id] : face_points_[f.idx()])
         if (p == corner) return id;
     }
@@ -917,6 +953,7 @@ class Extractor {
       if (chain.size() >= 3) break;
       for (int k = 0; k < 3; ++k) forced[k * n / 3] = true;
     }
+    if (border_on_grid_) order_cut_runs(chain);
     for (ChainVertex& c : chain) {
       if (c.cut >= 0) {
         Cut& cut = cuts_[c.cut];
@@ -927,13 +964,62 @@ class Extractor {
         c.vertex = chain_vertex_of_[v.idx()] = add_vertex(mesh_.point(v), VertexType::border_cut);
         const int g = grid_vertex_at(v);
         grid_point_chain_candidates += g >= 0;
-        if (merge_grid_points_) c.grid = g;
+        if (border_on_grid_) c.grid = g;
       }
     }
     const int forward = int(mesh_.n_halfedges());  // above every fan position
     for (size_t k = 0; k < chain.size(); ++k)
       add_edge(chain[k].vertex, forward, chain[(k + 1) % chain.size()].vertex, 0, true);
     border_chains_.push_back(std::move(chain));
+  }
+
+  // With border_on_grid_: the cuts of one grid point that follow each other on a chain (corners
+  // between them aside) less than kSnap from it — its iso-lines along the border and out of it,
+  // which snap_border merges into it — are put in the clockwise order of their directions at the
+  // grid point, from the one after its other iso-lines: then the face walk closes a loop of length
+  // zero between each two consecutive ones, and the faces on either side of the run each have one
+  // corner at the grid point. Sorted by their place on the border instead (all lie within a few
+  // 1e-6 units of it, on either side of a border vertex), they interleave, and one face passes
+  // the grid point twice (tower_holes' border cusp).
+  void order_cut_runs(std::vector<ChainVertex>& chain) const {
+    const size_t n = chain.size();
+    auto grid = [&](size_t k) {
+      const int c = chain[k % n].cut;
+      return c >= 0 && cuts_[c].distance < kSnap ? cuts_[c].grid_vertex : -1;
+    };
+    auto skipped = [&](size_t k) { return chain[k % n].cut < 0 && chain[k % n].corner; };
+    auto has_edge = [&](int g, int d) {  // the iso-line from g in direction d is an edge of the output
+      const TraceEnd& e = traces_[g][d];
+      if (e.kind != TraceEnd::grid) return e.kind == TraceEnd::crossing;
+      const TraceEnd& back = traces_[e.vertex][e.dir];
+      return back.kind == TraceEnd::grid && back.vertex == g && back.dir == d;
+    };
+    for (size_t k = 0; k < n; ++k) {
+      const int g = grid(k);
+      if (g < 0) continue;
+      size_t before = k + n - 1;
+      while (before > k && skipped(before)) --before;
+      if (before > k && grid(before) == g) continue;  // not the first of its run
+      std::vector<size_t> at;     // the run's cuts, in chain order
+      std::array<int, 4> of{-1, -1, -1, -1};  // per direction at g: its cut
+      for (size_t j = k; j < k + n && (skipped(j) || grid(j) == g); ++j)
+        if (!skipped(j)) {
+          at.push_back(j % n);
+          of[cuts_[chain[j % n].cut].dir] = chain[j % n].cut;
+        }
+      if (at.size() < 2) continue;
+      // The run's direction whose counterclockwise next iso-line is not in the run (if every one is, the first).
+      int first = cuts_[chain[at[0]].cut].dir;
+      for (int d = 0; d < 4; ++d) {
+        if (of[d] < 0) continue;
+        int next = (d + 1) & 3;
+        while (next != d && !has_edge(g, next)) next = (next + 1) & 3;
+        if (of[next] < 0) first = d;
+      }
+      size_t i = 0;
+      for (int r = 0; r < 4; ++r)
+        if (const int c = of[(first - r + 4) & 3]; c >= 0) chain[at[i++]].cut = c;
+    }
   }
 
   // Per singular face its region; per region the candidate places of its new vertices: the field
@@ -1460,7 +1546,6 @@ class Extractor {
   // nearest of the merged vertices.
   void snap_border(std::vector<int>& target, ExtractStats& stats) {
     on_border_.assign(position_.size(), false);
-    constexpr double kSnap = 0.3;
     std::vector<bool> claimed(position_.size(), false);
     std::vector<std::vector<Vec3>> candidates(position_.size());
     for (const auto& chain : border_chains_) {

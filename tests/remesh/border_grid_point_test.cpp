@@ -1,10 +1,15 @@
-// Known failures (hidden: run with `test_remesh "[.known-failure]"`), cut out of real maps for the
-// next fix: a grid point at a border vertex whose border runs along two of its iso-lines. The
-// extractor traces all four iso-lines of such a point as inside ones (the outward push of the
-// border puts the point just inside), so its four sectors do not match the surface's fan there and
-// one face walk visits it twice; the output vertex is then a border fan plus a closed fan of two
-// faces (docs/remesh.md, session 8, "Why tower_holes and b9_multicomponent still fail").
+// Grid points on the input border whose iso-lines run along it, cut out of real maps: a concave
+// border corner on a grid point, and a hole squeezed onto an iso-line (a border cusp). The outward
+// push of border vertices puts such a point a few 1e-6 units inside, so its iso-lines along the
+// border used to be traced inside, parallel to it: the point got four sectors where the surface
+// has fewer, one face walk visited it twice, and the output vertex was a border fan plus a closed
+// fan of two faces (docs/remesh.md, "Grid points on the border whose iso-lines run along it").
+// The extraction's retry (after a failed first attempt) now ends such iso-lines where they meet
+// the border and orders the cuts merged into one grid point around it.
+#include "field/topology.h"
 #include "remesh/extract.h"
+#include "remesh/metrics.h"
+#include "remesh/subdivision.h"
 #include "tests/remesh/param_obj.h"
 
 #include <catch2/catch.hpp>
@@ -13,31 +18,46 @@ using namespace qr;
 
 namespace {
 
-ExtractStats extract_patch(const std::string& name, bool keep_input_faces) {
+// Extracts the patch and checks that the output is a manifold with the patch's chi, border loops
+// and components; returns the stats.
+ExtractStats check_patch(const std::string& name, bool keep_input_faces) {
   const test::Shape s = test::read_param_obj(std::string(QR_DATA_DIR) + "/" + name);
   ExtractOptions options;
   options.keep_input_faces = keep_input_faces;
   ExtractStats stats;
-  extract_quads(s.mesh, s.param, options, &stats);
+  const QuadMesh q = extract_quads(s.mesh, s.param, options, &stats);
+  INFO(stats.failure);
+  CHECK(stats.valid);
+  const QuadMetrics m = quad_metrics(q, &s.mesh);
+  const Topology input = compute_topology(s.mesh);
+  int euler = 0, borders = 0;
+  for (const Component& c : input.components) {
+    euler += c.euler;
+    borders += c.borders;
+  }
+  CHECK(m.euler == euler);
+  CHECK(m.borders == borders);
+  CHECK(m.components == int(input.components.size()));
+  CHECK(m.nonmanifold_edges == 0);
+  CHECK(check_subdivision_topology(q).valid);
   return stats;
 }
 
 }  // namespace
 
 // b9_multicomponent's input-keeping fallback at 5000 quads: input vertex 290, a 270-degree border
-// corner on the grid point (4, 44). Today: `1 non-manifold vertices, the first at (-30.625, 11.4219,
-// -5.0845); chi 0 -> 1` even with the grid point merged into the chain vertex.
-TEST_CASE("a grid point at a concave border corner is one border fan", "[.known-failure]") {
-  const ExtractStats stats = extract_patch("b9_corner_grid_point.obj", true);
-  INFO(stats.failure);
-  CHECK(stats.valid);
+// corner on the grid point (4, 44), its border along u = 4 and v = 44 on both sides (a hole whose
+// border the map squeezed onto u = 4). Before: `1 non-manifold vertices, the first at (-30.625,
+// 11.4219, -5.0845); chi 0 -> 1` even with the grid point merged into the chain vertex.
+TEST_CASE("a grid point at a concave border corner is one border fan", "[extract][border]") {
+  const ExtractStats stats = check_patch("b9_corner_grid_point.obj", true);
+  CHECK(stats.grid_point_chain_vertices > 0);  // the chain vertex at 290 is the grid point
 }
 
-// tower_holes' integer-grid map at 5000 quads: a border vertex with a 360-degree (u, v) fan (a cusp)
-// beside the grid point (15, 0). Today: `1 non-manifold vertices, the first at (-1.39082, 7.56486,
-// -1.64157); chi 0 -> 1` (valid only with keep_input_faces, which keeps the input's faces there).
-TEST_CASE("a grid point beside a border cusp is one border fan", "[.known-failure]") {
-  const ExtractStats stats = extract_patch("tower_border_cusp.obj", false);
-  INFO(stats.failure);
-  CHECK(stats.valid);
+// tower_holes' integer-grid map at 5000 quads: a triangular hole whose three vertices lie on the
+// iso-line u = 15 (a cusp with a 360-degree (u, v) fan at one of them), the grid points (15, 0) on
+// one of its edges and (15, -1) at a 90-degree corner of it. Before: `1 non-manifold vertices, the
+// first at (-1.39082, 7.56486, -1.64157); chi 0 -> 1`.
+TEST_CASE("a grid point beside a border cusp is one border fan", "[extract][border]") {
+  check_patch("tower_border_cusp.obj", false);
 }
