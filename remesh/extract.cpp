@@ -177,6 +177,7 @@ class Extractor {
     stats.singular_faces = int(std::count(valid_.begin(), valid_.end(), false));
     stats.added_singular_faces = stats.singular_faces - given_singular;
     stats.grid_vertices = int(position_.size());
+    border_on_grid_candidates += border_edges_on_iso_lines();
     trace_all(stats);
     close_boundaries(stats);
     return assemble(stats);
@@ -307,6 +308,19 @@ class Extractor {
       if (orient(c[0], c[1], c[2]) <= 0) invalidate(f, changed);
     }
     return changed;
+  }
+
+  // Input border edges of non-singular faces whose two ends, before the offset, lie on one
+  // iso-line (the same integer u or v in the face's chart).
+  int border_edges_on_iso_lines() const {
+    int count = 0;
+    for (auto bh : mesh_.halfedges()) {
+      if (!mesh_.is_boundary(bh) || !valid(mesh_.face_handle(mesh_.opposite_halfedge_handle(bh)))) continue;
+      const P2 x = lattice_[mesh_.prev_halfedge_handle(mesh_.opposite_halfedge_handle(bh)).idx()],
+               y = lattice_[mesh_.opposite_halfedge_handle(bh).idx()];
+      count += (x.u == y.u && is_integer(x.u)) || (x.v == y.v && is_integer(x.v));
+    }
+    return count;
   }
 
   // Singular faces sharing a vertex form one region (so the non-singular faces around any vertex
@@ -963,7 +977,7 @@ class Extractor {
         const VH v = mesh_.to_vertex_handle(loop[c.at]);
         c.vertex = chain_vertex_of_[v.idx()] = add_vertex(mesh_.point(v), VertexType::border_cut);
         const int g = grid_vertex_at(v);
-        grid_point_chain_candidates += g >= 0;
+        border_on_grid_candidates += g >= 0;
         if (border_on_grid_) c.grid = g;
       }
     }
@@ -1521,7 +1535,9 @@ class Extractor {
 
  public:
   std::vector<int> output_region;          // per output vertex: the singular region it was made for or next to, else -1
-  int grid_point_chain_candidates = 0;     // border chain vertices at which a grid point lies (merged or not)
+  // Border chain vertices at which a grid point lies (merged or not), plus input border edges lying
+  // on an iso-line: where border_on_grid may change the output.
+  int border_on_grid_candidates = 0;
   std::vector<int> region_singularities_;  // per region: field singularities inside
 
  private:
@@ -1865,16 +1881,18 @@ QuadMesh extract_on(const TriMesh& mesh, const Parameterization& param, const Ex
   // (or everywhere if none is to blame); 2: polygons everywhere; 3: polygons in the disks, the
   // input's own faces in the regions that are not disks (around handles: a disk there changes the
   // genus); 4: the input's faces in every region (the topology is the input's whatever the map).
-  // When attempt 0 fails it is redone first with the border chain vertices at which grid points
-  // lie merged into them (`merge`, kept for the later attempts): that removes the pinches of
-  // borders lying on iso-lines, but changes outputs that were valid without it (more irregular
-  // vertices on blade and plane_holes), so it is not the first try.
+  // When attempt 0 fails it is redone first with the border on the grid handled as such
+  // (`border_on_grid`, kept for the later attempts): the border chain vertices at which
+  // grid points lie merged into them, the iso-lines running along the border ended where they
+  // meet it. That removes the pinches and double visits of borders lying on iso-lines, but the
+  // merge changes outputs that were valid without it (more irregular vertices on blade and
+  // plane_holes), so it is not the first try.
   const int last_attempt = options.keep_input_faces ? 4 : 2;
-  bool merge = false;
+  bool border_on_grid = false;
   for (int attempt = 0;; ++attempt) {
     ExtractStats s;
     const KeepInput keep = attempt == 3 ? KeepInput::non_disks : attempt == 4 ? KeepInput::all : KeepInput::none;
-    Extractor extractor(mesh, param, options, polygon_regions, keep, merge);
+    Extractor extractor(mesh, param, options, polygon_regions, keep, border_on_grid);
     out = extractor.run(s);
     Validation v = validate(out);
     std::vector<int> region = extractor.output_region;  // per output vertex
@@ -1916,9 +1934,9 @@ QuadMesh extract_on(const TriMesh& mesh, const Parameterization& param, const Ex
     }
     if (stats) *stats = s;
     if (s.valid || attempt == last_attempt) break;
-    // Without such a vertex the merge would change nothing.
-    if (!merge && extractor.grid_point_chain_candidates > 0) {
-      merge = true;
+    // Without such a vertex or edge the retry would change nothing.
+    if (!border_on_grid && extractor.border_on_grid_candidates > 0) {
+      border_on_grid = true;
       attempt = -1;
       continue;
     }

@@ -93,8 +93,10 @@ struct ExtractStats {
 // of faces. The output is then validated (every edge in at most two faces, consistently oriented,
 // every vertex star a single fan; Euler characteristic, border loops and components equal to the
 // input's); if that fails, it is redone with each border chain vertex at which a grid point lies
-// (a border on an iso-line) merged into that grid point, which removes the pinch the two made;
-// then regions around failing vertices, then all regions, are closed instead by one polygon
+// (a border on an iso-line) merged into that grid point, which removes the pinch the two made, and
+// each iso-line that runs along the border (a border edge lying on it: a concave border corner on
+// a grid point, a hole the map squeezed onto an iso-line) ended where it meets the border, so that
+// such a grid point has only the sectors the surface has there; then regions around failing vertices, then all regions, are closed instead by one polygon
 // through their cuts (a fan of quads round a centre from six cuts on), which keeps a disk a disk;
 // then, with `keep_input_faces`, the regions that are not disks (around a handle, or a whole
 // component), and at last every region, keep the input's own faces (triangles with the cuts of the
