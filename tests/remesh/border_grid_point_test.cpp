@@ -5,7 +5,8 @@
 // has fewer, one face walk visited it twice, and the output vertex was a border fan plus a closed
 // fan of two faces (docs/remesh.md, "Grid points on the border whose iso-lines run along it").
 // The extraction's retry (after a failed first attempt) now ends such iso-lines where they meet
-// the border and orders the cuts merged into one grid point around it.
+// the border and orders the cuts merged into one grid point around it. A third patch, a hole only
+// one grid point's iso-lines reach, still fails (hidden: run with `test_remesh "[.known-failure]"`).
 #include "field/topology.h"
 #include "remesh/extract.h"
 #include "remesh/metrics.h"
@@ -60,4 +61,15 @@ TEST_CASE("a grid point at a concave border corner is one border fan", "[extract
 // first at (-1.39082, 7.56486, -1.64157); chi 0 -> 1`.
 TEST_CASE("a grid point beside a border cusp is one border fan", "[extract][border]") {
   check_patch("tower_border_cusp.obj", false);
+}
+
+// Known failure, for the next fix: tower_holes' 6th map at 5000 quads (error size field, step 4),
+// the same triangular hole, not squeezed onto an iso-line there; the grid point (19, 7) at its
+// corner 113 is the only one whose iso-lines reach it (two cuts right at 113), and the hole lies
+// in a three-sided cell, so one face walk goes round the hole and through the grid point twice.
+// Today: `1 non-manifold vertices, the first at (-1.42251, 7.56906, -1.63804); chi 0 -> 1` (a
+// triangle on the hole's three vertices split off at the grid point, which the chain does not
+// merge: snap_border finds no run start on a chain that is all one grid point's).
+TEST_CASE("a hole only one grid point's iso-lines reach stays a hole in its cell", "[.known-failure]") {
+  check_patch("tower_hole_grid_point.obj", false);
 }
