@@ -481,7 +481,8 @@ long long place_on_phong_surface(Surface& surface, const Surface::Property_map<S
     }
     moves.push_back({v, q + (limited ? scale : 1.0) * phong_lift(phong, corner, q, l)});
   }
-  for (const auto& [v, p] : moves) surface.point(v) = p;
+  auto on_phong = surface.add_property_map<Surface::Vertex_index, bool>(kOnPhongSurface, false).first;
+  for (const auto& [v, p] : moves) surface.point(v) = p, on_phong[v] = true;
   return static_cast<long long>(moves.size());
 }
 
@@ -518,12 +519,13 @@ void remesh_components(Surface& surface, Surface::Property_map<Surface::Face_ind
   const TriMesh coarse_mesh = trimesh_of(surface);
   const std::vector<char> crease = coarse_creases(coarse_mesh, options.feature_angle_deg, options.crease_line_turn_deg,
                                                   options.crease_line_length * h);
-  auto is_fold = [&](Surface::Edge_index e) {
+  auto coarse_edge = [&](Surface::Edge_index e) {
     const auto hh = surface.halfedge(e);
     const auto a = coarse_mesh.vertex_handle(static_cast<unsigned>(surface.source(hh).idx()));
     const auto b = coarse_mesh.vertex_handle(static_cast<unsigned>(surface.target(hh).idx()));
-    return constrained[e] && !crease[coarse_mesh.edge_handle(coarse_mesh.find_halfedge(a, b)).idx()];
+    return coarse_mesh.edge_handle(coarse_mesh.find_halfedge(a, b)).idx();
   };
+  auto is_fold = [&](Surface::Edge_index e) { return constrained[e] && !crease[coarse_edge(e)]; };
   std::vector<double> sharp_length(n, 0), fold_length(n, 0), area(n, 0);
   for (auto f : surface.faces()) area[component[f]] += PMP::face_area(f, surface);
   for (auto e : surface.edges()) {
@@ -537,13 +539,26 @@ void remesh_components(Surface& surface, Surface::Property_map<Surface::Face_ind
   for (std::size_t c : chosen)
     smoothed[c] = options.crease_line_length > 0 && fold_length[c] >= options.fold_share * sharp_length[c] &&
                   fold_length[c] >= options.fold_length * std::sqrt(area[c]);
-  long long folds = 0;
+  // In the smoothed components the creases beyond which the surface bends on are folds too; asked
+  // only there, after the decision, so that a CAD part's thin walls neither count as folds nor lose
+  // their creases (features.h continuing_bends).
+  std::vector<char> smoothed_crease(crease.size(), 0);
+  for (auto e : surface.edges())
+    if (!surface.is_border(e) && smoothed[component[surface.face(surface.halfedge(e))]])
+      smoothed_crease[coarse_edge(e)] = crease[coarse_edge(e)];
+  const std::vector<char> bends =
+      options.bend_radius > 0 ? continuing_bends(coarse_mesh, smoothed_crease, options.crease_line_turn_deg,
+                                                 options.bend_radius * h, options.bend_share)
+                              : std::vector<char>(crease.size(), 0);
+  long long folds = 0, bent = 0;
   for (auto e : surface.edges()) {
     if (surface.is_border(e)) {
       constrained[e] = true;
-    } else if (smoothed[component[surface.face(surface.halfedge(e))]] && is_fold(e)) {
+    } else if (smoothed[component[surface.face(surface.halfedge(e))]] && constrained[e] &&
+               (!crease[coarse_edge(e)] || bends[coarse_edge(e)])) {
       constrained[e] = false;
       ++folds;
+      bent += crease[coarse_edge(e)];
     }
   }
   auto corner = surface.add_property_map<Surface::Vertex_index, bool>("v:corner", false).first;
@@ -579,7 +594,8 @@ void remesh_components(Surface& surface, Surface::Property_map<Surface::Face_ind
            " refined vertices placed on the Phong surface of the facets, its lift limited to " +
            std::to_string(options.phong_lift_limit) + " h on " + std::to_string(phong.limited) +
            " facets (the largest " + std::to_string(phong.largest / h) + " h), " + std::to_string(phong.flat) +
-           " facets of flat parts not lifted");
+           " facets of flat parts not lifted; " + std::to_string(bent) + " of them on longer lines the surface bends on beyond (within " +
+           std::to_string(options.bend_radius) + " h)");
 }
 
 }  // namespace
@@ -646,7 +662,15 @@ ConditionedMesh condition_soup(const std::string& path, const PolygonSoup& soup,
   surface.collect_garbage();
   note(report, "isolated_vertices_removed", isolated, "vertices used by no face, dropped with the file's numbering");
   report.renumbered = true;
-  return finish(mesh_from_soup(path + " (after conditioning)", soup_of(surface)));
+  TriMesh mesh = mesh_from_soup(path + " (after conditioning)", soup_of(surface));
+  // The vertices placed on the Phong surface, for feature detection (features.h kOnPhongSurface):
+  // the mesh keeps the surface's vertex numbers (garbage collected, soup order).
+  if (const auto [on_phong, found] = surface.property_map<Surface::Vertex_index, bool>(kOnPhongSurface); found) {
+    OpenMesh::VPropHandleT<char> mark;
+    mesh.add_property(mark, kOnPhongSurface);
+    for (auto v : surface.vertices()) mesh.property(mark, mesh.vertex_handle(static_cast<unsigned>(v.idx()))) = on_phong[v];
+  }
+  return finish(std::move(mesh));
 }
 
 ConditionedMesh load_and_condition(const std::string& path, const ConditioningOptions& options) {

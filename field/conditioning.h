@@ -60,6 +60,15 @@ struct ConditioningOptions {
   double crease_line_turn_deg = 20;
   double fold_share = 0.3;
   double fold_length = 1;
+  // In a smoothed component, a long or closed line is a fold too when the surface beyond it keeps
+  // bending the same way within bend_radius * h (its median edge turns on by at least bend_share of
+  // its own angle: features.h continuing_bends): a fillet or a finger tessellated by a few long
+  // facets. At 5000 quads (with the Phong kinks no features, features.h kOnPhongSurface), 0 / 3 / 5:
+  // skull_lowres 50 / 8 / 16 singularities (skull 14), rocker_arm_1250 14 / 14 / 4 (rocker_arm 12;
+  // at 5 its field is too free: Hausdorff 0.72 -> 1.26 %). 0 keeps every long line of a smoothed
+  // component.
+  double bend_radius = 3;
+  double bend_share = 0.5;
   // The Phong surface of a smoothed component leaves its facets by at most phong_lift_limit * h:
   // on a large facet it spreads the bend of the facet's corners over the whole facet (helmet's flat
   // bottom, 36 h across, rose 2.9 h off the file's facets), while on the coarse organic meshes the

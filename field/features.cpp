@@ -66,6 +66,54 @@ std::vector<char> coarse_creases(const TriMesh& mesh, double feature_angle_deg, 
   return crease;
 }
 
+std::vector<char> continuing_bends(const TriMesh& mesh, const std::vector<char>& crease, double line_turn_deg,
+                                   double radius, double share) {
+  const std::vector<int> line = sharp_lines(mesh, crease, line_turn_deg);
+  const double cross = 0.5;  // cos 60 degrees: a face counts when its centroid lies near the cross direction
+  std::vector<int> face_mark(mesh.n_faces(), -1);
+  int walk = 0;
+  // How far the surface beyond side `side` of e turns on past e's own angle, relative to it.
+  auto goes_on = [&](OpenMesh::EdgeHandle e, int side) {
+    const double angle = dihedral_angle(mesh, e);
+    const Vec3 middle = mesh.calc_edge_midpoint(e);
+    const auto h = mesh.halfedge_handle(e, 0);
+    Vec3 along = mesh.point(mesh.to_vertex_handle(h)) - mesh.point(mesh.from_vertex_handle(h));
+    along /= along.norm();
+    const Vec3 before = mesh.calc_face_normal(mesh.face_handle(mesh.halfedge_handle(e, 1 - side)));
+    const auto start = mesh.face_handle(mesh.halfedge_handle(e, side));
+    std::vector<OpenMesh::FaceHandle> region{start};
+    face_mark[start.idx()] = ++walk;
+    double further = 0;
+    for (size_t i = 0; i < region.size(); ++i)  // breadth first: the region grows while it is read
+      for (auto fh : mesh.fh_range(region[i])) {
+        const auto o = mesh.edge_handle(fh);
+        if (mesh.is_boundary(o) || (crease[o.idx()] && line[o.idx()] == line[e.idx()])) continue;
+        const auto g = mesh.opposite_face_handle(fh);
+        const Vec3 offset = mesh.calc_face_centroid(g) - middle;
+        if (face_mark[g.idx()] == walk || offset.norm() > radius) continue;
+        face_mark[g.idx()] = walk;
+        region.push_back(g);
+        if (std::abs(OpenMesh::dot(offset, along)) > cross * offset.norm()) continue;
+        const double turn = std::acos(std::clamp(OpenMesh::dot(before, mesh.calc_face_normal(g)), -1.0, 1.0));
+        further = std::max(further, turn - angle);
+      }
+    return further / angle;
+  };
+  const int ne = static_cast<int>(mesh.n_edges());
+  std::vector<std::vector<double>> ratios(ne);  // per line root
+  for (auto e : mesh.edges())
+    if (crease[e.idx()]) ratios[line[e.idx()]].push_back(std::max(goes_on(e, 0), goes_on(e, 1)));
+  std::vector<char> line_bends(ne, 0);  // per line root: its median ratio is at least the share
+  for (std::vector<double>& r : ratios)
+    if (!r.empty()) {
+      std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
+      line_bends[&r - ratios.data()] = r[r.size() / 2] >= share;
+    }
+  std::vector<char> bends(ne, 0);
+  for (int e = 0; e < ne; ++e) bends[e] = crease[e] && line_bends[line[e]];
+  return bends;
+}
+
 Features detect_features(const TriMesh& mesh, int N, const FeatureOptions& options) {
   Features out;
   const int ne = static_cast<int>(mesh.n_edges());
@@ -73,11 +121,17 @@ Features detect_features(const TriMesh& mesh, int N, const FeatureOptions& optio
   // Strength orders the lines at a corner: borders first, then sharper edges (ties by number).
   std::vector<double> strength(ne, 0.0);
   std::vector<char> sharp(ne, 0);
+  OpenMesh::VPropHandleT<char> on_phong;
+  const bool smoothed = mesh.get_property_handle(on_phong, kOnPhongSurface);
+  auto on_smoothed_surface = [&](OpenMesh::EdgeHandle e) {
+    const auto h = mesh.halfedge_handle(e, 0);
+    return smoothed && (mesh.property(on_phong, mesh.from_vertex_handle(h)) || mesh.property(on_phong, mesh.to_vertex_handle(h)));
+  };
   for (auto e : mesh.edges()) {
     const bool border = mesh.is_boundary(e);
     if (border && !options.borders) continue;
     const double angle = dihedral_angle(mesh, e);
-    if (!border && !(angle > threshold)) continue;
+    if (!border && (!(angle > threshold) || on_smoothed_surface(e))) continue;
     sharp[e.idx()] = 1;
     strength[e.idx()] = border ? 2 * std::numbers::pi : angle;
   }

@@ -84,9 +84,35 @@ std::vector<int> sharp_lines(const TriMesh& mesh, const std::vector<char>& sharp
 std::vector<char> coarse_creases(const TriMesh& mesh, double feature_angle_deg, double line_turn_deg,
                                  double min_length);
 
+// Which crease lines of a coarse smooth surface (crease: per edge, e.g. coarse_creases' long lines)
+// are bends that go on: lines along which the surface beyond the line keeps turning the same way,
+// so that the line is one fold of a curved strip (a fillet or a finger tessellated by a few long
+// facets), not a step between two flat-ish sides. Per crease edge of dihedral angle t between
+// faces a and b: the faces reached from b without crossing the edge's line, their centroids within
+// `radius` of the edge's midpoint and within 60 degrees of the edge's cross direction, are turned
+// from a's normal by up to t + c; the edge goes on by c / t, the larger of its two sides. A line
+// goes on when the median over its edges is at least `share` (conditioning: 0.5 within 3 h). A CAD
+// part's creases are safe from this only because conditioning asks it of components already judged
+// coarse smooth surfaces: thin walls bend on the same way within a few h (at 5000 quads, within 3 h:
+// 700 of couplingdown's 1012 long-line edges, 291 of deckel's 644, all 274 of blade's).
+// Returns per edge 1 for an edge of a line that goes on, 0 otherwise.
+std::vector<char> continuing_bends(const TriMesh& mesh, const std::vector<char>& crease, double line_turn_deg,
+                                   double radius, double share);
+
+// Name of the vertex property (char, 1 = placed) that conditioning puts on a mesh some of whose
+// vertices it placed on the Phong surface of a coarse smooth surface's facets (conditioning.h
+// phong_lift_limit). Where the coarse folds were sharp (70 to 130 degrees on skull_lowres' eye
+// sockets and teeth), that surface keeps a kink of 35 to 100 degrees along them, and detect_features
+// found it as short strong lines (skull_lowres at 5000 quads: 147 feature edges after conditioning
+// with all its folds smoothed; 68 singularities with them, 16 without, skull 14). An interior edge
+// with an end on that surface is no feature: conditioning has judged the surface there smooth, and
+// the creases it kept keep their vertices on the facets.
+inline constexpr const char* kOnPhongSurface = "qr:on_phong_surface";
+
 // Finds the feature edges (borders; interior edges sharper than the feature angle on a line long
 // enough by the options above, half as long for edges sharper than the strong angle, sharper than
-// their surroundings by the contrast, and, on a short line, separating the surface) and the
+// their surroundings by the contrast, and, on a short line, separating the surface; none with an end
+// marked kOnPhongSurface) and the
 // direction constraints they give (one per face beside a feature edge, along the strongest such
 // edge of the face that is not released at a corner). N is the symmetry order the constraints are
 // for (features agree modulo 360/N degrees).

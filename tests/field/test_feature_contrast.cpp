@@ -5,6 +5,7 @@
 #include "field/features.h"
 #include "tests/shapes.h"
 #include <catch2/catch.hpp>
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -111,4 +112,46 @@ TEST_CASE("coarse_creases: lines at least the length are creases, shorter open o
   CHECK(sharp == 12);
   CHECK(kept == 12);
   CHECK(dropped == 12);
+}
+
+TEST_CASE("continuing_bends: a coarse tube's closed folds bend on, a cube's edges do not", "[features]") {
+  // A torus with a 5-segment tube (72-degree folds, 0.59 wide facets) and 24 ring segments (15
+  // degrees: each lengthwise fold is one closed line, so coarse_creases keeps all 120 edges).
+  const qr::TriMesh torus = qr::make_torus(24, 5, 2, 0.5);
+  const std::vector<char> tube = qr::coarse_creases(torus, 35, 20, 100);
+  // The unit cube, 4 x 4 quads a side: 12 lines of 4 edges, sides flat for 1 unit.
+  const qr::TriMesh cube = qr::make_cube(4);
+  const std::vector<char> edges = qr::coarse_creases(cube, 35, 20, 1);
+  auto count = [](const std::vector<char>& marks) { return std::count(marks.begin(), marks.end(), 1); };
+  REQUIRE(count(tube) == 120);
+  REQUIRE(count(edges) == 48);
+  // Within 0.9: across one facet of the tube to the next fold (the surface turns on by 72 degrees),
+  // and not across a cube face.
+  CHECK(count(qr::continuing_bends(torus, tube, 20, 0.9, 0.5)) == 120);
+  CHECK(count(qr::continuing_bends(cube, edges, 20, 0.9, 0.5)) == 0);
+  // Too short a radius sees the tube's facets flat; one longer than the cube reaches its opposite
+  // edges, and the cube is a thin wall that bends on (why conditioning asks this only of smoothed
+  // components, conditioning.h bend_radius).
+  CHECK(count(qr::continuing_bends(torus, tube, 20, 0.5, 0.5)) == 0);
+  CHECK(count(qr::continuing_bends(cube, edges, 20, 1.5, 0.5)) == 48);
+}
+
+TEST_CASE("a coarse torus refined smooth at the quads' scale: its Phong kinks are no features", "[features][conditioning]") {
+  // An 8 x 4 torus (90-degree tube folds, each a line of one edge: the ring turns 45 degrees) for 500
+  // quads: conditioning smooths it, and the Phong surface keeps kinks along its sharpest folds.
+  const Conditioned torus = condition(soup_of(qr::make_torus(8, 4, 2, 1)), 500);
+  REQUIRE(torus.report.count("folds_smoothed") == 32);
+  CHECK(torus.interior_features == 0);
+  // Without the mark of the vertices placed on the Phong surface the kinks are features (as before
+  // the mark existed).
+  qr::TriMesh mesh = torus.mesh;
+  OpenMesh::VPropHandleT<char> on_phong;
+  REQUIRE(mesh.get_property_handle(on_phong, qr::kOnPhongSurface));
+  mesh.remove_property(on_phong);
+  double area = 0;
+  for (auto f : mesh.faces()) area += mesh.calc_face_area(f);
+  qr::FeatureOptions options;
+  options.min_line_length = 3 * std::sqrt(area / 500);
+  options.weak_line_length = 8 * std::sqrt(area / 500);
+  CHECK(qr::detect_features(mesh, 4, options).edges.size() >= 32);
 }
