@@ -32,7 +32,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <optional>
 #include <set>
 #include <utility>
 
@@ -619,31 +618,35 @@ nlohmann::json to_json(const ConditioningReport& report) {
 }
 
 ConditionedMesh condition_soup(const std::string& path, const PolygonSoup& soup, const ConditioningOptions& options) {
-  ConditionedMesh result;
-  ConditioningReport& report = result.report;
+  // OpenMesh meshes have no move constructor (std::move copies them: 0.2 s at 1M faces), so the
+  // mesh is made where it is kept and copied into the result once.
+  ConditioningReport report;
+  TriMesh reference;
   report.input_vertices = static_cast<int>(soup.points.size());
   report.input_faces = soup.n_faces();
-  auto finish = [&](TriMesh mesh) {
+  auto finish = [&](const TriMesh& mesh) {
     report.output_vertices = static_cast<int>(mesh.n_vertices());
     report.output_faces = static_cast<int>(mesh.n_faces());
-    result.mesh = std::move(mesh);
-    return std::move(result);
+    return ConditionedMesh{mesh, std::move(report), std::move(reference)};
   };
   if (options.strict) {
-    TriMesh mesh = mesh_from_soup(path, soup);
     report.components = -1;  // not computed
-    return finish(std::move(mesh));
+    return finish(mesh_from_soup(path, soup));
   }
   refuse_unrepairable(path, soup);
 
-  std::optional<TriMesh> as_loaded;
-  try {
-    as_loaded = mesh_from_soup(path, soup);
-  } catch (const InputError&) {
-  }
+  bool loads = true;
+  const TriMesh as_loaded = [&] {
+    try {
+      return mesh_from_soup(path, soup);
+    } catch (const InputError&) {
+      loads = false;
+      return TriMesh();
+    }
+  }();
   Surface surface;
-  if (as_loaded) {
-    surface = surface_of(*as_loaded);
+  if (loads) {
+    surface = surface_of(as_loaded);
   } else {
     surface = repair_soup(soup, report);
     repair_mesh(surface, report);
@@ -652,8 +655,8 @@ ConditionedMesh condition_soup(const std::string& path, const PolygonSoup& soup,
   const double h = quad_edge_length(surface, options);
   const double zero_area = zero_area_tolerance(surface);
   auto component = drop_junk_components(surface, h, zero_area, options, report);
-  remesh_components(surface, component, h, zero_area, options, report, result.reference);
-  if (as_loaded && !report.changed()) return finish(std::move(*as_loaded));
+  remesh_components(surface, component, h, zero_area, options, report, reference);
+  if (loads && !report.changed()) return finish(as_loaded);
   // The file's numbering is lost now, and with it the only reason to keep unused vertices: they
   // would stretch the bounding box and count as surface samples in the distances.
   long long isolated = 0;
@@ -670,7 +673,7 @@ ConditionedMesh condition_soup(const std::string& path, const PolygonSoup& soup,
     mesh.add_property(mark, kOnPhongSurface);
     for (auto v : surface.vertices()) mesh.property(mark, mesh.vertex_handle(static_cast<unsigned>(v.idx()))) = on_phong[v];
   }
-  return finish(std::move(mesh));
+  return finish(mesh);
 }
 
 ConditionedMesh load_and_condition(const std::string& path, const ConditioningOptions& options) {

@@ -503,21 +503,23 @@ int main(int argc, char** argv) {
 
     // Conditioning (field/conditioning.h): repairs, drops tiny components, remeshes components
     // much coarser than h; --strict and --no-conditioning read the file as the loader does.
+    // `conditioned` holds the mesh every stage reads (`input`) and, when conditioning moved the
+    // surface off the file's facets, those facets (`reference`): built in place, never copied
+    // (OpenMesh meshes have no move constructor).
     std::optional<qr::ConditioningReport> conditioning;
-    qr::TriMesh reference;  // the file's facets, when conditioning moved the surface off them
-    const qr::TriMesh input = [&] {
-      if (no_conditioning) return qr::load_mesh(input_path);
+    const qr::ConditionedMesh conditioned = [&] {
+      if (no_conditioning) return qr::ConditionedMesh{qr::load_mesh(input_path), {}, {}};
       qr::ConditioningOptions options;
       options.strict = strict;
       options.quad_edge_length = length_option->count() ? edge_length : 0;
       options.target_quads = length_option->count() ? 0 : target_faces;
       options.feature_angle_deg = auto_options.features.feature_angle_deg;
       options.min_component_quads = min_component;
-      qr::ConditionedMesh conditioned = qr::load_and_condition(input_path, options);
-      conditioning = conditioned.report;
-      reference = std::move(conditioned.reference);
-      return std::move(conditioned.mesh);
+      return qr::load_and_condition(input_path, options);
     }();
+    if (!no_conditioning) conditioning = conditioned.report;
+    const qr::TriMesh& input = conditioned.mesh;
+    const qr::TriMesh& reference = conditioned.reference;  // the file's facets, when conditioning moved the surface off them
     if (conditioning && !quiet)
       for (const auto& change : conditioning->changes)
         std::cerr << "[quadremesh] conditioning: " << change.key << " " << change.count << " (" << change.detail << ")\n";
