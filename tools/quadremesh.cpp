@@ -815,13 +815,22 @@ int main(int argc, char** argv) {
     // exists) is extracted again with the regions it cannot cover kept as the input's own faces
     // (remesh/extract.h, keep_input_faces), so the output has the input's topology, quads where
     // the map gives them and reported triangles elsewhere, instead of a wrong chi or no faces.
+    // When the map at h fails even so, the integer-grid maps 3 % off it are tried the same way
+    // (as in until_valid, the failures are often local accidents of the rounding).
     if (std::none_of(attempts.begin(), attempts.end(), [](const MapAttempt& a) { return a.extraction.valid; })) {
-      MapAttempt keeping = attempts[attempts[0].igm || attempts.size() == 1 ? 0 : 1];
+      std::vector<std::size_t> candidates{attempts[0].igm || attempts.size() == 1 ? 0u : 1u};
+      for (std::size_t i = 1; i < attempts.size(); ++i)
+        if (attempts[i].igm && attempts[i].reason == kWhyNudge) candidates.push_back(i);
       extract_options.keep_input_faces = true;
-      extract(keeping);
+      for (const std::size_t i : candidates) {
+        MapAttempt keeping = attempts[i];
+        extract(keeping);
+        keeping.failure = validation_failure(keeping.extraction);
+        const bool valid = keeping.extraction.valid;
+        add(std::move(keeping), kWhyKeepInput);
+        if (valid) break;
+      }
       extract_options.keep_input_faces = false;
-      keeping.failure = validation_failure(keeping.extraction);
-      add(std::move(keeping), kWhyKeepInput);
     }
     // The first valid map; else the last resort at the requested spacing, unless it has no faces
     // and another attempt has some (an invalid mesh, reported, is more use than none).
