@@ -419,8 +419,8 @@ struct WrittenFiles {
 int main(int argc, char** argv) {
   // Large inputs allocate and free many blocks of tens of MiB (meshes, factors, trees); by default
   // glibc maps each above 32 MiB afresh and trims the heap after each free, page faults that cost
-  // 1.5 of 16 CPU s at 1M faces. Kept mapped instead; the peak is the same (pages never touched
-  // are not resident).
+  // 1.5 of 16 CPU s at 1M faces. Kept mapped instead: the peak at 1M faces is the same (565 against
+  // 576 MiB), at 269k faces it is 8 % higher (381 against 351 MiB).
   mallopt(M_MMAP_THRESHOLD, 32 << 20);
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
   mallopt(M_TOP_PAD, 256 << 20);
