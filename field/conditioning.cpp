@@ -543,8 +543,10 @@ void remesh_components(Surface& surface, Surface::Property_map<Surface::Face_ind
   // their creases (features.h continuing_bends).
   std::vector<char> smoothed_crease(crease.size(), 0);
   for (auto e : surface.edges())
-    if (!surface.is_border(e) && smoothed[component[surface.face(surface.halfedge(e))]])
-      smoothed_crease[coarse_edge(e)] = crease[coarse_edge(e)];
+    if (!surface.is_border(e) && smoothed[component[surface.face(surface.halfedge(e))]]) {
+      const int c = coarse_edge(e);
+      smoothed_crease[c] = crease[c];
+    }
   const std::vector<char> bends =
       options.bend_radius > 0 ? continuing_bends(coarse_mesh, smoothed_crease, options.crease_line_turn_deg,
                                                  options.bend_radius * h, options.bend_share)
@@ -553,11 +555,12 @@ void remesh_components(Surface& surface, Surface::Property_map<Surface::Face_ind
   for (auto e : surface.edges()) {
     if (surface.is_border(e)) {
       constrained[e] = true;
-    } else if (smoothed[component[surface.face(surface.halfedge(e))]] && constrained[e] &&
-               (!crease[coarse_edge(e)] || bends[coarse_edge(e)])) {
+    } else if (smoothed[component[surface.face(surface.halfedge(e))]] && constrained[e]) {
+      const int c = coarse_edge(e);  // a fold, or a crease the surface bends on beyond
+      if (crease[c] && !bends[c]) continue;
       constrained[e] = false;
       ++folds;
-      bent += crease[coarse_edge(e)];
+      bent += crease[c];
     }
   }
   auto corner = surface.add_property_map<Surface::Vertex_index, bool>("v:corner", false).first;

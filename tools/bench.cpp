@@ -20,7 +20,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <map>
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -131,9 +130,7 @@ void write_subdivided(const std::string& path, int subdivisions, const std::stri
     for (const auto v : mesh.fv_range(f)) text += ' ' + std::to_string(v.idx() + 1);
     text += '\n';
   }
-  std::ofstream out(out_path, std::ios::binary);
-  out << text;
-  if (!out.flush()) throw std::runtime_error("cannot write " + out_path);
+  write_atomically(out_path, [&](std::ostream& out) { out << text; });
   std::printf("%s: %zu vertices, %zu faces\n", out_path.c_str(), mesh.n_vertices(), mesh.n_faces());
 }
 
