@@ -203,6 +203,7 @@ void check_interior(const TriMesh& mesh, const VertexRef& ref, bool fill_holes) 
 std::string origin_name(SingularityOrigin origin) {
   switch (origin) {
     case SingularityOrigin::automatic: return "auto";
+    case SingularityOrigin::design: return "design";
     case SingularityOrigin::user_added: return "user_added";
     case SingularityOrigin::moved: return "moved";
   }
@@ -308,6 +309,8 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
       if (!on_feature[s.vertex]) out[s.vertex] = s.numerator;
     return out;
   };
+  std::vector<char> chosen_by_design(mesh.n_vertices(), 0);  // freed vertices' indices, kept (step 4)
+  std::map<int, int> pinned;  // freed vertices whose design still differed: principal matching's index (step 4)
   std::vector<Cluster> clusters = cancelling_clusters(mesh, cancellable(res.smooth_singularities), cancel_radius);
   std::vector<char> active(clusters.size(), 1);
   // The set the clusters cancel from: the smooth field's, or principal matching's of the final
@@ -320,10 +323,13 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
   // or near the given vertex, within the larger of the cancel radius and 3 edge lengths.
   auto build_set = [&](const AutoEdits* with) {
     std::map<int, AutoSingularity> set;
-    for (const auto& s : base) set[s.vertex] = {s, SingularityOrigin::automatic, -1};
+    for (const auto& s : base) set[s.vertex] = {s, chosen_by_design[s.vertex] ? SingularityOrigin::design : SingularityOrigin::automatic, -1};
     for (size_t i = 0; i < clusters.size(); ++i)
       if (active[i])
         for (int v : clusters[i].vertices) set.erase(v);
+    for (const auto& [v, k] : pinned)
+      if (k != 0) set[v] = {{v, k}, SingularityOrigin::design, -1};
+      else set.erase(v);
     st.removed_by_user = 0;
     if (!with) return set;
     const double edit_radius = std::max(cancel_radius, 3 * scale);
@@ -369,11 +375,12 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
   }
   // The design's matrix depends on the hard directions and the options, not on the singularities:
   // one factorization serves every set tried below.
-  const PreparedDesign prepared(mesh, hard_only, dopt);
+  PreparedDesign prepared(mesh, hard_only, dopt);
   // Designs the current set and checks it by principal matching of the output angles alone. A
   // cancellation the design cannot do without shows up as a singularity there that the design did
   // not prescribe: the cancelled cluster with a member nearest to it (within its radius, at least
   // one target edge length) is restored and the design redone, at most 3 times.
+  std::vector<char> freed(mesh.n_vertices(), 0);
   auto design_checked = [&](const AutoEdits* with) {
     for (int round = 0;; ++round) {
       const std::map<int, AutoSingularity> set = build_set(with);
@@ -381,7 +388,8 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
       res.constraints = hard_only;
       std::vector<char> singular_component(topology.components.size(), 0);
       for (const auto& [v, s] : set) {
-        if (s.singularity.numerator == 0) continue;
+        if (freed[v]) singular_component[topology.vertex_component[v]] = 1;
+        if (s.singularity.numerator == 0 || freed[v]) continue;
         res.singularities.push_back(s);
         res.constraints.singularities.push_back(s.singularity);
         singular_component[topology.vertex_component[v]] = 1;
@@ -392,6 +400,10 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
       }
       try {
         res.design = design_field(prepared, res.constraints.singularities, res.constraints.loops);
+        for (const auto& x : res.design.remainder_indices)
+          if (x.numerator != 0) res.singularities.push_back({x, SingularityOrigin::design, -1});
+        std::sort(res.singularities.begin(), res.singularities.end(),
+                  [](const AutoSingularity& a, const AutoSingularity& b) { return a.singularity.vertex < b.singularity.vertex; });
       } catch (const InputError& e) {
         if (!with) throw;
         throw InputError(std::string("after the edits: ") + e.what());
@@ -429,25 +441,19 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
       if (!restored) return;
     }
   };
-  // Where the checked design still disagrees there is nothing to restore: the design turns by
-  // more than pi/N over a dual edge, mostly where hard directions squeeze a turn into one edge,
-  // and principal matching reads singularities its period jumps do not have (rocker_arm_1250:
-  // adjacent +-1/4 pairs, 4-6 edges from any designed one). Principal matching's set becomes the
-  // base (the cancelled clusters stay cancelled) and is designed again, at most twice, so the
-  // reported set is what the output vectors show. Done on the final automatic set only: inside
-  // the clean-up it changed which stages passed (bunny_closed_lowres at 5k quads: 28 -> 42).
-  // Twice: a singularity beside a feature can flip between two neighbours, principal matching
-  // seeing it at the other one each time (rocker_arm_1250: vertices 607 and 620).
+  // The last resort where the checked design still disagrees after the freeing below (step 4):
+  // principal matching's set becomes the base (the cancelled clusters stay cancelled) and is
+  // designed again, at most twice, so the reported set is what the output vectors show. Done on
+  // the final automatic set only: inside the clean-up it changed which stages passed
+  // (bunny_closed_lowres at 5k quads: 28 -> 42).
   auto adopt_principal = [&]() {
-    for (int round = 0; round < 2 && !st.principal_matches; ++round) {
-      base = principal_singularities(mesh, res.design.frames, res.design.field.theta, N);
-      for (size_t i = 0; i < clusters.size(); ++i)
-        if (active[i]) frozen.push_back(clusters[i].vertices);
-      clusters.clear();
-      active.clear();
-      st.adopted += static_cast<int>(st.principal_extra.size());
-      design_checked(nullptr);
-    }
+    base = principal_singularities(mesh, res.design.frames, res.design.field.theta, N);
+    for (size_t i = 0; i < clusters.size(); ++i)
+      if (active[i]) frozen.push_back(clusters[i].vertices);
+    clusters.clear();
+    active.clear();
+    st.adopted += static_cast<int>(st.principal_extra.size());
+    design_checked(nullptr);
   };
   design_checked(nullptr);
   st.energy_close = res.design.energy;
@@ -523,7 +529,47 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
     }
     if (st.restored_protrusions > 0) design_checked(nullptr);
   }
-  adopt_principal();
+  // Principal matching of the output reads other singularities than the design's where the design
+  // turns by more than pi/N over a dual edge: mostly beside features, whose hard directions around
+  // a vertex decide its index however the smooth field had it (boot, tower_holes), and on sharp
+  // fins of slivers (camelhead). Such vertices and their interior neighbours are freed, the design
+  // choosing their indices (remainder vertices of design.h: rounded in its first pass, so the
+  // smoothest), up to free_rounds times; what still differs takes principal matching's index.
+  for (int round = 0; round < opt.free_rounds && !st.principal_matches; ++round) {
+    for (const auto& x : st.principal_extra) {
+      if (freed[x.vertex]) {
+        freed[x.vertex] = 0;
+        pinned[x.vertex] = x.numerator;
+        continue;
+      }
+      freed[x.vertex] = 1;
+      for (auto w : mesh.vv_range(mesh.vertex_handle(x.vertex)))
+        if (!mesh.is_boundary(w) && !pinned.count(w.idx())) freed[w.idx()] = 1;
+    }
+    hard_only.remainder_vertices.clear();
+    for (int v = 0; v < static_cast<int>(mesh.n_vertices()); ++v)
+      if (freed[v]) hard_only.remainder_vertices.push_back(v);
+    st.freed_vertices = static_cast<int>(hard_only.remainder_vertices.size());
+    prepared = PreparedDesign(mesh, hard_only, dopt);
+    ++st.free_rounds;
+    design_checked(nullptr);
+  }
+  if (st.free_rounds > 0) {
+    // The design's own set becomes the prescribed one, so the final field is designed with exactly
+    // the reported set (and edits and adoption below prescribe at every vertex).
+    base = singularities(mesh, res.design.frames, res.design.field);
+    for (const auto& s : res.singularities) chosen_by_design[s.singularity.vertex] = s.origin == SingularityOrigin::design;
+    for (size_t i = 0; i < clusters.size(); ++i)
+      if (active[i]) frozen.push_back(clusters[i].vertices);
+    clusters.clear();
+    active.clear();
+    pinned.clear();
+    freed.assign(freed.size(), 0);
+    hard_only.remainder_vertices.clear();
+    prepared = PreparedDesign(mesh, hard_only, dopt);
+    design_checked(nullptr);
+  }
+  for (int round = 0; round < 2 && !st.principal_matches; ++round) adopt_principal();
   if (edits) design_checked(edits);
   st.cancelled = frozen;
   for (size_t i = 0; i < clusters.size(); ++i)
@@ -697,6 +743,8 @@ json auto_field_report(const TriMesh& mesh, const AutoFieldResult& r) {
   report["restored_clusters"] = st.restored_clusters;
   report["restored_protrusions"] = st.restored_protrusions;
   report["protrusion_singularities"] = st.protrusion_singularities;
+  report["freed_vertices"] = st.freed_vertices;
+  report["free_rounds"] = st.free_rounds;
   report["adopted_from_principal_matching"] = st.adopted;
   report["cancel_stages_accepted"] = st.cancel_stages_accepted;
   report["energy"] = {{"smooth_field", st.energy_smooth}, {"close_clusters_cancelled", st.energy_close}, {"final", r.design.energy}};

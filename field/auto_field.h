@@ -48,6 +48,10 @@ struct AutoFieldOptions {
   double protrusion_match = 1.5;
   double protrusion_min_radius = 4;
   double protrusion_budget = 2;
+  // Where principal matching of the final design reads other indices, those vertices and their
+  // interior neighbours get their index from the design (remainder vertices), at most this many
+  // times, before principal matching's set is adopted (0: adopt at once).
+  int free_rounds = 6;
   EdgeWeights weights = EdgeWeights::geometric;
   bool fill_holes = false;
   // N = 4 only: on a component without singularities, every homology generator loop gets a whole
@@ -83,7 +87,9 @@ struct AutoEdits {
   std::vector<DirectionConstraint> directions;  // extra hard directions; they replace a feature's on the same face
 };
 
-enum class SingularityOrigin { automatic, user_added, moved };
+// automatic: the clean-up's set; design: the index the design chose at a freed vertex
+// (AutoFieldOptions::free_rounds); user_added, moved: the user's edits.
+enum class SingularityOrigin { automatic, design, user_added, moved };
 
 struct AutoSingularity {
   Singularity singularity;
@@ -107,6 +113,7 @@ struct AutoFieldStats {
   int restored_clusters = 0;  // cancellations undone because the design could not do without them
   int restored_protrusions = 0;     // groups of cancelled clusters around a protrusion restored (AutoFieldOptions)
   int protrusion_singularities = 0; // and their singularities
+  int freed_vertices = 0, free_rounds = 0;  // vertices whose index the design chose, designs redone for it
   int adopted = 0;            // vertices whose index was taken from principal matching of a design (no cluster to restore)
   int cancel_stages_accepted = 0;              // wider stages whose energy stayed within the tolerance
   std::vector<std::vector<int>> cancelled;     // vertices of each cancelled cluster (index sum 0)

@@ -295,19 +295,26 @@ TEST_CASE("auto field: closed and bordered real meshes keep Poincare-Hopf and th
   }
 }
 
-TEST_CASE("auto field: where principal matching sees singularities the design has not, its set is taken") {
+TEST_CASE("auto field: where principal matching sees singularities the design has not, the design chooses them") {
   // rocker_arm_1250: hard feature directions squeeze turns of more than pi/4 into single dual
-  // edges, and principal matching of the output read 8 vertices differently (adjacent +-1/4
-  // pairs away from every designed singularity) with no cancelled cluster near them to restore.
+  // edges, and principal matching of the cleaned set's design reads 8 vertices differently
+  // (adjacent +-1/4 pairs away from every designed singularity) with no cancelled cluster near
+  // them to restore. Freed (remainder vertices), the design picks their indices and principal
+  // matching agrees everywhere, with nothing adopted.
   const TriMesh mesh = load_mesh(std::string(QR_DATA_DIR) + "/rocker_arm_1250.obj");
-  // Taking principal matching's set leaves 2 (a -1/4 beside a feature that principal matching
-  // sees on the neighbouring vertex, wherever it is put).
   const AutoFieldResult r = auto_field(mesh, AutoFieldOptions{});
-  CHECK(r.stats.adopted > 0);
-  CHECK(r.stats.principal_extra.size() <= 2);
+  CHECK(r.stats.free_rounds > 0);
+  CHECK(r.stats.freed_vertices > 0);
   CHECK(index_sum(r) == 0);
-  CHECK(as_map(singularities(mesh, r.design.frames, r.design.field)) == reported(r));
+  // The final design is given exactly the reported set (no remainder vertex is left).
+  CHECK(r.constraints.remainder_vertices.empty());
+  require_exactly_reported(mesh, r);
+  CHECK(r.stats.adopted == 0);
   CHECK(r.singularities.size() <= 24 + 8);
+  // Without the freeing, principal matching's set is adopted (the last resort).
+  AutoFieldOptions adopt_only;
+  adopt_only.free_rounds = 0;
+  CHECK(auto_field(mesh, adopt_only).stats.adopted > 0);
 }
 
 TEST_CASE("auto field: the smoothest field (no alignment) is the connection Laplacian's lowest mode") {
