@@ -536,8 +536,9 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
   // choosing their indices (remainder vertices of design.h: rounded in its first pass, so the
   // smoothest), up to free_rounds times; what still differs takes principal matching's index.
   for (int round = 0; round < opt.free_rounds && !st.principal_matches; ++round) {
+    const std::vector<char> was_freed = freed;
     for (const auto& x : st.principal_extra) {
-      if (freed[x.vertex]) {
+      if (was_freed[x.vertex]) {
         freed[x.vertex] = 0;
         pinned[x.vertex] = x.numerator;
         continue;
