@@ -375,7 +375,7 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
   }
   // The design's matrix depends on the hard directions and the options, not on the singularities:
   // one factorization serves every set tried below.
-  PreparedDesign prepared(mesh, hard_only, dopt);
+  const PreparedDesign prepared(mesh, hard_only, dopt);
   // Designs the current set and checks it by principal matching of the output angles alone. A
   // cancellation the design cannot do without shows up as a singularity there that the design did
   // not prescribe: the cancelled cluster with a member nearest to it (within its radius, at least
@@ -399,7 +399,9 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
         if (st.loops[i].constrained) res.constraints.loops.push_back(generator_loops[i]);
       }
       try {
-        res.design = design_field(prepared, res.constraints.singularities, res.constraints.loops);
+        for (int v = 0; v < static_cast<int>(freed.size()); ++v)
+          if (freed[v]) res.constraints.remainder_vertices.push_back(v);
+        res.design = design_field(prepared, res.constraints.singularities, res.constraints.loops, res.constraints.remainder_vertices);
         for (const auto& x : res.design.remainder_indices)
           if (x.numerator != 0) res.singularities.push_back({x, SingularityOrigin::design, -1});
         std::sort(res.singularities.begin(), res.singularities.end(),
@@ -547,11 +549,7 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
       for (auto w : mesh.vv_range(mesh.vertex_handle(x.vertex)))
         if (!mesh.is_boundary(w) && !pinned.count(w.idx())) freed[w.idx()] = 1;
     }
-    hard_only.remainder_vertices.clear();
-    for (int v = 0; v < static_cast<int>(mesh.n_vertices()); ++v)
-      if (freed[v]) hard_only.remainder_vertices.push_back(v);
-    st.freed_vertices = static_cast<int>(hard_only.remainder_vertices.size());
-    prepared = PreparedDesign(mesh, hard_only, dopt);
+    st.freed_vertices = static_cast<int>(std::count(freed.begin(), freed.end(), 1));
     ++st.free_rounds;
     design_checked(nullptr);
   }
@@ -566,8 +564,6 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
     active.clear();
     pinned.clear();
     freed.assign(freed.size(), 0);
-    hard_only.remainder_vertices.clear();
-    prepared = PreparedDesign(mesh, hard_only, dopt);
     design_checked(nullptr);
   }
   for (int round = 0; round < 2 && !st.principal_matches; ++round) adopt_principal();

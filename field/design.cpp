@@ -340,7 +340,8 @@ void prepare_on(PreparedDesign::Data& d) {
   assemble_and_factorize(d);
 }
 
-DesignResult design_on(const PreparedDesign::Data& d, const std::vector<int>& target, const std::vector<LoopConstraint>& loops) {
+DesignResult design_on(const PreparedDesign::Data& d, const std::vector<int>& target, const std::vector<LoopConstraint>& loops,
+                       const std::vector<bool>& zipped) {
   const TriMesh& mesh = d.mesh();
   const DesignConstraints& cons = d.constraints;
   const DesignOptions& opt = d.options;
@@ -356,8 +357,8 @@ DesignResult design_on(const PreparedDesign::Data& d, const std::vector<int>& ta
   auto t0 = Clock::now();
   std::vector<int> delta(mesh.n_vertices(), 0);
   for (auto v : mesh.vertices())
-    if (d.zipped[v.idx()]) delta[v.idx()] = target[v.idx()] - N * fr.base_index[v.idx()];
-  res.zipping = zip_period_jumps(mesh, delta, d.zipped);
+    if (zipped[v.idx()]) delta[v.idx()] = target[v.idx()] - N * fr.base_index[v.idx()];
+  res.zipping = zip_period_jumps(mesh, delta, zipped);
   // Eq. (10): N T = N round(base turning) + sum of p; the base part is the turning number with no period jumps.
   const DirectionField no_jumps{N, std::vector<double>(nf, 0.0), std::vector<int>(ne, 0)};
   std::vector<DualCycle> cycles;
@@ -459,13 +460,20 @@ PreparedDesign::PreparedDesign(const TriMesh& input, const DesignConstraints& co
 const std::vector<StageTime>& PreparedDesign::times() const { return data_->times; }
 
 DesignResult design_field(const PreparedDesign& prepared, const std::vector<Singularity>& singularities,
-                          const std::vector<LoopConstraint>& loops) {
+                          const std::vector<LoopConstraint>& loops, const std::vector<int>& remainder_vertices) {
   const PreparedDesign::Data& d = *prepared.data_;
   const TriMesh& input = *d.input;
   const DesignConstraints& cons = d.constraints;
   const DesignOptions& opt = d.options;
   check_singularities(input, singularities, opt.fill_holes);
   check_loops(input, loops);
+  std::vector<int> remainders = cons.remainder_vertices;
+  std::vector<bool> zipped = d.zipped;
+  for (int v : remainder_vertices) {
+    if (v < 0 || v >= static_cast<int>(input.n_vertices())) throw InputError("unknown remainder vertex " + std::to_string(v));
+    if (zipped[v]) remainders.push_back(v);
+    zipped[v] = false;
+  }
   const int N = cons.N;
   const Topology& input_topo = d.input_topology;
   const TriMesh& mesh = d.mesh();
@@ -479,7 +487,7 @@ DesignResult design_field(const PreparedDesign& prepared, const std::vector<Sing
     std::vector<long> sum(input_topo.components.size(), 0);
     std::vector<char> has_remainder(input_topo.components.size(), 0);
     for (const auto& s : singularities) sum[input_topo.vertex_component[s.vertex]] += s.numerator;
-    for (int v : cons.remainder_vertices) has_remainder[input_topo.vertex_component[v]] = 1;
+    for (int v : remainders) has_remainder[input_topo.vertex_component[v]] = 1;
     for (size_t c = 0; c < input_topo.components.size(); ++c) {
       const auto& comp = input_topo.components[c];
       if (comp.borders > 0 || has_remainder[c] || sum[c] == static_cast<long>(N) * comp.euler) continue;
@@ -489,8 +497,8 @@ DesignResult design_field(const PreparedDesign& prepared, const std::vector<Sing
                        std::to_string(N) + "); add singularities, or name a remainder vertex that may take the rest");
     }
   }
-  DesignResult res = design_on(d, target, loops);
-  for (int v : cons.remainder_vertices)
+  DesignResult res = design_on(d, target, loops, zipped);
+  for (int v : remainders)
     res.remainder_indices.push_back({v, vertex_index(mesh, res.frames, res.field, mesh.vertex_handle(v))});
   if (!opt.fill_holes) return res;
 

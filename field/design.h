@@ -94,15 +94,17 @@ class PreparedDesign {
  private:
   std::shared_ptr<const Data> data_;
   friend DesignResult design_field(const PreparedDesign& prepared, const std::vector<Singularity>& singularities,
-                                   const std::vector<LoopConstraint>& loops);
+                                   const std::vector<LoopConstraint>& loops, const std::vector<int>& remainder_vertices);
 };
 
 // Designs the field with exactly these singularities and loop turning numbers on a prepared
-// design: the same result as design_field(mesh, constraints with these singularities and loops,
-// options), without refactorizing. The result's times are this call's stages only. Throws
-// InputError as design_field does.
+// design: the same result as design_field(mesh, constraints with these singularities and loops
+// and, added to its own, these remainder vertices, options), without refactorizing (the matrix
+// does not depend on which vertices Zipping constrains). The result's times are this call's
+// stages only. Throws InputError as design_field does.
 DesignResult design_field(const PreparedDesign& prepared, const std::vector<Singularity>& singularities,
-                          const std::vector<LoopConstraint>& loops = {});
+                          const std::vector<LoopConstraint>& loops = {},
+                          const std::vector<int>& remainder_vertices = {});
 
 // Per-edge weights: 1 (the paper's) or |e| / |e*| (discretizes the Dirichlet energy, so the
 // energy does not depend on how densely the surface is triangulated).
