@@ -475,6 +475,19 @@ TEST_CASE("a prepared design gives design_field's result for every singularity s
     CHECK(reused.energy == once.energy);
     require_exact_singularities(mesh, reused, c, false);
   }
+  // Remainder vertices per call: the same as preparing with them, and they take what is left.
+  {
+    DesignConstraints c = base;
+    c.singularities.assign(eight.singularities.begin(), eight.singularities.begin() + 6);
+    c.remainder_vertices = {corners[6], corners[7]};
+    const DesignResult once = design_field(mesh, c, opt);
+    const DesignResult reused = design_field(prepared, c.singularities, {}, c.remainder_vertices);
+    CHECK(reused.field.theta == once.field.theta);
+    CHECK(reused.field.period_jump == once.field.period_jump);
+    REQUIRE(reused.remainder_indices.size() == 2);
+    CHECK(reused.remainder_indices[0].numerator + reused.remainder_indices[1].numerator == 2);
+    CHECK_THROWS_AS(design_field(prepared, c.singularities, {}, {static_cast<int>(mesh.n_vertices())}), InputError);
+  }
   // Inconsistent sets are refused per call, the prepared design stays usable.
   CHECK_THROWS_AS(design_field(prepared, {{corners[0], 1}}), InputError);
   CHECK(design_field(prepared, eight.singularities).field.theta == design_field(prepared, eight.singularities).field.theta);
