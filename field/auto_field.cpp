@@ -537,6 +537,7 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
   // fins of slivers (camelhead). Such vertices and their interior neighbours are freed, the design
   // choosing their indices (remainder vertices of design.h: rounded in its first pass, so the
   // smoothest), up to free_rounds times; what still differs takes principal matching's index.
+  for (int round = 0; round < 2 && !st.principal_matches; ++round) adopt_principal();
   for (int round = 0; round < opt.free_rounds && !st.principal_matches; ++round) {
     const std::vector<char> was_freed = freed;
     for (const auto& x : st.principal_extra) {

@@ -295,26 +295,38 @@ TEST_CASE("auto field: closed and bordered real meshes keep Poincare-Hopf and th
   }
 }
 
-TEST_CASE("auto field: where principal matching sees singularities the design has not, the design chooses them") {
+TEST_CASE("auto field: where principal matching sees singularities the design has not, its set is taken") {
   // rocker_arm_1250: hard feature directions squeeze turns of more than pi/4 into single dual
-  // edges, and principal matching of the cleaned set's design reads 8 vertices differently
-  // (adjacent +-1/4 pairs away from every designed singularity) with no cancelled cluster near
-  // them to restore. Freed (remainder vertices), the design picks their indices and principal
-  // matching agrees everywhere, with nothing adopted.
+  // edges, and principal matching of the output read 8 vertices differently (adjacent +-1/4
+  // pairs away from every designed singularity) with no cancelled cluster near them to restore.
   const TriMesh mesh = load_mesh(std::string(QR_DATA_DIR) + "/rocker_arm_1250.obj");
+  const AutoFieldResult r = auto_field(mesh, AutoFieldOptions{});
+  CHECK(r.stats.adopted > 0);
+  CHECK(r.stats.free_rounds == 0);
+  CHECK(index_sum(r) == 0);
+  require_exactly_reported(mesh, r);
+  CHECK(r.singularities.size() <= 24 + 8);
+}
+
+TEST_CASE("auto field: where taking principal matching's set does not settle, the design chooses there") {
+  // lion_head (a disk): adopting principal matching's set, 4 rounds in all, still leaves 5
+  // vertices where it reads other indices (a singularity seen one vertex over each time). Freed
+  // with their neighbours (remainder vertices), the design picks their indices and the re-check
+  // agrees; the final design is then given the whole set explicitly.
+  const TriMesh mesh = load_mesh(std::string(QR_DATA_DIR) + "/lion_head.obj");
   const AutoFieldResult r = auto_field(mesh, AutoFieldOptions{});
   CHECK(r.stats.free_rounds > 0);
   CHECK(r.stats.freed_vertices > 0);
-  CHECK(index_sum(r) == 0);
-  // The final design is given exactly the reported set (no remainder vertex is left).
   CHECK(r.constraints.remainder_vertices.empty());
   require_exactly_reported(mesh, r);
-  CHECK(r.stats.adopted == 0);
-  CHECK(r.singularities.size() <= 24 + 8);
-  // Without the freeing, principal matching's set is adopted (the last resort).
+  int by_design = 0;
+  for (const auto& s : r.singularities) by_design += s.origin == SingularityOrigin::design;
+  CHECK(by_design > 0);
   AutoFieldOptions adopt_only;
   adopt_only.free_rounds = 0;
-  CHECK(auto_field(mesh, adopt_only).stats.adopted > 0);
+  const AutoFieldResult a = auto_field(mesh, adopt_only);
+  CHECK_FALSE(a.stats.principal_matches);
+  CHECK_FALSE(a.stats.principal_extra.empty());
 }
 
 TEST_CASE("auto field: the smoothest field (no alignment) is the connection Laplacian's lowest mode") {
