@@ -1,6 +1,5 @@
 #include "param/integer_grid_map.h"
 
-#include "field/fill_ordering.h"
 #include "param/pgp.h"
 #include "param/stage_timer.h"
 
@@ -30,15 +29,14 @@ int mod4(int k) { return ((k % 4) + 4) % 4; }
 
 // One CHOLMOD supernodal factorization serves both the solves with the continuous block A and the
 // Schur complement onto the lattice coordinates: factoring the whole system [[A, G], [G^T, C]] in
-// A's own fill-reducing ordering with the lattice coordinates appended last gives
-// L = [[L11, 0], [L21, L22]] with L11 L11^T = P A P^T and L21 L21^T = G^T A^-1 G, so
-// S = C - G^T A^-1 G = L22 L22^T, read from the factor's last m columns. The supernodal
-// factorization forms L21 L21^T with dense kernels on the supernodes (the earlier way,
-// Y = L11^-1 P G by blocks of solves and the sparse product Y^T Y, took 161 s of the map's 195 on
-// tower_holes at 5000 quads, this 6 s). A x = b is solved with L11 alone: L w = P [b; 0], the
-// lattice part of w set to 0, L^T v = w leaves v = [P x; 0]. Until session 7 A was factored on its
-// own as well, for the solves: twice the time and, at 1M faces, two factors (and a simplicial copy
-// of the second) alive at once.
+// A's own (AMD) ordering with the lattice coordinates appended last gives L = [[L11, 0], [L21, L22]]
+// with L11 L11^T = P A P^T and L21 L21^T = G^T A^-1 G, so S = C - G^T A^-1 G = L22 L22^T, read from
+// the factor's last m columns. The supernodal factorization forms L21 L21^T with dense kernels on
+// the supernodes (the earlier way, Y = L11^-1 P G by blocks of solves and the sparse product Y^T Y,
+// took 161 s of the map's 195 on tower_holes at 5000 quads, this 6 s). A x = b is solved with L11
+// alone: L w = P [b; 0], the lattice part of w set to 0, L^T v = w leaves v = [P x; 0]. Until
+// session 7 A was factored on its own as well, for the solves: twice the time and, at 1M faces,
+// two factors (and a simplicial copy of the second) alive at once.
 class LatticeFactor {
  public:
   LatticeFactor() { cholmod_start(&common_); }
@@ -50,31 +48,23 @@ class LatticeFactor {
   LatticeFactor& operator=(const LatticeFactor&) = delete;
 
   // Factors [[A, G], [G^T, C]] (A n x n and C m x m symmetric, their lower triangles are read; G
-  // n x m) and returns S = C - G^T A^-1 G. `order` is a fill-reducing ordering of A (order[k] =
-  // the unknown eliminated k-th); A's unknowns are eliminated in its elimination-tree postorder,
-  // the lattice block last. Throws std::runtime_error when the system is not positive definite.
-  Eigen::MatrixXd factor(const SpMat& A, const SpMat& G, const SpMat& C, std::vector<int> order) {
+  // n x m) and returns S = C - G^T A^-1 G. Throws std::runtime_error when it is not positive definite.
+  Eigen::MatrixXd factor(const SpMat& A, const SpMat& G, const SpMat& C) {
     n_ = static_cast<int>(A.rows());
     const int m = static_cast<int>(C.rows());
-    if (static_cast<int>(order.size()) != n_) throw std::logic_error("integer grid map: the ordering has the wrong size");
-    // The postorder of A's elimination tree in that ordering (same fill, subtrees contiguous): the
-    // supernodes need it, and the whole system's analysis below may not postorder (the lattice
-    // block would move). The grouped nested dissection interleaves each vertex's u and v, which
-    // are coupled only along the cut graph; unpostordered, its supernodes are single columns and
-    // the numeric factorization at 269k faces took 47 s instead of 1.1.
+    // A's fill-reducing ordering (AMD, postordered: what a factorization of A alone would use).
     cholmod_sparse view = Eigen::viewAsCholmod(A);
     view.stype = -1;  // CHOLMOD reads the lower triangle
+    common_.supernodal = CHOLMOD_SUPERNODAL;
     common_.nmethods = 1;
-    common_.method[0].ordering = CHOLMOD_GIVEN;
-    common_.postorder = true;
-    common_.supernodal = CHOLMOD_SIMPLICIAL;  // only the permutation is read
-    cholmod_factor* symbolic = cholmod_analyze_p(&view, order.data(), nullptr, 0, &common_);
-    if (!symbolic) throw std::runtime_error("integer grid map: the symbolic analysis failed");
+    common_.method[0].ordering = CHOLMOD_AMD;
+    cholmod_factor* symbolic = cholmod_analyze(&view, &common_);
+    if (!symbolic) throw std::runtime_error("integer grid map: the ordering failed");
+    std::vector<int> order(n_ + m);
     const int* perm = static_cast<const int*>(symbolic->Perm);
     std::copy(perm, perm + n_, order.begin());
-    cholmod_free_factor(&symbolic, &common_);
-    order.resize(n_ + m);
     std::iota(order.begin() + n_, order.end(), n_);
+    cholmod_free_factor(&symbolic, &common_);
     // The whole system's lower triangle, A's columns first.
     Triplets t;
     t.reserve(A.nonZeros() + G.nonZeros() + C.nonZeros());
@@ -91,13 +81,7 @@ class LatticeFactor {
     Triplets().swap(t);
     view = Eigen::viewAsCholmod(whole);
     view.stype = -1;
-    common_.postorder = false;  // keep the lattice block last
-    common_.supernodal = CHOLMOD_SUPERNODAL;
-    // Coarser supernodes than CHOLMOD's default (4, 16, 48 columns): nested dissection's many small
-    // separators make many small supernodes, whose per-supernode work (BLAS calls, scatter) took
-    // most of the numeric time; at 269k faces 0.43 s instead of 0.75 s (refactoring in place),
-    // while 32 or 64 store more zeros (more first-touch page faults) and were slower.
-    common_.nrelax[0] = 16, common_.nrelax[1] = 64, common_.nrelax[2] = 192;
+    common_.method[0].ordering = CHOLMOD_GIVEN, common_.postorder = false;  // keep the lattice block last
     factor_ = cholmod_analyze_p(&view, order.data(), nullptr, 0, &common_);
     if (!factor_ || !cholmod_factorize(&view, factor_, &common_) || factor_->minor != factor_->n)
       throw std::runtime_error("integer grid map: the system is not positive definite");
@@ -691,16 +675,7 @@ IntegerGridMapSystem prepare_integer_grid_map(const TriMesh& mesh, const Frames&
   // complement onto the lattice coordinates y (z = B y): S = B^T Hzz B - G^T Hcc^-1 G, G = Hcz B.
   sys.G = sys.Hcz * sys.B;
   const SpMat C = sys.B.transpose() * sys.Hzz * sys.B;
-  // Ordering: nested dissection of the vertex graph, each vertex's continuous coordinates together.
-  // At 1.07M faces the factor has 64M entries / 56 GFlop against AMD's 94M / 131 GFlop; METIS on
-  // the 1.07M-unknown graph itself gives 55M / 30 GFlop but takes 5.9 s instead of 2.7.
-  Eigen::MatrixXd S = C;
-  if (continuous > 0) {
-    std::vector<int> vertex_of(continuous);
-    for (int s = 0; s < 2 * V; ++s)
-      if (slot_continuous[s] >= 0) vertex_of[slot_continuous[s]] = s / 2;
-    S = sys.factor.factor(sys.Hcc, sys.G, C, grouped_nested_dissection(sys.Hcc, vertex_of, V));
-  }
+  Eigen::MatrixXd S = continuous > 0 ? sys.factor.factor(sys.Hcc, sys.G, C) : Eigen::MatrixXd(C);
   S = 0.5 * (S + S.transpose()).eval();
   sys.schur.compute(S);
   sys.schur_inverse = sys.schur.solve(Eigen::MatrixXd::Identity(m, m));
