@@ -48,8 +48,9 @@ class LatticeFactor {
   LatticeFactor& operator=(const LatticeFactor&) = delete;
 
   // Factors [[A, G], [G^T, C]] (A n x n and C m x m symmetric, their lower triangles are read; G
-  // n x m) and returns S = C - G^T A^-1 G. Throws std::runtime_error when it is not positive definite.
-  Eigen::MatrixXd factor(const SpMat& A, const SpMat& G, const SpMat& C) {
+  // n x m) and returns S = C - G^T A^-1 G, with the factor's entries and flops (CHOLMOD's lnz and
+  // fl). Throws std::runtime_error when it is not positive definite.
+  Eigen::MatrixXd factor(const SpMat& A, const SpMat& G, const SpMat& C, double& entries, double& flops) {
     n_ = static_cast<int>(A.rows());
     const int m = static_cast<int>(C.rows());
     // A's fill-reducing ordering (AMD, postordered: what a factorization of A alone would use).
@@ -85,6 +86,7 @@ class LatticeFactor {
     factor_ = cholmod_analyze_p(&view, order.data(), nullptr, 0, &common_);
     if (!factor_ || !cholmod_factorize(&view, factor_, &common_) || factor_->minor != factor_->n)
       throw std::runtime_error("integer grid map: the system is not positive definite");
+    entries = common_.lnz, flops = common_.fl;
     const int* last = static_cast<const int*>(factor_->Perm) + n_;
     if (!std::equal(last, last + m, order.begin() + n_)) throw std::logic_error("integer grid map: lattice block moved");
     // L22 from the supernodes holding columns n.. (each column-major, its rows from the diagonal down).
@@ -675,11 +677,15 @@ IntegerGridMapSystem prepare_integer_grid_map(const TriMesh& mesh, const Frames&
   // complement onto the lattice coordinates y (z = B y): S = B^T Hzz B - G^T Hcc^-1 G, G = Hcz B.
   sys.G = sys.Hcz * sys.B;
   const SpMat C = sys.B.transpose() * sys.Hzz * sys.B;
-  Eigen::MatrixXd S = continuous > 0 ? sys.factor.factor(sys.Hcc, sys.G, C) : Eigen::MatrixXd(C);
+  Eigen::MatrixXd S = continuous > 0 ? sys.factor.factor(sys.Hcc, sys.G, C, stats.factor_entries, stats.factor_flops)
+                                     : Eigen::MatrixXd(C);
   S = 0.5 * (S + S.transpose()).eval();
   sys.schur.compute(S);
   sys.schur_inverse = sys.schur.solve(Eigen::MatrixXd::Identity(m, m));
   timer.done("factorization and Schur");
+  if (!options.quiet)
+    std::fprintf(stderr, "[igm] factor of %d unknowns: %.1fM entries, %.1f GFlop\n", continuous + m, stats.factor_entries / 1e6,
+                 stats.factor_flops / 1e9);
   if (stats_out) {
     *stats_out = stats;
     stats_out->times = std::move(times);

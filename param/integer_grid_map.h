@@ -63,6 +63,8 @@ struct IgmStats {
   double energy = 0;              // the same after rounding
   double area_ratio = 1;          // (u, v) area of the relaxed map / (area / h^2), before the target is rescaled by it
   double matching_residual = 0;   // as PgpStats: convention check of the field's matching
+  double factor_entries = 0;      // CHOLMOD's count of the whole system's factor entries (its lnz)
+  double factor_flops = 0;        // and of the numeric factorization's floating-point operations (its fl)
   std::vector<StageTime> times;
 };
 
