@@ -10,6 +10,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <deque>
 #include <map>
@@ -17,6 +18,8 @@
 #include <set>
 #include <stdexcept>
 #include <string>
+#include <sys/mman.h>
+#include <unistd.h>
 
 namespace qr {
 namespace {
@@ -84,7 +87,9 @@ class LatticeFactor {
     view.stype = -1;
     common_.method[0].ordering = CHOLMOD_GIVEN, common_.postorder = false;  // keep the lattice block last
     factor_ = cholmod_analyze_p(&view, order.data(), nullptr, 0, &common_);
-    if (!factor_ || !cholmod_factorize(&view, factor_, &common_) || factor_->minor != factor_->n)
+    if (!factor_) throw std::runtime_error("integer grid map: the symbolic analysis failed");
+    allocate_prefaulted();
+    if (!cholmod_factorize(&view, factor_, &common_) || factor_->minor != factor_->n)
       throw std::runtime_error("integer grid map: the system is not positive definite");
     entries = common_.lnz, flops = common_.fl;
     const int* last = static_cast<const int*>(factor_->Perm) + n_;
@@ -104,6 +109,19 @@ class LatticeFactor {
     Eigen::MatrixXd S = Eigen::MatrixXd::Zero(m, m);
     S.selfadjointView<Eigen::Lower>().rankUpdate(L22);
     return S.selfadjointView<Eigen::Lower>();
+  }
+
+  // Allocates the symbolic factor's numeric values (the factorization then fills them in place)
+  // and has the kernel map their pages at once (MADV_POPULATE_WRITE, Linux 5.14; elsewhere a no-op
+  // hint): touched first by the factorization, the 1 GB of values at 1.07M faces took a page fault
+  // per 4 KiB, 1.0 of its 8.0 s (7.0 s prefaulted, of which 0.15 s the prefault).
+  void allocate_prefaulted() {
+    if (!cholmod_change_factor(CHOLMOD_REAL, true, true, true, true, factor_, &common_))
+      throw std::runtime_error("integer grid map: out of memory for the factor");
+    const std::uintptr_t page = static_cast<std::uintptr_t>(sysconf(_SC_PAGESIZE));
+    const std::uintptr_t begin = reinterpret_cast<std::uintptr_t>(factor_->x);
+    const std::uintptr_t first = (begin + page - 1) / page * page, end = (begin + factor_->xsize * sizeof(double)) / page * page;
+    if (end > first) madvise(reinterpret_cast<void*>(first), end - first, MADV_POPULATE_WRITE);
   }
 
   // A^-1 b for the factored A.
