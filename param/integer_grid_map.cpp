@@ -59,7 +59,7 @@ class LatticeFactor {
     // A's fill-reducing ordering (AMD, postordered: what a factorization of A alone would use).
     cholmod_sparse view = Eigen::viewAsCholmod(A);
     view.stype = -1;  // CHOLMOD reads the lower triangle
-    common_.supernodal = CHOLMOD_SUPERNODAL;
+    common_.supernodal = CHOLMOD_SIMPLICIAL;  // only the permutation is read: no supernodal analysis
     common_.nmethods = 1;
     common_.method[0].ordering = CHOLMOD_AMD;
     cholmod_factor* symbolic = cholmod_analyze(&view, &common_);
@@ -86,6 +86,7 @@ class LatticeFactor {
     view = Eigen::viewAsCholmod(whole);
     view.stype = -1;
     common_.method[0].ordering = CHOLMOD_GIVEN, common_.postorder = false;  // keep the lattice block last
+    common_.supernodal = CHOLMOD_SUPERNODAL;
     factor_ = cholmod_analyze_p(&view, order.data(), nullptr, 0, &common_);
     if (!factor_) throw std::runtime_error("integer grid map: the symbolic analysis failed");
     allocate_prefaulted();
