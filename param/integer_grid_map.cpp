@@ -69,20 +69,28 @@ class LatticeFactor {
     std::copy(perm, perm + n_, order.begin());
     std::iota(order.begin() + n_, order.end(), n_);
     cholmod_free_factor(&symbolic, &common_);
-    // The whole system's lower triangle, A's columns first.
-    Triplets t;
-    t.reserve(A.nonZeros() + G.nonZeros() + C.nonZeros());
-    for (int k = 0; k < n_; ++k)
-      for (SpMat::InnerIterator it(A, k); it; ++it)
-        if (it.row() >= k) t.emplace_back(it.row(), k, it.value());
-    for (int k = 0; k < m; ++k) {
-      for (SpMat::InnerIterator it(G, k); it; ++it) t.emplace_back(n_ + k, it.row(), it.value());
-      for (SpMat::InnerIterator it(C, k); it; ++it)
-        if (it.row() >= k) t.emplace_back(n_ + it.row(), n_ + k, it.value());
-    }
+    // The whole system's lower triangle, written column by column with rows increasing (no
+    // triplets and their sort: 0.44 s at 1.07M faces): column k < n holds A's rows >= k, then
+    // n + j for G's entries (k, j); column n + j holds C's rows >= j.
+    const SpMat Gt = G.transpose();  // a transposed copy: G's row k as column k, rows increasing
     SpMat whole(n_ + m, n_ + m);
-    whole.setFromTriplets(t.begin(), t.end());
-    Triplets().swap(t);
+    whole.reserve(A.nonZeros() + G.nonZeros() + C.nonZeros());
+    for (int k = 0; k < n_; ++k) {
+      whole.startVec(k);
+      for (SpMat::InnerIterator it(A, k); it; ++it)
+        if (it.row() >= k) whole.insertBack(it.row(), k) = it.value();
+      for (SpMat::InnerIterator it(Gt, k); it; ++it) whole.insertBack(n_ + it.row(), k) = it.value();
+    }
+    std::vector<std::pair<int, double>> column;
+    for (int j = 0; j < m; ++j) {
+      whole.startVec(n_ + j);
+      column.clear();
+      for (SpMat::InnerIterator it(C, j); it; ++it)
+        if (it.row() >= j) column.emplace_back(static_cast<int>(it.row()), it.value());
+      std::sort(column.begin(), column.end());  // a product's rows need not be in order
+      for (const auto& [row, value] : column) whole.insertBack(n_ + row, n_ + j) = value;
+    }
+    whole.finalize();
     view = Eigen::viewAsCholmod(whole);
     view.stype = -1;
     common_.method[0].ordering = CHOLMOD_GIVEN, common_.postorder = false;  // keep the lattice block last
