@@ -74,7 +74,12 @@ class LatticeFactor {
     // n + j for G's entries (k, j); column n + j holds C's rows >= j.
     const SpMat Gt = G.transpose();  // a transposed copy: G's row k as column k, rows increasing
     SpMat whole(n_ + m, n_ + m);
-    whole.reserve(A.nonZeros() + G.nonZeros() + C.nonZeros());
+    Eigen::Index lower = 0;  // exactly (the matrix stays alive through the factorization)
+    for (int k = 0; k < n_; ++k)
+      for (SpMat::InnerIterator it(A, k); it; ++it) lower += it.row() >= k;
+    for (int j = 0; j < m; ++j)
+      for (SpMat::InnerIterator it(C, j); it; ++it) lower += it.row() >= j;
+    whole.reserve(lower + G.nonZeros());
     for (int k = 0; k < n_; ++k) {
       whole.startVec(k);
       for (SpMat::InnerIterator it(A, k); it; ++it)
