@@ -72,30 +72,32 @@ class LatticeFactor {
     // The whole system's lower triangle, written column by column with rows increasing (no
     // triplets and their sort: 0.44 s at 1.07M faces): column k < n holds A's rows >= k, then
     // n + j for G's entries (k, j); column n + j holds C's rows >= j.
-    const SpMat Gt = G.transpose();  // a transposed copy: G's row k as column k, rows increasing
     SpMat whole(n_ + m, n_ + m);
-    Eigen::Index lower = 0;  // exactly (the matrix stays alive through the factorization)
-    for (int k = 0; k < n_; ++k)
-      for (SpMat::InnerIterator it(A, k); it; ++it) lower += it.row() >= k;
-    for (int j = 0; j < m; ++j)
-      for (SpMat::InnerIterator it(C, j); it; ++it) lower += it.row() >= j;
-    whole.reserve(lower + G.nonZeros());
-    for (int k = 0; k < n_; ++k) {
-      whole.startVec(k);
-      for (SpMat::InnerIterator it(A, k); it; ++it)
-        if (it.row() >= k) whole.insertBack(it.row(), k) = it.value();
-      for (SpMat::InnerIterator it(Gt, k); it; ++it) whole.insertBack(n_ + it.row(), k) = it.value();
+    {
+      const SpMat Gt = G.transpose();  // G's row k as column k, rows increasing (freed before the factorization)
+      Eigen::Index lower = 0;  // reserved exactly: the matrix stays alive through the factorization
+      for (int k = 0; k < n_; ++k)
+        for (SpMat::InnerIterator it(A, k); it; ++it) lower += it.row() >= k;
+      for (int j = 0; j < m; ++j)
+        for (SpMat::InnerIterator it(C, j); it; ++it) lower += it.row() >= j;
+      whole.reserve(lower + G.nonZeros());
+      for (int k = 0; k < n_; ++k) {
+        whole.startVec(k);
+        for (SpMat::InnerIterator it(A, k); it; ++it)
+          if (it.row() >= k) whole.insertBack(it.row(), k) = it.value();
+        for (SpMat::InnerIterator it(Gt, k); it; ++it) whole.insertBack(n_ + it.row(), k) = it.value();
+      }
+      std::vector<std::pair<int, double>> column;
+      for (int j = 0; j < m; ++j) {
+        whole.startVec(n_ + j);
+        column.clear();
+        for (SpMat::InnerIterator it(C, j); it; ++it)
+          if (it.row() >= j) column.emplace_back(static_cast<int>(it.row()), it.value());
+        std::sort(column.begin(), column.end());  // a product's rows need not be in order
+        for (const auto& [row, value] : column) whole.insertBack(n_ + row, n_ + j) = value;
+      }
+      whole.finalize();
     }
-    std::vector<std::pair<int, double>> column;
-    for (int j = 0; j < m; ++j) {
-      whole.startVec(n_ + j);
-      column.clear();
-      for (SpMat::InnerIterator it(C, j); it; ++it)
-        if (it.row() >= j) column.emplace_back(static_cast<int>(it.row()), it.value());
-      std::sort(column.begin(), column.end());  // a product's rows need not be in order
-      for (const auto& [row, value] : column) whole.insertBack(n_ + row, n_ + j) = value;
-    }
-    whole.finalize();
     view = Eigen::viewAsCholmod(whole);
     view.stype = -1;
     common_.method[0].ordering = CHOLMOD_GIVEN, common_.postorder = false;  // keep the lattice block last
