@@ -10,6 +10,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <deque>
 #include <map>
@@ -17,6 +18,8 @@
 #include <set>
 #include <stdexcept>
 #include <string>
+#include <sys/mman.h>
+#include <unistd.h>
 
 namespace qr {
 namespace {
@@ -48,14 +51,15 @@ class LatticeFactor {
   LatticeFactor& operator=(const LatticeFactor&) = delete;
 
   // Factors [[A, G], [G^T, C]] (A n x n and C m x m symmetric, their lower triangles are read; G
-  // n x m) and returns S = C - G^T A^-1 G. Throws std::runtime_error when it is not positive definite.
-  Eigen::MatrixXd factor(const SpMat& A, const SpMat& G, const SpMat& C) {
+  // n x m) and returns S = C - G^T A^-1 G, with the factor's entries and flops (CHOLMOD's lnz and
+  // fl). Throws std::runtime_error when it is not positive definite.
+  Eigen::MatrixXd factor(const SpMat& A, const SpMat& G, const SpMat& C, double& entries, double& flops) {
     n_ = static_cast<int>(A.rows());
     const int m = static_cast<int>(C.rows());
     // A's fill-reducing ordering (AMD, postordered: what a factorization of A alone would use).
     cholmod_sparse view = Eigen::viewAsCholmod(A);
     view.stype = -1;  // CHOLMOD reads the lower triangle
-    common_.supernodal = CHOLMOD_SUPERNODAL;
+    common_.supernodal = CHOLMOD_SIMPLICIAL;  // only the permutation is read: no supernodal analysis
     common_.nmethods = 1;
     common_.method[0].ordering = CHOLMOD_AMD;
     cholmod_factor* symbolic = cholmod_analyze(&view, &common_);
@@ -65,26 +69,45 @@ class LatticeFactor {
     std::copy(perm, perm + n_, order.begin());
     std::iota(order.begin() + n_, order.end(), n_);
     cholmod_free_factor(&symbolic, &common_);
-    // The whole system's lower triangle, A's columns first.
-    Triplets t;
-    t.reserve(A.nonZeros() + G.nonZeros() + C.nonZeros());
-    for (int k = 0; k < n_; ++k)
-      for (SpMat::InnerIterator it(A, k); it; ++it)
-        if (it.row() >= k) t.emplace_back(it.row(), k, it.value());
-    for (int k = 0; k < m; ++k) {
-      for (SpMat::InnerIterator it(G, k); it; ++it) t.emplace_back(n_ + k, it.row(), it.value());
-      for (SpMat::InnerIterator it(C, k); it; ++it)
-        if (it.row() >= k) t.emplace_back(n_ + it.row(), n_ + k, it.value());
-    }
+    // The whole system's lower triangle, written column by column with rows increasing (no
+    // triplets and their sort: 0.44 s at 1.07M faces): column k < n holds A's rows >= k, then
+    // n + j for G's entries (k, j); column n + j holds C's rows >= j.
     SpMat whole(n_ + m, n_ + m);
-    whole.setFromTriplets(t.begin(), t.end());
-    Triplets().swap(t);
+    {
+      const SpMat Gt = G.transpose();  // G's row k as column k, rows increasing (freed before the factorization)
+      Eigen::Index lower = 0;  // reserved exactly: the matrix stays alive through the factorization
+      for (int k = 0; k < n_; ++k)
+        for (SpMat::InnerIterator it(A, k); it; ++it) lower += it.row() >= k;
+      for (int j = 0; j < m; ++j)
+        for (SpMat::InnerIterator it(C, j); it; ++it) lower += it.row() >= j;
+      whole.reserve(lower + G.nonZeros());
+      for (int k = 0; k < n_; ++k) {
+        whole.startVec(k);
+        for (SpMat::InnerIterator it(A, k); it; ++it)
+          if (it.row() >= k) whole.insertBack(it.row(), k) = it.value();
+        for (SpMat::InnerIterator it(Gt, k); it; ++it) whole.insertBack(n_ + it.row(), k) = it.value();
+      }
+      std::vector<std::pair<int, double>> column;
+      for (int j = 0; j < m; ++j) {
+        whole.startVec(n_ + j);
+        column.clear();
+        for (SpMat::InnerIterator it(C, j); it; ++it)
+          if (it.row() >= j) column.emplace_back(static_cast<int>(it.row()), it.value());
+        std::sort(column.begin(), column.end());  // a product's rows need not be in order
+        for (const auto& [row, value] : column) whole.insertBack(n_ + row, n_ + j) = value;
+      }
+      whole.finalize();
+    }
     view = Eigen::viewAsCholmod(whole);
     view.stype = -1;
     common_.method[0].ordering = CHOLMOD_GIVEN, common_.postorder = false;  // keep the lattice block last
+    common_.supernodal = CHOLMOD_SUPERNODAL;
     factor_ = cholmod_analyze_p(&view, order.data(), nullptr, 0, &common_);
-    if (!factor_ || !cholmod_factorize(&view, factor_, &common_) || factor_->minor != factor_->n)
+    if (!factor_) throw std::runtime_error("integer grid map: the symbolic analysis failed");
+    allocate_prefaulted();
+    if (!cholmod_factorize(&view, factor_, &common_) || factor_->minor != factor_->n)
       throw std::runtime_error("integer grid map: the system is not positive definite");
+    entries = common_.lnz, flops = common_.fl;
     const int* last = static_cast<const int*>(factor_->Perm) + n_;
     if (!std::equal(last, last + m, order.begin() + n_)) throw std::logic_error("integer grid map: lattice block moved");
     // L22 from the supernodes holding columns n.. (each column-major, its rows from the diagonal down).
@@ -102,6 +125,19 @@ class LatticeFactor {
     Eigen::MatrixXd S = Eigen::MatrixXd::Zero(m, m);
     S.selfadjointView<Eigen::Lower>().rankUpdate(L22);
     return S.selfadjointView<Eigen::Lower>();
+  }
+
+  // Allocates the symbolic factor's numeric values (the factorization then fills them in place)
+  // and has the kernel map their pages at once (MADV_POPULATE_WRITE, Linux 5.14; elsewhere a no-op
+  // hint): touched first by the factorization, the 1 GB of values at 1.07M faces took a page fault
+  // per 4 KiB, 1.0 of its 8.0 s (7.0 s prefaulted, of which 0.15 s the prefault).
+  void allocate_prefaulted() {
+    if (!cholmod_change_factor(CHOLMOD_REAL, true, true, true, true, factor_, &common_))
+      throw std::runtime_error("integer grid map: out of memory for the factor");
+    const std::uintptr_t page = static_cast<std::uintptr_t>(sysconf(_SC_PAGESIZE));
+    const std::uintptr_t begin = reinterpret_cast<std::uintptr_t>(factor_->x);
+    const std::uintptr_t first = (begin + page - 1) / page * page, end = (begin + factor_->xsize * sizeof(double)) / page * page;
+    if (end > first) madvise(reinterpret_cast<void*>(first), end - first, MADV_POPULATE_WRITE);
   }
 
   // A^-1 b for the factored A.
@@ -675,11 +711,15 @@ IntegerGridMapSystem prepare_integer_grid_map(const TriMesh& mesh, const Frames&
   // complement onto the lattice coordinates y (z = B y): S = B^T Hzz B - G^T Hcc^-1 G, G = Hcz B.
   sys.G = sys.Hcz * sys.B;
   const SpMat C = sys.B.transpose() * sys.Hzz * sys.B;
-  Eigen::MatrixXd S = continuous > 0 ? sys.factor.factor(sys.Hcc, sys.G, C) : Eigen::MatrixXd(C);
+  Eigen::MatrixXd S = continuous > 0 ? sys.factor.factor(sys.Hcc, sys.G, C, stats.factor_entries, stats.factor_flops)
+                                     : Eigen::MatrixXd(C);
   S = 0.5 * (S + S.transpose()).eval();
   sys.schur.compute(S);
   sys.schur_inverse = sys.schur.solve(Eigen::MatrixXd::Identity(m, m));
   timer.done("factorization and Schur");
+  if (!options.quiet)
+    std::fprintf(stderr, "[igm] factor of %d unknowns: %.1fM entries, %.1f GFlop\n", continuous + m, stats.factor_entries / 1e6,
+                 stats.factor_flops / 1e9);
   if (stats_out) {
     *stats_out = stats;
     stats_out->times = std::move(times);
