@@ -443,11 +443,10 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
       if (!restored) return;
     }
   };
-  // The last resort where the checked design still disagrees after the freeing below (step 4):
-  // principal matching's set becomes the base (the cancelled clusters stay cancelled) and is
-  // designed again, at most twice, so the reported set is what the output vectors show. Done on
-  // the final automatic set only: inside the clean-up it changed which stages passed
-  // (bunny_closed_lowres at 5k quads: 28 -> 42).
+  // Where the checked final design still disagrees (step 4 below): principal matching's set
+  // becomes the base (the cancelled clusters stay cancelled) and is designed again, so the
+  // reported set is what the output vectors show. Done on the final automatic set only: inside
+  // the clean-up it changed which stages passed (bunny_closed_lowres at 5k quads: 28 -> 42).
   auto adopt_principal = [&]() {
     base = principal_singularities(mesh, res.design.frames, res.design.field.theta, N);
     for (size_t i = 0; i < clusters.size(); ++i)
@@ -534,9 +533,12 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
   // Principal matching of the output reads other singularities than the design's where the design
   // turns by more than pi/N over a dual edge: mostly beside features, whose hard directions around
   // a vertex decide its index however the smooth field had it (boot, tower_holes), and on sharp
-  // fins of slivers (camelhead). Such vertices and their interior neighbours are freed, the design
-  // choosing their indices (remainder vertices of design.h: rounded in its first pass, so the
-  // smoothest), up to free_rounds times; what still differs takes principal matching's index.
+  // fins of slivers (camelhead). First principal matching's set is adopted. Where that does not
+  // settle (a singularity seen one vertex over wherever it is put), the differing vertices and
+  // their interior neighbours are freed, the design choosing their indices (remainder vertices of
+  // design.h: rounded in its first pass, so the smoothest), up to free_rounds times; a freed vertex
+  // that still differs is pinned to principal matching's index. Adopting first keeps the fields
+  // where it settles; freeing first moved more (polygon_mesh_nonmanifold's map then failed).
   for (int round = 0; round < 2 && !st.principal_matches; ++round) adopt_principal();
   for (int round = 0; round < opt.free_rounds && !st.principal_matches; ++round) {
     const std::vector<char> was_freed = freed;
