@@ -51,7 +51,7 @@ struct AutoFieldOptions {
   // Where principal matching of the final design reads other indices, those vertices and their
   // interior neighbours get their index from the design (remainder vertices), at most this many
   // times, before principal matching's set is adopted (0: adopt at once).
-  int free_rounds = 6;
+  int free_rounds = 12;
   EdgeWeights weights = EdgeWeights::geometric;
   bool fill_holes = false;
   // N = 4 only: on a component without singularities, every homology generator loop gets a whole
