@@ -387,8 +387,10 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
       res.singularities.clear();
       res.constraints = hard_only;
       std::vector<char> singular_component(topology.components.size(), 0);
+      // A component with a freed vertex keeps its loops free, as one with singularities.
+      for (int v = 0; v < static_cast<int>(freed.size()); ++v)
+        if (freed[v]) res.constraints.remainder_vertices.push_back(v), singular_component[topology.vertex_component[v]] = 1;
       for (const auto& [v, s] : set) {
-        if (freed[v]) singular_component[topology.vertex_component[v]] = 1;
         if (s.singularity.numerator == 0 || freed[v]) continue;
         res.singularities.push_back(s);
         res.constraints.singularities.push_back(s.singularity);
@@ -399,8 +401,6 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
         if (st.loops[i].constrained) res.constraints.loops.push_back(generator_loops[i]);
       }
       try {
-        for (int v = 0; v < static_cast<int>(freed.size()); ++v)
-          if (freed[v]) res.constraints.remainder_vertices.push_back(v);
         res.design = design_field(prepared, res.constraints.singularities, res.constraints.loops, res.constraints.remainder_vertices);
         for (const auto& x : res.design.remainder_indices)
           if (x.numerator != 0) res.singularities.push_back({x, SingularityOrigin::design, -1});
@@ -447,12 +447,16 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
   // becomes the base (the cancelled clusters stay cancelled) and is designed again, so the
   // reported set is what the output vectors show. Done on the final automatic set only: inside
   // the clean-up it changed which stages passed (bunny_closed_lowres at 5k quads: 28 -> 42).
-  auto adopt_principal = [&]() {
-    base = principal_singularities(mesh, res.design.frames, res.design.field.theta, N);
+  // A new base set: the clusters cancelled until then stay cancelled (kept in `frozen`).
+  auto rebase = [&](std::vector<Singularity> set) {
+    base = std::move(set);
     for (size_t i = 0; i < clusters.size(); ++i)
       if (active[i]) frozen.push_back(clusters[i].vertices);
     clusters.clear();
     active.clear();
+  };
+  auto adopt_principal = [&]() {
+    rebase(principal_singularities(mesh, res.design.frames, res.design.field.theta, N));
     st.adopted += static_cast<int>(st.principal_extra.size());
     design_checked(nullptr);
   };
@@ -559,12 +563,8 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
   if (st.free_rounds > 0) {
     // The design's own set becomes the prescribed one, so the final field is designed with exactly
     // the reported set (and edits and adoption below prescribe at every vertex).
-    base = singularities(mesh, res.design.frames, res.design.field);
     for (const auto& s : res.singularities) chosen_by_design[s.singularity.vertex] = s.origin == SingularityOrigin::design;
-    for (size_t i = 0; i < clusters.size(); ++i)
-      if (active[i]) frozen.push_back(clusters[i].vertices);
-    clusters.clear();
-    active.clear();
+    rebase(singularities(mesh, res.design.frames, res.design.field));
     pinned.clear();
     freed.assign(freed.size(), 0);
     design_checked(nullptr);

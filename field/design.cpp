@@ -35,10 +35,16 @@ void check_singularities(const TriMesh& mesh, const std::vector<Singularity>& si
   }
 }
 
+// Remainder vertices must be vertices of the mesh.
+void check_remainder_vertices(const TriMesh& mesh, const std::vector<int>& vertices) {
+  for (int v : vertices)
+    if (v < 0 || v >= static_cast<int>(mesh.n_vertices())) throw InputError("unknown remainder vertex " + std::to_string(v));
+}
+
 // Directions are snapped to faces: a face constrained twice or a zero vector is an input error.
 void check_constraints(const TriMesh& mesh, const DesignConstraints& c) {
   if (c.N < 1 || c.N > 12) throw InputError("N must be between 1 and 12 (got " + std::to_string(c.N) + ")");
-  const int nv = static_cast<int>(mesh.n_vertices()), nf = static_cast<int>(mesh.n_faces());
+  const int nf = static_cast<int>(mesh.n_faces());
   std::set<int> seen;
   for (const auto& d : c.directions) {
     if (d.face < 0 || d.face >= nf) throw InputError("direction constraint on unknown face " + std::to_string(d.face));
@@ -46,8 +52,7 @@ void check_constraints(const TriMesh& mesh, const DesignConstraints& c) {
     if (!(d.direction.norm() > 0) || !std::isfinite(d.direction.norm()))
       throw InputError("direction constraint on face " + std::to_string(d.face) + " has a zero or non-finite vector");
   }
-  for (int v : c.remainder_vertices)
-    if (v < 0 || v >= nv) throw InputError("unknown remainder vertex " + std::to_string(v));
+  check_remainder_vertices(mesh, c.remainder_vertices);
 }
 
 // A loop constraint must walk interior dual edges of the mesh.
@@ -467,10 +472,10 @@ DesignResult design_field(const PreparedDesign& prepared, const std::vector<Sing
   const DesignOptions& opt = d.options;
   check_singularities(input, singularities, opt.fill_holes);
   check_loops(input, loops);
+  check_remainder_vertices(input, remainder_vertices);
   std::vector<int> remainders = cons.remainder_vertices;
   std::vector<bool> zipped = d.zipped;
   for (int v : remainder_vertices) {
-    if (v < 0 || v >= static_cast<int>(input.n_vertices())) throw InputError("unknown remainder vertex " + std::to_string(v));
     if (zipped[v]) remainders.push_back(v);
     zipped[v] = false;
   }
