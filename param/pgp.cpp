@@ -1,4 +1,6 @@
 #include "param/pgp.h"
+#include "param/huge_pages.h"
+#include "param/parallel_chunks.h"
 #include "param/stage_timer.h"
 
 #include <Eigen/CholmodSupport>
@@ -24,19 +26,45 @@ constexpr double two_pi = 2 * std::numbers::pi;
 int mod4(int k) { return ((k % 4) + 4) % 4; }
 
 // R^s on the phases (Re z_u, Im z_u, Re z_v, Im z_v): the quarter turn (u, v) -> (-v, u) sends
-// (z_u, z_v) to (conj z_v, z_u). Real-linear, orthogonal.
-// A table: the assembly and the lifting take it per corner, millions of times at 1M faces.
-const Mat4& quarter_turns(int s) {
-  static const std::array<Mat4, 4> powers = [] {
+// (z_u, z_v) to (conj z_v, z_u). A signed permutation, (R^s x)[r] = sign[r] x[from[r]]: the
+// assembly and the lifting apply it per corner, millions of times at 1M faces, as moves and sign
+// flips (exact) rather than 4x4 products.
+struct QuarterTurns {
+  std::array<int, 4> from;
+  std::array<double, 4> sign;
+};
+
+const QuarterTurns& quarter_turns(int s) {
+  static const std::array<QuarterTurns, 4> powers = [] {
     Mat4 R;
     R << 0, 0, 1, 0,  //
         0, 0, 0, -1,  //
         1, 0, 0, 0,   //
         0, 1, 0, 0;
-    std::array<Mat4, 4> p{Mat4::Identity(), R, R * R, R * R * R};
+    std::array<QuarterTurns, 4> p;
+    Mat4 Rs = Mat4::Identity();
+    for (int k = 0; k < 4; ++k, Rs = R * Rs)
+      for (int r = 0; r < 4; ++r)
+        for (int c = 0; c < 4; ++c)
+          if (Rs(r, c) != 0) p[k].from[r] = c, p[k].sign[r] = Rs(r, c);
     return p;
   }();
   return powers[mod4(s)];
+}
+
+// R^s x.
+Vec4 turned(int s, const Vec4& x) {
+  const QuarterTurns& q = quarter_turns(s);
+  return Vec4(q.sign[0] * x[q.from[0]], q.sign[1] * x[q.from[1]], q.sign[2] * x[q.from[2]], q.sign[3] * x[q.from[3]]);
+}
+
+// R^a M R^b; (M R^b)(r, c) = M(r, from_-b[c]) sign_-b[c] since R^b = (R^-b)^T.
+Mat4 turned(int a, const Mat4& M, int b) {
+  const QuarterTurns &qa = quarter_turns(a), &qb = quarter_turns(-b);
+  Mat4 out;
+  for (int c = 0; c < 4; ++c)
+    for (int r = 0; r < 4; ++r) out(r, c) = qa.sign[r] * qb.sign[c] * M(qa.from[r], qb.from[c]);
+  return out;
 }
 
 // Multiplication of z_u by exp(2 pi i du) and of z_v by exp(2 pi i dv).
@@ -64,12 +92,14 @@ FaceAxes face_axes(const TriMesh& mesh, const Frames& frames, const DirectionFie
                    const PgpOptions& options) {
   const int F = mesh.n_faces();
   FaceAxes axes{std::vector<Vec3>(F), std::vector<Vec3>(F), std::vector<double>(F)};
-  for (int f = 0; f < F; ++f) {
-    axes.U[f] = direction_in_face(frames, f, field.theta[f]);
-    axes.V[f] = OpenMesh::cross(frames.normal[f], axes.U[f]);
-    const double s = options.face_scale.empty() ? 1.0 : options.face_scale[f];
-    axes.inv_h[f] = 1.0 / (options.edge_length * s);
-  }
+  for_each_chunk(F, [&](int, std::size_t begin, std::size_t end) {
+    for (std::size_t f = begin; f < end; ++f) {
+      axes.U[f] = direction_in_face(frames, f, field.theta[f]);
+      axes.V[f] = OpenMesh::cross(frames.normal[f], axes.U[f]);
+      const double s = options.face_scale.empty() ? 1.0 : options.face_scale[f];
+      axes.inv_h[f] = 1.0 / (options.edge_length * s);
+    }
+  });
   return axes;
 }
 
@@ -82,54 +112,64 @@ int matching_along(const TriMesh& mesh, const std::vector<int>& matching, Halfed
 // A symmetric matrix on the 2F face unknowns of the curl correction: per row its diagonal and up
 // to 3 off-diagonal couplings.
 struct FaceGraphSystem {
-  std::vector<double> diagonal;
-  std::vector<std::array<int, 3>> neighbor;
-  std::vector<std::array<double, 3>> weight;
+  HugeVector<double> diagonal;
+  HugeVector<std::array<int, 3>> neighbor;
+  HugeVector<std::array<double, 3>> weight;
 };
 
 // Jacobi-preconditioned conjugate gradients from x = 0, until |b - Ax| <= tolerance |b| or
 // `iterations` steps (Hestenes-Stiefel). Written out rather than Eigen's ConjugateGradient: the
-// fixed-width rows make the product a gather (no scatter of a symmetric half), and the vector
-// updates share two passes per step instead of six; at 1M faces this solve is the largest part
-// of PGP.
-Eigen::VectorXd conjugate_gradients(const FaceGraphSystem& A, const Eigen::VectorXd& b, double tolerance,
-                                    int iterations) {
-  const Eigen::Index n = b.size();
-  Eigen::VectorXd inverse_diagonal(n), x = Eigen::VectorXd::Zero(n), r = b, p(n), q(n);
-  for (Eigen::Index i = 0; i < n; ++i) inverse_diagonal[i] = A.diagonal[i] != 0 ? 1 / A.diagonal[i] : 1;
-  p = inverse_diagonal.cwiseProduct(r);
-  double rz = r.dot(p);
-  const double threshold = tolerance * tolerance * b.squaredNorm();
+// fixed-width rows make the product a gather (no scatter of a symmetric half), the vector updates
+// share two passes per step instead of six, and each pass runs in deterministic chunks on the
+// cores (param/parallel_chunks.h); at 1M faces this solve is the largest part of PGP.
+HugeVector<double> conjugate_gradients(const FaceGraphSystem& A, const HugeVector<double>& b, double tolerance,
+                                       int iterations) {
+  const std::size_t n = b.size();
+  HugeVector<double> inverse_diagonal(n), x(n, 0.0), r = b, p(n), q(n);
+  const double rr0 = chunked_sum(n, [&](std::size_t i) {
+    inverse_diagonal[i] = A.diagonal[i] != 0 ? 1 / A.diagonal[i] : 1;
+    p[i] = inverse_diagonal[i] * r[i];
+    return b[i] * b[i];
+  });
+  double rz = chunked_sum(n, [&](std::size_t i) { return r[i] * p[i]; });
+  const double threshold = tolerance * tolerance * rr0;
   for (int it = 0; it < iterations; ++it) {
-    double pq = 0;
-    for (Eigen::Index i = 0; i < n; ++i) {
+    const double pq = chunked_sum(n, [&](std::size_t i) {
       const auto& j = A.neighbor[i];
       const auto& w = A.weight[i];
       q[i] = A.diagonal[i] * p[i] + w[0] * p[j[0]] + w[1] * p[j[1]] + w[2] * p[j[2]];
-      pq += p[i] * q[i];
-    }
+      return p[i] * q[i];
+    });
     if (!(pq > 0)) break;  // p in the null space (r is then 0 up to rounding)
     const double alpha = rz / pq;
+    std::array<double, chunk_count> rz_part{}, rr_part{};
+    for_each_chunk(n, [&](int c, std::size_t begin, std::size_t end) {
+      double rz_sum = 0, rr_sum = 0;
+      for (std::size_t i = begin; i < end; ++i) {
+        x[i] += alpha * p[i];
+        r[i] -= alpha * q[i];
+        rz_sum += r[i] * r[i] * inverse_diagonal[i];
+        rr_sum += r[i] * r[i];
+      }
+      rz_part[c] = rz_sum, rr_part[c] = rr_sum;
+    });
     double rz_next = 0, rr = 0;
-    for (Eigen::Index i = 0; i < n; ++i) {
-      x[i] += alpha * p[i];
-      r[i] -= alpha * q[i];
-      rz_next += r[i] * r[i] * inverse_diagonal[i];
-      rr += r[i] * r[i];
-    }
+    for (int c = 0; c < chunk_count; ++c) rz_next += rz_part[c], rr += rr_part[c];
     if (rr < threshold) break;
     const double beta = rz_next / rz;
     rz = rz_next;
-    for (Eigen::Index i = 0; i < n; ++i) p[i] = inverse_diagonal[i] * r[i] + beta * p[i];
+    for_each_chunk(n, [&](int, std::size_t begin, std::size_t end) {
+      for (std::size_t i = begin; i < end; ++i) p[i] = inverse_diagonal[i] * r[i] + beta * p[i];
+    });
   }
   return x;
 }
 
 // Curl correction (PGP §4.3, here anisotropic): log-scales (a_u, a_v) per face so that the 1-forms
 // e^a (E . U_f) / h of neighbouring faces agree on their shared edge (a discrete curl-free
-// condition), linearized around a = 0, in least squares with mu (l_f / h)^2 |a|^2 keeping the
-// spacing near h (solved by conjugate gradients). Returns the per-face factors e^a (all 1 when
-// disabled) and fills the RMS mismatch.
+// condition), on scale differences linearized around a = 0, in least squares (conjugate gradients
+// from a = 0, capped), then shrunk into the spacing band. Returns the per-face factors e^a (all 1
+// when disabled) and fills the RMS mismatch.
 std::vector<std::array<double, 2>> curl_scales(const TriMesh& mesh, const FaceAxes& axes,
                                                const std::vector<int>& matching,
                                                const PgpOptions& options, PgpStats& stats) {
@@ -141,33 +181,37 @@ std::vector<std::array<double, 2>> curl_scales(const TriMesh& mesh, const FaceAx
     int f, cf, g, cg;
     double alpha, beta;
   };
-  std::vector<Row> rows;
-  rows.reserve(2 * mesh.n_edges());
-  for (auto e : mesh.edges()) {
-    if (mesh.is_boundary(e)) continue;
-    const auto h = mesh.halfedge_handle(e, 0);
-    const int f = mesh.face_handle(h).idx(), g = mesh.opposite_face_handle(h).idx();
-    const Vec3 E = edge_vector(mesh, h);
-    const double g_uv[2] = {OpenMesh::dot(E, axes.U[g]) * axes.inv_h[g],
-                            OpenMesh::dot(E, axes.V[g]) * axes.inv_h[g]};
-    const double f_uv[2] = {OpenMesh::dot(E, axes.U[f]) * axes.inv_h[f],
-                            OpenMesh::dot(E, axes.V[f]) * axes.inv_h[f]};
-    // x_f = R^-r x_g with R^-1 (a, b) = (b, -a).
-    const int r = matching[e.idx()];
-    for (int c = 0; c < 2; ++c) {
-      // Component of R^-r (a, b) for c: which g component and sign.
-      static const int comp[4][2] = {{0, 1}, {1, 0}, {0, 1}, {1, 0}};
-      static const double sign[4][2] = {{1, 1}, {1, -1}, {-1, -1}, {-1, 1}};
-      const int cg = comp[r][c];
-      rows.push_back({f, c, g, cg, f_uv[c], sign[r][c] * g_uv[cg]});
+  std::vector<int> interior;  // rows 2k and 2k + 1 come from edge interior[k]
+  interior.reserve(mesh.n_edges());
+  for (auto e : mesh.edges())
+    if (!mesh.is_boundary(e)) interior.push_back(e.idx());
+  HugeVector<Row> rows(2 * interior.size());
+  for_each_chunk(interior.size(), [&](int, std::size_t begin, std::size_t end) {
+    for (std::size_t k = begin; k < end; ++k) {
+      const auto h = mesh.halfedge_handle(OpenMesh::EdgeHandle(interior[k]), 0);
+      const int f = mesh.face_handle(h).idx(), g = mesh.opposite_face_handle(h).idx();
+      const Vec3 E = edge_vector(mesh, h);
+      const double g_uv[2] = {OpenMesh::dot(E, axes.U[g]) * axes.inv_h[g],
+                              OpenMesh::dot(E, axes.V[g]) * axes.inv_h[g]};
+      const double f_uv[2] = {OpenMesh::dot(E, axes.U[f]) * axes.inv_h[f],
+                              OpenMesh::dot(E, axes.V[f]) * axes.inv_h[f]};
+      // x_f = R^-r x_g with R^-1 (a, b) = (b, -a).
+      const int r = matching[interior[k]];
+      for (int c = 0; c < 2; ++c) {
+        // Component of R^-r (a, b) for c: which g component and sign.
+        static constexpr int comp[4][2] = {{0, 1}, {1, 0}, {0, 1}, {1, 0}};
+        static constexpr double sign[4][2] = {{1, 1}, {1, -1}, {-1, -1}, {-1, 1}};
+        const int cg = comp[r][c];
+        rows[2 * k + c] = {f, c, g, cg, f_uv[c], sign[r][c] * g_uv[cg]};
+      }
     }
-  }
+  });
   auto rms = [&](const std::vector<std::array<double, 2>>& s) {
-    double sum = 0;
-    for (const Row& q : rows) {
+    const double sum = chunked_sum(rows.size(), [&](std::size_t k) {
+      const Row& q = rows[k];
       const double d = q.alpha * s[q.f][q.cf] - q.beta * s[q.g][q.cg];
-      sum += d * d;
-    }
+      return d * d;
+    });
     return rows.empty() ? 0.0 : std::sqrt(sum / rows.size());
   };
   stats.curl_before = rms(scale);
@@ -178,11 +222,11 @@ std::vector<std::array<double, 2>> curl_scales(const TriMesh& mesh, const FaceAx
   // Normal equations: per unknown its diagonal and its couplings, at most one per edge of its face
   // (3; unused slots couple to itself with weight 0).
   const int n = 2 * F;
-  FaceGraphSystem A{std::vector<double>(n, 0), std::vector<std::array<int, 3>>(n),
-                    std::vector<std::array<double, 3>>(n, {0, 0, 0})};
+  FaceGraphSystem A{HugeVector<double>(n, 0), HugeVector<std::array<int, 3>>(n),
+                    HugeVector<std::array<double, 3>>(n, {0, 0, 0})};
   for (int i = 0; i < n; ++i) A.neighbor[i] = {i, i, i};
   std::vector<unsigned char> used(n, 0);
-  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n);
+  HugeVector<double> rhs(n, 0.0);
   // Row: the mismatch alpha e^{d/2} - beta e^{-d/2}, d = a_f - a_g, linearized: it depends on
   // scale differences only, so a uniform shrink of the field (spacing drifting up) gains nothing.
   for (const Row& q : rows) {
@@ -198,7 +242,7 @@ std::vector<std::array<double, 2>> curl_scales(const TriMesh& mesh, const FaceAx
   // Jacobi-preconditioned CG, much cheaper than a factorization of this face graph. The solution
   // is shrunk into the spacing band afterwards, so a loose tolerance (and an iteration cap) is
   // enough; its smooth part, which CG finds last, matters least.
-  Eigen::VectorXd a = conjugate_gradients(A, rhs, 1e-4, 150);
+  HugeVector<double> a = conjugate_gradients(A, rhs, 1e-4, 150);
   // Spacing kept within the band: the log-scales are shrunk as a whole until 99 % of them are in it
   // (a smooth profile; clipping alone would make steps), the rest clipped. Beyond the band, the
   // field's non-integrability is left to dislocations.
@@ -207,7 +251,8 @@ std::vector<std::array<double, 2>> curl_scales(const TriMesh& mesh, const FaceAx
   for (int i = 0; i < 2 * F; ++i) magnitude[i] = std::abs(a[i]);
   std::nth_element(magnitude.begin(), magnitude.begin() + (2 * F - 1) * 99 / 100, magnitude.end());
   const double p99 = magnitude[(2 * F - 1) * 99 / 100];
-  if (p99 > limit) a *= limit / p99;
+  if (p99 > limit)
+    for (double& ai : a) ai *= limit / p99;
   for (int f = 0; f < F; ++f)
     scale[f] = {std::exp(std::clamp(a[2 * f], -limit, limit)), std::exp(std::clamp(a[2 * f + 1], -limit, limit))};
   stats.curl_after = rms(scale);
@@ -220,8 +265,9 @@ std::vector<std::array<double, 2>> curl_scales(const TriMesh& mesh, const FaceAx
 // inverse iteration (the vertex degree, summed over a cluster); `rhs` = lambda c is the pull of the
 // held coordinates. E(x) = x^T A x - 2 rhs^T x.
 struct PhaseSystem {
-  std::vector<int> start, column;
-  std::vector<Mat4> block;
+  std::vector<int> start;
+  HugeVector<int> column;
+  HugeVector<Mat4> block;
   std::vector<double> mass;
   Eigen::VectorXd rhs;
   int rows() const { return static_cast<int>(mass.size()); }
@@ -230,7 +276,7 @@ struct PhaseSystem {
 // z_u and z_v of every row back to unit modulus (the phases' constraint).
 void normalize_phases(Eigen::VectorXd& x) {
   for (Eigen::Index i = 0; i < x.size() / 2; ++i) {
-    const double n = std::hypot(x[2 * i], x[2 * i + 1]);
+    const double n = std::sqrt(x[2 * i] * x[2 * i] + x[2 * i + 1] * x[2 * i + 1]);
     if (n > 1e-300) x.segment<2>(2 * i) /= n;
   }
 }
@@ -239,7 +285,7 @@ void normalize_phases(Eigen::VectorXd& x) {
 // with per fine row the transport T (orthogonal) such that z_fine ~ T z_cluster.
 struct Coarsening {
   std::vector<int> cluster;
-  std::vector<Mat4> transport;
+  HugeVector<Mat4> transport;
   int clusters = 0;
 };
 
@@ -250,23 +296,37 @@ Mat4 orthogonal_part(const Mat4& M) {
 
 Coarsening pair_rows(const PhaseSystem& A) {
   const int n = A.rows();
-  Coarsening c{std::vector<int>(n, -1), std::vector<Mat4>(n, Mat4::Identity()), 0};
+  Coarsening c{std::vector<int>(n, -1), HugeVector<Mat4>(n, Mat4::Identity()), 0};
+  std::vector<int> coupling(n, -1);  // per paired row j: the block A_ij of its cluster's first row i
   for (int i = 0; i < n; ++i) {
     if (c.cluster[i] >= 0) continue;
-    int best = -1;
+    int best = -1, best_block = -1;
     double strongest = 0;
-    const Mat4* coupling = nullptr;
     for (int k = A.start[i]; k < A.start[i + 1]; ++k) {
       const int j = A.column[k];
       if (j != i && c.cluster[j] < 0 && A.block[k].squaredNorm() > strongest)
-        strongest = A.block[k].squaredNorm(), best = j, coupling = &A.block[k];
+        strongest = A.block[k].squaredNorm(), best = j, best_block = k;
     }
     c.cluster[i] = c.clusters;
-    // With z_i fixed, the pair's energy is smallest near z_j = -A_ji z_i / A_jj (A_ji = A_ij^T).
-    if (best >= 0) c.cluster[best] = c.clusters, c.transport[best] = orthogonal_part(-coupling->transpose());
+    if (best >= 0) c.cluster[best] = c.clusters, coupling[best] = best_block;
     ++c.clusters;
   }
+  // With z_i fixed, the pair's energy is smallest near z_j = -A_ji z_i / A_jj (A_ji = A_ij^T).
+  for_each_chunk(n, [&](int, std::size_t begin, std::size_t end) {
+    for (std::size_t j = begin; j < end; ++j)
+      if (coupling[j] >= 0) c.transport[j] = orthogonal_part(-A.block[coupling[j]].transpose());
+  });
   return c;
+}
+
+// a b, written out: Eigen's fixed-size product is not inlined in the restriction's loop, which
+// makes millions of them at 1M faces.
+Mat4 product(const Mat4& a, const Mat4& b) {
+  Mat4 out;
+  for (int c = 0; c < 4; ++c)
+    for (int r = 0; r < 4; ++r)
+      out(r, c) = a(r, 0) * b(0, c) + a(r, 1) * b(1, c) + a(r, 2) * b(2, c) + a(r, 3) * b(3, c);
+  return out;
 }
 
 // The Galerkin system P^T A P of the coarse level, P = the block prolongation of `c`.
@@ -284,40 +344,64 @@ PhaseSystem restrict_system(const PhaseSystem& A, const Coarsening& c) {
   std::vector<char> moved(n);
   for (int i = 0; i < n; ++i) moved[i] = c.transport[i] != Mat4::Identity();
   PhaseSystem C;
-  C.start.reserve(c.clusters + 1);
-  C.column.reserve(A.column.size());
-  C.block.reserve(A.block.size());
+  C.start.assign(c.clusters + 1, 0);
   C.mass.assign(c.clusters, 0);
   C.rhs = Eigen::VectorXd::Zero(4 * c.clusters);
-  // slot[cj]: where coarse column cj sits in the row being built (-1: not yet), so that each
-  // product is added in place; only the row's distinct columns are then sorted (the Gauss-Seidel
-  // sums run in column order).
-  std::vector<int> slot(c.clusters, -1);
-  std::vector<std::pair<int, Mat4>> row;
-  for (int ci = 0; ci < c.clusters; ++ci) {
-    row.clear();
-    for (int m = first[ci]; m < first[ci + 1]; ++m) {
-      const int i = members[m];
-      const Mat4 Tt = c.transport[i].transpose();
-      C.mass[ci] += A.mass[i];
-      C.rhs.segment<4>(4 * ci) += Tt * A.rhs.segment<4>(4 * i);
-      for (int k = A.start[i]; k < A.start[i + 1]; ++k) {
-        const int j = A.column[k], cj = c.cluster[j];
-        Mat4 b = moved[i] ? Mat4(Tt * A.block[k]) : A.block[k];
-        if (moved[j]) b = b * c.transport[j];
-        if (slot[cj] < 0) slot[cj] = static_cast<int>(row.size()), row.push_back({cj, b});
-        else row[slot[cj]].second += b;
+  // The coarse rows are built in chunks (param/parallel_chunks.h), each into its own arrays, then
+  // copied into place. In a row, slot[cj] is where coarse column cj sits (-1: not yet), so that each
+  // product is added in place; the row's distinct columns are then sorted (the Gauss-Seidel sums
+  // run in column order) and its blocks copied out in that order.
+  struct Rows {
+    HugeVector<int> column;
+    HugeVector<Mat4> block;
+  };
+  std::array<Rows, chunk_count> part;
+  for_each_chunk(c.clusters, [&](int chunk, std::size_t begin, std::size_t end) {
+    Rows& out = part[chunk];
+    std::size_t bound = 0;  // the members' fine blocks: at least as many as the coarse ones
+    for (int m = first[begin]; m < first[end]; ++m) bound += A.start[members[m] + 1] - A.start[members[m]];
+    out.column.reserve(bound);
+    out.block.reserve(bound);
+    std::vector<int> slot(c.clusters, -1);
+    std::vector<std::pair<int, int>> order;  // (coarse column, slot)
+    std::vector<Mat4> row;
+    for (std::size_t ci = begin; ci < end; ++ci) {
+      row.clear();
+      order.clear();
+      for (int m = first[ci]; m < first[ci + 1]; ++m) {
+        const int i = members[m];
+        const Mat4 Tt = c.transport[i].transpose();
+        C.mass[ci] += A.mass[i];
+        C.rhs.segment<4>(4 * ci) += Tt * A.rhs.segment<4>(4 * i);
+        for (int k = A.start[i]; k < A.start[i + 1]; ++k) {
+          const int j = A.column[k], cj = c.cluster[j];
+          Mat4 b = moved[i] ? product(Tt, A.block[k]) : A.block[k];
+          if (moved[j]) b = product(b, c.transport[j]);
+          if (slot[cj] < 0) {
+            slot[cj] = static_cast<int>(row.size());
+            order.push_back({cj, slot[cj]});
+            row.push_back(b);
+          } else {
+            row[slot[cj]] += b;
+          }
+        }
+      }
+      std::sort(order.begin(), order.end());
+      C.start[ci + 1] = static_cast<int>(order.size());
+      for (const auto& [cj, s] : order) {
+        slot[cj] = -1;
+        out.column.push_back(cj);
+        out.block.push_back(row[s]);
       }
     }
-    std::sort(row.begin(), row.end(), [](const auto& p, const auto& q) { return p.first < q.first; });
-    C.start.push_back(C.column.size());
-    for (const auto& [cj, b] : row) {
-      slot[cj] = -1;
-      C.column.push_back(cj);
-      C.block.push_back(b);
-    }
-  }
-  C.start.push_back(C.column.size());
+  });
+  for (int ci = 0; ci < c.clusters; ++ci) C.start[ci + 1] += C.start[ci];
+  C.column.resize(C.start[c.clusters]);
+  C.block.resize(C.start[c.clusters]);
+  for_each_chunk(c.clusters, [&](int chunk, std::size_t begin, std::size_t) {
+    std::copy(part[chunk].column.begin(), part[chunk].column.end(), C.column.begin() + C.start[begin]);
+    std::copy(part[chunk].block.begin(), part[chunk].block.end(), C.block.begin() + C.start[begin]);
+  });
   return C;
 }
 
@@ -355,22 +439,29 @@ void inverse_iteration(const PhaseSystem& A, double sigma, int iterations, Eigen
 // projected back to unit z_u, z_v (Instant Meshes' smoothing, on PGP's energy).
 void smooth_phases(const PhaseSystem& A, int sweeps, Eigen::VectorXd& x) {
   const int n = A.rows();
-  std::vector<Mat4> diagonal_inverse(n);
+  HugeVector<Mat4> diagonal_inverse(n);
   for (int i = 0; i < n; ++i)
     for (int k = A.start[i]; k < A.start[i + 1]; ++k)
       if (A.column[k] == i) diagonal_inverse[i] = A.block[k].inverse();
+  // The products are written out on the column-major blocks: this loop is PGP's largest (ten
+  // sweeps over every level), and Eigen's fixed-size product is not inlined here.
+  auto add_product = [](double sign, const Mat4& B, const double* z, double* g) {
+    const double* b = B.data();
+    for (int c = 0; c < 4; ++c)
+      for (int r = 0; r < 4; ++r) g[r] += sign * b[4 * c + r] * z[c];
+  };
+  double* const xs = x.data();
   for (int sweep = 0; sweep < sweeps; ++sweep)
     for (int i = 0; i < n; ++i) {
-      Vec4 g = A.rhs.segment<4>(4 * i);
+      double g[4] = {A.rhs[4 * i], A.rhs[4 * i + 1], A.rhs[4 * i + 2], A.rhs[4 * i + 3]};
       for (int k = A.start[i]; k < A.start[i + 1]; ++k)
-        if (A.column[k] != i) g -= A.block[k] * x.segment<4>(4 * A.column[k]);
-      Vec4 z = diagonal_inverse[i] * g;
+        if (A.column[k] != i) add_product(-1, A.block[k], xs + 4 * A.column[k], g);
+      double z[4] = {0, 0, 0, 0};
+      add_product(1, diagonal_inverse[i], g, z);
       for (int c = 0; c < 2; ++c) {
-        const double m = std::hypot(z[2 * c], z[2 * c + 1]);
-        if (m > 1e-300) z.segment<2>(2 * c) /= m;
-        else z.segment<2>(2 * c) = x.segment<2>(4 * i + 2 * c);
+        const double m = std::sqrt(z[2 * c] * z[2 * c] + z[2 * c + 1] * z[2 * c + 1]);
+        if (m > 1e-300) xs[4 * i + 2 * c] = z[2 * c] / m, xs[4 * i + 2 * c + 1] = z[2 * c + 1] / m;
       }
-      x.segment<4>(4 * i) = z;
     }
 }
 
@@ -454,19 +545,22 @@ std::vector<int> field_matching(const TriMesh& mesh, const Frames& frames, const
   // curvature is kappa_d = theta_g - tau + k pi/2 for an integer k whatever sign convention the
   // period jump uses; then R^k U_g ~ U_f, i.e. x_g = R^k x_f.
   std::vector<int> matching(mesh.n_edges(), 0);
-  double worst = 0;
-  for (auto e : mesh.edges()) {
-    if (mesh.is_boundary(e)) continue;
-    const auto h = mesh.halfedge_handle(e, 0);
-    const int f = mesh.face_handle(h).idx(), g = mesh.opposite_face_handle(h).idx();
-    const Vec3 E = edge_vector(mesh, h);
-    const double tau = field.theta[f] - angle_in_face(frames, f, E) + angle_in_face(frames, g, E);
-    const double k = (field_curvature(mesh, frames, field, h) - (field.theta[g] - tau)) / (std::numbers::pi / 2);
-    const double kr = std::round(k);
-    worst = std::max(worst, std::abs(wrap_angle((k - kr) * std::numbers::pi / 2)));
-    matching[e.idx()] = mod4(static_cast<int>(kr));
-  }
-  if (residual) *residual = worst;
+  std::array<double, chunk_count> worst{};
+  for_each_chunk(mesh.n_edges(), [&](int chunk, std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) {
+      const OpenMesh::EdgeHandle e(static_cast<int>(i));
+      if (mesh.is_boundary(e)) continue;
+      const auto h = mesh.halfedge_handle(e, 0);
+      const int f = mesh.face_handle(h).idx(), g = mesh.opposite_face_handle(h).idx();
+      const Vec3 E = edge_vector(mesh, h);
+      const double tau = field.theta[f] - angle_in_face(frames, f, E) + angle_in_face(frames, g, E);
+      const double k = (field_curvature(mesh, frames, field, h) - (field.theta[g] - tau)) / (std::numbers::pi / 2);
+      const double kr = std::round(k);
+      worst[chunk] = std::max(worst[chunk], std::abs(wrap_angle((k - kr) * std::numbers::pi / 2)));
+      matching[i] = mod4(static_cast<int>(kr));
+    }
+  });
+  if (residual) *residual = *std::max_element(worst.begin(), worst.end());
   return matching;
 }
 
@@ -545,24 +639,34 @@ Parameterization periodic_parameterization(const TriMesh& mesh, const Frames& fr
   system.block.resize(system.start[V]);
   system.mass.assign(V, 0);
   system.rhs = Eigen::VectorXd::Zero(4 * V);
+  // The slots first, in edge order (they fix each row's order), then the blocks, in parallel.
   std::vector<int> fill(system.start.begin(), system.start.end() - 1);
   for (int v = 0; v < V; ++v) ++fill[v];
+  const int E = mesh.n_edges();
+  std::vector<std::array<int, 2>> slot(E);  // edge e's block in row to(h0) and in row from(h0)
   for (auto e : mesh.edges()) {
     const auto h0 = mesh.halfedge_handle(e, 0);
     const int a = mesh.from_vertex_handle(h0).idx(), b = mesh.to_vertex_handle(h0).idx();
-    Mat4 K = Mat4::Zero();
-    for (auto h : {h0, mesh.opposite_halfedge_handle(h0)}) {
-      if (mesh.is_boundary(h)) continue;
-      const UV d = predicted(h);
-      const Mat4 B = quarter_turns(-turns[h.idx()]) * phase_shift(d.u, d.v) *
-                     quarter_turns(turns[mesh.prev_halfedge_handle(h).idx()]);  // Z_to ~ B Z_from
-      K += h == h0 ? B : Mat4(B.transpose());
-      system.mass[a] += 1;
-      system.mass[b] += 1;
-    }
-    system.column[fill[b]] = a, system.block[fill[b]++] = -K;
-    system.column[fill[a]] = b, system.block[fill[a]++] = -K.transpose();
+    slot[e.idx()] = {fill[b]++, fill[a]++};
+    const double faces = !mesh.is_boundary(h0) + !mesh.is_boundary(mesh.opposite_halfedge_handle(h0));
+    system.mass[a] += faces;
+    system.mass[b] += faces;
   }
+  for_each_chunk(E, [&](int, std::size_t begin, std::size_t end) {
+    for (std::size_t e = begin; e < end; ++e) {
+      const auto h0 = mesh.halfedge_handle(OpenMesh::EdgeHandle(static_cast<int>(e)), 0);
+      Mat4 K = Mat4::Zero();
+      for (auto h : {h0, mesh.opposite_halfedge_handle(h0)}) {
+        if (mesh.is_boundary(h)) continue;
+        const UV d = predicted(h);
+        const Mat4 B = turned(-turns[h.idx()], phase_shift(d.u, d.v),
+                              turns[mesh.prev_halfedge_handle(h).idx()]);  // Z_to ~ B Z_from
+        K += h == h0 ? B : Mat4(B.transpose());
+      }
+      system.column[slot[e][0]] = mesh.from_vertex_handle(h0).idx(), system.block[slot[e][0]] = -K;
+      system.column[slot[e][1]] = mesh.to_vertex_handle(h0).idx(), system.block[slot[e][1]] = -K.transpose();
+    }
+  });
   for (int v = 0; v < V; ++v) {
     Mat4 D = Mat4::Identity() * system.mass[v];
     for (int k = 0; k < 4; ++k) {
@@ -593,46 +697,62 @@ Parameterization periodic_parameterization(const TriMesh& mesh, const Frames& fr
   std::vector<bool> singular_vertex = open_vertex;
   for (const Singularity& s : singularities(mesh, frames, field)) singular_vertex[s.vertex] = true;
 
-  double energy = 0, weight = 0;
-  for (auto fh : mesh.faces()) {
-    const int f = fh.idx();
-    const auto h = face_halfedges(mesh, fh);
-    Vec4 P[3];
-    UV phase[3];
-    bool touches_singularity = false;
-    for (int c = 0; c < 3; ++c) {
-      const int v = mesh.to_vertex_handle(h[c]).idx();
-      touches_singularity = touches_singularity || singular_vertex[v];
-      P[c] = quarter_turns(turns[h[c].idx()]) * x.segment<4>(4 * v);
-      phase[c] = UV{std::atan2(P[c][1], P[c][0]) / two_pi, std::atan2(P[c][3], P[c][2]) / two_pi};
+  // In chunks of faces (param/parallel_chunks.h): each writes its faces' corners, flags and
+  // counts; the counts and the energy are combined in chunk order.
+  struct FaceCounts {
+    int field_singular = 0, phase_singular = 0, flipped = 0;
+    double energy = 0;
+  };
+  std::array<FaceCounts, chunk_count> counts{};
+  std::vector<char> singular_face(F, 0);
+  for_each_chunk(F, [&](int chunk, std::size_t begin, std::size_t end) {
+    FaceCounts& count = counts[chunk];
+    for (std::size_t f = begin; f < end; ++f) {
+      const auto h = face_halfedges(mesh, OpenMesh::FaceHandle(static_cast<int>(f)));
+      Vec4 P[3];
+      UV phase[3];
+      bool touches_singularity = false;
+      for (int c = 0; c < 3; ++c) {
+        const int v = mesh.to_vertex_handle(h[c]).idx();
+        touches_singularity = touches_singularity || singular_vertex[v];
+        P[c] = turned(turns[h[c].idx()], x.segment<4>(4 * v));
+        phase[c] = UV{std::atan2(P[c][1], P[c][0]) / two_pi, std::atan2(P[c][3], P[c][2]) / two_pi};
+      }
+      // Corner c is reached from corner c-1 along halfedge h[c].
+      const UV d1 = predicted(h[1]), d2 = predicted(h[2]), d0 = predicted(h[0]);
+      const UV d01 = d1, d02{d1.u + d2.u, d1.v + d2.v};
+      UV lifted[3];
+      lifted[0] = phase[0];
+      lifted[1] = UV{phase[1].u - std::round(phase[1].u - phase[0].u - d01.u),
+                     phase[1].v - std::round(phase[1].v - phase[0].v - d01.v)};
+      lifted[2] = UV{phase[2].u - std::round(phase[2].u - phase[0].u - d02.u),
+                     phase[2].v - std::round(phase[2].v - phase[0].v - d02.v)};
+      for (int c = 0; c < 3; ++c) param.halfedge_uv[h[c].idx()] = lifted[c];
+      // Corners 1 and 2 were lifted from corner 0; along the remaining edge 1 -> 2 a dislocation of
+      // u or v (the phases winding around a point of the face) leaves a whole period.
+      const bool open_phase = std::round(lifted[2].u - lifted[1].u - d2.u) != 0 ||
+                              std::round(lifted[2].v - lifted[1].v - d2.v) != 0;
+      const double det = (lifted[1].u - lifted[0].u) * (lifted[2].v - lifted[0].v) -
+                         (lifted[1].v - lifted[0].v) * (lifted[2].u - lifted[0].u);
+      if (touches_singularity) ++count.field_singular;
+      else if (open_phase) ++count.phase_singular;
+      else if (!(det > 0)) ++count.flipped;
+      singular_face[f] = touches_singularity || open_phase || !(det > 0);
+      for (int c = 0; c < 3; ++c) {
+        const UV d = c == 0 ? d0 : c == 1 ? d1 : d2;
+        count.energy += (P[c] - phase_shift(d.u, d.v) * P[(c + 2) % 3]).squaredNorm();
+      }
     }
-    // Corner c is reached from corner c-1 along halfedge h[c].
-    const UV d1 = predicted(h[1]), d2 = predicted(h[2]), d0 = predicted(h[0]);
-    const UV d01 = d1, d02{d1.u + d2.u, d1.v + d2.v};
-    UV lifted[3];
-    lifted[0] = phase[0];
-    lifted[1] = UV{phase[1].u - std::round(phase[1].u - phase[0].u - d01.u),
-                   phase[1].v - std::round(phase[1].v - phase[0].v - d01.v)};
-    lifted[2] = UV{phase[2].u - std::round(phase[2].u - phase[0].u - d02.u),
-                   phase[2].v - std::round(phase[2].v - phase[0].v - d02.v)};
-    for (int c = 0; c < 3; ++c) param.halfedge_uv[h[c].idx()] = lifted[c];
-    // Corners 1 and 2 were lifted from corner 0; along the remaining edge 1 -> 2 a dislocation of
-    // u or v (the phases winding around a point of the face) leaves a whole period.
-    const bool open_phase = std::round(lifted[2].u - lifted[1].u - d2.u) != 0 ||
-                            std::round(lifted[2].v - lifted[1].v - d2.v) != 0;
-    const double det = (lifted[1].u - lifted[0].u) * (lifted[2].v - lifted[0].v) -
-                       (lifted[1].v - lifted[0].v) * (lifted[2].u - lifted[0].u);
-    if (touches_singularity) ++stats.field_singular_faces;
-    else if (open_phase) ++stats.phase_singular_faces;
-    else if (!(det > 0)) ++stats.flipped_faces;
-    param.singular[f] = touches_singularity || open_phase || !(det > 0);
-    for (int c = 0; c < 3; ++c) {
-      const UV d = c == 0 ? d0 : c == 1 ? d1 : d2;
-      energy += (P[c] - phase_shift(d.u, d.v) * P[(c + 2) % 3]).squaredNorm();
-      weight += 1;
-    }
+  });
+  double energy = 0;
+  for (const FaceCounts& count : counts) {
+    stats.field_singular_faces += count.field_singular;
+    stats.phase_singular_faces += count.phase_singular;
+    stats.flipped_faces += count.flipped;
+    energy += count.energy;
   }
-  stats.energy = weight > 0 ? energy / weight : 0;
+  for (int f = 0; f < F; ++f) param.singular[f] = singular_face[f];
+  stats.energy = F > 0 ? energy / (3.0 * F) : 0;
 
   // Transitions: the rotation is the field's matching; the translation rounds the shared corners'
   // difference (an integer up to rounding, since each corner is its vertex's phases plus an

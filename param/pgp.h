@@ -34,7 +34,6 @@ struct PgpOptions {
   std::vector<double> face_scale;  // optional per-face multiplier of h (empty = 1 everywhere)
   std::vector<bool> feature_edge;  // optional per edge: hard features the quads must follow
   bool curl_correction = true;     // rescale U and V per face to make the field closer to integrable
-  double curl_regularization = 1;  // weight keeping the curl-correction log-scales near 0 and smooth
   double curl_scale_limit = 0.1;   // the curl correction changes the spacing by at most this fraction
   double hold_weight = 100;        // weight (relative to the vertex degree) of the held coordinates
   double hold_tolerance = 0.18;    // hold only where the edge is within atan(0.18) ~ 10° of the field
