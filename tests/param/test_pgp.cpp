@@ -5,11 +5,13 @@
 #include "field/field.h"
 #include "param/param_obj.h"
 #include "param/param_quality.h"
+#include "param/parallel_chunks.h"
 #include "param/pgp.h"
 #include "tests/param/field_along.h"
 #include "tests/shapes.h"
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <fstream>
 #include <string>
@@ -164,6 +166,39 @@ TEST_CASE("torus, field along the major circles: a seamless grid with integer pe
   CHECK(std::abs(std::round(major.u)) >= 16);
   CHECK(std::abs(std::round(major.u)) <= 32);
   report("torus 96x32, coarsest " + std::to_string(options.coarse_vertices), mesh, Run{param, stats, q});
+}
+
+TEST_CASE("chunked_sum: the chunks' in-order sums, added in chunk order, on any machine", "[param]") {
+  // Large enough to run on several threads; terms of mixed magnitude so that order shows in the bits.
+  const std::size_t n = 100003;
+  auto term = [](std::size_t i) { return std::ldexp(1.0 + 1e-7 * static_cast<double>(i % 97), static_cast<int>(i % 61) - 30); };
+  double expected = 0;
+  for (int c = 0; c < chunk_count; ++c) {
+    double s = 0;
+    for (std::size_t i = n * c / chunk_count; i < n * (c + 1) / chunk_count; ++i) s += term(i);
+    expected += s;
+  }
+  const double sum = chunked_sum(n, term);
+  CHECK(std::memcmp(&sum, &expected, sizeof sum) == 0);
+}
+
+TEST_CASE("PGP on a mesh large enough for threads and the hierarchy: the same bits every run", "[param]") {
+  const TriMesh mesh = make_torus(256, 80, 3.0, 1.0);  // 40960 faces, 20480 vertices
+  REQUIRE(mesh.n_faces() > (1u << 15));
+  const Frames frames = compute_frames(mesh);
+  const DirectionField field = field_along(mesh, frames, [](const Vec3& p) { return Vec3(-p[1], p[0], 0); });
+  PgpOptions options;
+  options.edge_length = 2 * std::numbers::pi / 20;
+  PgpStats first_stats, second_stats;
+  const Parameterization first = periodic_parameterization(mesh, frames, field, options, &first_stats);
+  const Parameterization second = periodic_parameterization(mesh, frames, field, options, &second_stats);
+  REQUIRE(first.halfedge_uv.size() == second.halfedge_uv.size());
+  CHECK(std::memcmp(first.halfedge_uv.data(), second.halfedge_uv.data(), first.halfedge_uv.size() * sizeof(UV)) == 0);
+  CHECK(first.singular == second.singular);
+  CHECK(first_stats.energy == second_stats.energy);
+  CHECK(first_stats.curl_after == second_stats.curl_after);
+  // And a sound grid, as on the smaller torus.
+  CHECK(first_stats.singular_faces <= 0.02 * mesh.n_faces());
 }
 
 TEST_CASE("cube with +1/4 at the corners: no flips outside the singular triangles", "[param]") {
