@@ -987,6 +987,29 @@ class Extractor {
     border_chains_.push_back(std::move(chain));
   }
 
+  // Whether position k of a chain of n starts a run of positions with k's key (a grid point), the
+  // positions for which skipped() holds aside: the one before it that is not skipped has another
+  // key. When every position not skipped has k's key (a hole whose chain only one grid point's
+  // iso-lines reach: the grid point at one of its corners, their cuts right beside it), there is
+  // no such one; the run then starts after the longest stretch of skipped positions (the hole's
+  // other corners), so that the chain still has one run: tower_holes' triangular hole in a
+  // three-sided cell (docs/remesh.md, session 11).
+  template <class Skipped, class Key>
+  static bool starts_run(size_t k, size_t n, const Skipped& skipped, const Key& key) {
+    size_t before = (k + n - 1) % n;
+    while (before != k && skipped(before)) before = (before + n - 1) % n;
+    if (before == k || key(before) != key(k)) return true;
+    size_t start = n, longest = 0;
+    for (size_t j = 0; j < n; ++j) {
+      if (skipped(j)) continue;
+      if (key(j) != key(k)) return false;
+      size_t stretch = 0;
+      while (stretch < n && skipped((j + n - 1 - stretch) % n)) ++stretch;
+      if (start == n || stretch > longest) start = j, longest = stretch;
+    }
+    return start == k;
+  }
+
   // With border_on_grid_: the cuts of one grid point that follow each other on a chain (corners
   // between them aside) less than kSnap from it — its iso-lines along the border and out of it,
   // which snap_border merges into it — are put in the clockwise order of their directions at the
@@ -1010,10 +1033,7 @@ class Extractor {
     };
     for (size_t k = 0; k < n; ++k) {
       const int g = grid(k);
-      if (g < 0) continue;
-      size_t before = k + n - 1;
-      while (before > k && skipped(before)) --before;
-      if (before > k && grid(before) == g) continue;  // not the first of its run
+      if (g < 0 || !starts_run(k, n, skipped, grid)) continue;
       std::vector<size_t> at;     // the run's cuts, in chain order
       std::array<int, 4> of{-1, -1, -1, -1};  // per direction at g: its cut
       for (size_t j = k; j < k + n && (skipped(j) || grid(j) == g); ++j)
@@ -1300,6 +1320,18 @@ class Extractor {
         }
       }
     };
+    // The sides of the output's border loops as the faces walk them (the chains reversed).
+    std::set<std::pair<int, int>> border_sides;
+    for (const auto& chain : border_chains_)
+      for (size_t k = 0; k < chain.size(); ++k) {
+        const int a = target[chain[(k + 1) % chain.size()].vertex], b = target[chain[k].vertex];
+        if (a != b) border_sides.insert({a, b});
+      }
+    auto on_hole = [&](const std::vector<int>& loop) {  // every side of the loop is a border side
+      for (size_t i = 0; i < loop.size(); ++i)
+        if (!border_sides.count({loop[i], loop[(i + 1) % loop.size()]})) return false;
+      return true;
+    };
     std::vector<std::vector<int>> work;
     for (auto it = faces.rbegin(); it != faces.rend(); ++it) {
       std::vector<int> f;
@@ -1323,6 +1355,21 @@ class Extractor {
       if (first < f.size()) {
         std::vector<int> a(f.begin() + first, f.begin() + second), b(f.begin() + second, f.end());
         b.insert(b.end(), f.begin(), f.begin() + first);
+        // A face that reaches an input hole at one vertex only (a hole in a three-sided cell, at the
+        // cell's corner: a quarter turn of holonomy around it) goes round the hole's whole chain
+        // between its two visits. Split there, that piece would be a disk closing the hole, joined
+        // to the rest at one vertex; split instead by the diagonal from the hole's last vertex to
+        // the vertex before the face's first visit, so that both pieces have a corner at the vertex
+        // and the hole stays a hole between them. Only in the retry that merges grid points into
+        // the border (border_on_grid_): before it, the loop can be a chain vertex and a grid point
+        // a few 1e-6 apart (elephant_border_pinch.obj: valid, but two vertices at one point).
+        if (on_hole(b) && !on_hole(a)) std::swap(a, b);
+        if (border_on_grid_ && on_hole(a) && !on_hole(b) && a.back() != b.back()) {
+          const int hole_end = a.back();
+          a.push_back(b.back());
+          b.insert(b.begin(), hole_end);
+          ++stats.hole_corner_splits;
+        }
         work.push_back(std::move(b));
         work.push_back(std::move(a));
         ++stats.split_faces;
@@ -1571,17 +1618,19 @@ class Extractor {
         if (c < 0) return chain[k % n].grid;
         return cuts_[c].distance < kSnap ? cuts_[c].grid_vertex : -1;
       };
-      // The next (by = 1) or previous (by = n - 1) position that is no corner, or one at a grid point.
-      auto step = [&](size_t k, size_t by) {
-        do k = (k + by) % n;
-        while (chain[k].corner && chain[k].grid < 0);
+      // A position that is a corner and not at a grid point: the runs of one grid point pass it.
+      auto corner = [&](size_t k) { return chain[k % n].corner && chain[k % n].grid < 0; };
+      // The next position that is no such corner.
+      auto step = [&](size_t k) {
+        do k = (k + 1) % n;
+        while (corner(k));
         return k;
       };
       for (size_t k = 0; k < n; ++k) {
         const int g = snapped(k);
-        if (g < 0 || claimed[g] || (step(k, n - 1) != k && snapped(step(k, n - 1)) == g)) continue;
+        if (g < 0 || claimed[g] || !starts_run(k, n, corner, snapped)) continue;
         size_t length = 1, j = k;
-        for (size_t q = step(j, 1); q != k && snapped(q) == g; q = step(j, 1)) {
+        for (size_t q = step(j); q != k && snapped(q) == g; q = step(j)) {
           length += (q + n - j) % n;
           j = q;
         }

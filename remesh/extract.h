@@ -52,6 +52,7 @@ struct ExtractStats {
   int small_holes = 0;          // border loops no iso-line or region reaches, kept in a ring of faces
   int open_regions = 0;         // singular regions touching the input border (closed up to it)
   int split_faces = 0;          // loops visiting a vertex twice, split there into simple polygons
+  int hole_corner_splits = 0;   // ... of which around a hole reached at one vertex, split by a diagonal
   int merged_short_edges = 0;   // edges shorter than 1e-3 h whose ends were merged
   int grid_point_chain_vertices = 0;  // border chain vertices at which a grid point lies, merged into it
                                       // (only when the extraction is redone: see extract_quads)

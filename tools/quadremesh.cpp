@@ -370,6 +370,7 @@ nlohmann::json extract_json(const qr::ExtractStats& s) {
           {"small_holes", s.small_holes},
           {"open_regions", s.open_regions},
           {"split_faces", s.split_faces},
+          {"hole_corner_splits", s.hole_corner_splits},
           {"merged_short_edges", s.merged_short_edges},
           {"grid_point_chain_vertices", s.grid_point_chain_vertices},
           {"perturbation_rounds", s.perturbation_rounds},

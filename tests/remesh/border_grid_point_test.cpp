@@ -5,8 +5,8 @@
 // has fewer, one face walk visited it twice, and the output vertex was a border fan plus a closed
 // fan of two faces (docs/remesh.md, "Grid points on the border whose iso-lines run along it").
 // The extraction's retry (after a failed first attempt) now ends such iso-lines where they meet
-// the border and orders the cuts merged into one grid point around it. A third patch, a hole only
-// one grid point's iso-lines reach, still fails (hidden: run with `test_remesh "[.known-failure]"`).
+// the border and orders the cuts merged into one grid point around it. A third patch: a hole only
+// one grid point's iso-lines reach, in a three-sided cell (session 11).
 #include "field/topology.h"
 #include "remesh/extract.h"
 #include "remesh/metrics.h"
@@ -63,13 +63,17 @@ TEST_CASE("a grid point beside a border cusp is one border fan", "[extract][bord
   check_patch("tower_border_cusp.obj", false);
 }
 
-// Known failure, for the next fix: tower_holes' 6th map at 5000 quads (error size field, step 4),
-// the same triangular hole, not squeezed onto an iso-line there; the grid point (19, 7) at its
-// corner 113 is the only one whose iso-lines reach it (two cuts right at 113), and the hole lies
-// in a three-sided cell, so one face walk goes round the hole and through the grid point twice.
-// Today: `1 non-manifold vertices, the first at (-1.42251, 7.56906, -1.63804); chi 0 -> 1` (a
-// triangle on the hole's three vertices split off at the grid point, which the chain does not
-// merge: snap_border finds no run start on a chain that is all one grid point's).
-TEST_CASE("a hole only one grid point's iso-lines reach stays a hole in its cell", "[.known-failure]") {
-  check_patch("tower_hole_grid_point.obj", false);
+// tower_holes' map of the first error-size step at 5000 quads (session 11; the 6th map, step 4,
+// in session 9): the same triangular hole, not squeezed onto an iso-line there; the grid point
+// (19, 7) at its corner 113 is the only one whose iso-lines reach it (two cuts right at 113), and
+// the hole lies in a three-sided cell (a quarter turn of holonomy around it), so the cell's face
+// walk goes round the hole and through the grid point twice. Before: `1 non-manifold vertices,
+// the first at (-1.42251, 7.56906, -1.63804); chi 0 -> 1` (snap_border found no run start on a
+// chain all one grid point's, so nothing was merged, and the split at the grid point made a
+// triangle on the hole's three vertices, joined to the rest at the point). Now the chain's run
+// is merged into the grid point and the cell split by a diagonal beside the hole.
+TEST_CASE("a hole only one grid point's iso-lines reach stays a hole in its cell", "[extract][border]") {
+  const ExtractStats stats = check_patch("tower_hole_grid_point.obj", false);
+  CHECK(stats.grid_point_chain_vertices > 0);  // the corner 113 is the grid point
+  CHECK(stats.hole_corner_splits == 1);
 }
