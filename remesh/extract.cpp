@@ -1320,13 +1320,15 @@ class Extractor {
         }
       }
     };
-    // The sides of the output's border loops as the faces walk them (the chains reversed).
+    // The sides of the output's border loops as the faces walk them (the chains reversed; only
+    // the border-on-grid retry uses them, below).
     std::set<std::pair<int, int>> border_sides;
-    for (const auto& chain : border_chains_)
-      for (size_t k = 0; k < chain.size(); ++k) {
-        const int a = target[chain[(k + 1) % chain.size()].vertex], b = target[chain[k].vertex];
-        if (a != b) border_sides.insert({a, b});
-      }
+    if (border_on_grid_)
+      for (const auto& chain : border_chains_)
+        for (size_t k = 0; k < chain.size(); ++k) {
+          const int a = target[chain[(k + 1) % chain.size()].vertex], b = target[chain[k].vertex];
+          if (a != b) border_sides.insert({a, b});
+        }
     auto on_hole = [&](const std::vector<int>& loop) {  // every side of the loop is a border side
       for (size_t i = 0; i < loop.size(); ++i)
         if (!border_sides.count({loop[i], loop[(i + 1) % loop.size()]})) return false;
@@ -1359,16 +1361,19 @@ class Extractor {
         // cell's corner: a quarter turn of holonomy around it) goes round the hole's whole chain
         // between its two visits. Split there, that piece would be a disk closing the hole, joined
         // to the rest at one vertex; split instead by the diagonal from the hole's last vertex to
-        // the vertex before the face's first visit, so that both pieces have a corner at the vertex
-        // and the hole stays a hole between them. Only in the retry that merges grid points into
-        // the border (border_on_grid_): before it, the loop can be a chain vertex and a grid point
-        // a few 1e-6 apart (elephant_border_pinch.obj: valid, but two vertices at one point).
-        if (on_hole(b) && !on_hole(a)) std::swap(a, b);
-        if (border_on_grid_ && on_hole(a) && !on_hole(b) && a.back() != b.back()) {
-          const int hole_end = a.back();
-          a.push_back(b.back());
-          b.insert(b.begin(), hole_end);
-          ++stats.hole_corner_splits;
+        // the last vertex of the rest, so that both pieces have a corner at the vertex and the
+        // hole stays a hole between them (g x1..xk g y1..ym: g x1..xk ym and xk g y1..ym). Only in
+        // the retry that merges grid points into the border (border_on_grid_): before it, the
+        // loop can be a chain vertex and a grid point a few 1e-6 apart (elephant_border_pinch.obj:
+        // valid so, but with two vertices at one point).
+        if (const bool hole_a = on_hole(a); border_on_grid_ && hole_a != on_hole(b)) {
+          std::vector<int>& hole = hole_a ? a : b;
+          std::vector<int>& rest = hole_a ? b : a;
+          if (const int hole_end = hole.back(); hole_end != rest.back()) {
+            hole.push_back(rest.back());
+            rest.insert(rest.begin(), hole_end);
+            ++stats.hole_corner_splits;
+          }
         }
         work.push_back(std::move(b));
         work.push_back(std::move(a));
