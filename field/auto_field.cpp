@@ -16,6 +16,7 @@
 #include <queue>
 #include <set>
 #include <sstream>
+#include <unordered_map>
 
 namespace qr {
 namespace {
@@ -34,7 +35,9 @@ struct Reached {
 // the order they are settled (increasing distance), up to the first for which `enough` is true.
 template <class Enough>
 std::vector<Reached> vertices_within(const TriMesh& mesh, const std::vector<int>& sources, double radius, Enough enough) {
-  std::map<int, std::pair<double, int>> best;  // vertex -> distance, source (sparse: balls are small)
+  // vertex -> distance, source: sparse, balls are usually small (hashed: the wider clean-up
+  // stages' balls can span the whole surface, where a tree map cost half a second at 120k faces)
+  std::unordered_map<int, std::pair<double, int>> best;
   using Item = std::pair<double, int>;
   std::priority_queue<Item, std::vector<Item>, std::greater<>> heap;
   for (size_t i = 0; i < sources.size(); ++i) best[sources[i]] = {0.0, static_cast<int>(i)}, heap.push({0.0, sources[i]});
@@ -84,12 +87,15 @@ std::vector<Cluster> cancelling_clusters(const TriMesh& mesh, const std::map<int
   std::vector<Cluster> candidates;
   for (const auto& [v, k] : numerator) {
     // The nearest ones in increasing distance (Dijkstra order): the search stops at the last
-    // needed, which matters once the wider stages' radius spans the whole surface.
+    // needed (or once every other singularity is reached), which matters once the wider stages'
+    // radius spans the whole surface.
+    const size_t wanted = std::min(kNeighbours, numerator.size() - 1);
     std::vector<std::pair<int, double>> near;
-    vertices_within(mesh, {v}, radius, [&](const Reached& r) {
-      if (r.vertex != v && numerator.count(r.vertex)) near.push_back({r.vertex, r.distance});
-      return near.size() == kNeighbours;
-    });
+    if (wanted > 0)
+      vertices_within(mesh, {v}, radius, [&](const Reached& r) {
+        if (r.vertex != v && numerator.count(r.vertex)) near.push_back({r.vertex, r.distance});
+        return near.size() == wanted;
+      });
     const int m = static_cast<int>(near.size());
     for (unsigned mask = 1; mask < (1u << m); ++mask) {
       if (std::popcount(mask) > kOthers) continue;

@@ -14,11 +14,12 @@ namespace qr {
 
 constexpr int chunk_count = 8;
 
-// Calls f(chunk, begin, end) for each of the `chunk_count` chunks of [0, n) (some may be empty).
+// Calls f(chunk, begin, end) for each of the `chunk_count` chunks of [0, n) (some may be empty), on
+// the calling thread alone when n < serial_below (items too cheap to be worth a thread).
 template <class F>
-void for_each_chunk(std::size_t n, F&& f) {
+void for_each_chunk(std::size_t n, F&& f, std::size_t serial_below = std::size_t{1} << 15) {
   auto bounds = [n](int c) { return n * c / chunk_count; };
-  const int threads = n < (std::size_t{1} << 15) ? 1
+  const int threads = n < serial_below ? 1
                       : std::clamp(static_cast<int>(std::thread::hardware_concurrency()), 1, chunk_count);
   auto run = [&](int t) {
     for (int c = t; c < chunk_count; c += threads) f(c, bounds(c), bounds(c + 1));

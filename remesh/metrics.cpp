@@ -1,6 +1,8 @@
 #include "remesh/metrics.h"
+#include "param/parallel_chunks.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numeric>
 #include <optional>
@@ -151,19 +153,32 @@ QuadMetrics quad_metrics(const QuadMesh& quads, const TriMesh* input, const Surf
     input_tree.closest_point(c, &triangle);
     if (OpenMesh::dot(polygon_normal(quads, face), input_tree.normal(triangle)) < 0) ++m.flipped_faces;
   }
-  double to_input = 0;
-  for (const auto& p : samples) to_input = std::max(to_input, input_tree.distance(p));
-  // Input -> quads from the input's vertices (also their mean) and face centroids, in one pass
-  // without a sample array (1.6M points at 1M input faces).
+  // The distance queries (millions at 1M input faces) run in chunks on the cores
+  // (param/parallel_chunks.h): maxima do not depend on the order, the mean is summed per chunk.
+  constexpr std::size_t kSerialBelow = 2048;
+  std::array<double, chunk_count> to_input_part{};
+  for_each_chunk(samples.size(), [&](int c, std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) to_input_part[c] = std::max(to_input_part[c], input_tree.distance(samples[i]));
+  }, kSerialBelow);
+  const double to_input = *std::max_element(to_input_part.begin(), to_input_part.end());
+  // Input -> quads from the input's vertices (also their mean) and face centroids, without a
+  // sample array (1.6M points at 1M input faces).
   double to_quads = 0, sum_to_quads = 0;
   if (!quads.faces.empty()) {
     const SurfaceTree quad_tree(quads);
-    for (const auto& p : input_points) {
-      const double d = quad_tree.distance(p);
-      to_quads = std::max(to_quads, d);
-      sum_to_quads += d;
-    }
-    for (auto f : input->faces()) to_quads = std::max(to_quads, quad_tree.distance(input->calc_face_centroid(f)));
+    std::array<double, chunk_count> max_part{}, sum_part{};
+    for_each_chunk(input_points.size(), [&](int c, std::size_t begin, std::size_t end) {
+      for (std::size_t i = begin; i < end; ++i) {
+        const double d = quad_tree.distance(input_points[i]);
+        max_part[c] = std::max(max_part[c], d);
+        sum_part[c] += d;
+      }
+    }, kSerialBelow);
+    for_each_chunk(input->n_faces(), [&](int c, std::size_t begin, std::size_t end) {
+      for (std::size_t f = begin; f < end; ++f)
+        max_part[c] = std::max(max_part[c], quad_tree.distance(input->calc_face_centroid(OpenMesh::FaceHandle(static_cast<int>(f)))));
+    }, kSerialBelow);
+    for (int c = 0; c < chunk_count; ++c) to_quads = std::max(to_quads, max_part[c]), sum_to_quads += sum_part[c];
   }
   if (m.diagonal > 0 && !input_points.empty())
     m.mean_input_to_quads = 100 * sum_to_quads / double(input_points.size()) / m.diagonal;

@@ -1,4 +1,5 @@
 #include "remesh/project.h"
+#include "param/parallel_chunks.h"
 
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
@@ -12,6 +13,9 @@
 namespace qr {
 
 namespace {
+// A closest-point query costs microseconds: loops of them go on the cores from this many on.
+constexpr std::size_t kQueriesSerialBelow = 2048;
+
 using Kernel = CGAL::Simple_cartesian<double>;
 using Triangle = Kernel::Triangle_3;
 using Iterator = std::vector<Triangle>::const_iterator;
@@ -87,7 +91,9 @@ double SurfaceTree::polygon_distance(const Vec3& p, int polygon) const {
 }
 
 void project_onto(QuadMesh& quads, const SurfaceTree& input) {
-  for (auto& p : quads.points) p = input.closest_point(p);
+  for_each_chunk(quads.points.size(), [&](int, std::size_t begin, std::size_t end) {
+    for (std::size_t v = begin; v < end; ++v) quads.points[v] = input.closest_point(quads.points[v]);
+  }, kQueriesSerialBelow);
 }
 
 int limit_distance(QuadMesh& quads, const SurfaceTree& reference, double max_distance) {
@@ -125,30 +131,37 @@ void smooth_on_surface(QuadMesh& quads, const SurfaceTree& input, int iterations
   // A move whose closest point's normal turns by more than 30 degrees is refused: it would slide
   // the vertex over a rim (spot's ears: input -> quads 2.8% -> 4.0%) or onto another sheet.
   for (int it = 0; it < iterations; ++it) {
+    // Each vertex moves from the previous iteration's positions (a Jacobi step), so the vertices
+    // are independent: in chunks on the cores (param/parallel_chunks.h; CGAL's tree is read-only
+    // here, its lazy builds are locked), with the same result as in order.
     std::vector<Vec3> next = quads.points;
     std::vector<Vec3> normal(next.size());
-    for (size_t v = 0; v < next.size(); ++v) {
-      int here = -1;
-      input.closest_point(quads.points[v], &here);
-      normal[v] = input.normal(here);
-    }
-    for (size_t v = 0; v < next.size(); ++v) {
-      if (fixed[v] || neighbours[v].empty()) continue;
-      const Vec3& p = quads.points[v];
-      const Vec3& n = normal[v];
-      // A vertex whose neighbours' normals turn by more than 45 degrees samples a tip or a rim
-      // (curvature radius below the quads' size): it stays.
-      bool tip = false;
-      for (int w : neighbours[v]) tip = tip || OpenMesh::dot(normal[w], n) < std::cos(M_PI / 4);
-      if (tip) continue;
-      Vec3 c(0, 0, 0);
-      for (int w : neighbours[v]) c += quads.points[w];
-      c /= double(neighbours[v].size());
-      int there = -1;
-      const Vec3 move = (c - p) - n * OpenMesh::dot(c - p, n);
-      const Vec3 q = input.closest_point(p + move * step, &there);
-      if (OpenMesh::dot(input.normal(there), n) > kSameSide) next[v] = q;
-    }
+    for_each_chunk(next.size(), [&](int, std::size_t begin, std::size_t end) {
+      for (std::size_t v = begin; v < end; ++v) {
+        int here = -1;
+        input.closest_point(quads.points[v], &here);
+        normal[v] = input.normal(here);
+      }
+    }, kQueriesSerialBelow);
+    for_each_chunk(next.size(), [&](int, std::size_t begin, std::size_t end) {
+      for (std::size_t v = begin; v < end; ++v) {
+        if (fixed[v] || neighbours[v].empty()) continue;
+        const Vec3& p = quads.points[v];
+        const Vec3& n = normal[v];
+        // A vertex whose neighbours' normals turn by more than 45 degrees samples a tip or a rim
+        // (curvature radius below the quads' size): it stays.
+        bool tip = false;
+        for (int w : neighbours[v]) tip = tip || OpenMesh::dot(normal[w], n) < std::cos(M_PI / 4);
+        if (tip) continue;
+        Vec3 c(0, 0, 0);
+        for (int w : neighbours[v]) c += quads.points[w];
+        c /= double(neighbours[v].size());
+        int there = -1;
+        const Vec3 move = (c - p) - n * OpenMesh::dot(c - p, n);
+        const Vec3 q = input.closest_point(p + move * step, &there);
+        if (OpenMesh::dot(input.normal(there), n) > kSameSide) next[v] = q;
+      }
+    }, kQueriesSerialBelow);
     quads.points = std::move(next);
   }
 }
