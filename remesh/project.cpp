@@ -7,6 +7,7 @@
 #include <CGAL/Simple_cartesian.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <map>
 
@@ -212,15 +213,27 @@ std::vector<Gap> gaps(const QuadMesh& quads, const TriMesh& input, double tolera
   double magnitude = 0;
   for (const Vec3& p : quads.points) magnitude = std::max(magnitude, p.l8_norm());
   const double settled = tolerance * (1 - 1e-9) - 1e-12 * magnitude;
-  int near = -1;  // polygon nearest the last point queried
-  auto measure = [&](const Vec3& p) {
-    if (near >= 0 && tree.polygon_distance(p, near) < settled) return;
-    const double d = (tree.closest_point(p, &near) - p).norm();
-    largest = std::max(largest, d);
-    if (d > tolerance) result.push_back({d, near, p});
-  };
-  for (auto v : input.vertices()) measure(input.point(v));
-  for (auto f : input.faces()) measure(input.calc_face_centroid(f));
+  // In chunks on the cores (param/parallel_chunks.h), each with its own last polygon: a point the
+  // bound settles is no gap whichever polygon settled it, so the gaps, in input order, are those
+  // of one pass.
+  const std::size_t V = input.n_vertices(), n = V + input.n_faces();
+  std::array<std::vector<Gap>, chunk_count> part;
+  std::array<double, chunk_count> part_largest{};
+  for_each_chunk(n, [&](int c, std::size_t begin, std::size_t end) {
+    int near = -1;  // polygon nearest the last point queried
+    for (std::size_t i = begin; i < end; ++i) {
+      const Vec3 p = i < V ? input.point(OpenMesh::VertexHandle(static_cast<int>(i)))
+                           : input.calc_face_centroid(OpenMesh::FaceHandle(static_cast<int>(i - V)));
+      if (near >= 0 && tree.polygon_distance(p, near) < settled) continue;
+      const double d = (tree.closest_point(p, &near) - p).norm();
+      part_largest[c] = std::max(part_largest[c], d);
+      if (d > tolerance) part[c].push_back({d, near, p});
+    }
+  }, kQueriesSerialBelow);
+  for (int c = 0; c < chunk_count; ++c) {
+    largest = std::max(largest, part_largest[c]);
+    result.insert(result.end(), part[c].begin(), part[c].end());
+  }
   std::stable_sort(result.begin(), result.end(), [](const Gap& a, const Gap& b) { return a.distance > b.distance; });
   return result;
 }

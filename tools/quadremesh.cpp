@@ -14,6 +14,7 @@
 #include "field/report.h"
 #include "field/topology.h"
 #include "param/integer_grid_map.h"
+#include "param/parallel_chunks.h"
 #include "param/param_obj.h"
 #include "param/pgp.h"
 #include "param/size_field.h"
@@ -241,10 +242,28 @@ std::vector<qr::Vec3> quad_samples(const qr::QuadMesh& quads) {
 std::vector<double> face_errors(const qr::QuadMesh& quads, double h, const qr::TriMesh& input,
                                 const qr::SurfaceTree& input_tree, const qr::TriMesh& mesh,
                                 const qr::SurfaceTree& mesh_tree) {
+  // The closest-point queries (hundreds of thousands per retry) run in chunks on the cores; the
+  // errors are then spread in order. Every spread is a maximum, so the result is the same as in one
+  // pass.
+  constexpr std::size_t kSerialBelow = 2048;
+  struct Sample {
+    qr::Vec3 point;
+    int face = -1;          // nearest face of `mesh`
+    double distance = 0;    // to the quads (input samples) or to the input (quad samples)
+    int polygon = -1;       // nearest quad polygon (input samples)
+  };
+  auto query = [&](std::vector<Sample>& samples, bool to_quads, const qr::SurfaceTree* quad_tree) {
+    qr::for_each_chunk(samples.size(), [&](int, std::size_t begin, std::size_t end) {
+      for (std::size_t i = begin; i < end; ++i) {
+        Sample& q = samples[i];
+        mesh_tree.closest_point(q.point, &q.face);
+        q.distance = to_quads ? (quad_tree->closest_point(q.point, &q.polygon) - q.point).norm()
+                              : input_tree.distance(q.point);
+      }
+    }, kSerialBelow);
+  };
   std::vector<double> error(mesh.n_faces(), 0.0);
-  const auto attribute = [&](const qr::Vec3& p, double distance) {
-    int face = -1;
-    mesh_tree.closest_point(p, &face);
+  const auto attribute = [&](int face, double distance) {
     if (face >= 0) error[face] = std::max(error[face], distance);
   };
   std::vector<bool> stretched(quads.faces.size(), false);
@@ -254,36 +273,46 @@ std::vector<double> face_errors(const qr::QuadMesh& quads, double h, const qr::T
       stretched[f] = stretched[f] ||
                      (quads.points[face[i]] - quads.points[face[(i + 1) % face.size()]]).norm() > kStretchedEdge * h;
   }
+  // The input's vertices and face centroids missed by the quads.
   std::vector<double> quad_error(quads.faces.size(), 0.0);
-  const qr::SurfaceTree quad_tree(quads);
-  const auto missed = [&](const qr::Vec3& p) {
-    int polygon = -1;
-    const double distance = (quad_tree.closest_point(p, &polygon) - p).norm();
-    attribute(p, distance);
-    if (polygon >= 0) quad_error[polygon] = std::max(quad_error[polygon], distance);
-  };
-  for (const auto v : input.vertices()) missed(input.point(v));
-  for (const auto f : input.faces()) missed(input.calc_face_centroid(f));
-  std::vector<double> vertex_gap(quads.points.size());
-  for (std::size_t v = 0; v < quads.points.size(); ++v) {
-    vertex_gap[v] = input_tree.distance(quads.points[v]);
-    attribute(quads.points[v], vertex_gap[v]);
+  {
+    const qr::SurfaceTree quad_tree(quads);
+    std::vector<Sample> missed;
+    missed.reserve(input.n_vertices() + input.n_faces());
+    for (const auto v : input.vertices()) missed.push_back({input.point(v)});
+    for (const auto f : input.faces()) missed.push_back({input.calc_face_centroid(f)});
+    query(missed, true, &quad_tree);
+    for (const Sample& q : missed) {
+      attribute(q.face, q.distance);
+      if (q.polygon >= 0) quad_error[q.polygon] = std::max(quad_error[q.polygon], q.distance);
+    }
   }
+  // The quads' vertices, then per quad its centroid and edge midpoints, against the input.
+  std::vector<Sample> corner(quads.points.size());
+  for (std::size_t v = 0; v < quads.points.size(); ++v) corner[v].point = quads.points[v];
+  query(corner, false, nullptr);
+  for (const Sample& q : corner) attribute(q.face, q.distance);
+  std::vector<std::size_t> first(quads.faces.size() + 1, 0);
+  for (std::size_t f = 0; f < quads.faces.size(); ++f) first[f + 1] = first[f] + 1 + quads.faces[f].size();
+  std::vector<Sample> inner(first.back());
   for (std::size_t f = 0; f < quads.faces.size(); ++f) {
     const auto& face = quads.faces[f];
-    std::vector<qr::Vec3> samples = {qr::polygon_centroid(quads, face)};
+    inner[first[f]].point = qr::polygon_centroid(quads, face);
     for (std::size_t i = 0; i < face.size(); ++i)
-      samples.push_back((quads.points[face[i]] + quads.points[face[(i + 1) % face.size()]]) / 2);
-    std::vector<double> gaps;
-    for (const auto& p : samples) gaps.push_back(input_tree.distance(p));
+      inner[first[f] + 1 + i].point = (quads.points[face[i]] + quads.points[face[(i + 1) % face.size()]]) / 2;
+  }
+  query(inner, false, nullptr);
+  for (std::size_t f = 0; f < quads.faces.size(); ++f) {
+    const auto begin = inner.begin() + first[f], end = inner.begin() + first[f + 1];
     if (!stretched[f]) {
-      for (std::size_t i = 0; i < samples.size(); ++i) attribute(samples[i], gaps[i]);
+      for (auto q = begin; q != end; ++q) attribute(q->face, q->distance);
       continue;
     }
-    double e = std::max(quad_error[f], *std::max_element(gaps.begin(), gaps.end()));
-    for (const int v : face) e = std::max(e, vertex_gap[v]);
-    for (const int v : face) samples.push_back(quads.points[v]);
-    for (const auto& p : samples) attribute(p, e);
+    double e = quad_error[f];
+    for (auto q = begin; q != end; ++q) e = std::max(e, q->distance);
+    for (const int v : quads.faces[f]) e = std::max(e, corner[v].distance);
+    for (auto q = begin; q != end; ++q) attribute(q->face, e);
+    for (const int v : quads.faces[f]) attribute(corner[v].face, e);
   }
   return error;
 }
