@@ -155,11 +155,10 @@ QuadMetrics quad_metrics(const QuadMesh& quads, const TriMesh* input, const Surf
   }
   // The distance queries (millions at 1M input faces) run in chunks on the cores
   // (param/parallel_chunks.h): maxima do not depend on the order, the mean is summed per chunk.
-  constexpr std::size_t kSerialBelow = 2048;
   std::array<double, chunk_count> to_input_part{};
   for_each_chunk(samples.size(), [&](int c, std::size_t begin, std::size_t end) {
     for (std::size_t i = begin; i < end; ++i) to_input_part[c] = std::max(to_input_part[c], input_tree.distance(samples[i]));
-  }, kSerialBelow);
+  }, kTreeQueriesSerialBelow);
   const double to_input = *std::max_element(to_input_part.begin(), to_input_part.end());
   // Input -> quads from the input's vertices (also their mean) and face centroids, without a
   // sample array (1.6M points at 1M input faces).
@@ -173,11 +172,11 @@ QuadMetrics quad_metrics(const QuadMesh& quads, const TriMesh* input, const Surf
         max_part[c] = std::max(max_part[c], d);
         sum_part[c] += d;
       }
-    }, kSerialBelow);
+    }, kTreeQueriesSerialBelow);
     for_each_chunk(input->n_faces(), [&](int c, std::size_t begin, std::size_t end) {
       for (std::size_t f = begin; f < end; ++f)
         max_part[c] = std::max(max_part[c], quad_tree.distance(input->calc_face_centroid(OpenMesh::FaceHandle(static_cast<int>(f)))));
-    }, kSerialBelow);
+    }, kTreeQueriesSerialBelow);
     for (int c = 0; c < chunk_count; ++c) to_quads = std::max(to_quads, max_part[c]), sum_to_quads += sum_part[c];
   }
   if (m.diagonal > 0 && !input_points.empty())

@@ -14,9 +14,6 @@
 namespace qr {
 
 namespace {
-// A closest-point query costs microseconds: loops of them go on the cores from this many on.
-constexpr std::size_t kQueriesSerialBelow = 2048;
-
 using Kernel = CGAL::Simple_cartesian<double>;
 using Triangle = Kernel::Triangle_3;
 using Iterator = std::vector<Triangle>::const_iterator;
@@ -94,7 +91,7 @@ double SurfaceTree::polygon_distance(const Vec3& p, int polygon) const {
 void project_onto(QuadMesh& quads, const SurfaceTree& input) {
   for_each_chunk(quads.points.size(), [&](int, std::size_t begin, std::size_t end) {
     for (std::size_t v = begin; v < end; ++v) quads.points[v] = input.closest_point(quads.points[v]);
-  }, kQueriesSerialBelow);
+  }, kTreeQueriesSerialBelow);
 }
 
 int limit_distance(QuadMesh& quads, const SurfaceTree& reference, double max_distance) {
@@ -133,8 +130,8 @@ void smooth_on_surface(QuadMesh& quads, const SurfaceTree& input, int iterations
   // the vertex over a rim (spot's ears: input -> quads 2.8% -> 4.0%) or onto another sheet.
   for (int it = 0; it < iterations; ++it) {
     // Each vertex moves from the previous iteration's positions (a Jacobi step), so the vertices
-    // are independent: in chunks on the cores (param/parallel_chunks.h; CGAL's tree is read-only
-    // here, its lazy builds are locked), with the same result as in order.
+    // are independent: in chunks on the cores (param/parallel_chunks.h), with the same result as
+    // in order.
     std::vector<Vec3> next = quads.points;
     std::vector<Vec3> normal(next.size());
     for_each_chunk(next.size(), [&](int, std::size_t begin, std::size_t end) {
@@ -143,7 +140,7 @@ void smooth_on_surface(QuadMesh& quads, const SurfaceTree& input, int iterations
         input.closest_point(quads.points[v], &here);
         normal[v] = input.normal(here);
       }
-    }, kQueriesSerialBelow);
+    }, kTreeQueriesSerialBelow);
     for_each_chunk(next.size(), [&](int, std::size_t begin, std::size_t end) {
       for (std::size_t v = begin; v < end; ++v) {
         if (fixed[v] || neighbours[v].empty()) continue;
@@ -162,7 +159,7 @@ void smooth_on_surface(QuadMesh& quads, const SurfaceTree& input, int iterations
         const Vec3 q = input.closest_point(p + move * step, &there);
         if (OpenMesh::dot(input.normal(there), n) > kSameSide) next[v] = q;
       }
-    }, kQueriesSerialBelow);
+    }, kTreeQueriesSerialBelow);
     quads.points = std::move(next);
   }
 }
@@ -229,7 +226,7 @@ std::vector<Gap> gaps(const QuadMesh& quads, const TriMesh& input, double tolera
       part_largest[c] = std::max(part_largest[c], d);
       if (d > tolerance) part[c].push_back({d, near, p});
     }
-  }, kQueriesSerialBelow);
+  }, kTreeQueriesSerialBelow);
   for (int c = 0; c < chunk_count; ++c) {
     largest = std::max(largest, part_largest[c]);
     result.insert(result.end(), part[c].begin(), part[c].end());

@@ -2,12 +2,14 @@
 #pragma once
 #include "field/mesh.h"
 #include "remesh/quad_mesh.h"
+#include <cstddef>
 #include <memory>
 #include <vector>
 
 namespace qr {
 
 // AABB tree over triangles (a TriMesh, or the fan triangulation of a QuadMesh's polygons).
+// Queries only read it (CGAL guards its lazy builds), so loops of them may run in parallel chunks.
 class SurfaceTree {
  public:
   explicit SurfaceTree(const TriMesh& mesh);
@@ -31,6 +33,10 @@ class SurfaceTree {
   std::unique_ptr<Impl> impl_;
   std::vector<Vec3> normals_;
 };
+
+// A closest-point query costs microseconds: loops of them go on the cores (param/parallel_chunks.h,
+// for_each_chunk's serial_below) from this many queries on.
+inline constexpr std::size_t kTreeQueriesSerialBelow = 2048;
 
 // Moves every vertex to its closest point on the input surface.
 void project_onto(QuadMesh& quads, const SurfaceTree& input);

@@ -245,22 +245,23 @@ std::vector<double> face_errors(const qr::QuadMesh& quads, double h, const qr::T
   // The closest-point queries (hundreds of thousands per retry) run in chunks on the cores; the
   // errors are then spread in order. Every spread is a maximum, so the result is the same as in one
   // pass.
-  constexpr std::size_t kSerialBelow = 2048;
   struct Sample {
     qr::Vec3 point;
     int face = -1;          // nearest face of `mesh`
     double distance = 0;    // to the quads (input samples) or to the input (quad samples)
     int polygon = -1;       // nearest quad polygon (input samples)
   };
-  auto query = [&](std::vector<Sample>& samples, bool to_quads, const qr::SurfaceTree* quad_tree) {
+  // Each sample's nearest face of `mesh`, and its distance to the quads when their tree is given
+  // (with the nearest polygon), else to the input.
+  auto query = [&](std::vector<Sample>& samples, const qr::SurfaceTree* quad_tree) {
     qr::for_each_chunk(samples.size(), [&](int, std::size_t begin, std::size_t end) {
       for (std::size_t i = begin; i < end; ++i) {
         Sample& q = samples[i];
         mesh_tree.closest_point(q.point, &q.face);
-        q.distance = to_quads ? (quad_tree->closest_point(q.point, &q.polygon) - q.point).norm()
-                              : input_tree.distance(q.point);
+        q.distance = quad_tree ? (quad_tree->closest_point(q.point, &q.polygon) - q.point).norm()
+                               : input_tree.distance(q.point);
       }
-    }, kSerialBelow);
+    }, qr::kTreeQueriesSerialBelow);
   };
   std::vector<double> error(mesh.n_faces(), 0.0);
   const auto attribute = [&](int face, double distance) {
@@ -281,7 +282,7 @@ std::vector<double> face_errors(const qr::QuadMesh& quads, double h, const qr::T
     missed.reserve(input.n_vertices() + input.n_faces());
     for (const auto v : input.vertices()) missed.push_back({input.point(v)});
     for (const auto f : input.faces()) missed.push_back({input.calc_face_centroid(f)});
-    query(missed, true, &quad_tree);
+    query(missed, &quad_tree);
     for (const Sample& q : missed) {
       attribute(q.face, q.distance);
       if (q.polygon >= 0) quad_error[q.polygon] = std::max(quad_error[q.polygon], q.distance);
@@ -290,7 +291,7 @@ std::vector<double> face_errors(const qr::QuadMesh& quads, double h, const qr::T
   // The quads' vertices, then per quad its centroid and edge midpoints, against the input.
   std::vector<Sample> corner(quads.points.size());
   for (std::size_t v = 0; v < quads.points.size(); ++v) corner[v].point = quads.points[v];
-  query(corner, false, nullptr);
+  query(corner, nullptr);
   for (const Sample& q : corner) attribute(q.face, q.distance);
   std::vector<std::size_t> first(quads.faces.size() + 1, 0);
   for (std::size_t f = 0; f < quads.faces.size(); ++f) first[f + 1] = first[f] + 1 + quads.faces[f].size();
@@ -301,7 +302,7 @@ std::vector<double> face_errors(const qr::QuadMesh& quads, double h, const qr::T
     for (std::size_t i = 0; i < face.size(); ++i)
       inner[first[f] + 1 + i].point = (quads.points[face[i]] + quads.points[face[(i + 1) % face.size()]]) / 2;
   }
-  query(inner, false, nullptr);
+  query(inner, nullptr);
   for (std::size_t f = 0; f < quads.faces.size(); ++f) {
     const auto begin = inner.begin() + first[f], end = inner.begin() + first[f + 1];
     if (!stretched[f]) {
