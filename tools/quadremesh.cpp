@@ -65,8 +65,8 @@ constexpr double kSnapTolerance = 0.5;
 // with the error size field (param/size_field.h) driven by their measured distance, aiming at
 // kErrorAim of the target (the map follows a size field only in part), at most kSizedSteps times;
 // the nearest valid map within kSizedCountTolerance of --faces is kept. When an error step does
-// not get nearer, the curvature size field at kRetrySizeTolerance is tried once (and error steps
-// again on it when it got nearer).
+// not get nearer, the next one takes both maps' errors; when that does not either, the curvature
+// size field at kRetrySizeTolerance is tried once (and error steps again on it when it got nearer).
 constexpr double kHausdorffTarget = 1.0;
 constexpr double kErrorAim = 0.8;
 constexpr int kSizedSteps = 6;
@@ -99,8 +99,8 @@ is redone once at the corrected spacing), --edge-length h for quads of side h in
 Quads that miss the input by more than 1 % of the bounding-box diagonal (Hausdorff) are redone,
 at most six times, with an error size field: smaller quads where the placed quads were measured
 farther than 0.8 % from the input, larger ones where they were within 0.4 %, the spacing corrected
-for the count (after the first map that is not nearer, the curvature size field at 0.05 once, then
-error steps on it); the nearest valid result within 15 % of --faces is kept (the report's param.attempts say what was
+for the count (after a map that is not nearer, one step on the errors of both maps, then the
+curvature size field at 0.05 once, then error steps on it); the nearest valid result within 15 % of --faces is kept (the report's param.attempts say what was
 tried and why). An explicit --adaptive-size T replaces that: the curvature size field at T
 (smaller quads where an edge of side h would miss the surface by more than T h), no retry;
 --adaptive-size 0 means uniform quads, no retry.
@@ -940,46 +940,62 @@ int main(int argc, char** argv) {
                std::abs(double(a.quads.faces.size()) / target_faces - 1) <= kSizedCountTolerance;
       };
       // Each step is one map: the error size field of the nearest attempt so far while the steps
-      // get nearer; after the first step that does not, the curvature size field once, and error
-      // steps again from it when it got nearer. The worst quad decides the distance (a stretched
+      // get nearer; after a step that does not, the error size field of both (below); after one
+      // that still does not, the curvature size field once, and error steps again from it when it
+      // got nearer. The worst quad decides the distance (a stretched
       // quad next to cones on pegasus, two across skull's arches) and each map places it
       // elsewhere: skull at 5000 quads went 1.35 (uniform), 1.54 (error), 1.25 (curvature), 1.16,
       // 1.06 (error steps on it). (A half error step, the square root of the shrink, tried as a
       // further fallback, was nearer on none of the five meshes it ran on: pegasus, skull,
       // chassis_upright, mushroom_open, cheburashka.)
-      bool error_next = true, curvature_tried = false;
+      // A step that is not nearer usually missed elsewhere (the shrunk places came out near, others
+      // stretched or cut through): the next step from the same nearest map takes the larger of both
+      // maps' errors per face, so that it shrinks where either missed, before the curvature field
+      // is tried (elk at 5000 quads: uniform 1.20, error step 1.83, both errors 0.83 %; skull:
+      // 1.03, 1.07, both 0.89 % where the curvature field gave 0.95).
+      enum class Next { error, combined, curvature } next = Next::error;
+      bool curvature_tried = false;
+      std::vector<double> missed;  // per face of `mesh`: the errors of the last step not nearer (Next::combined)
       for (int step = 1; step <= kSizedSteps; ++step) {
         const MapAttempt& from = attempts[kept];
         std::string reason = "attempt " + std::to_string(kept) + " is " + fixed(from.hausdorff, 2) + " % from the input: ";
         double spacing = from.h;
-        if (error_next) {
+        if (next != Next::curvature) {
           qr::ErrorSizeOptions error_options;
           error_options.edge_length = from.h;
           error_options.target = kErrorAim * kHausdorffTarget / 100 * diagonal;
-          face_scale = qr::error_size_field(mesh, design.frames, from.scale,
-                                            face_errors(from.quads, from.h, measured, measured_tree, mesh, mesh_tree),
-                                            error_options);
+          std::vector<double> errors = face_errors(from.quads, from.h, measured, measured_tree, mesh, mesh_tree);
+          if (next == Next::combined)
+            for (std::size_t f = 0; f < errors.size(); ++f) errors[f] = std::max(errors[f], missed[f]);
+          face_scale = qr::error_size_field(mesh, design.frames, from.scale, errors, error_options);
           // The shrunk faces' quads come from the faces with slack, but a seamless map follows the
           // field only in part: the spacing is corrected for the count the measured map had.
           if (!length_option->count()) spacing *= std::sqrt(double(from.quads.faces.size()) / target_faces);
-          reason += "error size field, step " + std::to_string(step);
+          reason += next == Next::combined ? "error size field with the last step's misses, step " : "error size field, step ";
+          reason += std::to_string(step);
         } else {
           face_scale = curvature_field(kRetrySizeTolerance);
           curvature_tried = true;
           reason += "the error size field did not get nearer: curvature size field";
         }
         MapAttempt sized = igm_attempt(spacing);
-        if (error_next) sized.size_field = "error";
+        if (next != Next::curvature) sized.size_field = "error";
         bool better = false;
         if (sized.extraction.valid) {
           place(sized);
           better = within_count(sized) && measure(sized) < attempts[kept].hausdorff;
         }
+        std::vector<double> sized_errors;  // where a plain error step that is not nearer missed
+        if (!better && next == Next::error && sized.hausdorff >= 0)
+          sized_errors = face_errors(sized.quads, sized.h, measured, measured_tree, mesh, mesh_tree);
         add(std::move(sized), reason);
         if (better) kept = attempts.size() - 1;
         release_unkept();
-        if (attempts[kept].hausdorff <= kHausdorffTarget || (!better && curvature_tried)) break;
-        error_next = better;
+        if (attempts[kept].hausdorff <= kHausdorffTarget) break;
+        if (better) next = Next::error;
+        else if (!sized_errors.empty()) next = Next::combined, missed = std::move(sized_errors);
+        else if (!curvature_tried) next = Next::curvature;
+        else break;
       }
     }
     MapAttempt& map = attempts[kept];

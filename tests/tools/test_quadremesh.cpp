@@ -277,7 +277,7 @@ TEST_CASE("quadremesh: quads more than 1 % from the input are redone with the si
   const auto report = nlohmann::json::parse(contents(box.dir / "r.json"));
   const auto& attempts = report["param"]["attempts"];
   REQUIRE(attempts.size() >= 2);
-  REQUIRE(attempts.size() <= 7);  // at most six sized maps
+  REQUIRE(attempts.size() <= 14);  // at most six sized steps (each nudged once when it fails validation) and a finer map
   CHECK(attempts[0]["size_field"] == "uniform");
   CHECK(attempts[0]["reason"] == "the requested spacing");
   REQUIRE(attempts[0]["hausdorff"].get<double>() > 1.0);  // the case this test is about
@@ -288,7 +288,8 @@ TEST_CASE("quadremesh: quads more than 1 % from the input are redone with the si
     INFO("attempt " << i << ": " << a.dump());
     if (i > 0 && a["size_field"] != "curvature") {  // the curvature field at most once, after an error step not nearer
       CHECK(a["size_field"] == "error");
-      CHECK(a["reason"].get<std::string>().find("error size field, step " + std::to_string(i)) != std::string::npos);
+      const std::string reason = a["reason"];
+      CHECK((reason.find("error size field") != std::string::npos || reason.find("more quads than asked") != std::string::npos));
     }
     if (a["kept"] == true) {
       ++kept_count;
@@ -310,6 +311,32 @@ TEST_CASE("quadremesh: quads more than 1 % from the input are redone with the si
   const auto plain = nlohmann::json::parse(contents(box.dir / "u.json"));
   CHECK(plain["param"]["attempts"].size() == 1);
   CHECK(plain["distances_percent_of_diagonal"]["hausdorff"] == attempts[0]["hausdorff"]);
+}
+
+TEST_CASE("quadremesh: after an error step that is not nearer, the next takes both maps' errors", "[quadremesh][slow]") {
+  // elk (data/elk.obj, 3290 faces, CGAL's data, CC0) at 5000 quads: the uniform map is 1.20 % from
+  // the input, its error step 1.83 % (it missed elsewhere); the step on both maps' errors 0.83 %
+  // (session 13; before, the curvature size field's 1.64 % ended the retry and the uniform map was kept).
+  Sandbox box("both_errors");
+  const Run run = box.run(quoted(kData + "/elk.obj") + " out.obj --faces 5000 --report r.json --quiet");
+  INFO("stderr: " << run.err);
+  REQUIRE(run.exit_code == 0);
+  const auto report = nlohmann::json::parse(contents(box.dir / "r.json"));
+  const auto& attempts = report["param"]["attempts"];
+  REQUIRE(attempts.size() >= 3);
+  REQUIRE(attempts[0]["hausdorff"].get<double>() > 1.0);  // the case this test is about
+  REQUIRE(attempts[1]["hausdorff"].get<double>() > attempts[0]["hausdorff"].get<double>());
+  const auto& both = attempts[2];
+  INFO("attempt 2: " << both.dump());
+  CHECK(both["size_field"] == "error");
+  CHECK(both["reason"].get<std::string>().find("attempt 0 is") == 0);  // from the nearest, the uniform map
+  CHECK(both["reason"].get<std::string>().find("with the last step's misses") != std::string::npos);
+  CHECK(both["kept"] == true);
+  const double kept = report["distances_percent_of_diagonal"]["hausdorff"].get<double>();
+  CHECK(kept < 1.0);
+  CHECK(kept == Approx(both["hausdorff"].get<double>()).epsilon(1e-12));
+  CHECK(std::abs(report["face_count"]["obtained"].get<int>() - 5000) < 0.15 * 5000);
+  CHECK(report["topology"]["output"]["euler"] == 0);
 }
 
 TEST_CASE("quadremesh: stretched quads shrink as a whole in the error size field", "[quadremesh][slow]") {
