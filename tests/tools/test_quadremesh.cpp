@@ -277,7 +277,7 @@ TEST_CASE("quadremesh: quads more than 1 % from the input are redone with the si
   const auto report = nlohmann::json::parse(contents(box.dir / "r.json"));
   const auto& attempts = report["param"]["attempts"];
   REQUIRE(attempts.size() >= 2);
-  REQUIRE(attempts.size() <= 14);  // at most six sized steps (each nudged once when it fails validation) and a finer map
+  REQUIRE(attempts.size() <= 7);  // at most six sized maps
   CHECK(attempts[0]["size_field"] == "uniform");
   CHECK(attempts[0]["reason"] == "the requested spacing");
   REQUIRE(attempts[0]["hausdorff"].get<double>() > 1.0);  // the case this test is about
@@ -289,7 +289,8 @@ TEST_CASE("quadremesh: quads more than 1 % from the input are redone with the si
     if (i > 0 && a["size_field"] != "curvature") {  // the curvature field at most once, after an error step not nearer
       CHECK(a["size_field"] == "error");
       const std::string reason = a["reason"];
-      CHECK((reason.find("error size field") != std::string::npos || reason.find("more quads than asked") != std::string::npos));
+      CHECK(reason.find("error size field") != std::string::npos);  // its own errors, or with the last step's misses
+      CHECK(reason.find(", step " + std::to_string(i)) != std::string::npos);
     }
     if (a["kept"] == true) {
       ++kept_count;
