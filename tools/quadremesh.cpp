@@ -983,7 +983,13 @@ int main(int argc, char** argv) {
         bool better = false;
         if (sized.extraction.valid) {
           place(sized);
-          better = within_count(sized) && measure(sized) < attempts[kept].hausdorff;
+          // Nearer, and with no more quads turned over: a flipped quad is a defect, a distance
+          // below the kept one only a better figure (skull at 5000 quads: the both-errors step was
+          // 0.89 % against 1.03 % but turned 3 quads over and left 20 irregular vertices for 14
+          // singularities; the curvature step after it, 0.95 %, none and 14).
+          const MapAttempt& near = attempts[kept];
+          better = within_count(sized) && measure(sized) < near.hausdorff &&
+                   (!near.metrics || sized.metrics->flipped_faces <= near.metrics->flipped_faces);
         }
         std::vector<double> sized_errors;  // where a plain error step that is not nearer missed
         if (!better && next == Next::error && sized.hausdorff >= 0)
