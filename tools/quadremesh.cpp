@@ -983,13 +983,16 @@ int main(int argc, char** argv) {
         bool better = false;
         if (sized.extraction.valid) {
           place(sized);
-          // Nearer, and with no more quads turned over: a flipped quad is a defect, a distance
-          // below the kept one only a better figure (skull at 5000 quads: the both-errors step was
-          // 0.89 % against 1.03 % but turned 3 quads over and left 20 irregular vertices for 14
-          // singularities; the curvature step after it, 0.95 %, none and 14).
+          // Nearer; and one that reaches the target must not turn more quads over than the kept
+          // map: a flipped quad is a defect, a distance below 1 % only a better figure (skull at
+          // 5000 quads: the both-errors step reached 0.89 % from 1.03 % but turned 3 quads over
+          // (2 before) and left 20 irregular vertices for 14 singularities; the curvature step
+          // after it, 0.95 %, none and 14). Above the target the nearer map leads (rocker_arm's
+          // error steps 1.63 % with none, 1.52 % with 1, then 1.05 %).
           const MapAttempt& near = attempts[kept];
           better = within_count(sized) && measure(sized) < near.hausdorff &&
-                   (!near.metrics || sized.metrics->flipped_faces <= near.metrics->flipped_faces);
+                   (sized.hausdorff > kHausdorffTarget || !near.metrics ||
+                    sized.metrics->flipped_faces <= near.metrics->flipped_faces);
         }
         std::vector<double> sized_errors;  // where a plain error step that is not nearer missed
         if (!better && next == Next::error && sized.hausdorff >= 0)
@@ -1173,7 +1176,8 @@ int main(int argc, char** argv) {
                          {"calibration", a.calibration},
                          {"size_field", a.size_field},
                          {"kept", &a == &map},
-                         {"hausdorff", a.hausdorff >= 0 ? nlohmann::json(a.hausdorff) : nlohmann::json()}});
+                         {"hausdorff", a.hausdorff >= 0 ? nlohmann::json(a.hausdorff) : nlohmann::json()},
+                         {"flipped_quads", a.metrics ? nlohmann::json(a.metrics->flipped_faces) : nlohmann::json()}});
       param_report["h"] = map.h;
       param_report["attempts"] = tried;
       if (igm) param_report["igm"] = igm_json(*igm);
