@@ -11,6 +11,7 @@
 // means exactly "accepted by the loader".
 #include "field/conditioning.h"
 #include "field/features.h"
+#include "field/fine_relief.h"
 #include "field/union_find.h"
 
 #include <CGAL/AABB_face_graph_triangle_primitive.h>
@@ -600,6 +601,28 @@ void remesh_components(Surface& surface, Surface::Property_map<Surface::Face_ind
            std::to_string(options.bend_radius) + " h)");
 }
 
+// Marks the vertices of the sharp edges on relief finer than the quads (fine_relief.h) as
+// kOnPhongSurface, so that detect_features (features.h) takes no edge at them for a feature: the
+// quads smooth over the relief. The surface is not moved. Returns the number of such edges.
+long long release_fine_relief(TriMesh& mesh, double h, const ConditioningOptions& options) {
+  if (!(h > 0) || !(options.relief_spacing > 0)) return 0;
+  const std::vector<char> relief = fine_relief_edges(mesh, h, options.feature_angle_deg, options.relief_spacing,
+                                                     options.crease_line_length, options.relief_share);
+  const long long count = std::count(relief.begin(), relief.end(), 1);
+  if (count == 0) return 0;
+  OpenMesh::VPropHandleT<char> mark;
+  if (!mesh.get_property_handle(mark, kOnPhongSurface)) {
+    mesh.add_property(mark, kOnPhongSurface);
+    for (auto v : mesh.vertices()) mesh.property(mark, v) = 0;
+  }
+  for (auto e : mesh.edges())
+    if (relief[e.idx()]) {
+      const auto he = mesh.halfedge_handle(e, 0);
+      mesh.property(mark, mesh.from_vertex_handle(he)) = mesh.property(mark, mesh.to_vertex_handle(he)) = 1;
+    }
+  return count;
+}
+
 }  // namespace
 
 long long ConditioningReport::count(const std::string& key) const {
@@ -627,10 +650,16 @@ ConditionedMesh condition_soup(const std::string& path, const PolygonSoup& soup,
   TriMesh reference;
   report.input_vertices = static_cast<int>(soup.points.size());
   report.input_faces = soup.n_faces();
+  double h = 0;  // the quad edge length, once known (not with options.strict)
   auto finish = [&](const TriMesh& mesh) {
     report.output_vertices = static_cast<int>(mesh.n_vertices());
     report.output_faces = static_cast<int>(mesh.n_faces());
-    return ConditionedMesh{mesh, std::move(report), std::move(reference)};
+    ConditionedMesh out{mesh, {}, std::move(reference)};
+    note(report, "fine_relief_released", release_fine_relief(out.mesh, h, options),
+         "sharp edges on relief finer than the quads (sharp lines within " + std::to_string(options.relief_spacing) +
+             " h on both sides, e.g. a thread): no features, the quads smooth over them");
+    out.report = std::move(report);
+    return out;
   };
   if (options.strict) {
     report.components = -1;  // not computed
@@ -655,7 +684,7 @@ ConditionedMesh condition_soup(const std::string& path, const PolygonSoup& soup,
     repair_mesh(surface, report);
   }
   // h and the zero-area tolerance of the repaired mesh as a whole, before anything is dropped.
-  const double h = quad_edge_length(surface, options);
+  h = quad_edge_length(surface, options);
   const double zero_area = zero_area_tolerance(surface);
   auto component = drop_junk_components(surface, h, zero_area, options, report);
   remesh_components(surface, component, h, zero_area, options, report, reference);

@@ -80,6 +80,16 @@ struct ConditioningOptions {
   double planar_angle_deg = 1;
   int planar_facets = 3;
   int remesh_iterations = 3;
+  // Sharp lines with other sharp lines nearly parallel within relief_spacing * h on both sides
+  // (a screw's thread, knurling: fine_relief.h) are released as features, whether remeshed or
+  // not: quads of side h cannot follow them. m3x10_screw at 5000 quads (pitch 2.3 h, flanks 1.7 h,
+  // flat crests and roots 0.3 h wide): 362 quads + 6, 29.9 % with its thread as features, 4984 + 2,
+  // 1.7 % without. 1.5 missed the screw's flanks. 0 keeps them. Only lines at least
+  // crease_line_length * h long count, and only when relief makes at least relief_share of the
+  // sharp edges' length: the part is threaded or knurled (couplingdown's stepped bores are relief
+  // by the rest, and releasing them took it from 1.6 to 3.5 %).
+  double relief_spacing = 2;
+  double relief_share = 0.5;
 };
 
 // What conditioning changed. Each change has a stable key (e.g. "duplicate_vertices_merged"), a

@@ -261,6 +261,13 @@ std::vector<Gap> gaps(const QuadMesh& quads, const TriMesh& input, double tolera
 int snap_to_missed_points(QuadMesh& quads, const TriMesh& input, const SurfaceTree& input_tree,
                           const std::vector<bool>& fixed, double tolerance, int rounds) {
   if (quads.faces.empty()) return 0;
+  // A vertex is tried for at most this many gaps a round. Where the quads lie far from the input
+  // nearly every input point is a gap and the same few vertices were tried for each, at a cost
+  // that grows with their valence: m3x10_screw's PGP quads at 5000 (368 faces, a vertex of valence
+  // 112) had 19000 gaps, up to 14175 tries of one vertex a round, 82 s; bounded, 1 s. On quads that
+  // fit, a vertex is a candidate at most 31 times a round on 15 of the 16 regression meshes of
+  // docs/remesh.md (session 13) and 64 or more on rocker_arm, whose output is the same bounded.
+  constexpr int kMaxTriesPerRound = 64;
   const double kMaxTurn = std::cos(M_PI / 3);
   std::vector<std::vector<int>> faces_of(quads.points.size());
   for (size_t f = 0; f < quads.faces.size(); ++f)
@@ -303,15 +310,16 @@ int snap_to_missed_points(QuadMesh& quads, const TriMesh& input, const SurfaceTr
     if (round == 0) first_largest = largest;
     if (round == rounds || missed.empty()) break;
     std::vector<bool> busy(quads.points.size(), false);  // on a face whose vertex moved this round
+    std::vector<int> tries(quads.points.size(), 0);  // moves tried this round, per vertex
     for (const Gap& gap : missed) {
       // The vertices of the closest polygon that may move, nearest first; the first valid move is made.
       std::vector<int> order;
       for (int v : quads.faces[gap.polygon])
-        if (!held[v] && !busy[v]) order.push_back(v);
+        if (!held[v] && !busy[v] && tries[v] < kMaxTriesPerRound) order.push_back(v);
       std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
         return (quads.points[a] - gap.point).sqrnorm() < (quads.points[b] - gap.point).sqrnorm();
       });
-      const auto it = std::find_if(order.begin(), order.end(), [&](int v) { return try_move(v, gap.point); });
+      const auto it = std::find_if(order.begin(), order.end(), [&](int v) { return ++tries[v], try_move(v, gap.point); });
       if (it == order.end()) continue;
       const int best = *it;
       ++moves;

@@ -2,11 +2,14 @@
 // distance bounds the surface distance (what lets the search for missed points skip tree queries),
 // and a quad corner pulled off the cube's corner is snapped back onto it.
 #include "remesh/project.h"
+#include "remesh/quad_io.h"
 #include "tests/shapes.h"
 
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <chrono>
+#include <string>
 #include <cmath>
 #include <vector>
 
@@ -104,4 +107,28 @@ TEST_CASE("snapping keeps the quads when every input point is within the toleran
   const QuadMesh before = quads;
   CHECK(snap_to_missed_points(quads, input, input_tree, std::vector<bool>(quads.points.size(), false), 0.05) == 0);
   CHECK(quads.points == before.points);
+}
+
+TEST_CASE("snapping stays quick when the quads lie far from the input", "[project]") {
+  // m3x10_screw's PGP quads at 5000 (the session-12 output: 368 faces, a vertex of valence 112,
+  // 30 % of the diagonal off the thread): nearly every input point is a gap, and the vertices of
+  // the few polygons nearest them were tried for each (82 s). Each vertex is now tried at most a
+  // bounded number of times a round; the snapping's own checks still hold: the largest gap grows
+  // by no move kept.
+  const TriMesh input = load_mesh(std::string(QR_DATA_DIR) + "/m3x10_screw.obj");
+  const SurfaceTree input_tree(input);
+  QuadMesh quads = read_quad_mesh(std::string(QR_DATA_DIR) + "/m3x10_screw_pgp_quads.obj");
+  const double h = 0.217557;  // the run's quad edge length
+  auto largest_gap = [&] {
+    const SurfaceTree quad_tree(quads);
+    double gap = 0;
+    for (const auto v : input.vertices()) gap = std::max(gap, quad_tree.distance(input.point(v)));
+    return gap;
+  };
+  const double before = largest_gap();
+  const auto start = std::chrono::steady_clock::now();
+  snap_to_missed_points(quads, input, input_tree, std::vector<bool>(quads.points.size(), false), 0.5 * h);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  CHECK(seconds < 10);  // 82 s before the bound, about 1 s after on the shared 2-core machine
+  CHECK(largest_gap() <= before);
 }
