@@ -84,11 +84,12 @@ struct ConditioningOptions {
   // (a screw's thread, knurling: fine_relief.h) are released as features, whether remeshed or
   // not: quads of side h cannot follow them. m3x10_screw at 5000 quads (pitch 2.3 h, flanks 1.7 h,
   // flat crests and roots 0.3 h wide): 362 quads + 6, 29.9 % with its thread as features, 4984 + 2,
-  // 1.7 % without. 1.5 missed the screw's flanks. 0 keeps them. Only lines at least
+  // 1.7 % without; at 10000 quads (flanks 2.4 h) 11072 + 70, 4.7 % -> 10105 + 0, 0.49 %. 1.5 missed
+  // the flanks at 5000, 2 and 2.5 at 10000 (on the remeshed screw). 0 keeps them. Only lines at least
   // crease_line_length * h long count, and only when relief makes at least relief_share of the
   // sharp edges' length: the part is threaded or knurled (couplingdown's stepped bores are relief
   // by the rest, and releasing them took it from 1.6 to 3.5 %).
-  double relief_spacing = 2;
+  double relief_spacing = 3;
   double relief_share = 0.5;
 };
 

@@ -68,7 +68,7 @@ std::vector<char> fine_relief_edges(const TriMesh& mesh, double h, double featur
             if (d.sqrnorm() > radius * radius || std::abs(OpenMesh::dot(dir[g], dir[e])) < parallel) continue;
             // Off the edge's line: by a quarter of the radius for edges of the same line (those
             // further along it, turning less than 20 degrees within the radius, stay below 0.18 of
-            // it: their sagitta), by a sixteenth for another line (a thread's flat crest, 0.19 r
+            // it: their sagitta), by a sixteenth for another line (a thread's flat crest, 0.1 r
             // wide on m3x10_screw at 5000 quads, is two lines).
             const Vec3 off = d - dir[e] * OpenMesh::dot(d, dir[e]);
             if (off.norm() < radius / (line[g] == line[e] ? 4 : 16)) continue;

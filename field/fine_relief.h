@@ -13,7 +13,7 @@ namespace qr {
 
 // Which interior sharp edges of `mesh` (dihedral angle above feature_angle_deg) lie on fine relief
 // at quad edge length h. A sharp edge has a neighbour on a side when a sharp edge nearly parallel to
-// it (within 20 degrees) has its midpoint within spacing * h of the edge's midpoint and off the
+// it (within 20 degrees) has its midpoint within spacing * h (conditioning: 3 h) of the edge's midpoint and off the
 // edge's line (by a quarter of that on the same line, a sixteenth on another), on that side of it
 // (the side of the surface across the edge, about the mean normal of its two faces). An edge with neighbours on both sides is relief;
 // a thin wall's rim or a chamfer has them on one side only. Lines of sharp edges (features.h
