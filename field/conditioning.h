@@ -124,7 +124,8 @@ struct ConditionedMesh {
 
 // Reads `path` as a raw polygon soup (read_polygon_soup), repairs it and returns the mesh with the
 // report. A mesh that loads as it is, and needs neither dropping nor remeshing, is returned exactly
-// as load_mesh returns it (vertex numbers of the file, isolated vertices kept). Always refused, with
+// as load_mesh returns it (vertex numbers of the file, isolated vertices kept; fine relief only
+// adds the kOnPhongSurface vertex marks, relief_spacing). Always refused, with
 // load_mesh's message: unreadable files, no faces, non-finite coordinates, out-of-range indices. With
 // options.strict every input load_mesh refuses is refused. The result passes load_mesh's checks
 // (manifold, consistently oriented, no zero-area face); should a repair fall short, InputError names
