@@ -80,6 +80,17 @@ struct ConditioningOptions {
   double planar_angle_deg = 1;
   int planar_facets = 3;
   int remesh_iterations = 3;
+  // Sharp lines with other sharp lines nearly parallel within relief_spacing * h on both sides
+  // (a screw's thread, knurling: fine_relief.h) are released as features, whether remeshed or
+  // not: quads of side h cannot follow them. m3x10_screw at 5000 quads (pitch 2.3 h, flanks 1.7 h,
+  // flat crests and roots 0.3 h wide): 362 quads + 6, 29.9 % with its thread as features, 4984 + 2,
+  // 1.7 % without; at 10000 quads (flanks 2.4 h) 11072 + 70, 4.7 % -> 10105 + 0, 0.49 %. 1.5 missed
+  // the flanks at 5000, 2 and 2.5 at 10000 (on the remeshed screw). 0 keeps them. Only lines at least
+  // crease_line_length * h long count, and only when relief makes at least relief_share of the
+  // sharp edges' length: the part is threaded or knurled (couplingdown's stepped bores are relief
+  // by the rest, and releasing them took it from 1.6 to 3.5 %).
+  double relief_spacing = 3;
+  double relief_share = 0.5;
 };
 
 // What conditioning changed. Each change has a stable key (e.g. "duplicate_vertices_merged"), a
@@ -113,7 +124,8 @@ struct ConditionedMesh {
 
 // Reads `path` as a raw polygon soup (read_polygon_soup), repairs it and returns the mesh with the
 // report. A mesh that loads as it is, and needs neither dropping nor remeshing, is returned exactly
-// as load_mesh returns it (vertex numbers of the file, isolated vertices kept). Always refused, with
+// as load_mesh returns it (vertex numbers of the file, isolated vertices kept; fine relief only
+// adds the kOnPhongSurface vertex marks, relief_spacing). Always refused, with
 // load_mesh's message: unreadable files, no faces, non-finite coordinates, out-of-range indices. With
 // options.strict every input load_mesh refuses is refused. The result passes load_mesh's checks
 // (manifold, consistently oriented, no zero-area face); should a repair fall short, InputError names
