@@ -9,13 +9,16 @@
 #include <CGAL/Surface_mesh_simplification/Policies/Edge_collapse/Count_stop_predicate.h>
 #include <CGAL/Surface_mesh_simplification/Policies/Edge_collapse/LindstromTurk_cost.h>
 #include <CGAL/Surface_mesh_simplification/Policies/Edge_collapse/LindstromTurk_placement.h>
+#include <CGAL/Surface_mesh_simplification/Edge_collapse_visitor_base.h>
 #include <CGAL/Surface_mesh_simplification/edge_collapse.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <optional>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -128,6 +131,180 @@ void collapse_shortest(TriMesh& mesh, std::size_t target_faces) {
   mesh.garbage_collection();
 }
 
+// Inputs with at least this many faces (after the first pass) are coarsened in two halves on two
+// threads (split_in_two); smaller ones in one piece, where threads gain less than they cost.
+constexpr std::size_t kSplitFaces = 20000;
+// The band the seam pass may change: vertices within this many rings of the seam.
+constexpr int kBandRings = 3;
+
+// Two halves of `mesh` for coarsening in parallel (0 or 1 per face): the faces below and above the
+// median of their centroids along the bounding box's longest axis (ties by face number, so the cut
+// depends on the mesh alone). Each half must be a manifold mesh of its own: where a vertex's faces
+// of one half form two or more fans (the cut zigzags through its ring), all its faces go to half 0,
+// until no vertex has that.
+std::vector<char> split_in_two(const TriMesh& mesh) {
+  Vec3 lo(1e300, 1e300, 1e300), hi(-1e300, -1e300, -1e300);
+  for (const auto v : mesh.vertices()) lo.minimize(mesh.point(v)), hi.maximize(mesh.point(v));
+  const Vec3 extent = hi - lo;
+  const int axis = extent[0] >= extent[1] && extent[0] >= extent[2] ? 0 : extent[1] >= extent[2] ? 1 : 2;
+  std::vector<std::pair<double, int>> order;
+  order.reserve(mesh.n_faces());
+  for (const auto f : mesh.faces()) order.emplace_back(mesh.calc_face_centroid(f)[axis], f.idx());
+  const auto middle = order.begin() + static_cast<std::ptrdiff_t>(order.size() / 2);
+  std::nth_element(order.begin(), middle, order.end());
+  std::vector<char> side(mesh.n_faces(), 0);
+  for (auto it = middle; it != order.end(); ++it) side[it->second] = 1;
+  // Fans per half around v: runs of faces of that half in the cyclic order around v (a border gap
+  // breaks a run, as a face of the other half does).
+  auto fans = [&](OpenMesh::VertexHandle v, int s) {
+    std::vector<int> ring;  // per outgoing halfedge: its face's half, or -1 at a border
+    for (const auto h : mesh.voh_range(v)) ring.push_back(mesh.is_boundary(h) ? -1 : side[mesh.face_handle(h).idx()]);
+    int runs = 0;
+    for (std::size_t i = 0; i < ring.size(); ++i) runs += ring[i] == s && ring[(i + ring.size() - 1) % ring.size()] != s;
+    return runs;
+  };
+  for (bool changed = true; changed;) {
+    changed = false;
+    for (const auto v : mesh.vertices())
+      if (fans(v, 0) > 1 || fans(v, 1) > 1) {
+        for (const auto f : mesh.vf_range(v)) side[f.idx()] = 0;
+        changed = true;
+      }
+  }
+  return side;
+}
+
+// The faces of `mesh` in half `s` of `side` as a CGAL surface, in OpenMesh's vertex and face order
+// (so the collapse sequence depends on the input only; isolated vertices go to half 0), with
+// "v:source" (each vertex's number in `mesh`), "e:kept" (kept_between(a, b) of its ends) and
+// "e:held" (kept, or on the cut between the halves: edges the collapses leave alone).
+template <class KeptBetween>
+Surface surface_of(const TriMesh& mesh, const std::vector<char>& side, int s, const KeptBetween& kept_between) {
+  Surface surface;
+  std::vector<Surface::Vertex_index> vertex(mesh.n_vertices());
+  auto source = surface.add_property_map<Surface::Vertex_index, int>("v:source", -1).first;
+  for (const auto v : mesh.vertices()) {
+    bool in = mesh.is_isolated(v) && s == 0;
+    for (const auto f : mesh.vf_range(v)) in = in || side[f.idx()] == s;
+    if (!in) continue;
+    const Vec3& p = mesh.point(v);
+    vertex[v.idx()] = surface.add_vertex(Kernel::Point_3(p[0], p[1], p[2]));
+    source[vertex[v.idx()]] = v.idx();
+  }
+  for (const auto f : mesh.faces()) {
+    if (side[f.idx()] != s) continue;
+    std::vector<Surface::Vertex_index> corners;
+    for (const auto v : mesh.fv_range(f)) corners.push_back(vertex[v.idx()]);
+    if (surface.add_face(corners) == Surface::null_face())
+      throw InputError("coarsening: face " + std::to_string(f.idx()) + " cannot be added (non-manifold input)");
+  }
+  auto kept = surface.add_property_map<Surface::Edge_index, bool>("e:kept", false).first;
+  auto held = surface.add_property_map<Surface::Edge_index, bool>("e:held", false).first;
+  for (const auto e : surface.edges()) {
+    kept[e] = kept_between(source[surface.vertex(e, 0)], source[surface.vertex(e, 1)]);
+    held[e] = kept[e] || (surface.is_border(e) && !mesh.is_boundary(mesh.edge_handle(mesh.find_halfedge(
+                                                       OpenMesh::VertexHandle(source[surface.vertex(e, 0)]),
+                                                       OpenMesh::VertexHandle(source[surface.vertex(e, 1)])))));
+  }
+  return surface;
+}
+
+// Keeps "v:source" with the vertex that stays where it is. A collapse next to a held edge puts the
+// merged vertex at the held end (Constrained_placement), but CGAL may keep the other end's index:
+// the held end's number moves to it, so the cut's vertices are found by number when the halves join.
+class KeepHeldSource : public SMS::Edge_collapse_visitor_base<Surface> {
+ public:
+  explicit KeepHeldSource(Surface& surface)
+      : surface_(&surface),
+        source_(surface.property_map<Surface::Vertex_index, int>("v:source").first),
+        held_(surface.property_map<Surface::Edge_index, bool>("e:held").first) {}
+  void OnCollapsing(const SMS::Edge_profile<Surface>& profile, const boost::optional<Kernel::Point_3>&) {
+    pending_ = is_held(profile.v0()) ? source_[profile.v0()] : is_held(profile.v1()) ? source_[profile.v1()] : -1;
+  }
+  void OnCollapsed(const SMS::Edge_profile<Surface>&, Surface::Vertex_index v) {
+    if (pending_ >= 0) source_[v] = pending_;
+  }
+
+ private:
+  bool is_held(Surface::Vertex_index v) const {
+    for (const auto h : CGAL::halfedges_around_target(v, *surface_))
+      if (held_[surface_->edge(h)]) return true;
+    return false;
+  }
+  Surface* surface_;
+  Surface::Property_map<Surface::Vertex_index, int> source_;
+  Surface::Property_map<Surface::Edge_index, bool> held_;
+  int pending_ = -1;
+};
+
+// Lindstrom-Turk collapses on `surface` until it has fewer than `edges` edges (or none is left
+// that may go): the edges of its "e:held" map stay, and so do their vertices (Constrained_placement,
+// KeepHeldSource);
+// a collapse that turns a face normal by more than 90 degrees is refused.
+void collapse_lindstrom_turk(Surface& surface, std::size_t edges) {
+  const auto held = surface.property_map<Surface::Edge_index, bool>("e:held").first;
+  const SMS::Count_stop_predicate<Surface> stop(edges);
+  const SMS::Constrained_placement<SMS::LindstromTurk_placement<Surface>, decltype(held)> placement(held);
+  const SMS::Bounded_normal_change_filter<> filter;
+  SMS::edge_collapse(surface, stop,
+                     CGAL::parameters::edge_is_constrained_map(held)
+                         .get_cost(SMS::LindstromTurk_cost<Surface>())
+                         .get_placement(placement)
+                         .filter(filter)
+                         .visitor(KeepHeldSource(surface)));
+}
+
+// The two coarsened halves as one surface (half 0's vertices and faces first, then half 1's; the
+// cut's vertices, which neither half moved, once), with "e:kept" as the halves had it and "e:held"
+// everywhere but the band of `rings` rings around the cut, so that a pass on it coarsens only the
+// cut's strip, still at the input's resolution.
+Surface merged(const std::array<Surface, 2>& half, int rings) {
+  Surface out;
+  auto source = out.add_property_map<Surface::Vertex_index, int>("v:source", -1).first;
+  auto kept = out.add_property_map<Surface::Edge_index, bool>("e:kept", false).first;
+  auto held = out.add_property_map<Surface::Edge_index, bool>("e:held", true).first;
+  int sources = 0;
+  for (const Surface& h : half)
+    for (const auto v : h.vertices()) sources = std::max(sources, h.property_map<Surface::Vertex_index, int>("v:source").first[v] + 1);
+  std::vector<Surface::Vertex_index> by_source(sources);  // default: null
+  std::vector<char> band;
+  std::vector<Surface::Vertex_index> frontier;
+  for (const Surface& h : half) {
+    const auto h_source = h.property_map<Surface::Vertex_index, int>("v:source").first;
+    std::vector<Surface::Vertex_index> vertex(h.number_of_vertices() + h.number_of_removed_vertices());
+    for (const auto v : h.vertices()) {
+      Surface::Vertex_index& w = by_source[h_source[v]];
+      if (w != Surface::null_vertex()) {
+        frontier.push_back(w);  // on the cut: already added by half 0
+      } else {
+        w = out.add_vertex(h.point(v));
+        source[w] = h_source[v];
+      }
+      vertex[v] = w;
+    }
+    for (const auto f : h.faces()) {
+      std::vector<Surface::Vertex_index> corners;
+      for (const auto v : CGAL::vertices_around_face(h.halfedge(f), h)) corners.push_back(vertex[v]);
+      if (out.add_face(corners) == Surface::null_face())
+        throw InputError("coarsening: the halves do not join (face " + std::to_string(std::size_t(f)) + ")");
+    }
+    const auto h_kept = h.property_map<Surface::Edge_index, bool>("e:kept").first;
+    for (const auto e : h.edges())
+      if (h_kept[e]) kept[out.edge(out.halfedge(vertex[h.vertex(e, 0)], vertex[h.vertex(e, 1)]))] = true;
+  }
+  band.assign(out.number_of_vertices(), 0);
+  for (const auto v : frontier) band[v] = 1;
+  for (int r = 0; r < rings; ++r) {
+    std::vector<Surface::Vertex_index> next;
+    for (const auto v : frontier)
+      for (const auto w : CGAL::vertices_around_target(out.halfedge(v), out))
+        if (!band[w]) band[w] = 1, next.push_back(w);
+    frontier = std::move(next);
+  }
+  for (const auto e : out.edges()) held[e] = kept[e] || !band[out.vertex(e, 0)] || !band[out.vertex(e, 1)];
+  return out;
+}
+
 }  // namespace
 
 CoarseningResult coarsen(const TriMesh& mesh, const CoarseningOptions& options) {
@@ -173,41 +350,44 @@ CoarseningResult coarsen(const TriMesh& mesh, const CoarseningOptions& options) 
   const TriMesh& source = first ? *first : mesh;
   auto input_index = [&](OpenMesh::VertexHandle v) { return first ? first->property(input_vertex, v) : v.idx(); };
 
-  // The copy keeps OpenMesh's vertex and face order, so the collapse sequence depends on the input only.
+  // Whether an edge of `source` between its vertices a and b is a kept edge: the first pass neither
+  // moved nor removed the kept edges' vertices, so a kept edge of `source` is an edge between two
+  // such vertices that is a kept edge of the input.
+  auto kept_between = [&](int a, int b) {
+    const OpenMesh::VertexHandle ia(input_index(OpenMesh::VertexHandle(a))), ib(input_index(OpenMesh::VertexHandle(b)));
+    if (!kept_vertex[ia.idx()] || !kept_vertex[ib.idx()]) return false;
+    const auto h = mesh.find_halfedge(ia, ib);
+    return h.is_valid() && is_kept(mesh.edge_handle(h));
+  };
+  constexpr double edges_per_face = 1.5;  // of a closed triangle mesh: the stop counts edges
   Surface surface;
-  surface.reserve(source.n_vertices(), source.n_edges(), source.n_faces());
-  std::vector<Surface::Vertex_index> vertex(source.n_vertices());
-  for (const auto v : source.vertices()) {
-    const Vec3& p = source.point(v);
-    vertex[v.idx()] = surface.add_vertex(Kernel::Point_3(p[0], p[1], p[2]));
+  if (source.n_faces() < kSplitFaces) {
+    const std::vector<char> all(source.n_faces(), 0);
+    surface = surface_of(source, all, 0, kept_between);
+    first.reset();  // the Lindstrom-Turk pass's peak memory without it
+    collapse_lindstrom_turk(surface, static_cast<std::size_t>(edges_per_face * target_faces));
+  } else {
+    // Two halves on two threads, their seam held, then the band along the seam (see split_in_two).
+    const std::vector<char> side = split_in_two(source);
+    std::array<Surface, 2> half;
+    std::array<double, 2> share{0, 0};  // of the target, by faces
+    for (char s : side) share[s] += target_faces / double(side.size());
+    std::size_t seam = 0;
+    for (const auto e : source.edges())
+      seam += !source.is_boundary(e) && side[source.face_handle(source.halfedge_handle(e, 0)).idx()] !=
+                                            side[source.face_handle(source.halfedge_handle(e, 1)).idx()];
+    for (int s = 0; s < 2; ++s) half[s] = surface_of(source, side, s, kept_between);
+    first.reset();
+    // Each half stops at its share of the target plus the seam's edges (held at the input's
+    // resolution), which the band pass then removes.
+    auto run = [&](int s) { collapse_lindstrom_turk(half[s], static_cast<std::size_t>(edges_per_face * share[s]) + seam); };
+    {
+      std::jthread other(run, 1);
+      run(0);
+    }
+    surface = merged(half, kBandRings);
+    collapse_lindstrom_turk(surface, static_cast<std::size_t>(edges_per_face * target_faces));
   }
-  for (const auto f : source.faces()) {
-    std::vector<Surface::Vertex_index> corners;
-    for (const auto v : source.fv_range(f)) corners.push_back(vertex[v.idx()]);
-    if (surface.add_face(corners) == Surface::null_face())
-      throw InputError("coarsening: face " + std::to_string(f.idx()) + " cannot be added (non-manifold input)");
-  }
-  // The first pass neither moved nor removed the kept edges' vertices: a kept edge of `source` is an
-  // edge between two such vertices that is a kept edge of the input.
-  auto kept = surface.add_property_map<Surface::Edge_index, bool>("e:kept", false).first;
-  for (const auto e : source.edges()) {
-    const OpenMesh::VertexHandle a(input_index(e.v0())), b(input_index(e.v1()));
-    if (!kept_vertex[a.idx()] || !kept_vertex[b.idx()]) continue;
-    const auto h = mesh.find_halfedge(a, b);
-    if (h.is_valid() && is_kept(mesh.edge_handle(h)))
-      kept[surface.edge(surface.halfedge(vertex[e.v0().idx()], vertex[e.v1().idx()]))] = true;
-  }
-  first.reset();  // the Lindstrom-Turk pass's peak memory without it
-
-  // A closed triangle mesh has 3/2 edges per face; the stop predicate counts edges.
-  const SMS::Count_stop_predicate<Surface> stop(static_cast<std::size_t>(1.5 * target_faces));
-  const SMS::Constrained_placement<SMS::LindstromTurk_placement<Surface>, decltype(kept)> placement(kept);
-  const SMS::Bounded_normal_change_filter<> filter;
-  SMS::edge_collapse(surface, stop,
-                     CGAL::parameters::edge_is_constrained_map(kept)
-                         .get_cost(SMS::LindstromTurk_cost<Surface>())
-                         .get_placement(placement)
-                         .filter(filter));
 
   // Built in place: OpenMesh meshes have no move constructor, so a std::move would copy it.
   TriMesh& coarse = result.mesh;

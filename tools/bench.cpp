@@ -7,7 +7,9 @@
 //   (each K: a row after K midpoint subdivisions, faces x 4^K)
 //   bench --subdivide K --write OUT.obj MESH: writes MESH after K subdivisions instead (a large
 //   input for the whole pipeline, e.g. igea x4 = 1,074,744 faces).
+#include "field/coarsen.h"
 #include "field/design.h"
+#include "field/topology.h"
 #include "field/field_io.h"
 #include "param/integer_grid_map.h"
 #include "param/pgp.h"
@@ -170,6 +172,35 @@ void run_param(const std::string& path, int subdivisions, double faces_per_quad,
               igm.first, igm.second, igm_result.c_str(), peak_mib());
   std::fflush(stdout);
 }
+// One row of --coarsen: the coarsening of the mesh (after k subdivisions) for `quads` quads, wall
+// and CPU seconds, and the coarse mesh's faces, Euler characteristic, components and smallest angle.
+void run_coarsen(const std::string& path, int k, double quads) {
+  TriMesh mesh = load_mesh(path);
+  for (int i = 0; i < k; ++i) mesh = subdivide(mesh);
+  double area = 0;
+  for (const auto f : mesh.faces()) area += mesh.calc_face_area(f);
+  CoarseningOptions options;
+  options.quad_edge_length = std::sqrt(area / quads);
+  CoarseningResult result;
+  const auto [wall, cpu] = timed([&] { result = coarsen(mesh, options); });
+  const Topology topology = compute_topology(result.coarsened ? result.mesh : mesh);
+  int euler = 0;
+  for (const auto& c : topology.components) euler += c.euler;
+  double min_angle = 180;
+  for (const auto f : result.mesh.faces()) {
+    Vec3 p[3];
+    int i = 0;
+    for (const auto v : result.mesh.fv_range(f)) p[i++] = result.mesh.point(v);
+    for (int j = 0; j < 3; ++j) {
+      const Vec3 a = p[(j + 1) % 3] - p[j], b = p[(j + 2) % 3] - p[j];
+      min_angle = std::min(min_angle, std::acos(std::clamp(OpenMesh::dot(a, b) / (a.norm() * b.norm()), -1.0, 1.0)) * 180 / M_PI);
+    }
+  }
+  std::printf("%-28s %9zu %9d %7.2f %7.2f %5d %5zu %6.2f %s\n", path.substr(path.find_last_of('/') + 1).c_str(),
+              mesh.n_faces(), result.faces_after, wall, cpu, euler, topology.components.size(), min_angle,
+              result.skipped.c_str());
+  std::fflush(stdout);
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -185,6 +216,9 @@ int main(int argc, char** argv) {
   app.add_option("--faces-per-quad", faces_per_quad, "with --param: input faces per target quad (13.4: 80k quads at 1.07M)")
       ->check(CLI::PositiveNumber);
   app.add_flag("--stages", stages, "with --param: print PGP's and the integer-grid map's stage times on stderr");
+  double coarsen_quads = 0;
+  app.add_option("--coarsen", coarsen_quads, "time the coarsening for this many quads instead (field/coarsen.h)")
+      ->check(CLI::PositiveNumber);
   app.add_option("--write", write_path, "write the one MESH after the one --subdivide K as this OBJ instead of timing");
   CLI11_PARSE(app, argc, argv);
   if (!write_path.empty()) {
@@ -200,7 +234,9 @@ int main(int argc, char** argv) {
     }
     return 0;
   }
-  if (param)
+  if (coarsen_quads > 0)
+    std::printf("%-28s %9s %9s %7s %7s %5s %5s %6s\n", "mesh", "faces", "coarse", "wall", "cpu", "chi", "comps", "angle");
+  else if (param)
     std::printf("%-28s %9s %7s %7s %7s %7s %7s %7s %7s %7s %7s %7s\n", "mesh", "faces", "quads", "field", "cpu", "PGP",
                 "cpu", "sing.", "IGM", "cpu", "sing.", "MiB");
   else
@@ -211,7 +247,8 @@ int main(int argc, char** argv) {
       std::fflush(stdout);
       if (const pid_t pid = fork(); pid == 0) {
         try {
-          if (param) run_param(m, k, faces_per_quad, stages);
+          if (coarsen_quads > 0) run_coarsen(m, k, coarsen_quads);
+          else if (param) run_param(m, k, faces_per_quad, stages);
           else run(m, k);
         } catch (const std::exception& e) {
           std::fprintf(stderr, "bench: %s: %s\n", m.c_str(), e.what());

@@ -54,11 +54,14 @@ std::set<std::pair<std::array<double, 3>, std::array<double, 3>>> border_edges(c
 
 }  // namespace
 
+// At 400 quads the inputs (about 26k faces) get the cheap first pass and one Lindstrom-Turk pass;
+// at 1000 quads no first pass, and the Lindstrom-Turk pass runs on two halves, then on the band
+// along their cut.
 TEST_CASE("coarsening keeps topology, borders and the surface", "[coarsen]") {
-  for (const std::string name : {"spot_lowres.obj", "hand_lowres_open.obj"}) {
-    INFO(name);
+  for (const std::string name : {"spot_lowres.obj", "hand_lowres_open.obj"})
+  for (const double quads : {400.0, 1000.0}) {
+    INFO(name << " at " << quads << " quads");
     const qr::TriMesh input = qr::subdivide(qr::subdivide(qr::load_mesh(data(name))));
-    const double quads = 400;
     qr::CoarseningOptions options;
     options.quad_edge_length = std::sqrt(area(input) / quads);
     const qr::CoarseningResult result = qr::coarsen(input, options);
@@ -66,13 +69,19 @@ TEST_CASE("coarsening keeps topology, borders and the surface", "[coarsen]") {
     CHECK(result.faces_before == int(input.n_faces()));
     CHECK(result.faces_after == int(result.mesh.n_faces()));
     // About 12 triangles per quad; kept border edges can only add to that.
-    CHECK(result.mesh.n_faces() < input.n_faces() / 4);
+    CHECK(result.mesh.n_faces() < 1.2 * options.target_triangles_per_quad * quads);
     CHECK(result.mesh.n_faces() > 0.9 * options.target_triangles_per_quad * quads);
     CHECK(chi_and_borders(result.mesh) == chi_and_borders(input));
     CHECK(border_edges(result.mesh) == border_edges(input));
     const double limit = 0.005 * diagonal(input);
     CHECK(max_vertex_distance(result.mesh, input) < limit);
     CHECK(max_vertex_distance(input, result.mesh) < limit);
+    // The halves run on two threads: the result must not depend on which finishes first.
+    const qr::CoarseningResult again = qr::coarsen(input, options);
+    REQUIRE(again.mesh.n_vertices() == result.mesh.n_vertices());
+    bool same = again.mesh.n_faces() == result.mesh.n_faces();
+    for (const auto v : result.mesh.vertices()) same = same && again.mesh.point(v) == result.mesh.point(v);
+    CHECK(same);
   }
 }
 
