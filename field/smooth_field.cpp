@@ -145,10 +145,15 @@ SmoothField smooth_field(const TriMesh& mesh, const Frames& fr, const SmoothFiel
   std::vector<Complex> u = fixed;
   if (n > 0) {
     auto t0 = Clock::now();
-    Eigen::SparseMatrix<Complex> H(n, n);
-    H.setFromTriplets(t.begin(), t.end());
     Cholesky chol;
-    chol.compute(H);
+    {
+      // H and its triplets are not needed past the factorization: freed before the Lanczos vectors
+      // are allocated (and the design's factorization runs alongside, auto_field.cpp).
+      Eigen::SparseMatrix<Complex> H(n, n);
+      H.setFromTriplets(t.begin(), t.end());
+      std::vector<Eigen::Triplet<Complex>>().swap(t);
+      chol.compute(H);
+    }
     if (chol.info() != Eigen::Success) throw std::runtime_error("smooth field: the system is not positive definite");
     out.seconds_factorize = seconds_since(t0);
     t0 = Clock::now();
