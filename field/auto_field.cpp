@@ -270,8 +270,9 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
 
   // The design's matrix (step 4) depends on the hard directions and the options, not on the
   // singularities: one factorization serves every set tried below. Nor does it depend on the smooth
-  // field, so it is factorized on a second thread while step 2 runs (igea at 10k quads: 0.4 s of the
-  // 1.5 s of the smooth field; the same arithmetic either way, so the same result bit for bit).
+  // field, so it is prepared on a second thread while steps 2 and 3 run (igea at 10k quads: 0.54
+  // CPU s beside their 0.88; armadillo at 5k: 0.53 beside 1.0). The same arithmetic either way, so
+  // the same result bit for bit.
   DesignConstraints hard_only;
   hard_only.N = N;
   hard_only.directions = hard;
