@@ -10,7 +10,6 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
-#include <future>
 #include <map>
 #include <numbers>
 #include <numeric>
@@ -268,32 +267,6 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
   }
   lap("features and curvature");
 
-  // The design's matrix (step 4) depends on the hard directions and the options, not on the
-  // singularities: one factorization serves every set tried below. Nor does it depend on the smooth
-  // field, so it is prepared on a second thread while steps 2 and 3 run (igea at 10k quads: 0.54
-  // CPU s beside their 0.88; armadillo at 5k: 0.53 beside 1.0). The same arithmetic either way, so
-  // the same result bit for bit.
-  DesignConstraints hard_only;
-  hard_only.N = N;
-  hard_only.directions = hard;
-  DesignOptions dopt;
-  dopt.weights = opt.weights;
-  dopt.fill_holes = opt.fill_holes;
-  dopt.quiet = opt.quiet;
-  if (!align_weight.empty()) {
-    dopt.align_theta = align_angle;
-    dopt.align_weight.resize(nf);
-    // The same weights as in smooth_field: |u - q|^2 ~ N^2 (theta - phi)^2, as |u_g - r u_f|^2 ~ N^2 kappa^2.
-    for (int f = 0; f < nf; ++f) dopt.align_weight[f] = opt.alignment_weight / total_area * fr.area[f] * align_weight[f];
-    for (const auto& d : hard) dopt.align_weight[d.face] = 0;
-    // design_field crashes on a soft alignment with no free face (every face hard): leave it out
-    // when no free face has a weight.
-    if (std::none_of(dopt.align_weight.begin(), dopt.align_weight.end(), [](double a) { return a > 0; }))
-      dopt.align_theta.clear(), dopt.align_weight.clear();
-  }
-  std::future<PreparedDesign> preparing =
-      std::async(std::launch::async, [&] { return PreparedDesign(mesh, hard_only, dopt); });
-
   // 2. The smoothest aligned field, and its singularities by principal matching.
   SmoothFieldInput smooth_input{N, align_angle, align_weight, opt.alignment_weight, hard, opt.weights};
   const SmoothField smooth = smooth_field(mesh, fr, smooth_input);
@@ -309,6 +282,9 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
   // number instead is misled by its singularities, which the clean-up cancels (the conditioned
   // torus at 2000 quads: its 1/2 rounded to 1 kept 2 singularities, energy 7.72; the design's
   // choice, 0, none, energy 5.98).
+  DesignConstraints hard_only;
+  hard_only.N = N;
+  hard_only.directions = hard;
   std::vector<LoopConstraint> generator_loops;
   {
     const DirectionField principal{N, smooth.theta, principal_period_jumps(mesh, fr, smooth.theta, N)};
@@ -386,9 +362,26 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
     return set;
   };
 
-  // 4. Design with exactly the cleaned (and edited) set, on the preparation started in step 2,
-  // the smooth field as the reference for the constrained faces' representatives.
-  const PreparedDesign prepared = preparing.get().with_reference_theta(smooth.theta);
+  // 4. Design with exactly the cleaned (and edited) set.
+  DesignOptions dopt;
+  dopt.weights = opt.weights;
+  dopt.fill_holes = opt.fill_holes;
+  dopt.reference_theta = smooth.theta;
+  dopt.quiet = opt.quiet;
+  if (!align_weight.empty()) {
+    dopt.align_theta = align_angle;
+    dopt.align_weight.resize(nf);
+    // The same weights as in smooth_field: |u - q|^2 ~ N^2 (theta - phi)^2, as |u_g - r u_f|^2 ~ N^2 kappa^2.
+    for (int f = 0; f < nf; ++f) dopt.align_weight[f] = opt.alignment_weight / total_area * fr.area[f] * align_weight[f];
+    for (const auto& d : hard) dopt.align_weight[d.face] = 0;
+    // design_field crashes on a soft alignment with no free face (every face hard): leave it out
+    // when no free face has a weight.
+    if (std::none_of(dopt.align_weight.begin(), dopt.align_weight.end(), [](double a) { return a > 0; }))
+      dopt.align_theta.clear(), dopt.align_weight.clear();
+  }
+  // The design's matrix depends on the hard directions and the options, not on the singularities:
+  // one factorization serves every set tried below.
+  const PreparedDesign prepared(mesh, hard_only, dopt);
   // Designs the current set and checks it by principal matching of the output angles alone. A
   // cancellation the design cannot do without shows up as a singularity there that the design did
   // not prescribe: the cancelled cluster with a member nearest to it (within its radius, at least

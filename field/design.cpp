@@ -129,6 +129,10 @@ struct PreparedDesign::Data {
   std::vector<double> w, fixed_theta;  // fixed_theta: the direction constraints' angles, any representative
   std::vector<int> variable_of_face;  // -1 = fixed
   int n_vars = 0;
+  // Whether the representatives of the constrained faces are relaxed in pass 1 (else rounded to a
+  // reference), and the faces that get a variable for it, in order.
+  bool relax_reps = false;
+  std::vector<int> rep_faces;
   // Laplacian smoothing weight per face (empty = none).
   std::vector<double> laplacian_weight;
   Eigen::VectorXd we;
@@ -309,6 +313,17 @@ void prepare_on(PreparedDesign::Data& d) {
   for (size_t c = 0; c < topo.components.size(); ++c)
     if (!constrained_in[c] && !aligned[c]) variable_of_face[topo.components[c].first_face] = -1;
 
+  // Which representative each constrained face takes: from the reference field when there is one
+  // (or when the constraints are too many to relax), else relaxed in pass 1 like a free period jump.
+  constexpr size_t max_relaxed = 256;
+  d.relax_reps = opt.reference_theta.empty() && cons.directions.size() <= max_relaxed;
+  std::vector<char> first_seen(topo.components.size(), 0);
+  for (const auto& dc : cons.directions)
+    if (d.relax_reps) {
+      char& seen = first_seen[topo.face_component[dc.face]];
+      if (seen) d.rep_faces.push_back(dc.face);  // the first constraint of a component holds the gauge
+      seen = 1;
+    }
   for (int f = 0; f < nf; ++f)
     if (variable_of_face[f] == 0) variable_of_face[f] = d.n_vars++;
     else variable_of_face[f] = -1;
@@ -330,10 +345,8 @@ void prepare_on(PreparedDesign::Data& d) {
   assemble_and_factorize(d);
 }
 
-// One design on the prepared factorization; `reference_theta` is DesignOptions::reference_theta
-// (empty = none), kept apart from the preparation, which does not depend on it.
-DesignResult design_on(const PreparedDesign::Data& d, const std::vector<double>& reference_theta, const std::vector<int>& target,
-                       const std::vector<LoopConstraint>& loops, const std::vector<bool>& zipped) {
+DesignResult design_on(const PreparedDesign::Data& d, const std::vector<int>& target, const std::vector<LoopConstraint>& loops,
+                       const std::vector<bool>& zipped) {
   const TriMesh& mesh = d.mesh();
   const DesignConstraints& cons = d.constraints;
   const DesignOptions& opt = d.options;
@@ -364,27 +377,16 @@ DesignResult design_on(const PreparedDesign::Data& d, const std::vector<double>&
   const Zipping& z = res.zipping;
   res.times.push_back({"zipping", seconds_since(t0)});
 
-  // Which representative each constrained face takes: from the reference field when there is one
-  // (or when the constraints are too many to relax), else relaxed in pass 1 like a free period jump
-  // (a variable per constrained face but the first of each component, which holds the gauge).
-  constexpr size_t max_relaxed = 256;
-  const bool relax_reps = reference_theta.empty() && cons.directions.size() <= max_relaxed;
   std::vector<double> reference;
-  if (!reference_theta.empty()) reference = reference_in_gauge(mesh, fr, reference_theta, z, N, topo);
-  if (reference.empty() && !relax_reps) reference = reference_in_gauge(mesh, fr, std::vector<double>(nf, 0.0), z, N, topo);
+  if (!opt.reference_theta.empty()) reference = reference_in_gauge(mesh, fr, opt.reference_theta, z, N, topo);
+  if (reference.empty() && !d.relax_reps) reference = reference_in_gauge(mesh, fr, std::vector<double>(nf, 0.0), z, N, topo);
   std::vector<double> fixed_theta = d.fixed_theta;
-  if (!relax_reps)
+  if (!d.relax_reps)
     for (const auto& dc : cons.directions)
       fixed_theta[dc.face] += gamma * std::round((reference[dc.face] - fixed_theta[dc.face]) / gamma);
   int m = static_cast<int>(z.free_edges.size());
   std::vector<int> rep_var(nf, -1);
-  std::vector<char> first_seen(topo.components.size(), 0);
-  for (const auto& dc : cons.directions)
-    if (relax_reps) {
-      char& seen = first_seen[topo.face_component[dc.face]];
-      if (seen) rep_var[dc.face] = m++;
-      seen = 1;
-    }
+  for (int f : d.rep_faces) rep_var[f] = m++;
 
   std::vector<double> b(ne, 0.0);
   std::vector<SparseIntVector> q(ne);
@@ -446,7 +448,6 @@ PreparedDesign::PreparedDesign(const TriMesh& input, const DesignConstraints& co
   d->constraints.singularities.clear();
   d->constraints.loops.clear();
   d->options = options;
-  d->options.reference_theta.clear();  // kept by the PreparedDesign (see with_reference_theta)
   d->input_topology = compute_topology(input);
   if (options.fill_holes) {
     d->filled = fill_holes_virtually(input, d->input_topology);
@@ -459,16 +460,9 @@ PreparedDesign::PreparedDesign(const TriMesh& input, const DesignConstraints& co
   for (int v : constraints.remainder_vertices) d->zipped[v] = false;
   prepare_on(*d);
   data_ = std::move(d);
-  reference_theta_ = std::make_shared<const std::vector<double>>(options.reference_theta);
 }
 
 const std::vector<StageTime>& PreparedDesign::times() const { return data_->times; }
-
-PreparedDesign PreparedDesign::with_reference_theta(std::vector<double> reference_theta) const {
-  PreparedDesign out = *this;
-  out.reference_theta_ = std::make_shared<const std::vector<double>>(std::move(reference_theta));
-  return out;
-}
 
 DesignResult design_field(const PreparedDesign& prepared, const std::vector<Singularity>& singularities,
                           const std::vector<LoopConstraint>& loops, const std::vector<int>& remainder_vertices) {
@@ -508,7 +502,7 @@ DesignResult design_field(const PreparedDesign& prepared, const std::vector<Sing
                        std::to_string(N) + "); add singularities, or name a remainder vertex that may take the rest");
     }
   }
-  DesignResult res = design_on(d, *prepared.reference_theta_, target, loops, zipped);
+  DesignResult res = design_on(d, target, loops, zipped);
   for (int v : remainders)
     res.remainder_indices.push_back({v, vertex_index(mesh, res.frames, res.field, mesh.vertex_handle(v))});
   if (!opt.fill_holes) return res;

@@ -89,15 +89,10 @@ class PreparedDesign {
   PreparedDesign(const TriMesh& mesh, const DesignConstraints& constraints, const DesignOptions& options = {});
   // The stages of the preparation (frames, assembly, factorization) and their times.
   const std::vector<StageTime>& times() const;
-  // This preparation with `reference_theta` as DesignOptions::reference_theta (empty = none),
-  // sharing the factorization: nothing prepared depends on the reference, so a caller can prepare
-  // while the reference field is still being computed.
-  PreparedDesign with_reference_theta(std::vector<double> reference_theta) const;
   struct Data;
 
  private:
   std::shared_ptr<const Data> data_;
-  std::shared_ptr<const std::vector<double>> reference_theta_;  // the options' reference_theta
   friend DesignResult design_field(const PreparedDesign& prepared, const std::vector<Singularity>& singularities,
                                    const std::vector<LoopConstraint>& loops, const std::vector<int>& remainder_vertices);
 };

@@ -459,9 +459,10 @@ int main(int argc, char** argv) {
   // 576 MiB), at 269k faces it is 8 % higher (381 against 351 MiB).
   mallopt(M_MMAP_THRESHOLD, 32 << 20);
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
-  // One arena for all threads: the coarsening and the field run parts on a second thread, and the
-  // blocks it frees would otherwise stay mapped in an arena of its own, where the main thread never
-  // reuses them (igea at 10k quads: peak 353 MiB, 299 with one arena; 292 before those threads).
+  // One arena for all threads: the coarsening runs half of its collapses on a second thread, and the
+  // blocks that thread frees would otherwise stay mapped in an arena of its own, where the main
+  // thread never reuses them (igea at 10k quads: peak 303 MiB, 297 with one arena; 291 before the
+  // second thread).
   mallopt(M_ARENA_MAX, 1);
   mallopt(M_TOP_PAD, 256 << 20);
   CLI::App app(kDescription, "quadremesh");
