@@ -239,8 +239,7 @@ class KeepHeldSource : public SMS::Edge_collapse_visitor_base<Surface> {
 
 // Lindstrom-Turk collapses on `surface` until it has fewer than `edges` edges (or none is left
 // that may go): the edges of its "e:held" map stay, and so do their vertices (Constrained_placement,
-// KeepHeldSource);
-// a collapse that turns a face normal by more than 90 degrees is refused.
+// KeepHeldSource); a collapse that turns a face normal by more than 90 degrees is refused.
 void collapse_lindstrom_turk(Surface& surface, std::size_t edges) {
   const auto held = surface.property_map<Surface::Edge_index, bool>("e:held").first;
   const SMS::Count_stop_predicate<Surface> stop(edges);
@@ -267,7 +266,6 @@ Surface merged(const std::array<Surface, 2>& half, int rings) {
   for (const Surface& h : half)
     for (const auto v : h.vertices()) sources = std::max(sources, h.property_map<Surface::Vertex_index, int>("v:source").first[v] + 1);
   std::vector<Surface::Vertex_index> by_source(sources);  // default: null
-  std::vector<char> band;
   std::vector<Surface::Vertex_index> frontier;
   for (const Surface& h : half) {
     const auto h_source = h.property_map<Surface::Vertex_index, int>("v:source").first;
@@ -292,7 +290,7 @@ Surface merged(const std::array<Surface, 2>& half, int rings) {
     for (const auto e : h.edges())
       if (h_kept[e]) kept[out.edge(out.halfedge(vertex[h.vertex(e, 0)], vertex[h.vertex(e, 1)]))] = true;
   }
-  band.assign(out.number_of_vertices(), 0);
+  std::vector<char> band(out.number_of_vertices(), 0);
   for (const auto v : frontier) band[v] = 1;
   for (int r = 0; r < rings; ++r) {
     std::vector<Surface::Vertex_index> next;

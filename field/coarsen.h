@@ -30,7 +30,9 @@ struct CoarseningResult {
 // that would turn a face normal by more than 90 degrees is refused (no fold-overs). Preserved: the
 // Euler characteristic and border count of every component and the number of components (checked
 // after the collapses; if they differ, nothing is returned, with `skipped` saying so). Vertex and
-// face numbers are not kept. Throws InputError when h is not positive or the collapse fails.
+// face numbers are not kept. From 20,000 faces on, the Lindstrom-Turk collapses run on two halves
+// on two threads, then on the band along their cut; the result still depends on the input alone.
+// Throws InputError when h is not positive or the collapse fails.
 CoarseningResult coarsen(const TriMesh& mesh, const CoarseningOptions& options);
 
 }  // namespace qr
