@@ -148,7 +148,7 @@ SmoothField smooth_field(const TriMesh& mesh, const Frames& fr, const SmoothFiel
     Cholesky chol;
     {
       // H and its triplets are not needed past the factorization: freed before the Lanczos vectors
-      // are allocated (about 24 MB at 120k faces).
+      // are allocated (about 20 MB at 120k faces, by their sizes).
       Eigen::SparseMatrix<Complex> H(n, n);
       H.setFromTriplets(t.begin(), t.end());
       std::vector<Eigen::Triplet<Complex>>().swap(t);
