@@ -100,7 +100,8 @@ Quads that miss the input by more than 1 % of the bounding-box diagonal (Hausdor
 at most six times, with an error size field: smaller quads where the placed quads were measured
 farther than 0.8 % from the input, larger ones where they were within 0.4 %, the spacing corrected
 for the count (after a map that is not nearer, one step on the errors of both maps, then the
-curvature size field at 0.05 once, then error steps on it); the nearest valid result within 15 % of --faces is kept (the report's param.attempts say what was
+curvature size field at 0.05 once, then error steps on it); the nearest valid result within 15 % of --faces is kept,
+a map that reaches 1 % only if it turns no more quads over than the kept one (the report's param.attempts say what was
 tried and why). An explicit --adaptive-size T replaces that: the curvature size field at T
 (smaller quads where an edge of side h would miss the surface by more than T h), no retry;
 --adaptive-size 0 means uniform quads, no retry.
