@@ -264,10 +264,12 @@ int snap_to_missed_points(QuadMesh& quads, const TriMesh& input, const SurfaceTr
   // A vertex is tried for at most this many gaps a round. Where the quads lie far from the input
   // nearly every input point is a gap and the same few vertices were tried for each, at a cost
   // that grows with their valence: m3x10_screw's PGP quads at 5000 (368 faces, a vertex of valence
-  // 112) had 19000 gaps, up to 14175 tries of one vertex a round, 82 s; bounded, 1 s. On quads that
-  // fit, a vertex is a candidate at most 31 times a round on 15 of the 16 regression meshes of
-  // docs/remesh.md (session 13) and 64 or more on rocker_arm, whose output is the same bounded.
-  constexpr int kMaxTriesPerRound = 64;
+  // 112) had 19000 gaps, up to 14175 tries of one vertex a round, 82 s; at 64 tries 1 s, at 256
+  // 4 s. On quads that fit, a vertex is a candidate at most 31 times a round on 15 of the 16
+  // regression meshes of docs/remesh.md (session 13), 64 or more on rocker_arm; 64 changed
+  // armadillo's and skull's placements at 5000 quads (armadillo's uniform map 1.33 -> 1.66 %),
+  // 256 leaves them as unbounded.
+  constexpr int kMaxTriesPerRound = 256;
   const double kMaxTurn = std::cos(M_PI / 3);
   std::vector<std::vector<int>> faces_of(quads.points.size());
   for (size_t f = 0; f < quads.faces.size(); ++f)

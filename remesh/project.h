@@ -58,7 +58,7 @@ void smooth_on_surface(QuadMesh& quads, const SurfaceTree& input, int iterations
 // that was convex and within 15..165 degrees leaves that range, and their edge midpoints and
 // centroids stay within max(tolerance, their distance before) of the input (the quads -> input
 // samples of the metrics). `fixed` vertices (held on sharp features) and vertices already moved
-// stay; no two vertices of one face move in one round, and no vertex is tried for more than 64
+// stay; no two vertices of one face move in one round, and no vertex is tried for more than 256
 // gaps in one round (quads far from the input made nearly every input point a gap: m3x10_screw's
 // PGP quads, 82 s). `rounds` rounds, each measuring the gaps anew; if the largest gap grew,
 // nothing is kept. Returns the number of vertices moved.

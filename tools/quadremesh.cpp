@@ -960,7 +960,7 @@ int main(int argc, char** argv) {
       // is tried (elk at 5000 quads: uniform 1.20, error step 1.83, both errors 0.83 %; skull:
       // 1.03, 1.07, both 0.89 % where the curvature field gave 0.95).
       enum class Next { error, combined, curvature } next = Next::error;
-      bool curvature_tried = false;
+      bool curvature_tried = false, flipped_within = false;
       std::vector<double> missed;  // per face of `mesh`: the errors of the last step not nearer (Next::combined)
       for (int step = 1; step <= kSizedSteps; ++step) {
         const MapAttempt& from = attempts[kept];
@@ -982,23 +982,29 @@ int main(int argc, char** argv) {
         } else {
           face_scale = curvature_field(kRetrySizeTolerance);
           curvature_tried = true;
-          reason += "the error size field did not get nearer: curvature size field";
+          reason += flipped_within ? "quads turned over: curvature size field"
+                                   : "the error size field did not get nearer: curvature size field";
         }
         MapAttempt sized = igm_attempt(spacing);
         if (next != Next::curvature) sized.size_field = "error";
         bool better = false;
         if (sized.extraction.valid) {
           place(sized);
-          // Nearer; and one that reaches the target must not turn more quads over than the kept
-          // map: a flipped quad is a defect, a distance below 1 % only a better figure (skull at
-          // 5000 quads: the both-errors step reached 0.89 % from 1.03 % but turned 3 quads over
-          // (2 before) and left 20 irregular vertices for 14 singularities; the curvature step
-          // after it, 0.95 %, none and 14). Above the target the nearer map leads (rocker_arm's
-          // error steps 1.63 % with none, 1.52 % with 1, then 1.05 %).
+          // Nearer; but between two maps within the target the one with fewer quads turned over,
+          // then fewer irregular vertices, then the nearer: those are defects, a distance below
+          // 1 % only a better figure. Above the target the nearer map leads (rocker_arm's error steps 1.63 % with no
+          // flipped quad, 1.52 % with 1, then 1.05 %; armadillo's both-errors step 0.82 % with 1
+          // after 1.15 % with none).
           const MapAttempt& near = attempts[kept];
-          better = within_count(sized) && measure(sized) < near.hausdorff &&
-                   (sized.hausdorff > kHausdorffTarget || !near.metrics ||
-                    sized.metrics->flipped_faces <= near.metrics->flipped_faces);
+          const bool nearer = within_count(sized) && measure(sized) < near.hausdorff;
+          const bool both_within = sized.hausdorff >= 0 && sized.hausdorff <= kHausdorffTarget &&
+                                   near.hausdorff <= kHausdorffTarget && near.metrics;
+          auto defects = [](const qr::QuadMetrics& m) {
+            return std::pair{m.flipped_faces, m.irregular_interior + m.irregular_border};
+          };
+          better = !both_within ? nearer
+                                : within_count(sized) && (defects(*sized.metrics) < defects(*near.metrics) ||
+                                                          (defects(*sized.metrics) == defects(*near.metrics) && nearer));
         }
         std::vector<double> sized_errors;  // where a plain error step that is not nearer missed
         if (!better && next == Next::error && sized.hausdorff >= 0)
@@ -1006,7 +1012,15 @@ int main(int argc, char** argv) {
         add(std::move(sized), reason);
         if (better) kept = attempts.size() - 1;
         release_unkept();
-        if (attempts[kept].hausdorff <= kHausdorffTarget) break;
+        // Within the target: done, unless the map turned quads over and the curvature field was not
+        // tried; then it is, once (skull at 5000 quads: the both-errors step 0.89 % with 3 flipped
+        // quads and 20 irregular vertices for 14 singularities; the curvature step 0.95 %, none, 14).
+        const MapAttempt& now = attempts[kept];
+        if (now.hausdorff <= kHausdorffTarget) {
+          if (curvature_tried || !now.metrics || now.metrics->flipped_faces == 0) break;
+          next = Next::curvature, flipped_within = true;
+          continue;
+        }
         if (better) next = Next::error;
         else if (!sized_errors.empty()) next = Next::combined, missed = std::move(sized_errors);
         else if (!curvature_tried) next = Next::curvature;

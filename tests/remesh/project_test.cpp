@@ -111,8 +111,8 @@ TEST_CASE("snapping keeps the quads when every input point is within the toleran
 TEST_CASE("snapping stays quick when the quads lie far from the input", "[project]") {
   // m3x10_screw's PGP quads at 5000 (the session-12 output: 368 faces, a vertex of valence 112,
   // 30 % of the diagonal off the thread): nearly every input point is a gap, and the vertices of
-  // the few polygons nearest them were tried for each (82 s; about 1 s with each vertex tried at
-  // most 64 times a round: timed by the run, not asserted). The snapping's own checks still hold:
+  // the few polygons nearest them were tried for each (82 s; about 4 s with each vertex tried at
+  // most 256 times a round: timed by the run, not asserted). The snapping's own checks still hold:
   // the largest gap grows by no move kept.
   const TriMesh input = load_mesh(std::string(QR_DATA_DIR) + "/m3x10_screw.obj");
   const SurfaceTree input_tree(input);
