@@ -28,6 +28,14 @@ struct Sandbox : qr_test::ProgramSandbox {
   explicit Sandbox(const std::string& name) : ProgramSandbox(kProgram, "quadremesh_" + name) {}
 };
 
+// Runs quadremesh with `arguments`, which must succeed and write r.json; returns that report.
+nlohmann::json report_of(const Sandbox& box, const std::string& arguments) {
+  const Run run = box.run(arguments);
+  INFO("stderr: " << run.err);
+  REQUIRE(run.exit_code == 0);
+  return nlohmann::json::parse(contents(box.dir / "r.json"));
+}
+
 void check_fails(const Run& run, const std::string& part, int exit_code = 1) {
   qr_test::check_fails(run, "quadremesh", part, exit_code);
 }
@@ -131,10 +139,7 @@ TEST_CASE("quadremesh: the rims of a slab thinner than a quad are crossed, not f
   // is re-quadrangulated with 3/5 pairs (32 irregular vertices before); released, the quads cross
   // the rims and the only irregular vertices are the field's 8 corner cones.
   Sandbox box("thin_slab");
-  const Run run = box.run(quoted(kData + "/thin_slab.obj") + " out.obj --faces 300 --report r.json --quiet");
-  INFO("stderr: " << run.err);
-  REQUIRE(run.exit_code == 0);
-  const auto report = nlohmann::json::parse(contents(box.dir / "r.json"));
+  const auto report = report_of(box, quoted(kData + "/thin_slab.obj") + " out.obj --faces 300 --report r.json --quiet");
   CHECK(report["param"]["method"] == "igm");
   CHECK(report["param"]["igm"]["released_edges"].get<int>() > 0);
   CHECK(10 * report["param"]["igm"]["flipped_faces"].get<int>() < report["param"]["igm"]["released_edges"].get<int>());
@@ -181,10 +186,7 @@ TEST_CASE("quadremesh: a map that fails validation at the requested size is retr
   // Before the integer-grid map's stiffening, session 12, the first valid map was at h/2, 20175
   // quads; now at 0.97 h.)
   Sandbox box("refine_retry");
-  const Run run = box.run(quoted(kData + "/couplingdown.obj") + " out.obj --faces 5000 --report r.json --quiet");
-  INFO("stderr: " << run.err);
-  REQUIRE(run.exit_code == 0);
-  const auto report = nlohmann::json::parse(contents(box.dir / "r.json"));
+  const auto report = report_of(box, quoted(kData + "/couplingdown.obj") + " out.obj --faces 5000 --report r.json --quiet");
   const auto& attempts = report["param"]["attempts"];
   REQUIRE(attempts.size() >= 3);
   CHECK(attempts[0]["method"] == "igm");
@@ -238,10 +240,7 @@ TEST_CASE("quadremesh: input corners no quad vertex sampled get one (snapping)",
   // the quads' vertices lie on the input but miss its polyhedral corners, which chords cut off
   // (input -> quads 4.55 % of the diagonal without snapping). Vertices moved onto them: 2.14 %.
   Sandbox box("snap");
-  const Run run = box.run(quoted(kData + "/decimated_knight.obj") + " out.obj --faces 1000 --report r.json --quiet");
-  INFO("stderr: " << run.err);
-  REQUIRE(run.exit_code == 0);
-  const auto report = nlohmann::json::parse(contents(box.dir / "r.json"));
+  const auto report = report_of(box, quoted(kData + "/decimated_knight.obj") + " out.obj --faces 1000 --report r.json --quiet");
   CHECK(report["snapped_vertices"].get<int>() > 0);
   const auto& d = report["distances_percent_of_diagonal"];
   CHECK(d["hausdorff_input_to_quads"].get<double>() < 3.0);
@@ -319,10 +318,7 @@ TEST_CASE("quadremesh: after an error step that is not nearer, the next takes bo
   // the input, its error step 1.83 % (it missed elsewhere); the step on both maps' errors 0.83 %
   // (session 13; before, the curvature size field's 1.64 % ended the retry and the uniform map was kept).
   Sandbox box("both_errors");
-  const Run run = box.run(quoted(kData + "/elk.obj") + " out.obj --faces 5000 --report r.json --quiet");
-  INFO("stderr: " << run.err);
-  REQUIRE(run.exit_code == 0);
-  const auto report = nlohmann::json::parse(contents(box.dir / "r.json"));
+  const auto report = report_of(box, quoted(kData + "/elk.obj") + " out.obj --faces 5000 --report r.json --quiet");
   const auto& attempts = report["param"]["attempts"];
   REQUIRE(attempts.size() >= 3);
   REQUIRE(attempts[0]["hausdorff"].get<double>() > 1.0);  // the case this test is about
@@ -345,10 +341,7 @@ TEST_CASE("quadremesh: stretched quads shrink as a whole in the error size field
   // top are 1.75 % from the input at their middle; with their error given to their whole footprint
   // one error step takes them to 0.95 % (session 8; before, three maps stayed at 1.75-1.86 %).
   Sandbox box("stretched");
-  const Run run = box.run(quoted(kData + "/oblong_misoriented.obj") + " out.obj --faces 5000 --report r.json --quiet");
-  INFO("stderr: " << run.err);
-  REQUIRE(run.exit_code == 0);
-  const auto report = nlohmann::json::parse(contents(box.dir / "r.json"));
+  const auto report = report_of(box, quoted(kData + "/oblong_misoriented.obj") + " out.obj --faces 5000 --report r.json --quiet");
   const auto& attempts = report["param"]["attempts"];
   REQUIRE(attempts[0]["hausdorff"].get<double>() > 1.5);  // the case this test is about
   CHECK(report["distances_percent_of_diagonal"]["hausdorff"].get<double>() < 1.0);
