@@ -14,6 +14,7 @@
 #include "param/integer_grid_map.h"
 #include "param/pgp.h"
 #include "tests/shapes.h"
+#include "tools/cli_common.h"
 
 #include <CLI/CLI.hpp>
 #include <Eigen/CholmodSupport>
@@ -204,6 +205,7 @@ void run_coarsen(const std::string& path, int k, double quads) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  qr::fix_blas_threads();  // as the programs it times
   CLI::App app{"Benchmark of the field core, or with --param of the field core, PGP and IGM (prints a table)"};
   std::vector<std::string> meshes;
   std::vector<int> subdivisions{0};

@@ -1,9 +1,11 @@
-// What the command-line programs share: one-line messages and CLI11 parsing with our exit codes.
+// What the command-line programs share: one-line messages, CLI11 parsing with our exit codes, and
+// a fixed BLAS thread count.
 #pragma once
 #include "field/field.h"
 #include "field/field_io.h"
 
 #include <CLI/CLI.hpp>
+#include <dlfcn.h>
 #include <map>
 #include <vector>
 #include <iostream>
@@ -11,6 +13,15 @@
 #include <string>
 
 namespace qr {
+
+// Same output on every machine: OpenBLAS (CHOLMOD's BLAS) splits its sums by its thread count,
+// which follows the core count (or OPENBLAS_NUM_THREADS), and other splits round differently (the
+// torus at 400 quads: 1 thread gives other coordinates than 2). Fixed at 2, this machine's count,
+// so the outputs measured here stay; looked up at run time, as another BLAS has no such call.
+inline void fix_blas_threads() {
+  using SetThreads = void (*)(int);
+  if (auto set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) set(2);
+}
 
 // Messages are one line: newlines become spaces, trailing spaces go.
 inline std::string one_line(std::string text) {

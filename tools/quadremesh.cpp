@@ -466,6 +466,7 @@ int main(int argc, char** argv) {
   // second thread).
   mallopt(M_ARENA_MAX, 1);
   mallopt(M_TOP_PAD, 256 << 20);
+  qr::fix_blas_threads();
   CLI::App app(kDescription, "quadremesh");
   std::string input_path, output_path, constraints_path, preview_path, report_path, param_obj_path, glyphs_path;
   int target_faces = kDefaultQuads, levels = 2;

@@ -393,6 +393,13 @@ TEST_CASE("quadremesh: same input and options give the same bytes; --quiet", "[q
   REQUIRE(third.exit_code == 0);
   CHECK(first.err.empty());  // 400 quads: h above 2 mesh edges, no warning
   CHECK(contents(box.dir / "a.obj") == contents(box.dir / "c.obj"));
+  // ... whatever BLAS thread count the machine would give (a single OpenBLAS thread rounded the
+  // torus's coordinates differently before the count was fixed).
+  ::setenv("OPENBLAS_NUM_THREADS", "1", 1);
+  const Run one_thread = box.run(mesh + " d.obj --faces 400 --quiet");
+  ::unsetenv("OPENBLAS_NUM_THREADS");
+  REQUIRE(one_thread.exit_code == 0);
+  CHECK(contents(box.dir / "a.obj") == contents(box.dir / "d.obj"));
   CHECK(contents(box.dir / "a.obj").size() > 1000);
   CHECK(contents(box.dir / "b.off").rfind("OFF", 0) == 0);
 }
