@@ -69,12 +69,16 @@ std::vector<char> creases_of(const TriMesh& mesh, const std::vector<char>& sharp
 
 }  // namespace
 
-std::vector<char> coarse_creases(const TriMesh& mesh, double feature_angle_deg, double line_turn_deg,
-                                 double min_length) {
+std::vector<char> sharp_edges(const TriMesh& mesh, double feature_angle_deg) {
   const double threshold = feature_angle_deg * std::numbers::pi / 180;
   std::vector<char> sharp(mesh.n_edges(), 0);
   for (auto e : mesh.edges()) sharp[e.idx()] = !mesh.is_boundary(e) && dihedral_angle(mesh, e) > threshold;
-  return creases_of(mesh, sharp, line_turn_deg, min_length);
+  return sharp;
+}
+
+std::vector<char> coarse_creases(const TriMesh& mesh, double feature_angle_deg, double line_turn_deg,
+                                 double min_length) {
+  return creases_of(mesh, sharp_edges(mesh, feature_angle_deg), line_turn_deg, min_length);
 }
 
 std::vector<char> continuing_bends(const TriMesh& mesh, const std::vector<char>& crease, double line_turn_deg,

@@ -77,6 +77,9 @@ struct Features {
 // Dihedral angle of interior edge e (0 = flat), in radians; pi for a border edge.
 double dihedral_angle(const TriMesh& mesh, OpenMesh::EdgeHandle e);
 
+// Per edge 1 where it is interior and its dihedral angle exceeds feature_angle_deg (degrees).
+std::vector<char> sharp_edges(const TriMesh& mesh, double feature_angle_deg);
+
 // The lines of the sharp edges (sharp: per edge): edges meeting at a vertex belong to one line when
 // they continue each other within line_turn_deg of straight. Returns per edge the line's
 // representative edge (the same for all edges of a line), -1 for edges that are not sharp.

@@ -16,12 +16,8 @@ std::vector<char> fine_relief_edges(const TriMesh& mesh, double h, double featur
   std::vector<char> relief(ne, 0);
   const double radius = spacing * h;
   if (!(radius > 0)) return relief;
-  const double threshold = feature_angle_deg * std::numbers::pi / 180;
-  std::vector<char> sharp(ne, 0);
-  bool any = false;
-  for (auto e : mesh.edges())
-    if (!mesh.is_boundary(e) && dihedral_angle(mesh, e) > threshold) sharp[e.idx()] = 1, any = true;
-  if (!any) return relief;
+  const std::vector<char> sharp = sharp_edges(mesh, feature_angle_deg);
+  if (std::find(sharp.begin(), sharp.end(), 1) == sharp.end()) return relief;
 
   // Per sharp edge: midpoint, unit direction, and the unit vector across it within the surface
   // (the mean face normal crossed with the direction), which tells its two sides apart.
@@ -97,22 +93,22 @@ std::vector<char> fine_relief_edges(const TriMesh& mesh, double h, double featur
   // the spacing of each other): couplingdown at 5000 quads had 507 such edges, and released they
   // took its Hausdorff distance from 1.6 to 9.7 %.
   const std::vector<char> inner = flanked(flanked(sharp));
+  std::vector<double> length(ne, 0.0);
   std::map<int, std::array<double, 2>> length_of_line;  // relief length, total length
   for (int e = 0; e < ne; ++e) {
     if (!sharp[e]) continue;
-    const double length = mesh.calc_edge_length(OpenMesh::EdgeHandle(e));
+    length[e] = mesh.calc_edge_length(OpenMesh::EdgeHandle(e));
     auto& sums = length_of_line[line[e]];
-    sums[1] += length;
-    if (inner[e]) sums[0] += length;
+    sums[1] += length[e];
+    if (inner[e]) sums[0] += length[e];
   }
   double relief_length = 0, sharp_length = 0;
   for (int e = 0; e < ne; ++e)
     if (sharp[e]) {
       const auto& sums = length_of_line[line[e]];
       relief[e] = sums[0] > 0 && sums[0] >= 0.5 * sums[1] && sums[1] >= line_length * h;
-      const double length = mesh.calc_edge_length(OpenMesh::EdgeHandle(e));
-      sharp_length += length;
-      if (relief[e]) relief_length += length;
+      sharp_length += length[e];
+      if (relief[e]) relief_length += length[e];
     }
   if (relief_length < share * sharp_length) std::fill(relief.begin(), relief.end(), 0);
   return relief;

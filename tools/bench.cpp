@@ -175,13 +175,11 @@ void run_param(const std::string& path, int subdivisions, double faces_per_quad,
 }
 // One row of --coarsen: the coarsening of the mesh (after k subdivisions) for `quads` quads, wall
 // and CPU seconds, and the coarse mesh's faces, Euler characteristic, components and smallest angle.
-void run_coarsen(const std::string& path, int k, double quads) {
+void run_coarsen(const std::string& path, int k, int quads) {
   TriMesh mesh = load_mesh(path);
   for (int i = 0; i < k; ++i) mesh = subdivide(mesh);
-  double area = 0;
-  for (const auto f : mesh.faces()) area += mesh.calc_face_area(f);
   CoarseningOptions options;
-  options.quad_edge_length = std::sqrt(area / quads);
+  options.quad_edge_length = edge_length_for_quads(mesh, quads);
   CoarseningResult result;
   const auto [wall, cpu] = timed([&] { result = coarsen(mesh, options); });
   const Topology topology = compute_topology(result.coarsened ? result.mesh : mesh);
@@ -218,7 +216,7 @@ int main(int argc, char** argv) {
   app.add_option("--faces-per-quad", faces_per_quad, "with --param: input faces per target quad (13.4: 80k quads at 1.07M)")
       ->check(CLI::PositiveNumber);
   app.add_flag("--stages", stages, "with --param: print PGP's and the integer-grid map's stage times on stderr");
-  double coarsen_quads = 0;
+  int coarsen_quads = 0;
   app.add_option("--coarsen", coarsen_quads, "time the coarsening for this many quads instead (field/coarsen.h)")
       ->check(CLI::PositiveNumber);
   app.add_option("--write", write_path, "write the one MESH after the one --subdivide K as this OBJ instead of timing");

@@ -961,8 +961,12 @@ int main(int argc, char** argv) {
       // is tried (elk at 5000 quads: uniform 1.20, error step 1.83, both errors 0.83 %; skull:
       // 1.03, 1.07, both 0.89 % where the curvature field gave 0.95).
       enum class Next { error, combined, curvature } next = Next::error;
-      bool curvature_tried = false, flipped_within = false;
+      bool curvature_tried = false;
       std::vector<double> missed;  // per face of `mesh`: the errors of the last step not nearer (Next::combined)
+      // The kept map's face errors, measured once: a both-errors step starts from the map the plain
+      // step before it started from.
+      std::vector<double> kept_errors;
+      std::size_t errors_of = attempts.size();  // whose errors kept_errors are (none yet)
       for (int step = 1; step <= kSizedSteps; ++step) {
         const MapAttempt& from = attempts[kept];
         std::string reason = "attempt " + std::to_string(kept) + " is " + fixed(from.hausdorff, 2) + " % from the input: ";
@@ -971,7 +975,9 @@ int main(int argc, char** argv) {
           qr::ErrorSizeOptions error_options;
           error_options.edge_length = from.h;
           error_options.target = kErrorAim * kHausdorffTarget / 100 * diagonal;
-          std::vector<double> errors = face_errors(from.quads, from.h, measured, measured_tree, mesh, mesh_tree);
+          if (errors_of != kept)
+            kept_errors = face_errors(from.quads, from.h, measured, measured_tree, mesh, mesh_tree), errors_of = kept;
+          std::vector<double> errors = kept_errors;
           if (next == Next::combined)
             for (std::size_t f = 0; f < errors.size(); ++f) errors[f] = std::max(errors[f], missed[f]);
           face_scale = qr::error_size_field(mesh, design.frames, from.scale, errors, error_options);
@@ -983,8 +989,9 @@ int main(int argc, char** argv) {
         } else {
           face_scale = curvature_field(kRetrySizeTolerance);
           curvature_tried = true;
-          reason += flipped_within ? "quads turned over: curvature size field"
-                                   : "the error size field did not get nearer: curvature size field";
+          // Tried while the kept map is within the target only because it turned quads over (below).
+          reason += from.hausdorff <= kHausdorffTarget ? "quads turned over: curvature size field"
+                                                       : "the error size field did not get nearer: curvature size field";
         }
         MapAttempt sized = igm_attempt(spacing);
         if (next != Next::curvature) sized.size_field = "error";
@@ -1019,7 +1026,7 @@ int main(int argc, char** argv) {
         const MapAttempt& now = attempts[kept];
         if (now.hausdorff <= kHausdorffTarget) {
           if (curvature_tried || !now.metrics || now.metrics->flipped_faces == 0) break;
-          next = Next::curvature, flipped_within = true;
+          next = Next::curvature;
           continue;
         }
         if (better) next = Next::error;
