@@ -14,9 +14,11 @@
 
 #include <algorithm>
 #include <array>
+#include <barrier>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <exception>
 #include <optional>
 #include <thread>
 #include <utility>
@@ -318,9 +320,28 @@ CoarseningResult coarsen(const TriMesh& mesh, const CoarseningOptions& options) 
     return result;
   }
 
-  // Kept edges: borders and features. Constrained_placement leaves a kept edge's vertices where they
-  // are, so the collapse of an edge touching one puts the merged vertex on it.
-  const Features features = detect_features(mesh, 4, options.features);
+  const double target_faces = options.target_triangles_per_quad * quads;
+  // Far above the target, the cheap pass first, on a copy that remembers each vertex's input
+  // number. The copy does not need the features: it is made on a second thread while they are
+  // detected (both only read `mesh`; 1.07M faces: 0.85 s for the features, 0.3 s for the copy).
+  std::optional<TriMesh> first;
+  OpenMesh::VPropHandleT<int> input_vertex;
+  Features features;
+  {
+    std::jthread copy;
+    if (double(mesh.n_faces()) > kFirstPassFactor * target_faces)
+      copy = std::jthread([&] {
+        first.emplace(mesh);
+        first->request_vertex_status();
+        first->request_edge_status();
+        first->request_face_status();
+        first->add_property(input_vertex);
+        for (const auto v : first->vertices()) first->property(input_vertex, v) = v.idx();
+      });
+    // Kept edges: borders and features. Constrained_placement leaves a kept edge's vertices where
+    // they are, so the collapse of an edge touching one puts the merged vertex on it.
+    features = detect_features(mesh, 4, options.features);
+  }
   auto is_kept = [&](OpenMesh::EdgeHandle e) { return mesh.is_boundary(e) || features.is_feature[e.idx()]; };
   std::vector<char> kept_vertex(mesh.n_vertices(), 0);
   for (const auto e : mesh.edges()) {
@@ -328,21 +349,8 @@ CoarseningResult coarsen(const TriMesh& mesh, const CoarseningOptions& options) 
     kept_vertex[e.v0().idx()] = kept_vertex[e.v1().idx()] = 1;
     ++result.kept_edges;
   }
-  const double target_faces = options.target_triangles_per_quad * quads;
-
-  // Far above the target, the cheap pass first (on a copy that remembers each vertex's input number).
-  std::optional<TriMesh> first;
-  OpenMesh::VPropHandleT<int> input_vertex;
-  if (double(mesh.n_faces()) > kFirstPassFactor * target_faces) {
-    first.emplace(mesh);
-    first->request_vertex_status();
-    first->request_edge_status();
-    first->request_face_status();
-    first->add_property(input_vertex);
-    for (const auto v : first->vertices()) {
-      first->property(input_vertex, v) = v.idx();
-      first->status(v).set_locked(kept_vertex[v.idx()]);
-    }
+  if (first) {
+    for (const auto v : first->vertices()) first->status(v).set_locked(kept_vertex[v.idx()]);
     collapse_shortest(*first, static_cast<std::size_t>(kFirstPassFactor * target_faces));
   }
   const TriMesh& source = first ? *first : mesh;
@@ -374,15 +382,29 @@ CoarseningResult coarsen(const TriMesh& mesh, const CoarseningOptions& options) 
     for (const auto e : source.edges())
       seam += !source.is_boundary(e) && side[source.face_handle(source.halfedge_handle(e, 0)).idx()] !=
                                             side[source.face_handle(source.halfedge_handle(e, 1)).idx()];
-    for (int s = 0; s < 2; ++s) half[s] = surface_of(source, side, s, kept_between);
-    first.reset();
+    // Each thread builds its half (surface_of only reads `source`), then both wait for the other,
+    // and the first pass's mesh is freed before the collapses (their peak memory without it). A
+    // half that cannot be built is reported after both threads are done, half 0's first.
+    std::array<std::exception_ptr, 2> error;
+    std::barrier built(2, [&]() noexcept { first.reset(); });
     // Each half stops at its share of the target plus the seam's edges (held at the input's
     // resolution), which the band pass then removes.
-    auto run = [&](int s) { collapse_lindstrom_turk(half[s], static_cast<std::size_t>(edges_per_face * share[s]) + seam); };
+    auto run = [&](int s) {
+      try {
+        half[s] = surface_of(source, side, s, kept_between);
+      } catch (...) {
+        error[s] = std::current_exception();
+      }
+      built.arrive_and_wait();
+      if (!error[0] && !error[1])
+        collapse_lindstrom_turk(half[s], static_cast<std::size_t>(edges_per_face * share[s]) + seam);
+    };
     {
       std::jthread other(run, 1);
       run(0);
     }
+    for (const std::exception_ptr& e : error)
+      if (e) std::rethrow_exception(e);
     surface = merged(half, kBandRings);
     collapse_lindstrom_turk(surface, static_cast<std::size_t>(edges_per_face * target_faces));
   }
