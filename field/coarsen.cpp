@@ -322,22 +322,25 @@ CoarseningResult coarsen(const TriMesh& mesh, const CoarseningOptions& options) 
 
   const double target_faces = options.target_triangles_per_quad * quads;
   // Far above the target, the cheap pass first, on a copy that remembers each vertex's input
-  // number. The copy does not need the features: it is made on a second thread while they are
-  // detected (both only read `mesh`; 1.07M faces: 0.85 s for the features, 0.3 s for the copy).
+  // number. Neither the copy nor the input's topology (checked at the end) needs the features:
+  // both are made on a second thread while they are detected (all three only read `mesh`; 1.07M
+  // faces: 0.85 s for the features, 0.3 s for the copy, 0.1 s for the topology).
   std::optional<TriMesh> first;
   OpenMesh::VPropHandleT<int> input_vertex;
+  std::vector<std::pair<int, int>> input_signature;
   Features features;
   {
-    std::jthread copy;
-    if (double(mesh.n_faces()) > kFirstPassFactor * target_faces)
-      copy = std::jthread([&] {
+    const std::jthread helper([&] {
+      if (double(mesh.n_faces()) > kFirstPassFactor * target_faces) {
         first.emplace(mesh);
         first->request_vertex_status();
         first->request_edge_status();
         first->request_face_status();
         first->add_property(input_vertex);
         for (const auto v : first->vertices()) first->property(input_vertex, v) = v.idx();
-      });
+      }
+      input_signature = component_signature(mesh);
+    });
     // Kept edges: borders and features. Constrained_placement leaves a kept edge's vertices where
     // they are, so the collapse of an edge touching one puts the merged vertex on it.
     features = detect_features(mesh, 4, options.features);
@@ -434,7 +437,7 @@ CoarseningResult coarsen(const TriMesh& mesh, const CoarseningOptions& options) 
   coarse.release_edge_status();
   coarse.release_face_status();
 
-  if (component_signature(coarse) != component_signature(mesh)) {
+  if (component_signature(coarse) != input_signature) {
     result.skipped = "the collapsed mesh's topology (chi, borders, components) differs from the input's";
     result.faces_after = result.faces_before;
     coarse.clear();
