@@ -55,11 +55,12 @@ std::set<std::pair<std::array<double, 3>, std::array<double, 3>>> border_edges(c
 }  // namespace
 
 // At 400 quads the inputs (about 26k faces) get the cheap first pass and one Lindstrom-Turk pass;
-// at 1000 quads no first pass, and the Lindstrom-Turk pass runs on two halves, then on the band
-// along their cut.
+// at 700 quads the first pass (to 25,200 faces, 3 x 12 per quad) and then the two halves, whose
+// threads free the first pass's mesh once both are built; at 1000 quads no first pass, and the
+// Lindstrom-Turk pass runs on two halves, then on the band along their cut.
 TEST_CASE("coarsening keeps topology, borders and the surface", "[coarsen]") {
   for (const std::string name : {"spot_lowres.obj", "hand_lowres_open.obj"})
-  for (const double quads : {400.0, 1000.0}) {
+  for (const double quads : {400.0, 700.0, 1000.0}) {
     INFO(name << " at " << quads << " quads");
     const qr::TriMesh input = qr::subdivide(qr::subdivide(qr::load_mesh(data(name))));
     qr::CoarseningOptions options;
