@@ -3,7 +3,9 @@
 // periodic global parameterization, param/pgp.h, with --param pgp or as the fallback when the
 // integer-grid map's quads fail validation; then the map at finer spacings) -> quad extraction (remesh/extract.h) -> projection onto the input and tangential
 // smoothing, snapping of missed input corners (remesh/project.h); when the quads miss the input by
-// more than 1 %, again (at most six times) with the size field of their measured error (param/size_field.h) -> OpenSubdiv topology check and limit surface (remesh/subdivision.h)
+// more than 1 %, again (at most six times) with the size field of their measured error (param/size_field.h);
+// when they still miss it and the integer-grid map integrates the field poorly, all of that again on
+// the field made with fewer cancellation stages -> OpenSubdiv topology check and limit surface (remesh/subdivision.h)
 // -> metrics (remesh/metrics.h) -> OBJ/OFF/PLY written atomically (remesh/quad_io.h).
 #include "field/auto_field.h"
 #include "field/coarsen.h"
@@ -74,6 +76,12 @@ constexpr double kRetrySizeTolerance = 0.05;
 constexpr double kSizedCountTolerance = 0.15;
 // A quad with an edge longer than this many h shrinks as a whole in the error size field.
 constexpr double kStretchedEdge = 1.5;
+// When the kept map is still farther than kHausdorffTarget and the field's uniform map has a relaxed
+// energy above kPoorlyIntegrable (usable fields: 0.01-0.05; rocker_arm's 4-singularity field
+// 0.164), the field is made again with kFewerCancelStages fewer wider cancellation stages than its
+// clean-up accepted (rocker_arm: 5 -> 3 stages, 4 -> 10 singularities, relaxed energy 0.069).
+constexpr double kPoorlyIntegrable = 0.1;
+constexpr int kFewerCancelStages = 2;
 // Why an attempt was made (param.attempts[].reason; the finer ones are warned about).
 constexpr const char* kWhyRequested = "the requested spacing";
 constexpr const char* kWhyFallback = "the integer-grid map failed: PGP at the same spacing";
@@ -102,7 +110,10 @@ farther than 0.8 % from the input, larger ones where they were within 0.4 %, the
 for the count (after a map that is not nearer, one step on the errors of both maps, then the
 curvature size field at 0.05 once, then error steps on it); the nearest valid result within 15 % of --faces is kept,
 a map that reaches 1 % only if it turns no more quads over than the kept one (the report's param.attempts say what was
-tried and why). An explicit --adaptive-size T replaces that: the curvature size field at T
+tried and why). When the kept quads are still farther than 1 % and the field is poorly integrable
+(the integer-grid map's relaxed energy above 0.1), the automatic field is made again with two fewer
+wider cancellation stages (more singularities) and parameterized again; its result is kept by the
+same rule (param.field_retry). An explicit --adaptive-size T replaces that: the curvature size field at T
 (smaller quads where an edge of side h would miss the surface by more than T h), no retry;
 --adaptive-size 0 means uniform quads, no retry.
 PGP needs h >= ~2 mesh edge lengths; a finer request is run but warned about (expect dislocations,
@@ -451,6 +462,47 @@ struct WrittenFiles {
   }
 };
 
+// One parameterization at spacing `spacing` and its quads. Its time goes to the "param" stage
+// except for the extraction of the map that is finally kept (the "extract" stage).
+struct MapAttempt {
+  double h = 0;
+  std::optional<qr::IgmStats> igm;
+  std::optional<qr::PgpStats> pgp;
+  std::string failure;  // why the integer-grid map gave no usable quads ("" if it did)
+  bool integrable = true;
+  std::string reason;        // why it was made (kWhy..., or the error size field's step)
+  bool calibration = false;  // the spacing corrected for the face count of a valid map
+  std::string size_field;    // "uniform", "curvature" (--adaptive-size T) or "error"
+  std::vector<double> scale; // its face_scale (empty = uniform)
+  double hausdorff = -1;     // % of the diagonal after placement, when measured for the retry
+  std::optional<qr::QuadMetrics> metrics;  // of the placed quads, when measured for the retry
+  int feature_vertices = 0, snapped_vertices = 0;  // of the placement
+  double place_seconds = 0;
+  qr::Parameterization param;
+  qr::ExtractStats extraction;
+  qr::QuadMesh quads;
+  double extract_seconds = 0;
+};
+
+// Whether `candidate`, a map placed and measured like `kept`, replaces it as the map kept
+// (`counted`: its face count is within kSizedCountTolerance of --faces, or no count was asked).
+// Nearer; but between two maps within the target the one with fewer quads turned over, then
+// fewer irregular vertices, then the nearer: those are defects, a distance below 1 % only a better
+// figure. Above the target the nearer map leads (rocker_arm's error steps 1.63 % with no flipped
+// quad, 1.52 % with 1, then 1.05 %; armadillo's both-errors step 0.82 % with 1 after 1.15 % with
+// none). Used by the size-field retry between its steps and by the field retry between fields.
+bool replaces(const MapAttempt& candidate, const MapAttempt& kept, bool counted) {
+  if (!candidate.extraction.valid || candidate.hausdorff < 0) return false;
+  const bool nearer = counted && candidate.hausdorff < kept.hausdorff;
+  const bool both_within = candidate.hausdorff <= kHausdorffTarget && kept.hausdorff <= kHausdorffTarget && kept.metrics;
+  if (!both_within) return nearer;
+  const auto defects = [](const qr::QuadMetrics& m) {
+    return std::pair{m.flipped_faces, m.irregular_interior + m.irregular_border};
+  };
+  return counted && (defects(*candidate.metrics) < defects(*kept.metrics) ||
+                     (defects(*candidate.metrics) == defects(*kept.metrics) && nearer));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -619,422 +671,483 @@ int main(int argc, char** argv) {
     // Field: the automatic choice, edited by an "auto" constraints file; a plain constraints file
     // replaces the automatic choice (nsymfield's format). Quads need N = 4.
     constexpr int N = 4;
-    qr::AutoFieldResult automatic;
-    qr::DesignConstraints constraints;
     const bool is_automatic = constraints_path.empty() || qr::is_auto_constraints(read_text(constraints_path));
-    const qr::DesignResult design = [&] {
-      try {
-        int file_N = N;
-        if (!is_automatic) {
-          constraints = qr::read_constraints(constraints_path, mesh, N, false);
-          file_N = constraints.N;
-        }
-        qr::AutoEdits edits;
-        if (is_automatic && !constraints_path.empty()) edits = qr::read_auto_edits(constraints_path, mesh, &file_N, false);
-        if (file_N != N)
-          throw qr::InputError(constraints_path + ": \"N\": " + std::to_string(file_N) +
-                               ": quad remeshing needs a cross field, N = 4");
-        if (!is_automatic) {
-          qr::DesignOptions options;
-          options.fill_holes = auto_options.fill_holes;
-          options.weights = auto_options.weights;
-          return qr::design_field(mesh, constraints, options);
-        }
-        auto_options.N = N;
-        auto_options.target_edge_length = h;  // clean-up scale and feature-line length follow the quads
-        automatic = qr::auto_field(mesh, auto_options, constraints_path.empty() ? nullptr : &edits);
-        constraints = automatic.constraints;
-        return std::move(automatic.design);
-      } catch (const qr::InputError& e) {
-        // The field core names what is inconsistent, not in which input: name the inputs.
-        const std::string inputs = constraints_path.empty() ? input_path : input_path + " with " + constraints_path;
-        const std::string message = e.what();
-        const bool named = message.rfind(input_path, 0) == 0 ||
-                           (!constraints_path.empty() && message.rfind(constraints_path, 0) == 0);
-        throw qr::InputError(named ? message : inputs + ": " + message);
-      }
-    }();
-    const std::vector<qr::Singularity> found = qr::singularities(mesh, design.frames, design.field);
-    finish_stage("field", std::to_string(found.size()) + " singularities: " + qr::singularity_summary(found, N));
-
-    // Parameterization. Sharp features are held on integer iso-lines where the field follows them.
-    const qr::Features features =
-        is_automatic ? automatic.features : qr::detect_features(mesh, N, auto_options.features);
-    // IGM first (unless --param pgp); PGP when IGM fails or its quads fail validation.
-    const std::vector<bool> feature_edge(features.is_feature.begin(), features.is_feature.end());
-    // Adaptive spacing (param/size_field.h): quads shrink where quads of side h would cut through
-    // the surface, the flat parts give them up (same quad count).
-    std::vector<double> face_scale;
-    auto curvature_field = [&](double tolerance) {
-      qr::SizeFieldOptions size_options;
-      size_options.edge_length = h;
-      size_options.tolerance = tolerance;
-      size_options.feature_edge = feature_edge;
-      return qr::curvature_size_field(mesh, design.frames, size_options);
+    auto_options.N = N;
+    auto_options.target_edge_length = h;  // clean-up scale and feature-line length follow the quads
+    // One field of `mesh`: the automatic one with at most `cancel_stages` wider cancellation stages
+    // (AutoFieldOptions; the field retry below asks for fewer), or the constraints file's.
+    struct FieldChoice {
+      int cancel_stages = 0;
+      qr::AutoFieldResult automatic;  // its design moved to `design`
+      qr::DesignConstraints constraints;
+      qr::DesignResult design;
+      std::vector<qr::Singularity> found;
+      qr::Features features;  // sharp features, held on integer iso-lines where the field follows them
     };
-    if (adaptive_size > 0) face_scale = curvature_field(adaptive_size);
-    qr::ExtractOptions extract_options;
-    extract_options.singularities = found;  // a singular region holding one gets its vertex there
-    // One parameterization at spacing `spacing` and its quads. Its time goes to the "param" stage
-    // except for the extraction of the map that is finally kept (the "extract" stage).
-    struct MapAttempt {
-      double h = 0;
-      std::optional<qr::IgmStats> igm;
-      std::optional<qr::PgpStats> pgp;
-      std::string failure;  // why the integer-grid map gave no usable quads ("" if it did)
-      bool integrable = true;
-      std::string reason;        // why it was made (kWhy..., or the error size field's step)
-      bool calibration = false;  // the spacing corrected for the face count of a valid map
-      std::string size_field;    // "uniform", "curvature" (--adaptive-size T) or "error"
-      std::vector<double> scale; // its face_scale (empty = uniform)
-      double hausdorff = -1;     // % of the diagonal after placement, when measured for the retry
-      std::optional<qr::QuadMetrics> metrics;  // of the placed quads, when measured for the retry
-      int feature_vertices = 0, snapped_vertices = 0;  // of the placement
-      double place_seconds = 0;
-      qr::Parameterization param;
-      qr::ExtractStats extraction;
-      qr::QuadMesh quads;
-      double extract_seconds = 0;
-    };
-    auto extract = [&](MapAttempt& a) {
-      const auto t = Clock::now();
-      a.quads = qr::extract_quads(mesh, a.param, extract_options, &a.extraction);
-      a.extract_seconds = seconds_since(t);
-    };
-    auto progress = [&](const std::string& detail) {
-      if (!quiet) std::cerr << "[quadremesh] param " << fixed(seconds_since(stage_start), 2) << " s (" << detail << ")\n";
-    };
-    // Prepared once: the retries' spacings and size fields change only its right-hand side. Empty
-    // after a released-walls retry that was not kept (below): prepared again, the same system, only
-    // if another integer-grid map is asked for.
-    std::optional<qr::IntegerGridMapSystem> igm_system;
-    bool igm_prepared = false;       // a system was prepared (the walls' retry comes after the first map only)
-    qr::IgmStats igm_prepare_stats;  // the prepare's stage times, reported once (each attempt's are its solve's)
-    auto igm_attempt = [&](double spacing) {
-      MapAttempt a;
-      a.h = spacing;
-      a.size_field = face_scale.empty() ? "uniform" : "curvature";
-      a.scale = face_scale;
-      qr::IgmOptions igm_options;
-      igm_options.edge_length = spacing;
-      igm_options.feature_edge = feature_edge;
-      igm_options.face_scale = face_scale;
-      try {
-        qr::IgmStats stats;
-        const bool first = !igm_prepared;
-        if (!igm_system)
-          igm_system = qr::prepare_integer_grid_map(mesh, design.frames, design.field, igm_options, &igm_prepare_stats);
-        igm_prepared = true;
-        a.param = qr::integer_grid_map(*igm_system, igm_options, &stats);
-        // Walls thinner than a quad held on both sides fold to a line in the rounding (blade's rims:
-        // 1105 flat faces, 456 irregular vertices for a field without singularities): their holds
-        // are released and the system prepared again, kept when that at least halves the flipped
-        // faces (couplingdown's folds are not walls: 969 -> 961 when released). Once: a second
-        // round was never kept on the CAD meshes (fandisk 2 -> 6, boot 55 -> 43).
-        igm_options.released_edge = first ? qr::collapsed_held_edges(*igm_system, a.param) : std::vector<bool>{};
-        if (std::find(igm_options.released_edge.begin(), igm_options.released_edge.end(), true) !=
-            igm_options.released_edge.end()) {
-          qr::IgmStats prepare_stats = igm_prepare_stats, released_stats;
-          // The first system goes before the second is prepared: both alive made the peak (igea at
-          // 10000 quads: 394 MB of RSS, of which 90 MB the first system; tower_holes 443 MB, 170 MB).
-          // When the retry is not kept, the first is prepared again only if another map is asked for
-          // (on igea and nefertiti_closed none is).
-          igm_system.reset();
-          qr::IntegerGridMapSystem system =
-              qr::prepare_integer_grid_map(mesh, design.frames, design.field, igm_options, &prepare_stats);
-          qr::Parameterization param = qr::integer_grid_map(system, igm_options, &released_stats);
-          const bool better = 2 * released_stats.flipped_faces <= stats.flipped_faces;
-          progress(std::to_string(released_stats.released_edges) + " held edges of collapsed walls released: " +
-                   std::to_string(stats.flipped_faces) + " -> " + std::to_string(released_stats.flipped_faces) +
-                   " flipped faces" + (better ? "" : ", not kept"));
-          if (better) {
-            igm_system = std::move(system), a.param = std::move(param), stats = std::move(released_stats);
-            igm_prepare_stats = std::move(prepare_stats);
-          } else {
-            igm_prepare_stats.times = std::move(prepare_stats.times);  // its time is reported, its counts are not
+    auto make_field = [&](int cancel_stages) {
+      FieldChoice c;
+      c.cancel_stages = cancel_stages;
+      c.design = [&] {
+        try {
+          int file_N = N;
+          if (!is_automatic) {
+            c.constraints = qr::read_constraints(constraints_path, mesh, N, false);
+            file_N = c.constraints.N;
           }
+          qr::AutoEdits edits;
+          if (is_automatic && !constraints_path.empty()) edits = qr::read_auto_edits(constraints_path, mesh, &file_N, false);
+          if (file_N != N)
+            throw qr::InputError(constraints_path + ": \"N\": " + std::to_string(file_N) +
+                                 ": quad remeshing needs a cross field, N = 4");
+          if (!is_automatic) {
+            qr::DesignOptions options;
+            options.fill_holes = auto_options.fill_holes;
+            options.weights = auto_options.weights;
+            return qr::design_field(mesh, c.constraints, options);
+          }
+          qr::AutoFieldOptions options = auto_options;
+          options.cancel_stages = cancel_stages;
+          c.automatic = qr::auto_field(mesh, options, constraints_path.empty() ? nullptr : &edits);
+          c.constraints = c.automatic.constraints;
+          return std::move(c.automatic.design);
+        } catch (const qr::InputError& e) {
+          // The field core names what is inconsistent, not in which input: name the inputs.
+          const std::string inputs = constraints_path.empty() ? input_path : input_path + " with " + constraints_path;
+          const std::string message = e.what();
+          const bool named = message.rfind(input_path, 0) == 0 ||
+                             (!constraints_path.empty() && message.rfind(constraints_path, 0) == 0);
+          throw qr::InputError(named ? message : inputs + ": " + message);
         }
-        a.igm = stats;
-        progress("integer-grid map, h = " + fixed(spacing, 6) + ", " + std::to_string(stats.singular_faces) +
-                 " singular faces (" + std::to_string(stats.flipped_faces) + " flipped), " +
-                 std::to_string(stats.lattice_variables) + " integers rounded");
-        extract(a);
-        a.failure = validation_failure(a.extraction);
-      } catch (const qr::NotIntegrable& e) {
-        // A property of the field, not a failure: PGP's dislocations are the only way (reported, no warning).
-        a.failure = qr::one_line(e.what());
-        a.integrable = false;
-        progress(a.failure + ": periodic global parameterization instead");
-      } catch (const std::runtime_error& e) {
-        if (dynamic_cast<const qr::InputError*>(&e)) throw;
-        a.failure = qr::one_line(e.what());
-        warn("the integer-grid map of " + input_path + " at h = " + fixed(spacing, 6) + " failed (" + a.failure + ")");
-      }
-      return a;
+      }();
+      c.found = qr::singularities(mesh, c.design.frames, c.design.field);
+      c.features = is_automatic ? c.automatic.features : qr::detect_features(mesh, N, auto_options.features);
+      return c;
     };
-    auto pgp_attempt = [&](double spacing) {
-      // PGP's periodic functions alias on triangles larger than half a period (the integer-grid
-      // map, piecewise linear in (u, v) itself, does not).
-      if (spacing < kNyquistEdges * mean_edge)
-        warn("h = " + fixed(spacing, 6) + " is below " + fixed(kNyquistEdges, 0) + " mean edge lengths of " +
-             input_path + " (" + fixed(mean_edge, 6) + "): periodic global parameterization aliases at that size; "
-             "expect many non-quads. At most about " + fixed(area / std::pow(kNyquistEdges * mean_edge, 2), 0) +
-             " quads are safe without refining the input");
-      MapAttempt a;
-      a.h = spacing;
-      a.size_field = face_scale.empty() ? "uniform" : "curvature";
-      qr::PgpOptions pgp_options;
-      pgp_options.edge_length = spacing;
-      pgp_options.feature_edge = feature_edge;
-      pgp_options.face_scale = face_scale;
-      pgp_options.quiet = true;
-      qr::PgpStats stats;
-      a.param = qr::periodic_parameterization(mesh, design.frames, design.field, pgp_options, &stats);
-      a.pgp = stats;
-      progress("PGP, h = " + fixed(spacing, 6) + ", " + std::to_string(stats.singular_faces) + " singular faces");
-      extract(a);
-      return a;
-    };
-    // IGM first (unless --param pgp), PGP at the same spacing when its quads fail validation. When
-    // both fail and the map was integrable, the integer-grid map is tried at finer spacings: where
-    // it fails, features and cones lie closer than a quad apart (couplingdown at 5000 quads: 1886
-    // flipped faces; at 20000 it validates), and a valid mesh with more quads than asked serves a
-    // user better than an invalid one of the right size.
+    const FieldChoice first_field = make_field(auto_options.cancel_stages);
+    finish_stage("field", std::to_string(first_field.found.size()) + " singularities: " +
+                              qr::singularity_summary(first_field.found, N));
+
+    // The maps of every field tried, in order (the report's param.attempts).
     std::vector<MapAttempt> attempts;
-    auto add = [&](MapAttempt a, std::string reason) {
-      a.reason = std::move(reason);
-      attempts.push_back(std::move(a));
+    // A map that can no longer be kept or compounded on: its map and size field go (per halfedge
+    // and face of `mesh`, 6 MB an attempt on armadillo, which makes five); its figures and quads
+    // stay for the report.
+    auto release = [](MapAttempt& a) {
+      a.param = qr::Parameterization();
+      std::vector<double>().swap(a.scale);
     };
-    if (param_method == "igm") add(igm_attempt(h), kWhyRequested);
-    if (param_method == "pgp" || !attempts.back().failure.empty()) {
-      if (attempts.size() == 1 && attempts[0].igm)
-        warn("the integer-grid map's quad mesh of " + input_path +
-             " fails validation; falling back to periodic global parameterization");
-      add(pgp_attempt(h), attempts.empty() ? kWhyRequested : kWhyFallback);
-    }
-    // The integer-grid map at h times each step until one validates; true if one did.
-    auto until_valid = [&](std::span<const double> steps, const char* why) {
-      for (const double step : steps) {
-        add(igm_attempt(h * step), why);
-        if (attempts.back().extraction.valid) return true;
-      }
-      return false;
-    };
-    if (param_method == "igm" && !attempts.back().extraction.valid && attempts[0].integrable &&
-        !until_valid(kNudgeSteps, kWhyNudge))
-      until_valid(kRefineSteps, kWhyFiner);
-    // No map is valid by joins and polygons (features, cones or handles closer than a quad apart:
-    // boot, sf129110_genus24): the map at the requested spacing (the integer-grid map when it
-    // exists) is extracted again with the regions it cannot cover kept as the input's own faces
-    // (remesh/extract.h, keep_input_faces), so the output has the input's topology, quads where
-    // the map gives them and reported triangles elsewhere, instead of a wrong chi or no faces.
-    // When the map at h fails even so, the integer-grid maps 3 % off it are tried the same way
-    // (as in until_valid, the failures are often local accidents of the rounding).
-    if (std::none_of(attempts.begin(), attempts.end(), [](const MapAttempt& a) { return a.extraction.valid; })) {
-      std::vector<std::size_t> candidates{attempts[0].igm || attempts.size() == 1 ? 0u : 1u};
-      for (std::size_t i = 1; i < attempts.size(); ++i)
-        if (attempts[i].igm && attempts[i].reason == kWhyNudge) candidates.push_back(i);
-      extract_options.keep_input_faces = true;
-      for (const std::size_t i : candidates) {
-        MapAttempt keeping = attempts[i];
-        extract(keeping);
-        keeping.failure = validation_failure(keeping.extraction);
-        const bool valid = keeping.extraction.valid;
-        add(std::move(keeping), kWhyKeepInput);
-        if (valid) break;
-      }
-      extract_options.keep_input_faces = false;
-    }
-    // The first valid map; else the last resort at the requested spacing, unless it has no faces
-    // and another attempt has some (an invalid mesh, reported, is more use than none).
-    auto first = [&](auto&& accept) {
-      for (std::size_t i = 0; i < attempts.size(); ++i)
-        if (accept(attempts[i])) return std::optional<std::size_t>(i);
-      return std::optional<std::size_t>();
-    };
-    std::size_t kept = std::min<std::size_t>(attempts.size() - 1, param_method == "igm" ? 1 : 0);  // last resort
-    if (const auto valid = first([](const MapAttempt& a) { return a.extraction.valid; }))
-      kept = *valid;
-    else if (attempts[kept].quads.faces.empty())
-      kept = first([](const MapAttempt& a) { return !a.quads.faces.empty(); }).value_or(kept);
-    // Border cells and feature strips make the count drift from area / h² (elephant_with_holes
-    // +16 %, blade +20 % at 5000 quads): one more map at the spacing that count asks for, kept when
-    // it is valid and nearer the request.
-    // (Not on a map whose regions kept the input's faces: no other spacing validated.)
-    if (!length_option->count() && attempts[kept].extraction.valid && attempts[kept].h == h &&
-        attempts[kept].reason != kWhyKeepInput) {
-      const auto miss = [&](const MapAttempt& a) { return std::abs(double(a.quads.faces.size()) / target_faces - 1); };
-      if (miss(attempts[kept]) > kCountTolerance) {
-        const double spacing = h * std::sqrt(double(attempts[kept].quads.faces.size()) / target_faces);
-        const bool pgp = attempts[kept].pgp.has_value();
-        const std::size_t uncalibrated = kept;
-        for (const double nudge : {1.0, kNudgeSteps[0], kNudgeSteps[1]}) {
-          MapAttempt calibrated = pgp ? pgp_attempt(spacing * nudge) : igm_attempt(spacing * nudge);
-          calibrated.calibration = true;
-          const bool valid = calibrated.extraction.valid;
-          const bool better = valid && miss(calibrated) < miss(attempts[uncalibrated]);
-          add(std::move(calibrated), nudge == 1.0 ? kWhyCalibration : kWhyNudge);
-          if (better) kept = attempts.size() - 1;
-          if (valid || pgp) break;
-        }
-      }
-    }
-    // From here on only attempts[kept] can still be kept or compounded on: the others' maps and size
-    // fields go (per halfedge and face of `mesh`, 6 MB an attempt on armadillo, which makes five);
-    // their figures and quads stay for the report.
-    auto release_unkept = [&] {
-      for (std::size_t i = 0; i < attempts.size(); ++i)
-        if (i != kept) attempts[i].param = qr::Parameterization(), std::vector<double>().swap(attempts[i].scale);
-    };
-    release_unkept();
     // One tree of the input for projection, smoothing, the limit distance and the metrics (at 1M
     // input faces each tree costs about 1.3 s and 200 MB; there used to be three of them). Built
-    // here, after the maps of the requested spacing, rather than before them: alive during their
-    // prepare it added to the peak (igea at 10000 quads: 51 MB).
-    const qr::SurfaceTree input_tree(input);
+    // after the first field's maps of the requested spacing, rather than before them: alive during
+    // their prepare it added to the peak (igea at 10000 quads: 51 MB).
     // Distances are the user's: to the file's surface. Conditioning that rounds a coarse smooth
     // input's facets (folds_smoothed) places the quads on the rounded surface, measured to the facets.
     const qr::TriMesh& measured = reference.n_faces() > 0 ? reference : input;
-    const std::optional<qr::SurfaceTree> reference_tree =
-        &measured == &input ? std::nullopt : std::make_optional<qr::SurfaceTree>(measured);
-    const qr::SurfaceTree& measured_tree = reference_tree ? *reference_tree : input_tree;
-    // Features are the edges of `mesh`; coarsening kept them as they are in `input`. Without any,
-    // no vertex is held and the coarse mesh needs no tree.
-    const bool has_features =
-        std::find(features.is_feature.begin(), features.is_feature.end(), 1) != features.is_feature.end();
-    const std::optional<qr::SurfaceTree> coarse_tree =
-        no_smoothing || !has_features || &mesh == &input ? std::nullopt : std::make_optional<qr::SurfaceTree>(mesh);
-    // Placement of an attempt's quads: projection onto the input, then (unless --no-smoothing)
-    // tangential smoothing with the vertices on sharp features held, and the snapping of missed
-    // tips and corners (remesh/project.h).
-    auto place = [&](MapAttempt& a) {
-      const auto t = Clock::now();
-      qr::project_onto(a.quads, input_tree);
-      if (!no_smoothing) {
-        const std::vector<bool> fixed =
-            has_features ? on_features(a.quads, mesh, coarse_tree ? *coarse_tree : input_tree, features.is_feature,
-                                       1e-6 * diagonal)
-                         : std::vector<bool>(a.quads.points.size(), false);
-        a.feature_vertices = static_cast<int>(std::count(fixed.begin(), fixed.end(), true));
-        smooth_keeping_features(a.quads, input_tree, fixed, kSmoothingRounds);
-        a.snapped_vertices = qr::snap_to_missed_points(a.quads, input, input_tree, fixed, kSnapTolerance * a.h);
-        // Placed on conditioning's rounded surface, judged against the file's facets.
-        if (reference_tree) qr::limit_distance(a.quads, *reference_tree, kReferenceDistance / 100 * diagonal);
+    struct Trees {
+      qr::SurfaceTree input;
+      std::optional<qr::SurfaceTree> reference;  // of `measured`, when it is not the input
+      Trees(const qr::TriMesh& input_mesh, const qr::TriMesh& measured_mesh) : input(input_mesh) {
+        if (&measured_mesh != &input_mesh) reference.emplace(measured_mesh);
       }
-      a.place_seconds = seconds_since(t);
+      const qr::SurfaceTree& measured() const { return reference ? *reference : input; }
     };
-    auto measure = [&](MapAttempt& a) {
-      a.metrics = qr::quad_metrics(a.quads, &measured, &measured_tree);
-      a.hausdorff = std::max(a.metrics->quads_to_input, a.metrics->input_to_quads);
-      return a.hausdorff;
+    std::optional<Trees> built_trees;
+    auto build_trees = [&]() -> const Trees& {
+      if (!built_trees) built_trees.emplace(input, measured);
+      return *built_trees;
     };
-    // Uniform quads cut through the surface where it is curved at their scale (tips, fingers,
-    // horns, polyhedral corners): when the kept integer-grid map's placed quads miss the input by
-    // more than kHausdorffTarget % and no --adaptive-size was given, the map is redone with the
-    // size field of their measured error (per face of `mesh`, both ways), at the spacing that
-    // keeps the count, compounding on the nearest attempt so far while each step gets nearer;
-    // when a step does not, the curvature size field (nearer on some meshes where the error field
-    // is not: skull, plane_holes) is tried, then error steps on it, at most kSizedSteps maps in all. The nearest valid map within kSizedCountTolerance of --faces is kept (docs/param.md,
-    // "Size field").
-    place(attempts[kept]);
-    if (!adaptive_option->count() && attempts[kept].igm && attempts[kept].extraction.valid &&
-        attempts[kept].reason != kWhyFiner && attempts[kept].reason != kWhyKeepInput &&
-        measure(attempts[kept]) > kHausdorffTarget) {
-      std::optional<qr::SurfaceTree> own_tree;  // of `mesh`, for attributing samples to its faces
-      const qr::SurfaceTree& mesh_tree = &mesh == &input ? input_tree : coarse_tree ? *coarse_tree : own_tree.emplace(mesh);
-      const auto within_count = [&](const MapAttempt& a) {
-        return length_option->count() ||
-               std::abs(double(a.quads.faces.size()) / target_faces - 1) <= kSizedCountTolerance;
+    // A tree of `mesh`, built when first asked for: for the feature vertices' closest triangles and
+    // for attributing the retry's samples to the faces of the map's mesh.
+    std::optional<qr::SurfaceTree> coarse_tree;
+    auto mesh_tree = [&]() -> const qr::SurfaceTree& {
+      if (&mesh == &input) return build_trees().input;
+      if (!coarse_tree) coarse_tree.emplace(mesh);
+      return *coarse_tree;
+    };
+    const auto within_count = [&](const MapAttempt& a) {
+      return length_option->count() ||
+             std::abs(double(a.quads.faces.size()) / target_faces - 1) <= kSizedCountTolerance;
+    };
+    // A field's maps: attempts[first, end) and the one kept of them.
+    struct FieldMaps {
+      std::size_t first = 0, kept = 0;
+      bool igm_prepared = false;       // a system was prepared (the walls' retry comes after the first map only)
+      qr::IgmStats igm_prepare_stats;  // the prepare's stage times, reported once (each attempt's are its solve's)
+    };
+    // The parameterization of `field`: its maps appended to `attempts`, the first one made for
+    // `first_reason`; the map kept of them placed (and measured when the size-field retry can run).
+    auto parameterize = [&](const FieldChoice& field, const std::string& first_reason) {
+      const std::size_t base = attempts.size();
+      FieldMaps maps;
+      maps.first = base;
+      const qr::DesignResult& design = field.design;
+      const qr::Features& features = field.features;
+      // IGM first (unless --param pgp); PGP when IGM fails or its quads fail validation.
+      const std::vector<bool> feature_edge(features.is_feature.begin(), features.is_feature.end());
+      // Adaptive spacing (param/size_field.h): quads shrink where quads of side h would cut through
+      // the surface, the flat parts give them up (same quad count).
+      std::vector<double> face_scale;
+      auto curvature_field = [&](double tolerance) {
+        qr::SizeFieldOptions size_options;
+        size_options.edge_length = h;
+        size_options.tolerance = tolerance;
+        size_options.feature_edge = feature_edge;
+        return qr::curvature_size_field(mesh, design.frames, size_options);
       };
-      // Each step is one map: the error size field of the nearest attempt so far while the steps
-      // get nearer; after a step that does not, the error size field of both (below); after one
-      // that still does not, the curvature size field once, and error steps again from it when it
-      // got nearer. The worst quad decides the distance (a stretched
-      // quad next to cones on pegasus, two across skull's arches) and each map places it
-      // elsewhere: skull at 5000 quads went 1.35 (uniform), 1.54 (error), 1.25 (curvature), 1.16,
-      // 1.06 (error steps on it). (A half error step, the square root of the shrink, tried as a
-      // further fallback, was nearer on none of the five meshes it ran on: pegasus, skull,
-      // chassis_upright, mushroom_open, cheburashka.)
-      // A step that is not nearer usually missed elsewhere (the shrunk places came out near, others
-      // stretched or cut through): the next step from the same nearest map takes the larger of both
-      // maps' errors per face, so that it shrinks where either missed, before the curvature field
-      // is tried (elk at 5000 quads: uniform 1.20, error step 1.83, both errors 0.83 %; skull:
-      // 1.03, 1.07, both 0.89 % where the curvature field gave 0.95).
-      enum class Next { error, combined, curvature } next = Next::error;
-      bool curvature_tried = false;
-      std::vector<double> missed;  // per face of `mesh`: the errors of the last step not nearer (Next::combined)
-      // The kept map's face errors, measured once: a both-errors step starts from the map the plain
-      // step before it started from.
-      std::vector<double> kept_errors;
-      std::size_t errors_of = attempts.size();  // whose errors kept_errors are (none yet)
-      for (int step = 1; step <= kSizedSteps; ++step) {
-        const MapAttempt& from = attempts[kept];
-        std::string reason = "attempt " + std::to_string(kept) + " is " + fixed(from.hausdorff, 2) + " % from the input: ";
-        double spacing = from.h;
-        if (next != Next::curvature) {
-          qr::ErrorSizeOptions error_options;
-          error_options.edge_length = from.h;
-          error_options.target = kErrorAim * kHausdorffTarget / 100 * diagonal;
-          if (errors_of != kept)
-            kept_errors = face_errors(from.quads, from.h, measured, measured_tree, mesh, mesh_tree), errors_of = kept;
-          std::vector<double> errors = kept_errors;
-          if (next == Next::combined)
-            for (std::size_t f = 0; f < errors.size(); ++f) errors[f] = std::max(errors[f], missed[f]);
-          face_scale = qr::error_size_field(mesh, design.frames, from.scale, errors, error_options);
-          // The shrunk faces' quads come from the faces with slack, but a seamless map follows the
-          // field only in part: the spacing is corrected for the count the measured map had.
-          if (!length_option->count()) spacing *= std::sqrt(double(from.quads.faces.size()) / target_faces);
-          reason += next == Next::combined ? "error size field with the last step's misses, step " : "error size field, step ";
-          reason += std::to_string(step);
-        } else {
-          face_scale = curvature_field(kRetrySizeTolerance);
-          curvature_tried = true;
-          // Tried while the kept map is within the target only because it turned quads over (below).
-          reason += from.hausdorff <= kHausdorffTarget ? "quads turned over: curvature size field"
-                                                       : "the error size field did not get nearer: curvature size field";
+      if (adaptive_size > 0) face_scale = curvature_field(adaptive_size);
+      qr::ExtractOptions extract_options;
+      extract_options.singularities = field.found;  // a singular region holding one gets its vertex there
+      auto extract = [&](MapAttempt& a) {
+        const auto t = Clock::now();
+        a.quads = qr::extract_quads(mesh, a.param, extract_options, &a.extraction);
+        a.extract_seconds = seconds_since(t);
+      };
+      auto progress = [&](const std::string& detail) {
+        if (!quiet) std::cerr << "[quadremesh] param " << fixed(seconds_since(stage_start), 2) << " s (" << detail << ")\n";
+      };
+      // Prepared once: the retries' spacings and size fields change only its right-hand side. Empty
+      // after a released-walls retry that was not kept (below): prepared again, the same system, only
+      // if another integer-grid map is asked for.
+      std::optional<qr::IntegerGridMapSystem> igm_system;
+      auto igm_attempt = [&](double spacing) {
+        MapAttempt a;
+        a.h = spacing;
+        a.size_field = face_scale.empty() ? "uniform" : "curvature";
+        a.scale = face_scale;
+        qr::IgmOptions igm_options;
+        igm_options.edge_length = spacing;
+        igm_options.feature_edge = feature_edge;
+        igm_options.face_scale = face_scale;
+        try {
+          qr::IgmStats stats;
+          const bool first = !maps.igm_prepared;
+          if (!igm_system)
+            igm_system = qr::prepare_integer_grid_map(mesh, design.frames, design.field, igm_options, &maps.igm_prepare_stats);
+          maps.igm_prepared = true;
+          a.param = qr::integer_grid_map(*igm_system, igm_options, &stats);
+          // Walls thinner than a quad held on both sides fold to a line in the rounding (blade's rims:
+          // 1105 flat faces, 456 irregular vertices for a field without singularities): their holds
+          // are released and the system prepared again, kept when that at least halves the flipped
+          // faces (couplingdown's folds are not walls: 969 -> 961 when released). Once: a second
+          // round was never kept on the CAD meshes (fandisk 2 -> 6, boot 55 -> 43).
+          igm_options.released_edge = first ? qr::collapsed_held_edges(*igm_system, a.param) : std::vector<bool>{};
+          if (std::find(igm_options.released_edge.begin(), igm_options.released_edge.end(), true) !=
+              igm_options.released_edge.end()) {
+            qr::IgmStats prepare_stats = maps.igm_prepare_stats, released_stats;
+            // The first system goes before the second is prepared: both alive made the peak (igea at
+            // 10000 quads: 394 MB of RSS, of which 90 MB the first system; tower_holes 443 MB, 170 MB).
+            // When the retry is not kept, the first is prepared again only if another map is asked for
+            // (on igea and nefertiti_closed none is).
+            igm_system.reset();
+            qr::IntegerGridMapSystem system =
+                qr::prepare_integer_grid_map(mesh, design.frames, design.field, igm_options, &prepare_stats);
+            qr::Parameterization param = qr::integer_grid_map(system, igm_options, &released_stats);
+            const bool better = 2 * released_stats.flipped_faces <= stats.flipped_faces;
+            progress(std::to_string(released_stats.released_edges) + " held edges of collapsed walls released: " +
+                     std::to_string(stats.flipped_faces) + " -> " + std::to_string(released_stats.flipped_faces) +
+                     " flipped faces" + (better ? "" : ", not kept"));
+            if (better) {
+              igm_system = std::move(system), a.param = std::move(param), stats = std::move(released_stats);
+              maps.igm_prepare_stats = std::move(prepare_stats);
+            } else {
+              maps.igm_prepare_stats.times = std::move(prepare_stats.times);  // its time is reported, its counts are not
+            }
+          }
+          a.igm = stats;
+          progress("integer-grid map, h = " + fixed(spacing, 6) + ", " + std::to_string(stats.singular_faces) +
+                   " singular faces (" + std::to_string(stats.flipped_faces) + " flipped), " +
+                   std::to_string(stats.lattice_variables) + " integers rounded");
+          extract(a);
+          a.failure = validation_failure(a.extraction);
+        } catch (const qr::NotIntegrable& e) {
+          // A property of the field, not a failure: PGP's dislocations are the only way (reported, no warning).
+          a.failure = qr::one_line(e.what());
+          a.integrable = false;
+          progress(a.failure + ": periodic global parameterization instead");
+        } catch (const std::runtime_error& e) {
+          if (dynamic_cast<const qr::InputError*>(&e)) throw;
+          a.failure = qr::one_line(e.what());
+          warn("the integer-grid map of " + input_path + " at h = " + fixed(spacing, 6) + " failed (" + a.failure + ")");
         }
-        MapAttempt sized = igm_attempt(spacing);
-        if (next != Next::curvature) sized.size_field = "error";
-        bool better = false;
-        if (sized.extraction.valid) {
-          place(sized);
-          // Nearer; but between two maps within the target the one with fewer quads turned over,
-          // then fewer irregular vertices, then the nearer: those are defects, a distance below
-          // 1 % only a better figure. Above the target the nearer map leads (rocker_arm's error steps 1.63 % with no
-          // flipped quad, 1.52 % with 1, then 1.05 %; armadillo's both-errors step 0.82 % with 1
-          // after 1.15 % with none).
-          const MapAttempt& near = attempts[kept];
-          const bool nearer = within_count(sized) && measure(sized) < near.hausdorff;
-          const bool both_within = sized.hausdorff >= 0 && sized.hausdorff <= kHausdorffTarget &&
-                                   near.hausdorff <= kHausdorffTarget && near.metrics;
-          auto defects = [](const qr::QuadMetrics& m) {
-            return std::pair{m.flipped_faces, m.irregular_interior + m.irregular_border};
-          };
-          better = !both_within ? nearer
-                                : within_count(sized) && (defects(*sized.metrics) < defects(*near.metrics) ||
-                                                          (defects(*sized.metrics) == defects(*near.metrics) && nearer));
-        }
-        std::vector<double> sized_errors;  // where a plain error step that is not nearer missed
-        if (!better && next == Next::error && sized.hausdorff >= 0)
-          sized_errors = face_errors(sized.quads, sized.h, measured, measured_tree, mesh, mesh_tree);
-        add(std::move(sized), reason);
-        if (better) kept = attempts.size() - 1;
-        release_unkept();
-        // Within the target: done, unless the map turned quads over and the curvature field was not
-        // tried; then it is, once (skull at 5000 quads: the both-errors step 0.89 % with 3 flipped
-        // quads and 20 irregular vertices for 14 singularities; the curvature step 0.95 %, none, 14).
-        const MapAttempt& now = attempts[kept];
-        if (now.hausdorff <= kHausdorffTarget) {
-          if (curvature_tried || !now.metrics || now.metrics->flipped_faces == 0) break;
-          next = Next::curvature;
-          continue;
-        }
-        if (better) next = Next::error;
-        else if (!sized_errors.empty()) next = Next::combined, missed = std::move(sized_errors);
-        else if (!curvature_tried) next = Next::curvature;
-        else break;
+        return a;
+      };
+      auto pgp_attempt = [&](double spacing) {
+        // PGP's periodic functions alias on triangles larger than half a period (the integer-grid
+        // map, piecewise linear in (u, v) itself, does not).
+        if (spacing < kNyquistEdges * mean_edge)
+          warn("h = " + fixed(spacing, 6) + " is below " + fixed(kNyquistEdges, 0) + " mean edge lengths of " +
+               input_path + " (" + fixed(mean_edge, 6) + "): periodic global parameterization aliases at that size; "
+               "expect many non-quads. At most about " + fixed(area / std::pow(kNyquistEdges * mean_edge, 2), 0) +
+               " quads are safe without refining the input");
+        MapAttempt a;
+        a.h = spacing;
+        a.size_field = face_scale.empty() ? "uniform" : "curvature";
+        qr::PgpOptions pgp_options;
+        pgp_options.edge_length = spacing;
+        pgp_options.feature_edge = feature_edge;
+        pgp_options.face_scale = face_scale;
+        pgp_options.quiet = true;
+        qr::PgpStats stats;
+        a.param = qr::periodic_parameterization(mesh, design.frames, design.field, pgp_options, &stats);
+        a.pgp = stats;
+        progress("PGP, h = " + fixed(spacing, 6) + ", " + std::to_string(stats.singular_faces) + " singular faces");
+        extract(a);
+        return a;
+      };
+      // IGM first (unless --param pgp), PGP at the same spacing when its quads fail validation. When
+      // both fail and the map was integrable, the integer-grid map is tried at finer spacings: where
+      // it fails, features and cones lie closer than a quad apart (couplingdown at 5000 quads: 1886
+      // flipped faces; at 20000 it validates), and a valid mesh with more quads than asked serves a
+      // user better than an invalid one of the right size.
+      auto add = [&](MapAttempt a, std::string reason) {
+        a.reason = std::move(reason);
+        attempts.push_back(std::move(a));
+      };
+      if (param_method == "igm") add(igm_attempt(h), first_reason);
+      if (param_method == "pgp" || !attempts.back().failure.empty()) {
+        if (attempts.size() == base + 1 && attempts[base].igm)
+          warn("the integer-grid map's quad mesh of " + input_path +
+               " fails validation; falling back to periodic global parameterization");
+        add(pgp_attempt(h), attempts.size() == base ? first_reason : kWhyFallback);
       }
+      // The integer-grid map at h times each step until one validates; true if one did.
+      auto until_valid = [&](std::span<const double> steps, const char* why) {
+        for (const double step : steps) {
+          add(igm_attempt(h * step), why);
+          if (attempts.back().extraction.valid) return true;
+        }
+        return false;
+      };
+      if (param_method == "igm" && !attempts.back().extraction.valid && attempts[base].integrable &&
+          !until_valid(kNudgeSteps, kWhyNudge))
+        until_valid(kRefineSteps, kWhyFiner);
+      // No map is valid by joins and polygons (features, cones or handles closer than a quad apart:
+      // boot, sf129110_genus24): the map at the requested spacing (the integer-grid map when it
+      // exists) is extracted again with the regions it cannot cover kept as the input's own faces
+      // (remesh/extract.h, keep_input_faces), so the output has the input's topology, quads where
+      // the map gives them and reported triangles elsewhere, instead of a wrong chi or no faces.
+      // When the map at h fails even so, the integer-grid maps 3 % off it are tried the same way
+      // (as in until_valid, the failures are often local accidents of the rounding).
+      if (std::none_of(attempts.begin() + base, attempts.end(), [](const MapAttempt& a) { return a.extraction.valid; })) {
+        std::vector<std::size_t> candidates{base + (attempts[base].igm || attempts.size() == base + 1 ? 0 : 1)};
+        for (std::size_t i = base + 1; i < attempts.size(); ++i)
+          if (attempts[i].igm && attempts[i].reason == kWhyNudge) candidates.push_back(i);
+        extract_options.keep_input_faces = true;
+        for (const std::size_t i : candidates) {
+          MapAttempt keeping = attempts[i];
+          extract(keeping);
+          keeping.failure = validation_failure(keeping.extraction);
+          const bool valid = keeping.extraction.valid;
+          add(std::move(keeping), kWhyKeepInput);
+          if (valid) break;
+        }
+        extract_options.keep_input_faces = false;
+      }
+      // The first valid map; else the last resort at the requested spacing, unless it has no faces
+      // and another attempt has some (an invalid mesh, reported, is more use than none).
+      auto first = [&](auto&& accept) {
+        for (std::size_t i = base; i < attempts.size(); ++i)
+          if (accept(attempts[i])) return std::optional<std::size_t>(i);
+        return std::optional<std::size_t>();
+      };
+      std::size_t kept = base + std::min<std::size_t>(attempts.size() - base - 1, param_method == "igm" ? 1 : 0);  // last resort
+      if (const auto valid = first([](const MapAttempt& a) { return a.extraction.valid; }))
+        kept = *valid;
+      else if (attempts[kept].quads.faces.empty())
+        kept = first([](const MapAttempt& a) { return !a.quads.faces.empty(); }).value_or(kept);
+      // Border cells and feature strips make the count drift from area / h² (elephant_with_holes
+      // +16 %, blade +20 % at 5000 quads): one more map at the spacing that count asks for, kept when
+      // it is valid and nearer the request.
+      // (Not on a map whose regions kept the input's faces: no other spacing validated.)
+      if (!length_option->count() && attempts[kept].extraction.valid && attempts[kept].h == h &&
+          attempts[kept].reason != kWhyKeepInput) {
+        const auto miss = [&](const MapAttempt& a) { return std::abs(double(a.quads.faces.size()) / target_faces - 1); };
+        if (miss(attempts[kept]) > kCountTolerance) {
+          const double spacing = h * std::sqrt(double(attempts[kept].quads.faces.size()) / target_faces);
+          const bool pgp = attempts[kept].pgp.has_value();
+          const std::size_t uncalibrated = kept;
+          for (const double nudge : {1.0, kNudgeSteps[0], kNudgeSteps[1]}) {
+            MapAttempt calibrated = pgp ? pgp_attempt(spacing * nudge) : igm_attempt(spacing * nudge);
+            calibrated.calibration = true;
+            const bool valid = calibrated.extraction.valid;
+            const bool better = valid && miss(calibrated) < miss(attempts[uncalibrated]);
+            add(std::move(calibrated), nudge == 1.0 ? kWhyCalibration : kWhyNudge);
+            if (better) kept = attempts.size() - 1;
+            if (valid || pgp) break;
+          }
+        }
+      }
+      // From here on only attempts[kept] of this field's maps can still be kept or compounded on.
+      auto release_unkept = [&] {
+        for (std::size_t i = base; i < attempts.size(); ++i)
+          if (i != kept) release(attempts[i]);
+      };
+      release_unkept();
+      const Trees& trees = build_trees();
+      const qr::SurfaceTree& input_tree = trees.input;
+      const qr::SurfaceTree& measured_tree = trees.measured();
+      // Features are the edges of `mesh`; coarsening kept them as they are in `input`. Without any,
+      // no vertex is held.
+      const bool has_features =
+          std::find(features.is_feature.begin(), features.is_feature.end(), 1) != features.is_feature.end();
+      // Placement of an attempt's quads: projection onto the input, then (unless --no-smoothing)
+      // tangential smoothing with the vertices on sharp features held, and the snapping of missed
+      // tips and corners (remesh/project.h).
+      auto place = [&](MapAttempt& a) {
+        const auto t = Clock::now();
+        qr::project_onto(a.quads, input_tree);
+        if (!no_smoothing) {
+          const std::vector<bool> fixed =
+              has_features ? on_features(a.quads, mesh, mesh_tree(), features.is_feature, 1e-6 * diagonal)
+                           : std::vector<bool>(a.quads.points.size(), false);
+          a.feature_vertices = static_cast<int>(std::count(fixed.begin(), fixed.end(), true));
+          smooth_keeping_features(a.quads, input_tree, fixed, kSmoothingRounds);
+          a.snapped_vertices = qr::snap_to_missed_points(a.quads, input, input_tree, fixed, kSnapTolerance * a.h);
+          // Placed on conditioning's rounded surface, judged against the file's facets.
+          if (trees.reference) qr::limit_distance(a.quads, *trees.reference, kReferenceDistance / 100 * diagonal);
+        }
+        a.place_seconds = seconds_since(t);
+      };
+      auto measure = [&](MapAttempt& a) {
+        a.metrics = qr::quad_metrics(a.quads, &measured, &measured_tree);
+        a.hausdorff = std::max(a.metrics->quads_to_input, a.metrics->input_to_quads);
+        return a.hausdorff;
+      };
+      // Uniform quads cut through the surface where it is curved at their scale (tips, fingers,
+      // horns, polyhedral corners): when the kept integer-grid map's placed quads miss the input by
+      // more than kHausdorffTarget % and no --adaptive-size was given, the map is redone with the
+      // size field of their measured error (per face of `mesh`, both ways), at the spacing that
+      // keeps the count, compounding on the nearest attempt so far while each step gets nearer;
+      // when a step does not, the curvature size field (nearer on some meshes where the error field
+      // is not: skull, plane_holes) is tried, then error steps on it, at most kSizedSteps maps in all. The nearest valid map within kSizedCountTolerance of --faces is kept (docs/param.md,
+      // "Size field").
+      place(attempts[kept]);
+      if (!adaptive_option->count() && attempts[kept].igm && attempts[kept].extraction.valid &&
+          attempts[kept].reason != kWhyFiner && attempts[kept].reason != kWhyKeepInput &&
+          measure(attempts[kept]) > kHausdorffTarget) {
+        // Each step is one map: the error size field of the nearest attempt so far while the steps
+        // get nearer; after a step that does not, the error size field of both (below); after one
+        // that still does not, the curvature size field once, and error steps again from it when it
+        // got nearer. The worst quad decides the distance (a stretched
+        // quad next to cones on pegasus, two across skull's arches) and each map places it
+        // elsewhere: skull at 5000 quads went 1.35 (uniform), 1.54 (error), 1.25 (curvature), 1.16,
+        // 1.06 (error steps on it). (A half error step, the square root of the shrink, tried as a
+        // further fallback, was nearer on none of the five meshes it ran on: pegasus, skull,
+        // chassis_upright, mushroom_open, cheburashka.)
+        // A step that is not nearer usually missed elsewhere (the shrunk places came out near, others
+        // stretched or cut through): the next step from the same nearest map takes the larger of both
+        // maps' errors per face, so that it shrinks where either missed, before the curvature field
+        // is tried (elk at 5000 quads: uniform 1.20, error step 1.83, both errors 0.83 %; skull:
+        // 1.03, 1.07, both 0.89 % where the curvature field gave 0.95).
+        enum class Next { error, combined, curvature } next = Next::error;
+        bool curvature_tried = false;
+        std::vector<double> missed;  // per face of `mesh`: the errors of the last step not nearer (Next::combined)
+        // The kept map's face errors, measured once: a both-errors step starts from the map the plain
+        // step before it started from.
+        std::vector<double> kept_errors;
+        std::size_t errors_of = attempts.size();  // whose errors kept_errors are (none yet)
+        for (int step = 1; step <= kSizedSteps; ++step) {
+          const MapAttempt& from = attempts[kept];
+          std::string reason = "attempt " + std::to_string(kept) + " is " + fixed(from.hausdorff, 2) + " % from the input: ";
+          double spacing = from.h;
+          if (next != Next::curvature) {
+            qr::ErrorSizeOptions error_options;
+            error_options.edge_length = from.h;
+            error_options.target = kErrorAim * kHausdorffTarget / 100 * diagonal;
+            if (errors_of != kept)
+              kept_errors = face_errors(from.quads, from.h, measured, measured_tree, mesh, mesh_tree()), errors_of = kept;
+            std::vector<double> errors = kept_errors;
+            if (next == Next::combined)
+              for (std::size_t f = 0; f < errors.size(); ++f) errors[f] = std::max(errors[f], missed[f]);
+            face_scale = qr::error_size_field(mesh, design.frames, from.scale, errors, error_options);
+            // The shrunk faces' quads come from the faces with slack, but a seamless map follows the
+            // field only in part: the spacing is corrected for the count the measured map had.
+            if (!length_option->count()) spacing *= std::sqrt(double(from.quads.faces.size()) / target_faces);
+            reason += next == Next::combined ? "error size field with the last step's misses, step " : "error size field, step ";
+            reason += std::to_string(step);
+          } else {
+            face_scale = curvature_field(kRetrySizeTolerance);
+            curvature_tried = true;
+            // Tried while the kept map is within the target only because it turned quads over (below).
+            reason += from.hausdorff <= kHausdorffTarget ? "quads turned over: curvature size field"
+                                                         : "the error size field did not get nearer: curvature size field";
+          }
+          MapAttempt sized = igm_attempt(spacing);
+          if (next != Next::curvature) sized.size_field = "error";
+          bool better = false;
+          if (sized.extraction.valid) {
+            place(sized);
+            if (within_count(sized)) measure(sized);  // a map off the count is not measured (not kept)
+            better = replaces(sized, attempts[kept], within_count(sized));
+          }
+          std::vector<double> sized_errors;  // where a plain error step that is not nearer missed
+          if (!better && next == Next::error && sized.hausdorff >= 0)
+            sized_errors = face_errors(sized.quads, sized.h, measured, measured_tree, mesh, mesh_tree());
+          add(std::move(sized), reason);
+          if (better) kept = attempts.size() - 1;
+          release_unkept();
+          // Within the target: done, unless the map turned quads over and the curvature field was not
+          // tried; then it is, once (skull at 5000 quads: the both-errors step 0.89 % with 3 flipped
+          // quads and 20 irregular vertices for 14 singularities; the curvature step 0.95 %, none, 14).
+          const MapAttempt& now = attempts[kept];
+          if (now.hausdorff <= kHausdorffTarget) {
+            if (curvature_tried || !now.metrics || now.metrics->flipped_faces == 0) break;
+            next = Next::curvature;
+            continue;
+          }
+          if (better) next = Next::error;
+          else if (!sized_errors.empty()) next = Next::combined, missed = std::move(sized_errors);
+          else if (!curvature_tried) next = Next::curvature;
+          else break;
+        }
+      }
+      maps.kept = kept;
+      return maps;
+    };
+    FieldMaps maps = parameterize(first_field, kWhyRequested);
+    // The field retry. A field the integer-grid map integrates poorly (its relaxed energy, the
+    // least-squares misfit of the seamless map to the field, above kPoorlyIntegrable; usable fields
+    // give 0.01-0.05) stretches the map everywhere, and the size-field retry only moves the worst
+    // quad around (rocker_arm at 5000 quads: 4 singularities, relaxed energy 0.164, error steps
+    // 2.47 -> 1.05 %). The clean-up's wider cancellation stages judge the design's smoothness,
+    // which does not see integrability: when the kept map is still above the target, the field is
+    // made again with kFewerCancelStages fewer of the stages it accepted and parameterized again,
+    // and its kept map replaces the first field's by the size-field retry's rule (`replaces`).
+    const FieldChoice* chosen = &first_field;
+    std::optional<FieldChoice> retry_field;
+    nlohmann::json field_retry_report;  // null when no retry ran
+    double field_retry_seconds = 0;
+    const int accepted_stages = first_field.automatic.stats.cancel_stages_accepted;
+    if (is_automatic && !adaptive_option->count() && attempts[maps.kept].hausdorff > kHausdorffTarget &&
+        attempts[maps.first].igm && attempts[maps.first].igm->energy_relaxed > kPoorlyIntegrable &&
+        accepted_stages > 0) {
+      const auto field_start = Clock::now();
+      const FieldChoice& again = retry_field.emplace(make_field(std::max(0, accepted_stages - kFewerCancelStages)));
+      field_retry_seconds = seconds_since(field_start);
+      if (!quiet)
+        std::cerr << "[quadremesh] field retry " << fixed(field_retry_seconds, 2) << " s (" << again.found.size()
+                  << " singularities: " << qr::singularity_summary(again.found, N) << "; at most "
+                  << again.cancel_stages << " wider cancellation stages)\n";
+      const std::string reason =
+          "attempt " + std::to_string(maps.kept) + " is " + fixed(attempts[maps.kept].hausdorff, 2) +
+          " % from the input and the field integrates poorly (relaxed energy " +
+          fixed(attempts[maps.first].igm->energy_relaxed, 3) + "): a field with at most " +
+          std::to_string(again.cancel_stages) + " wider cancellation stages, the requested spacing";
+      FieldMaps retried = parameterize(again, reason);
+      const bool better = replaces(attempts[retried.kept], attempts[maps.kept], within_count(attempts[retried.kept]));
+      field_retry_report = {{"cancel_stages", again.cancel_stages},
+                            {"singularities", again.found.size()},
+                            {"first_attempt", retried.first},
+                            {"energy_relaxed", attempts[retried.first].igm ? nlohmann::json(attempts[retried.first].igm->energy_relaxed)
+                                                                           : nlohmann::json()},
+                            {"kept", better}};
+      release(attempts[better ? maps.kept : retried.kept]);
+      if (better) maps = std::move(retried), chosen = &again;
     }
+    const qr::DesignResult& design = chosen->design;
+    const std::vector<qr::Singularity>& found = chosen->found;
+    const std::size_t kept = maps.kept;
+    const qr::SurfaceTree& measured_tree = build_trees().measured();
     MapAttempt& map = attempts[kept];
     if (map.reason == kWhyFiner)
       warn("the integer-grid map of " + input_path + (map.extraction.valid ? " validates" : " has quads") +
@@ -1046,13 +1159,14 @@ int main(int argc, char** argv) {
            std::to_string(map.extraction.input_regions) + " regions keep the input's triangles; " + std::to_string(quads) +
            " of the " + std::to_string(map.quads.faces.size()) + " faces are quads");
     }
-    const std::string fallback_reason = attempts[0].failure;
+    const std::string fallback_reason = attempts[maps.first].failure;
     const std::optional<qr::IgmStats>& igm = map.igm;
     const std::optional<qr::PgpStats>& pgp = map.pgp;
     qr::Parameterization& param = map.param;
     qr::ExtractStats& extraction = map.extraction;
     qr::QuadMesh& quads = map.quads;
-    stage_times.push_back({"param", seconds_since(stage_start) - map.extract_seconds - map.place_seconds});
+    if (retry_field) stage_times.push_back({"field_retry", field_retry_seconds});
+    stage_times.push_back({"param", seconds_since(stage_start) - field_retry_seconds - map.extract_seconds - map.place_seconds});
     stage_times.push_back({"extract", map.extract_seconds});
     stage_start = Clock::now();
     if (quads.faces.empty()) {
@@ -1208,8 +1322,9 @@ int main(int argc, char** argv) {
                          {"flipped_quads", a.metrics ? nlohmann::json(a.metrics->flipped_faces) : nlohmann::json()}});
       param_report["h"] = map.h;
       param_report["attempts"] = tried;
+      param_report["field_retry"] = field_retry_report;
       if (igm) param_report["igm"] = igm_json(*igm);
-      if (igm_prepared) param_report["igm_prepare_times"] = times_json(igm_prepare_stats.times);
+      if (maps.igm_prepared) param_report["igm_prepare_times"] = times_json(maps.igm_prepare_stats.times);
       if (pgp) param_report["pgp"] = pgp_json(*pgp);
       report["param"] = param_report;
       report["extract"] = extract_json(extraction);
@@ -1217,8 +1332,8 @@ int main(int argc, char** argv) {
       report["detached_faces"] = detached;
       report["feature_vertices"] = feature_vertices;
       report["snapped_vertices"] = snapped_vertices;
-      nlohmann::json field = qr::field_report(mesh, design, constraints);
-      if (is_automatic) field["auto"] = qr::auto_field_report(mesh, automatic);
+      nlohmann::json field = qr::field_report(mesh, design, chosen->constraints);
+      if (is_automatic) field["auto"] = qr::auto_field_report(mesh, chosen->automatic);
       report["field"] = field;
       report["stage_times"] = times_json(stage_times);
       report["total_seconds"] = total;
