@@ -117,6 +117,7 @@ void check_remesh(const std::string& mesh_name, int faces, int euler, int genus,
   CHECK(d["opensubdiv_limit_to_input"].get<double>() < 2 * max_hausdorff);
   CHECK(report["param"]["singular_faces"].get<int>() >= 0);
   CHECK(report["stage_times"].size() == 8);
+  CHECK(report["param"]["field_retry"].is_null());  // a field the map integrates well is not made again
   CHECK(report["field"]["singularities"].size() == report["singularities"].size());
 
   // The preview is the refinement at the default 2 levels: a k-gon gives k quads, then 4 each.
@@ -334,6 +335,52 @@ TEST_CASE("quadremesh: after an error step that is not nearer, the next takes bo
   CHECK(kept == Approx(both["hausdorff"].get<double>()).epsilon(1e-12));
   CHECK(std::abs(report["face_count"]["obtained"].get<int>() - 5000) < 0.15 * 5000);
   CHECK(report["topology"]["output"]["euler"] == 0);
+}
+
+TEST_CASE("quadremesh: a poorly integrable field is made again with fewer cancellation stages", "[quadremesh][slow]") {
+  // rocker_arm (data/rocker_arm.obj, 20088 faces, alecjacobson/common-3d-test-models, INRIA via
+  // AIM@SHAPE) at 5000 quads: the clean-up's five wider cancellation stages leave 4 singularities,
+  // a field the integer-grid map integrates poorly (relaxed energy 0.14); the size-field retry ends
+  // at 1.05 % (session 14). With three stages: 10 singularities, relaxed energy 0.07, 0.82 %.
+  Sandbox box("field_retry");
+  const auto report = report_of(box, quoted(kData + "/rocker_arm.obj") + " out.obj --faces 5000 --report r.json --quiet");
+  const auto& retry = report["param"]["field_retry"];
+  INFO("field_retry: " << retry.dump());
+  REQUIRE(retry.is_object());
+  const auto& attempts = report["param"]["attempts"];
+  const std::size_t first = retry["first_attempt"].get<std::size_t>();
+  REQUIRE(first >= 1);
+  REQUIRE(first < attempts.size());
+  // Made only after the first field's maps all stayed above 1 %.
+  for (std::size_t i = 0; i < first; ++i) {
+    INFO("attempt " << i << ": " << attempts[i].dump());
+    CHECK(attempts[i]["kept"] == false);
+    if (attempts[i]["valid"] == true && !attempts[i]["hausdorff"].is_null()) CHECK(attempts[i]["hausdorff"].get<double>() > 1.0);
+  }
+  CHECK(attempts[first]["reason"].get<std::string>().find("the field integrates poorly") != std::string::npos);
+  CHECK(attempts[first]["size_field"] == "uniform");
+  // Two stages fewer than the first clean-up accepted (all five), which the kept field's report shows.
+  CHECK(retry["cancel_stages"] == 3);
+  CHECK(report["field"]["auto"]["cancel_stages_accepted"].get<int>() <= 3);
+  CHECK(retry["energy_relaxed"].get<double>() < 0.1);
+  CHECK(retry["kept"] == true);
+  CHECK(retry["singularities"] == report["singularities"].size());
+  CHECK(report["singularities"].size() > 4);
+  const double kept = report["distances_percent_of_diagonal"]["hausdorff"].get<double>();
+  CHECK(kept < 1.0);
+  int kept_count = 0;
+  for (std::size_t i = first; i < attempts.size(); ++i)
+    if (attempts[i]["kept"] == true) {
+      ++kept_count;
+      CHECK(attempts[i]["hausdorff"].get<double>() == Approx(kept).epsilon(1e-12));
+    }
+  CHECK(kept_count == 1);
+  CHECK(std::abs(report["face_count"]["obtained"].get<int>() - 5000) < 0.15 * 5000);
+  CHECK(report["topology"]["output"]["euler"] == 0);
+  CHECK(report["irregular_vertices"]["interior"].get<int>() <= 2 * int(report["singularities"].size()));
+  bool timed = false;
+  for (const auto& t : report["stage_times"]) timed = timed || t["stage"] == "field_retry";
+  CHECK(timed);
 }
 
 TEST_CASE("quadremesh: stretched quads shrink as a whole in the error size field", "[quadremesh][slow]") {
