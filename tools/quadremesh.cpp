@@ -76,6 +76,10 @@ constexpr double kRetrySizeTolerance = 0.05;
 constexpr double kSizedCountTolerance = 0.15;
 // A quad with an edge longer than this many h shrinks as a whole in the error size field.
 constexpr double kStretchedEdge = 1.5;
+// An error step whose map fails validation shrank so that the rounding folds (couplingdown at 5000
+// quads: 2417 faces, chi -16 -> -6, where its parent validated): the next step from the same map
+// shrinks each face by at most this factor instead of ErrorSizeOptions' 0.4, once.
+constexpr double kMilderShrink = 0.7;
 // When the kept map is still farther than kHausdorffTarget and the field's uniform map has a relaxed
 // energy above kPoorlyIntegrable (usable fields: 0.01-0.05; rocker_arm's 4-singularity field
 // 0.164), the field is made again with kFewerCancelStages fewer wider cancellation stages than its
@@ -107,8 +111,9 @@ is redone once at the corrected spacing), --edge-length h for quads of side h in
 Quads that miss the input by more than 1 % of the bounding-box diagonal (Hausdorff) are redone,
 at most six times, with an error size field: smaller quads where the placed quads were measured
 farther than 0.8 % from the input, larger ones where they were within 0.4 %, the spacing corrected
-for the count (after a map that is not nearer, one step on the errors of both maps, then the
-curvature size field at 0.05 once, then error steps on it); the nearest valid result within 15 % of --faces is kept,
+for the count (after a map that is not nearer, one step on the errors of both maps; after one that fails
+validation, one step shrinking by at most 0.7; then the curvature size field at 0.05 once, then
+error steps on it); the nearest valid result within 15 % of --faces is kept,
 a map that reaches 1 % only if it turns no more quads over than the kept one (the report's param.attempts say what was
 tried and why). When the kept quads are still farther than 1 % and the field is poorly integrable
 (the integer-grid map's relaxed energy above 0.1), the automatic field is made again with two fewer
@@ -1028,7 +1033,8 @@ int main(int argc, char** argv) {
         // Each step is one map: the error size field of the nearest attempt so far while the steps
         // get nearer; after a step that does not, the error size field of both (below); after one
         // that still does not, the curvature size field once, and error steps again from it when it
-        // got nearer. The worst quad decides the distance (a stretched
+        // got nearer. After an error step that fails validation, one milder step (kMilderShrink) from
+        // the same map comes before the curvature field. The worst quad decides the distance (a stretched
         // quad next to cones on pegasus, two across skull's arches) and each map places it
         // elsewhere: skull at 5000 quads went 1.35 (uniform), 1.54 (error), 1.25 (curvature), 1.16,
         // 1.06 (error steps on it). (A half error step, the square root of the shrink, tried as a
@@ -1039,8 +1045,8 @@ int main(int argc, char** argv) {
         // maps' errors per face, so that it shrinks where either missed, before the curvature field
         // is tried (elk at 5000 quads: uniform 1.20, error step 1.83, both errors 0.83 %; skull:
         // 1.03, 1.07, both 0.89 % where the curvature field gave 0.95).
-        enum class Next { error, combined, curvature } next = Next::error;
-        bool curvature_tried = false;
+        enum class Next { error, combined, milder, curvature } next = Next::error;
+        bool curvature_tried = false, milder_tried = false;
         std::vector<double> missed;  // per face of `mesh`: the errors of the last step not nearer (Next::combined)
         // The kept map's face errors, measured once: a both-errors step starts from the map the plain
         // step before it started from.
@@ -1054,6 +1060,7 @@ int main(int argc, char** argv) {
             qr::ErrorSizeOptions error_options;
             error_options.edge_length = from.h;
             error_options.target = kErrorAim * kHausdorffTarget / 100 * diagonal;
+            if (next == Next::milder) error_options.min_factor = kMilderShrink, milder_tried = true;
             if (errors_of != kept)
               kept_errors = face_errors(from.quads, from.h, measured, measured_tree, mesh, mesh_tree()), errors_of = kept;
             std::vector<double> errors = kept_errors;
@@ -1063,7 +1070,10 @@ int main(int argc, char** argv) {
             // The shrunk faces' quads come from the faces with slack, but a seamless map follows the
             // field only in part: the spacing is corrected for the count the measured map had.
             if (!length_option->count()) spacing *= std::sqrt(double(from.quads.faces.size()) / target_faces);
-            reason += next == Next::combined ? "error size field with the last step's misses, step " : "error size field, step ";
+            reason += next == Next::combined ? "error size field with the last step's misses, step "
+                      : next == Next::milder ? "the last step failed validation: error size field shrinking by at most " +
+                                                   fixed(kMilderShrink, 1) + ", step "
+                                             : "error size field, step ";
             reason += std::to_string(step);
           } else {
             face_scale = curvature_field(kRetrySizeTolerance);
@@ -1097,6 +1107,7 @@ int main(int argc, char** argv) {
           }
           if (better) next = Next::error;
           else if (!sized_errors.empty()) next = Next::combined, missed = std::move(sized_errors);
+          else if (next != Next::curvature && !milder_tried && !attempts.back().extraction.valid) next = Next::milder;
           else if (!curvature_tried) next = Next::curvature;
           else break;
         }
