@@ -194,12 +194,17 @@ TEST_CASE("quadremesh: a map that fails validation at the requested size is retr
   CHECK(attempts[0]["valid"] == false);
   CHECK(attempts[1]["method"] == "pgp");
   const double requested = report["edge_length"]["h"].get<double>();
+  // The first valid map is finer than asked (the size-field retry then starts from it, and its
+  // spacings are corrected for the count, so the kept map's can be coarser again).
+  const auto valid = std::find_if(attempts.begin(), attempts.end(), [](const nlohmann::json& a) { return a["valid"] == true; });
+  REQUIRE(valid != attempts.end());
+  CHECK((*valid)["h"].get<double>() < requested);
+  CHECK((*valid)["reason"].get<std::string>().find("no valid map yet") == 0);
   int kept = 0;
   for (const auto& a : attempts)
     if (a["kept"] == true) {
       ++kept;
       CHECK(a["valid"] == true);
-      CHECK(a["h"].get<double>() < requested);
       CHECK(report["param"]["h"] == a["h"]);
     }
   CHECK(kept == 1);
@@ -209,6 +214,41 @@ TEST_CASE("quadremesh: a map that fails validation at the requested size is retr
   CHECK(out.manifold);
   CHECK(out.faces == out.faces_in_file);
   CHECK(out.vertices - out.edges + out.faces == -16);
+}
+
+TEST_CASE("quadremesh: after an error step that fails validation, a milder step from the same map", "[quadremesh][slow]") {
+  // couplingdown at 5000 quads: the first error step is 1.56 % from the input, the next fails
+  // validation (2417 faces, chi -16 -> -6: its rounding folds); before session 14 the curvature
+  // field (invalid too) ended the retry at 1.56 %. From the same map, shrinking each face by at
+  // most 0.7: 1.155 %, valid.
+  Sandbox box("milder_step");
+  const auto report = report_of(box, quoted(kData + "/couplingdown.obj") + " out.obj --faces 5000 --report r.json --quiet");
+  const auto& attempts = report["param"]["attempts"];
+  const auto milder = std::find_if(attempts.begin(), attempts.end(), [](const nlohmann::json& a) {
+    return a["reason"].get<std::string>().find("the last step failed validation") != std::string::npos;
+  });
+  REQUIRE(milder != attempts.end());
+  const auto& m = *milder;
+  const auto& before = *(milder - 1);
+  INFO("milder: " << m.dump() << "\nbefore: " << before.dump());
+  CHECK(m["size_field"] == "error");
+  CHECK(m["reason"].get<std::string>().find("at most 0.7") != std::string::npos);
+  CHECK(before["size_field"] == "error");
+  CHECK(before["valid"] == false);
+  // Both from the same map.
+  const std::string from = m["reason"].get<std::string>().substr(0, m["reason"].get<std::string>().find(" is "));
+  CHECK(before["reason"].get<std::string>().rfind(from + " is ", 0) == 0);
+  // Once: no other attempt is a milder step.
+  CHECK(std::count_if(attempts.begin(), attempts.end(), [](const nlohmann::json& a) {
+          return a["reason"].get<std::string>().find("the last step failed validation") != std::string::npos;
+        }) == 1);
+  CHECK(m["valid"] == true);
+  CHECK(m["kept"] == true);
+  const double kept = report["distances_percent_of_diagonal"]["hausdorff"].get<double>();
+  CHECK(kept == Approx(m["hausdorff"].get<double>()).epsilon(1e-12));
+  CHECK(kept < 1.3);  // 1.56 without the milder step
+  CHECK(report["topology"]["output"]["euler"] == -16);
+  CHECK(std::abs(report["face_count"]["obtained"].get<int>() - 5000) < 0.15 * 5000);
 }
 
 TEST_CASE("quadremesh: the spacing is corrected once when the face count misses the request", "[quadremesh][slow]") {
