@@ -82,7 +82,7 @@ constexpr double kStretchedEdge = 1.5;
 constexpr double kMilderShrink = 0.7;
 // When the kept map is still farther than kHausdorffTarget and the field's uniform map has a relaxed
 // energy above kPoorlyIntegrable (usable fields: 0.01-0.05; rocker_arm's 4-singularity field
-// 0.164), the field is made again with kFewerCancelStages fewer wider cancellation stages than its
+// 0.142), the field is made again with kFewerCancelStages fewer wider cancellation stages than its
 // clean-up accepted (rocker_arm: 5 -> 3 stages, 4 -> 10 singularities, relaxed energy 0.069).
 constexpr double kPoorlyIntegrable = 0.1;
 constexpr int kFewerCancelStages = 2;
@@ -1119,7 +1119,7 @@ int main(int argc, char** argv) {
     // The field retry. A field the integer-grid map integrates poorly (its relaxed energy, the
     // least-squares misfit of the seamless map to the field, above kPoorlyIntegrable; usable fields
     // give 0.01-0.05) stretches the map everywhere, and the size-field retry only moves the worst
-    // quad around (rocker_arm at 5000 quads: 4 singularities, relaxed energy 0.164, error steps
+    // quad around (rocker_arm at 5000 quads: 4 singularities, relaxed energy 0.142, error steps
     // 2.47 -> 1.05 %). The clean-up's wider cancellation stages judge the design's smoothness,
     // which does not see integrability: when the kept map is still above the target, the field is
     // made again with kFewerCancelStages fewer of the stages it accepted and parameterized again,
