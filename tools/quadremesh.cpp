@@ -81,9 +81,10 @@ constexpr double kStretchedEdge = 1.5;
 // shrinks each face by at most this factor instead of ErrorSizeOptions' 0.4, once.
 constexpr double kMilderShrink = 0.7;
 // When the kept map is still farther than kHausdorffTarget and the field's uniform map has a relaxed
-// energy above kPoorlyIntegrable (usable fields: 0.01-0.05; rocker_arm's 4-singularity field
-// 0.142), the field is made again with kFewerCancelStages fewer wider cancellation stages than its
-// clean-up accepted (rocker_arm: 5 -> 3 stages, 4 -> 10 singularities, relaxed energy 0.069).
+// energy above kPoorlyIntegrable (rocker_arm's 4-singularity field 0.142; the kept maps of 29 of
+// the README table's 34 meshes at 5000 quads 0-0.09), the field is made again with
+// kFewerCancelStages fewer wider cancellation stages than its clean-up accepted (rocker_arm:
+// 5 -> 3 stages, 4 -> 10 singularities, relaxed energy 0.069).
 constexpr double kPoorlyIntegrable = 0.1;
 constexpr int kFewerCancelStages = 2;
 // Why an attempt was made (param.attempts[].reason; the finer ones are warned about).
@@ -1117,10 +1118,9 @@ int main(int argc, char** argv) {
     };
     FieldMaps maps = parameterize(first_field, kWhyRequested);
     // The field retry. A field the integer-grid map integrates poorly (its relaxed energy, the
-    // least-squares misfit of the seamless map to the field, above kPoorlyIntegrable; usable fields
-    // give 0.01-0.05) stretches the map everywhere, and the size-field retry only moves the worst
-    // quad around (rocker_arm at 5000 quads: 4 singularities, relaxed energy 0.142, error steps
-    // 2.47 -> 1.05 %). The clean-up's wider cancellation stages judge the design's smoothness,
+    // least-squares misfit of the seamless map to the field, above kPoorlyIntegrable) stretches the
+    // map everywhere, and the size-field retry only moves the worst quad around (rocker_arm at 5000
+    // quads: 4 singularities, relaxed energy 0.142, error steps 2.47 -> 1.05 %). The clean-up's wider cancellation stages judge the design's smoothness,
     // which does not see integrability: when the kept map is still above the target, the field is
     // made again with kFewerCancelStages fewer of the stages it accepted and parameterized again,
     // and its kept map replaces the first field's by the size-field retry's rule (`replaces`).
