@@ -119,7 +119,7 @@ a map that reaches 1 % only if it turns no more quads over than the kept one (th
 tried and why). When the kept quads are still farther than 1 % and the field is poorly integrable
 (the integer-grid map's relaxed energy above 0.1), the automatic field is made again with two fewer
 wider cancellation stages (more singularities) and parameterized again; its result is kept by the
-same rule (param.field_retry). An explicit --adaptive-size T replaces that: the curvature size field at T
+same rule (param.field_retry; not with --constraints). An explicit --adaptive-size T replaces that: the curvature size field at T
 (smaller quads where an edge of side h would miss the surface by more than T h), no retry;
 --adaptive-size 0 means uniform quads, no retry.
 PGP needs h >= ~2 mesh edge lengths; a finer request is run but warned about (expect dislocations,
@@ -1129,7 +1129,9 @@ int main(int argc, char** argv) {
     nlohmann::json field_retry_report;  // null when no retry ran
     double field_retry_seconds = 0;
     const int accepted_stages = first_field.automatic.stats.cancel_stages_accepted;
-    if (is_automatic && !adaptive_option->count() && attempts[maps.kept].hausdorff > kHausdorffTarget &&
+    // Not with a constraints file: its edits name singularities of the automatic choice, which the
+    // retried field's clean-up may not have (a "remove" would find nothing to remove).
+    if (constraints_path.empty() && !adaptive_option->count() && attempts[maps.kept].hausdorff > kHausdorffTarget &&
         attempts[maps.first].igm && attempts[maps.first].igm->energy_relaxed > kPoorlyIntegrable &&
         accepted_stages > 0) {
       const auto field_start = Clock::now();

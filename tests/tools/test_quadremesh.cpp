@@ -421,6 +421,15 @@ TEST_CASE("quadremesh: a poorly integrable field is made again with fewer cancel
   bool timed = false;
   for (const auto& t : report["stage_times"]) timed = timed || t["stage"] == "field_retry";
   CHECK(timed);
+
+  // With a constraints file (here edits that change nothing) the field is not made again: edits
+  // name singularities of the first clean-up's choice.
+  std::ofstream(box.dir / "edits.json") << R"({"auto": true, "N": 4})";
+  const auto edited = report_of(box, quoted(kData + "/rocker_arm.obj") +
+                                         " out.obj --faces 5000 --constraints edits.json --report r.json --quiet");
+  CHECK(edited["param"]["field_retry"].is_null());
+  CHECK(edited["singularities"].size() == 4);
+  CHECK(edited["param"]["attempts"].size() == first);
 }
 
 TEST_CASE("quadremesh: stretched quads shrink as a whole in the error size field", "[quadremesh][slow]") {
