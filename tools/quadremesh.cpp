@@ -77,8 +77,9 @@ constexpr double kSizedCountTolerance = 0.15;
 // A quad with an edge longer than this many h shrinks as a whole in the error size field.
 constexpr double kStretchedEdge = 1.5;
 // An error step whose map fails validation shrank so that the rounding folds (couplingdown at 5000
-// quads: 2417 faces, chi -16 -> -6, where its parent validated): the next step from the same map
-// shrinks each face by at most this factor instead of ErrorSizeOptions' 0.4, once.
+// quads: 2417 faces, chi -16 -> -6, where its parent validated), or whose field the map refuses
+// (m3x10_screw's both-errors step): the next step from the same map shrinks each face by at most
+// this factor instead of ErrorSizeOptions' 0.4, once.
 constexpr double kMilderShrink = 0.7;
 // When the kept map is still farther than kHausdorffTarget and the field's uniform map has a relaxed
 // energy above kPoorlyIntegrable (rocker_arm's 4-singularity field 0.142; the kept maps of 29 of
@@ -112,8 +113,8 @@ is redone once at the corrected spacing), --edge-length h for quads of side h in
 Quads that miss the input by more than 1 % of the bounding-box diagonal (Hausdorff) are redone,
 at most six times, with an error size field: smaller quads where the placed quads were measured
 farther than 0.8 % from the input, larger ones where they were within 0.4 %, the spacing corrected
-for the count (after a map that is not nearer, one step on the errors of both maps; after one that fails
-validation, one step shrinking by at most 0.7; then the curvature size field at 0.05 once, then
+for the count (after a map that is not nearer, one step on the errors of both maps; after one that gives no
+valid map, one step shrinking by at most 0.7; then the curvature size field at 0.05 once, then
 error steps on it); the nearest valid result within 15 % of --faces is kept,
 a map that reaches 1 % only if it turns no more quads over than the kept one (the report's param.attempts say what was
 tried and why). When the kept quads are still farther than 1 % and the field is poorly integrable
@@ -1034,7 +1035,7 @@ int main(int argc, char** argv) {
         // Each step is one map: the error size field of the nearest attempt so far while the steps
         // get nearer; after a step that does not, the error size field of both (below); after one
         // that still does not, the curvature size field once, and error steps again from it when it
-        // got nearer. After an error step that fails validation, one milder step (kMilderShrink) from
+        // got nearer. After an error step that gives no valid map, one milder step (kMilderShrink) from
         // the same map comes before the curvature field. The worst quad decides the distance (a stretched
         // quad next to cones on pegasus, two across skull's arches) and each map places it
         // elsewhere: skull at 5000 quads went 1.35 (uniform), 1.54 (error), 1.25 (curvature), 1.16,
@@ -1072,7 +1073,7 @@ int main(int argc, char** argv) {
             // field only in part: the spacing is corrected for the count the measured map had.
             if (!length_option->count()) spacing *= std::sqrt(double(from.quads.faces.size()) / target_faces);
             reason += next == Next::combined ? "error size field with the last step's misses, step "
-                      : next == Next::milder ? "the last step failed validation: error size field shrinking by at most " +
+                      : next == Next::milder ? "the last step gave no valid map: error size field shrinking by at most " +
                                                    fixed(kMilderShrink, 1) + ", step "
                                              : "error size field, step ";
             reason += std::to_string(step);

@@ -225,7 +225,7 @@ TEST_CASE("quadremesh: after an error step that fails validation, a milder step 
   const auto report = report_of(box, quoted(kData + "/couplingdown.obj") + " out.obj --faces 5000 --report r.json --quiet");
   const auto& attempts = report["param"]["attempts"];
   const auto milder = std::find_if(attempts.begin(), attempts.end(), [](const nlohmann::json& a) {
-    return a["reason"].get<std::string>().find("the last step failed validation") != std::string::npos;
+    return a["reason"].get<std::string>().find("the last step gave no valid map") != std::string::npos;
   });
   REQUIRE(milder != attempts.end());
   const auto& m = *milder;
@@ -240,7 +240,7 @@ TEST_CASE("quadremesh: after an error step that fails validation, a milder step 
   CHECK(before["reason"].get<std::string>().rfind(from + " is ", 0) == 0);
   // Once: no other attempt is a milder step.
   CHECK(std::count_if(attempts.begin(), attempts.end(), [](const nlohmann::json& a) {
-          return a["reason"].get<std::string>().find("the last step failed validation") != std::string::npos;
+          return a["reason"].get<std::string>().find("the last step gave no valid map") != std::string::npos;
         }) == 1);
   CHECK(m["valid"] == true);
   CHECK(m["kept"] == true);
