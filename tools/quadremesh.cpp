@@ -1121,10 +1121,11 @@ int main(int argc, char** argv) {
     // The field retry. A field the integer-grid map integrates poorly (its relaxed energy, the
     // least-squares misfit of the seamless map to the field, above kPoorlyIntegrable) stretches the
     // map everywhere, and the size-field retry only moves the worst quad around (rocker_arm at 5000
-    // quads: 4 singularities, relaxed energy 0.142, error steps 2.47 -> 1.05 %). The clean-up's wider cancellation stages judge the design's smoothness,
-    // which does not see integrability: when the kept map is still above the target, the field is
-    // made again with kFewerCancelStages fewer of the stages it accepted and parameterized again,
-    // and its kept map replaces the first field's by the size-field retry's rule (`replaces`).
+    // quads: 4 singularities, relaxed energy 0.142, error steps 2.47 -> 1.05 %). The clean-up's
+    // wider cancellation stages judge the design's smoothness, which does not see integrability:
+    // when the kept map is still above the target, the field is made again with kFewerCancelStages
+    // fewer of the stages it accepted and parameterized again, and its kept map replaces the first
+    // field's by the size-field retry's rule (`replaces`).
     const FieldChoice* chosen = &first_field;
     std::optional<FieldChoice> retry_field;
     nlohmann::json field_retry_report;  // null when no retry ran
