@@ -117,6 +117,7 @@ void check_remesh(const std::string& mesh_name, int faces, int euler, int genus,
   CHECK(d["opensubdiv_limit_to_input"].get<double>() < 2 * max_hausdorff);
   CHECK(report["param"]["singular_faces"].get<int>() >= 0);
   CHECK(report["stage_times"].size() == 8);
+  CHECK(report["param"]["field_retry"].is_null());  // a field the map integrates well is not made again
   CHECK(report["field"]["singularities"].size() == report["singularities"].size());
 
   // The preview is the refinement at the default 2 levels: a k-gon gives k quads, then 4 each.
@@ -193,12 +194,17 @@ TEST_CASE("quadremesh: a map that fails validation at the requested size is retr
   CHECK(attempts[0]["valid"] == false);
   CHECK(attempts[1]["method"] == "pgp");
   const double requested = report["edge_length"]["h"].get<double>();
+  // The first valid map is finer than asked (the size-field retry then starts from it, and its
+  // spacings are corrected for the count, so the kept map's can be coarser again).
+  const auto valid = std::find_if(attempts.begin(), attempts.end(), [](const nlohmann::json& a) { return a["valid"] == true; });
+  REQUIRE(valid != attempts.end());
+  CHECK((*valid)["h"].get<double>() < requested);
+  CHECK((*valid)["reason"].get<std::string>().find("no valid map yet") == 0);
   int kept = 0;
   for (const auto& a : attempts)
     if (a["kept"] == true) {
       ++kept;
       CHECK(a["valid"] == true);
-      CHECK(a["h"].get<double>() < requested);
       CHECK(report["param"]["h"] == a["h"]);
     }
   CHECK(kept == 1);
@@ -208,6 +214,41 @@ TEST_CASE("quadremesh: a map that fails validation at the requested size is retr
   CHECK(out.manifold);
   CHECK(out.faces == out.faces_in_file);
   CHECK(out.vertices - out.edges + out.faces == -16);
+}
+
+TEST_CASE("quadremesh: after an error step that fails validation, a milder step from the same map", "[quadremesh][slow]") {
+  // couplingdown at 5000 quads: the first error step is 1.56 % from the input, the next fails
+  // validation (2417 faces, chi -16 -> -6: its rounding folds); before session 14 the curvature
+  // field (invalid too) ended the retry at 1.56 %. From the same map, shrinking each face by at
+  // most 0.7: 1.155 %, valid.
+  Sandbox box("milder_step");
+  const auto report = report_of(box, quoted(kData + "/couplingdown.obj") + " out.obj --faces 5000 --report r.json --quiet");
+  const auto& attempts = report["param"]["attempts"];
+  const auto milder = std::find_if(attempts.begin(), attempts.end(), [](const nlohmann::json& a) {
+    return a["reason"].get<std::string>().find("the last step gave no valid map") != std::string::npos;
+  });
+  REQUIRE(milder != attempts.end());
+  const auto& m = *milder;
+  const auto& before = *(milder - 1);
+  INFO("milder: " << m.dump() << "\nbefore: " << before.dump());
+  CHECK(m["size_field"] == "error");
+  CHECK(m["reason"].get<std::string>().find("at most 0.7") != std::string::npos);
+  CHECK(before["size_field"] == "error");
+  CHECK(before["valid"] == false);
+  // Both from the same map.
+  const std::string from = m["reason"].get<std::string>().substr(0, m["reason"].get<std::string>().find(" is "));
+  CHECK(before["reason"].get<std::string>().rfind(from + " is ", 0) == 0);
+  // Once: no other attempt is a milder step.
+  CHECK(std::count_if(attempts.begin(), attempts.end(), [](const nlohmann::json& a) {
+          return a["reason"].get<std::string>().find("the last step gave no valid map") != std::string::npos;
+        }) == 1);
+  CHECK(m["valid"] == true);
+  CHECK(m["kept"] == true);
+  const double kept = report["distances_percent_of_diagonal"]["hausdorff"].get<double>();
+  CHECK(kept == Approx(m["hausdorff"].get<double>()).epsilon(1e-12));
+  CHECK(kept < 1.3);  // 1.56 without the milder step
+  CHECK(report["topology"]["output"]["euler"] == -16);
+  CHECK(std::abs(report["face_count"]["obtained"].get<int>() - 5000) < 0.15 * 5000);
 }
 
 TEST_CASE("quadremesh: the spacing is corrected once when the face count misses the request", "[quadremesh][slow]") {
@@ -334,6 +375,61 @@ TEST_CASE("quadremesh: after an error step that is not nearer, the next takes bo
   CHECK(kept == Approx(both["hausdorff"].get<double>()).epsilon(1e-12));
   CHECK(std::abs(report["face_count"]["obtained"].get<int>() - 5000) < 0.15 * 5000);
   CHECK(report["topology"]["output"]["euler"] == 0);
+}
+
+TEST_CASE("quadremesh: a poorly integrable field is made again with fewer cancellation stages", "[quadremesh][slow]") {
+  // rocker_arm (data/rocker_arm.obj, 20088 faces, alecjacobson/common-3d-test-models, INRIA via
+  // AIM@SHAPE) at 5000 quads: the clean-up's five wider cancellation stages leave 4 singularities,
+  // a field the integer-grid map integrates poorly (relaxed energy 0.14); the size-field retry ends
+  // at 1.05 % (session 14). With three stages: 10 singularities, relaxed energy 0.07, 0.82 %.
+  Sandbox box("field_retry");
+  const auto report = report_of(box, quoted(kData + "/rocker_arm.obj") + " out.obj --faces 5000 --report r.json --quiet");
+  const auto& retry = report["param"]["field_retry"];
+  INFO("field_retry: " << retry.dump());
+  REQUIRE(retry.is_object());
+  const auto& attempts = report["param"]["attempts"];
+  const std::size_t first = retry["first_attempt"].get<std::size_t>();
+  REQUIRE(first >= 1);
+  REQUIRE(first < attempts.size());
+  // Made only after the first field's maps all stayed above 1 %.
+  for (std::size_t i = 0; i < first; ++i) {
+    INFO("attempt " << i << ": " << attempts[i].dump());
+    CHECK(attempts[i]["kept"] == false);
+    if (attempts[i]["valid"] == true && !attempts[i]["hausdorff"].is_null()) CHECK(attempts[i]["hausdorff"].get<double>() > 1.0);
+  }
+  CHECK(attempts[first]["reason"].get<std::string>().find("the field integrates poorly") != std::string::npos);
+  CHECK(attempts[first]["size_field"] == "uniform");
+  // Two stages fewer than the first clean-up accepted (all five), which the kept field's report shows.
+  CHECK(retry["cancel_stages"] == 3);
+  CHECK(report["field"]["auto"]["cancel_stages_accepted"].get<int>() <= 3);
+  CHECK(retry["energy_relaxed"].get<double>() < 0.1);
+  CHECK(retry["kept"] == true);
+  CHECK(retry["singularities"] == report["singularities"].size());
+  CHECK(report["singularities"].size() > 4);
+  const double kept = report["distances_percent_of_diagonal"]["hausdorff"].get<double>();
+  CHECK(kept < 1.0);
+  int kept_count = 0;
+  for (std::size_t i = first; i < attempts.size(); ++i)
+    if (attempts[i]["kept"] == true) {
+      ++kept_count;
+      CHECK(attempts[i]["hausdorff"].get<double>() == Approx(kept).epsilon(1e-12));
+    }
+  CHECK(kept_count == 1);
+  CHECK(std::abs(report["face_count"]["obtained"].get<int>() - 5000) < 0.15 * 5000);
+  CHECK(report["topology"]["output"]["euler"] == 0);
+  CHECK(report["irregular_vertices"]["interior"].get<int>() <= 2 * int(report["singularities"].size()));
+  bool timed = false;
+  for (const auto& t : report["stage_times"]) timed = timed || t["stage"] == "field_retry";
+  CHECK(timed);
+
+  // With a constraints file (here edits that change nothing) the field is not made again: edits
+  // name singularities of the first clean-up's choice.
+  std::ofstream(box.dir / "edits.json") << R"({"auto": true, "N": 4})";
+  const auto edited = report_of(box, quoted(kData + "/rocker_arm.obj") +
+                                         " out.obj --faces 5000 --constraints edits.json --report r.json --quiet");
+  CHECK(edited["param"]["field_retry"].is_null());
+  CHECK(edited["singularities"].size() == 4);
+  CHECK(edited["param"]["attempts"].size() == first);
 }
 
 TEST_CASE("quadremesh: stretched quads shrink as a whole in the error size field", "[quadremesh][slow]") {
