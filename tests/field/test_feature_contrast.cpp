@@ -158,3 +158,18 @@ TEST_CASE("a coarse torus refined smooth at the quads' scale: its Phong kinks ar
   options.fold_share = 0;
   CHECK(qr::detect_features(mesh, 4, options).edges.size() >= 32);
 }
+
+TEST_CASE("a coarse smooth part keeps few creases however small the quads: the bend is looked for a facet away", "[features][conditioning][slow]") {
+  // rocker_arm_1250: its facets' edges are 3.4 h long at 5000 quads and 4.8 h at 10000. Its long
+  // fold lines are creases (8 h and more) unless the surface bends on beyond them; looked for within
+  // 3 h only, the next facet's turn was out of reach, the more so the smaller the quads: 220 feature
+  // edges at 5000, 434 at 10000 (the fine rocker_arm has none). Within 3 x its facets' mean edge
+  // length: 10 and 17.
+  const qr::PolygonSoup soup = soup_of(qr::load_mesh(std::string(QR_DATA_DIR) + "/rocker_arm_1250.obj"));
+  for (const int quads : {5000, 10000}) {
+    INFO(quads);
+    const Conditioned c = condition(soup, quads);
+    CHECK(c.report.count("folds_smoothed") > 0);
+    CHECK(c.interior_features <= 40);
+  }
+}
