@@ -384,8 +384,9 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
   const PreparedDesign prepared(mesh, hard_only, dopt);
   // Designs the current set and checks it by principal matching of the output angles alone. A
   // cancellation the design cannot do without shows up as a singularity there that the design did
-  // not prescribe: the cancelled cluster with a member nearest to it (within its radius, at least
-  // one target edge length) is restored and the design redone, at most 3 times.
+  // not prescribe: the cancelled cluster with a member nearest to it (within its radius and
+  // restore_distance x h, at least one target edge length) is restored and the design redone, at
+  // most 3 times.
   std::vector<char> freed(mesh.n_vertices(), 0);
   auto design_checked = [&](const AutoEdits* with) {
     for (int round = 0;; ++round) {
@@ -441,7 +442,7 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
           if (!active[i]) continue;
           for (int v : clusters[i].vertices)
             if (const double d = (mesh.point(mesh.vertex_handle(v)) - p).norm();
-                d <= std::max(clusters[i].radius, scale) && (best < 0 || d < best_d))
+                d <= std::max(std::min(clusters[i].radius, opt.restore_distance * scale), scale) && (best < 0 || d < best_d))
               best = static_cast<int>(i), best_d = d;
         }
         if (best >= 0) active[best] = 0, restored = true, ++st.restored_clusters;

@@ -56,6 +56,14 @@ struct AutoFieldOptions {
   // skull by the budget (8 kept), restored on skull_lowres (26 kept). The groups restored on the
   // shared meshes are at most 0.25 wide (spot_lowres at 5000 quads, horn and ear as one group).
   double protrusion_max_extent = 0.3;
+  // A vertex where principal matching of a design reads another index than the design's restores
+  // the cancelled cluster with a member nearest to it within the smaller of that cluster's radius
+  // and restore_distance x target edge length (at least one target edge length). Within the
+  // cluster's radius alone (up to 64 h for the wider stages' clusters), skull_lowres at 2000 quads
+  // restored 30 clusters for the same few vertices beside its teeth (single vertices of 135-155
+  // degrees of angle defect), which disagreed again after each restore: 26 singularities against
+  // the fine skull's 8; within 2 h, 18.
+  double restore_distance = 2;
   // Where principal matching of the final design reads other indices, those vertices and their
   // interior neighbours get their index from the design (remainder vertices), at most this many
   // times, before principal matching's set is adopted (0: adopt at once).

@@ -476,10 +476,13 @@ TEST_CASE("auto field: a group as wide as half the shape is no protrusion") {
   // clean-up cancels a group of 19 clusters (38 singularities) 19 h wide, 0.43 x sqrt(area), whose
   // cap matches its cones (4.3 against 4.75 turns), as the same group on skull (100k faces) does
   // (6.9 against 7). Without the extent bound it came back on skull_lowres only (the budget is
-  // twice what was kept, 26 there, 8 on skull): 64 singularities against skull's 8.
+  // twice what was kept, 26 there, 8 on skull): 64 singularities against skull's 8. (With restores
+  // within restore_distance the group does not form on skull_lowres: measured as it was, with
+  // restores within each cluster's radius.)
   const TriMesh mesh = load_mesh(std::string(QR_DATA_DIR) + "/skull_lowres.obj");
   AutoFieldOptions options;
   options.target_edge_length = quad_size(mesh, 2000);
+  options.restore_distance = 1e9;
   AutoFieldOptions unbounded = options;
   unbounded.protrusion_max_extent = 1e9;
   const AutoFieldResult wide = auto_field(mesh, unbounded);
@@ -491,4 +494,26 @@ TEST_CASE("auto field: a group as wide as half the shape is no protrusion") {
   CHECK(r.singularities.size() + 30 <= wide.singularities.size());
   CHECK(index_sum(r) == -8);
   require_exactly_reported(mesh, r);
+}
+
+TEST_CASE("auto field: a disagreement of principal matching restores a cluster within the restore distance only") {
+  // skull_lowres at 2000 quads (mean edge 0.67 h, not refined): principal matching of the design
+  // reads other indices beside the teeth, single vertices of angle defect 135-155 degrees. Each
+  // such vertex restored the cancelled cluster with a member nearest to it within that cluster's
+  // own radius (up to 5-9 h away for the wider stages' clusters), and the same vertices disagreed
+  // again after each restore: 30 restores, 26 singularities, against the fine skull's 8. Within
+  // restore_distance (2 h): 18.
+  const TriMesh mesh = load_mesh(std::string(QR_DATA_DIR) + "/skull_lowres.obj");
+  AutoFieldOptions options;
+  options.target_edge_length = quad_size(mesh, 2000);
+  const AutoFieldResult r = auto_field(mesh, options);
+  CHECK(r.singularities.size() <= 20);
+  CHECK(index_sum(r) == -8);
+  require_exactly_reported(mesh, r);
+  AutoFieldOptions far = options;
+  far.restore_distance = 1e9;
+  const AutoFieldResult before = auto_field(mesh, far);
+  CHECK(before.stats.restored_clusters > r.stats.restored_clusters);
+  CHECK(before.singularities.size() >= r.singularities.size() + 6);
+  require_exactly_reported(mesh, before);
 }
