@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <numbers>
 #include <numeric>
@@ -384,10 +385,27 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
   const PreparedDesign prepared(mesh, hard_only, dopt);
   // Designs the current set and checks it by principal matching of the output angles alone. A
   // cancellation the design cannot do without shows up as a singularity there that the design did
-  // not prescribe: the cancelled cluster with a member nearest to it (within its radius and
-  // restore_distance x h, at least one target edge length) is restored and the design redone, at
-  // most 3 times.
+  // not prescribe: the cancelled cluster with a member nearest to it (within its radius, at least
+  // one target edge length; beside a cone of the tessellation within restore_distance x h) is
+  // restored and the design redone, at most 3 times.
   std::vector<char> freed(mesh.n_vertices(), 0);
+  // Cones of the tessellation: on a component judged a smooth tessellation (features.h), interior
+  // vertices holding a quarter turn (2 pi / N) or more of angle defect by themselves (skull_lowres'
+  // teeth, 135-155 degrees), and their neighbours. A field without a singularity there turns by
+  // about that much over a few dual edges, and principal matching reads other indices beside them
+  // whatever was cancelled far away; there a disagreement restores a cluster within
+  // restore_distance only (AutoFieldOptions).
+  std::vector<char> beside_cone(mesh.n_vertices(), 0);
+  auto on_smooth_tessellation = [&](OpenMesh::VertexHandle v) {
+    for (auto f : mesh.vf_range(v))
+      if (res.features.smooth_tessellation[f.idx()]) return true;
+    return false;
+  };
+  for (auto v : mesh.vertices())
+    if (!mesh.is_boundary(v) && std::abs(fr.angle_defect[v.idx()]) >= 2 * std::numbers::pi / N && on_smooth_tessellation(v)) {
+      beside_cone[v.idx()] = 1;
+      for (auto w : mesh.vv_range(v)) beside_cone[w.idx()] = 1;
+    }
   auto design_checked = [&](const AutoEdits* with) {
     for (int round = 0;; ++round) {
       const std::map<int, AutoSingularity> set = build_set(with);
@@ -438,11 +456,12 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
         const Vec3 p = mesh.point(mesh.vertex_handle(x.vertex));
         int best = -1;
         double best_d = 0;
+        const double reach = beside_cone[x.vertex] ? opt.restore_distance * scale : std::numeric_limits<double>::infinity();
         for (size_t i = 0; i < clusters.size(); ++i) {
           if (!active[i]) continue;
           for (int v : clusters[i].vertices)
             if (const double d = (mesh.point(mesh.vertex_handle(v)) - p).norm();
-                d <= std::max(std::min(clusters[i].radius, opt.restore_distance * scale), scale) && (best < 0 || d < best_d))
+                d <= std::max(std::min(clusters[i].radius, reach), scale) && (best < 0 || d < best_d))
               best = static_cast<int>(i), best_d = d;
         }
         if (best >= 0) active[best] = 0, restored = true, ++st.restored_clusters;

@@ -57,12 +57,15 @@ struct AutoFieldOptions {
   // shared meshes are at most 0.25 wide (spot_lowres at 5000 quads, horn and ear as one group).
   double protrusion_max_extent = 0.3;
   // A vertex where principal matching of a design reads another index than the design's restores
-  // the cancelled cluster with a member nearest to it within the smaller of that cluster's radius
-  // and restore_distance x target edge length (at least one target edge length). Within the
-  // cluster's radius alone (up to 64 h for the wider stages' clusters), skull_lowres at 2000 quads
-  // restored 30 clusters for the same few vertices beside its teeth (single vertices of 135-155
-  // degrees of angle defect), which disagreed again after each restore: 26 singularities against
-  // the fine skull's 8; within 2 h, 18.
+  // the cancelled cluster with a member nearest to it within that cluster's radius (at least one
+  // target edge length); beside a cone of the tessellation (on a component judged a smooth
+  // tessellation, features.h, a vertex holding a quarter turn of angle defect or more by itself,
+  // or its neighbour) within restore_distance x target edge length at most. Within the cluster's
+  // radius alone (up to 64 h for the wider stages' clusters), skull_lowres at 2000 quads restored
+  // 30 clusters for the same few vertices beside its teeth (135-155 degrees at single vertices),
+  // which disagreed again after each restore: 26 singularities against the fine skull's 8; within
+  // 2 h, 18. Within 2 h everywhere changed CAD and fine meshes too (sf129110_genus24 at 5000
+  // quads 0.73 -> 1.13 %, stanford_bunny_original 0.65 -> 0.94 %), hence the gate.
   double restore_distance = 2;
   // Where principal matching of the final design reads other indices, those vertices and their
   // interior neighbours get their index from the design (remainder vertices), at most this many

@@ -191,7 +191,8 @@ Features detect_features(const TriMesh& mesh, int N, const FeatureOptions& optio
   {
     std::vector<char> interior = sharp;
     for (auto e : mesh.edges()) interior[e.idx()] &= !mesh.is_boundary(e);
-    const std::vector<char> smooth = smooth_tessellations(mesh, interior, options);
+    out.smooth_tessellation = smooth_tessellations(mesh, interior, options);
+    const std::vector<char>& smooth = out.smooth_tessellation;
     std::vector<char> smooth_crease = creases_of(mesh, interior, options.line_turn_deg, options.weak_line_length);
     for (auto e : mesh.edges()) {
       if (!interior[e.idx()] || !smooth[mesh.face_handle(mesh.halfedge_handle(e, 0)).idx()]) {

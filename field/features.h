@@ -72,6 +72,7 @@ struct Features {
   std::vector<FeatureConflict> conflicts;       // corner conflicts in vertex order, then face ones
   std::vector<char> released;                   // per edge: released at a corner or in a face
   int smooth_folds = 0;  // sharp edges not followed because their component is a smooth tessellation
+  std::vector<char> smooth_tessellation;  // per face: its component is a smooth tessellation (smooth_tessellations)
 };
 
 // Dihedral angle of interior edge e (0 = flat), in radians; pi for a border edge.

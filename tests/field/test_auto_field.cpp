@@ -502,7 +502,8 @@ TEST_CASE("auto field: a disagreement of principal matching restores a cluster w
   // such vertex restored the cancelled cluster with a member nearest to it within that cluster's
   // own radius (up to 5-9 h away for the wider stages' clusters), and the same vertices disagreed
   // again after each restore: 30 restores, 26 singularities, against the fine skull's 8. Within
-  // restore_distance (2 h): 18.
+  // restore_distance (2 h) of such cones of the tessellation (skull_lowres is judged a smooth
+  // tessellation, features.h): 18.
   const TriMesh mesh = load_mesh(std::string(QR_DATA_DIR) + "/skull_lowres.obj");
   AutoFieldOptions options;
   options.target_edge_length = quad_size(mesh, 2000);
@@ -516,4 +517,15 @@ TEST_CASE("auto field: a disagreement of principal matching restores a cluster w
   CHECK(before.stats.restored_clusters > r.stats.restored_clusters);
   CHECK(before.singularities.size() >= r.singularities.size() + 6);
   require_exactly_reported(mesh, before);
+  // A CAD part is no smooth tessellation: its corners are the shape's, and the restores stay as
+  // they were (fandisk at 5000 quads restores clusters either way).
+  const TriMesh cad = load_mesh(std::string(QR_DATA_DIR) + "/fandisk.obj");
+  AutoFieldOptions cad_options;
+  cad_options.target_edge_length = quad_size(cad, 5000);
+  const AutoFieldResult near = auto_field(cad, cad_options);
+  cad_options.restore_distance = 1e9;
+  const AutoFieldResult anywhere = auto_field(cad, cad_options);
+  CHECK(near.stats.restored_clusters > 0);
+  CHECK(reported(near) == reported(anywhere));
+  CHECK(near.design.field.theta == anywhere.design.field.theta);
 }
