@@ -43,13 +43,6 @@ const SurfaceTree& tree_of(const TriMesh& input, const SurfaceTree* input_tree, 
   return input_tree ? *input_tree : own.emplace(input);
 }
 
-// Largest distance of `points` to the surface of `tree`, its queries on the cores (the limit
-// surface's 160k points at 10000 quads took most of the subdivision stage's 0.4 s on one).
-double max_distance(const std::vector<Vec3>& points, const SurfaceTree& tree) {
-  const std::vector<double> d = tree.distances(points);
-  return d.empty() ? 0.0 : *std::max_element(d.begin(), d.end());
-}
-
 // Valence (or size) -> count as a JSON object keyed by the number.
 nlohmann::json counts_json(const std::map<int, int>& c) {
   nlohmann::json j = nlohmann::json::object();
@@ -62,7 +55,7 @@ nlohmann::json counts_json(const std::map<int, int>& c) {
 double max_distance_percent(const std::vector<Vec3>& points, const TriMesh& input, const SurfaceTree* input_tree) {
   std::optional<SurfaceTree> own;
   const SurfaceTree& tree = tree_of(input, input_tree, own);
-  const double d = max_distance(points, tree);
+  const double d = tree.max_distance(points);
   const double diag = bbox_diagonal(mesh_points(input));
   return diag > 0 ? 100 * d / diag : 0;
 }
@@ -150,20 +143,27 @@ QuadMetrics quad_metrics(const QuadMesh& quads, const TriMesh* input, const Surf
   const SurfaceTree& input_tree = tree_of(*input, input_tree_given, own);
   const std::vector<Vec3> input_points = mesh_points(*input);
   m.diagonal = bbox_diagonal(input_points);
+  // Quads -> input from their vertices, edge midpoints and face centres. A quad's centre also
+  // tells whether it faces away from the input there; those queries (one a quad) run in chunks on
+  // the cores, counted per chunk.
   std::vector<Vec3> samples = quads.points;
   for (const auto& [e, n] : directed) samples.push_back((quads.points[e.first] + quads.points[e.second]) / 2);
-  for (const auto& face : quads.faces) {
-    const Vec3 c = polygon_centroid(quads, face);
-    samples.push_back(c);
-    int triangle = -1;
-    input_tree.closest_point(c, &triangle);
-    if (OpenMesh::dot(polygon_normal(quads, face), input_tree.normal(triangle)) < 0) ++m.flipped_faces;
-  }
-  // The distance queries (millions at 1M input faces) run in chunks on the cores
-  // (param/parallel_chunks.h): maxima do not depend on the order, the mean is summed per chunk.
-  const double to_input = max_distance(samples, input_tree);
-  // Input -> quads from the input's vertices (also their mean) and face centroids, without a
-  // sample array (1.6M points at 1M input faces).
+  const std::size_t first_centre = samples.size();
+  for (const auto& face : quads.faces) samples.push_back(polygon_centroid(quads, face));
+  std::array<int, chunk_count> flipped_part{};
+  for_each_chunk(quads.faces.size(), [&](int c, std::size_t begin, std::size_t end) {
+    for (std::size_t f = begin; f < end; ++f) {
+      int triangle = -1;
+      input_tree.closest_point(samples[first_centre + f], &triangle);
+      if (OpenMesh::dot(polygon_normal(quads, quads.faces[f]), input_tree.normal(triangle)) < 0) ++flipped_part[c];
+    }
+  }, kTreeQueriesSerialBelow);
+  for (const int n : flipped_part) m.flipped_faces += n;
+  // Maxima do not depend on the order; SurfaceTree::max_distance skips the queries that cannot
+  // change them (a third of the retry's time on skull at 5000 quads, before).
+  const double to_input = input_tree.max_distance(samples);
+  // Input -> quads from the input's vertices (their distances all queried: also their mean) and face
+  // centroids (their maximum only).
   double to_quads = 0, sum_to_quads = 0;
   if (!quads.faces.empty()) {
     const SurfaceTree quad_tree(quads);
@@ -175,11 +175,12 @@ QuadMetrics quad_metrics(const QuadMesh& quads, const TriMesh* input, const Surf
         sum_part[c] += d;
       }
     }, kTreeQueriesSerialBelow);
-    for_each_chunk(input->n_faces(), [&](int c, std::size_t begin, std::size_t end) {
-      for (std::size_t f = begin; f < end; ++f)
-        max_part[c] = std::max(max_part[c], quad_tree.distance(input->calc_face_centroid(OpenMesh::FaceHandle(static_cast<int>(f)))));
-    }, kTreeQueriesSerialBelow);
     for (int c = 0; c < chunk_count; ++c) to_quads = std::max(to_quads, max_part[c]), sum_to_quads += sum_part[c];
+    std::vector<Vec3> centroids;
+    centroids.reserve(input->n_faces());
+    for (std::size_t f = 0; f < input->n_faces(); ++f)
+      centroids.push_back(input->calc_face_centroid(OpenMesh::FaceHandle(static_cast<int>(f))));
+    to_quads = std::max(to_quads, quad_tree.max_distance(centroids));
   }
   if (m.diagonal > 0 && !input_points.empty())
     m.mean_input_to_quads = 100 * sum_to_quads / double(input_points.size()) / m.diagonal;

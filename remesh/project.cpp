@@ -109,6 +109,26 @@ std::vector<double> SurfaceTree::distances(const std::vector<Vec3>& points) cons
   return d;
 }
 
+double SurfaceTree::max_distance(const std::vector<Vec3>& points) const {
+  // The margin covers the rounding of either distance, relative to the distances and absolute in
+  // the coordinates' magnitude (as gaps() below): below it, the tree's distance is below too.
+  double magnitude = 0;
+  for (const Triangle& t : impl_->triangles)
+    for (int i = 0; i < 3; ++i)
+      magnitude = std::max({magnitude, std::abs(t.vertex(i).x()), std::abs(t.vertex(i).y()), std::abs(t.vertex(i).z())});
+  for (const Vec3& p : points) magnitude = std::max(magnitude, p.l8_norm());
+  const double slack = 1e-12 * magnitude;
+  std::array<double, chunk_count> part{};
+  for_each_chunk(points.size(), [&](int c, std::size_t begin, std::size_t end) {
+    int near = -1;  // polygon nearest the last point queried
+    for (std::size_t i = begin; i < end; ++i) {
+      if (near >= 0 && polygon_distance(points[i], near) < part[c] * (1 - 1e-9) - slack) continue;
+      part[c] = std::max(part[c], (closest_point(points[i], &near) - points[i]).norm());
+    }
+  }, kTreeQueriesSerialBelow);
+  return *std::max_element(part.begin(), part.end());
+}
+
 void project_onto(QuadMesh& quads, const SurfaceTree& input) {
   for_each_chunk(quads.points.size(), [&](int, std::size_t begin, std::size_t end) {
     for (std::size_t v = begin; v < end; ++v) quads.points[v] = input.closest_point(quads.points[v]);

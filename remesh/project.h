@@ -24,6 +24,12 @@ class SurfaceTree {
   double distance(const Vec3& p) const { return (closest_point(p) - p).norm(); }
   // distance() of each point, the queries in chunks on the cores (param/parallel_chunks.h).
   std::vector<double> distances(const std::vector<Vec3>& points) const;
+  // The largest distance() of the points (0 for none), the same value as the maximum of
+  // distances() but with most tree queries skipped: a point whose distance to the polygon nearest
+  // the last point queried is below the largest so far (less a rounding margin) cannot change it.
+  // Neighbouring points come in runs (the input's file order, the quads' extraction order), so most
+  // are settled so. In chunks on the cores, each with its own largest and last polygon.
+  double max_distance(const std::vector<Vec3>& points) const;
   // Distance from p to polygon / face `polygon` alone (no tree query): at least distance(p), up to
   // rounding.
   double polygon_distance(const Vec3& p, int polygon) const;

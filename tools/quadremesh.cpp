@@ -249,6 +249,25 @@ std::vector<qr::Vec3> quad_samples(const qr::QuadMesh& quads) {
   return samples;
 }
 
+// The input's vertices and face centroids with the face of `mesh` nearest each (by `mesh_tree`):
+// the input samples of face_errors, the same for every map, so queried once a run (skull at 5000
+// quads asked for them five times, 150k queries each). The queries run in chunks on the cores.
+struct InputSamples {
+  std::vector<qr::Vec3> points;  // the vertices, then the face centroids, in index order
+  std::vector<int> face;         // nearest face of `mesh`, per point
+};
+InputSamples input_samples(const qr::TriMesh& input, const qr::SurfaceTree& mesh_tree) {
+  InputSamples s;
+  s.points.reserve(input.n_vertices() + input.n_faces());
+  for (const auto v : input.vertices()) s.points.push_back(input.point(v));
+  for (const auto f : input.faces()) s.points.push_back(input.calc_face_centroid(f));
+  s.face.assign(s.points.size(), -1);
+  qr::for_each_chunk(s.points.size(), [&](int, std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) mesh_tree.closest_point(s.points[i], &s.face[i]);
+  }, qr::kTreeQueriesSerialBelow);
+  return s;
+}
+
 // Per face of `mesh` (the mesh the map runs on): the largest distance between the placed `quads`
 // and `input` of the samples nearest that face (by `mesh_tree`), both ways: the input's vertices
 // and face centroids to the quads, and the quads' vertices, edge midpoints and face centres (the
@@ -258,28 +277,27 @@ std::vector<qr::Vec3> quad_samples(const qr::QuadMesh& quads) {
 // h long, next to cones or across skull's arches, miss the input at their middle; oblong_misoriented
 // at 5000 quads: 1.75 -> 0.95 %). Quads of about h keep each sample's own error (where the error
 // field already worked, cheburashka and armadillo, spreading it over their quads' footprint led
-// to worse maps). Drives the error size field (param/size_field.h).
-std::vector<double> face_errors(const qr::QuadMesh& quads, double h, const qr::TriMesh& input,
-                                const qr::SurfaceTree& input_tree, const qr::TriMesh& mesh,
-                                const qr::SurfaceTree& mesh_tree) {
+// to worse maps). `samples` are input_samples(input, mesh_tree), `input_tree` the input's tree. Drives
+// the error size field (param/size_field.h).
+std::vector<double> face_errors(const qr::QuadMesh& quads, double h, const qr::SurfaceTree& input_tree,
+                                const qr::TriMesh& mesh,
+                                const qr::SurfaceTree& mesh_tree, const InputSamples& samples) {
   // The closest-point queries (hundreds of thousands per retry) run in chunks on the cores; the
   // errors are then spread in order. Every spread is a maximum, so the result is the same as in one
   // pass.
   struct Sample {
     qr::Vec3 point;
     int face = -1;          // nearest face of `mesh`
-    double distance = 0;    // to the quads (input samples) or to the input (quad samples)
-    int polygon = -1;       // nearest quad polygon (input samples)
+    double distance = 0;    // to the input
   };
-  // Each sample's nearest face of `mesh`, and its distance to the quads when their tree is given
-  // (with the nearest polygon), else to the input.
-  auto query = [&](std::vector<Sample>& samples, const qr::SurfaceTree* quad_tree) {
-    qr::for_each_chunk(samples.size(), [&](int, std::size_t begin, std::size_t end) {
+  // Each quad sample's nearest face of `mesh` and its distance to the input: one query when the
+  // two trees are one (the map runs on the input, measured against it).
+  auto query = [&](std::vector<Sample>& quad_samples) {
+    qr::for_each_chunk(quad_samples.size(), [&](int, std::size_t begin, std::size_t end) {
       for (std::size_t i = begin; i < end; ++i) {
-        Sample& q = samples[i];
-        mesh_tree.closest_point(q.point, &q.face);
-        q.distance = quad_tree ? (quad_tree->closest_point(q.point, &q.polygon) - q.point).norm()
-                               : input_tree.distance(q.point);
+        Sample& q = quad_samples[i];
+        const qr::Vec3 on_mesh = mesh_tree.closest_point(q.point, &q.face);
+        q.distance = &mesh_tree == &input_tree ? (on_mesh - q.point).norm() : input_tree.distance(q.point);
       }
     }, qr::kTreeQueriesSerialBelow);
   };
@@ -298,20 +316,21 @@ std::vector<double> face_errors(const qr::QuadMesh& quads, double h, const qr::T
   std::vector<double> quad_error(quads.faces.size(), 0.0);
   {
     const qr::SurfaceTree quad_tree(quads);
-    std::vector<Sample> missed;
-    missed.reserve(input.n_vertices() + input.n_faces());
-    for (const auto v : input.vertices()) missed.push_back({input.point(v)});
-    for (const auto f : input.faces()) missed.push_back({input.calc_face_centroid(f)});
-    query(missed, &quad_tree);
-    for (const Sample& q : missed) {
-      attribute(q.face, q.distance);
-      if (q.polygon >= 0) quad_error[q.polygon] = std::max(quad_error[q.polygon], q.distance);
+    std::vector<double> distance(samples.points.size());
+    std::vector<int> polygon(samples.points.size(), -1);
+    qr::for_each_chunk(samples.points.size(), [&](int, std::size_t begin, std::size_t end) {
+      for (std::size_t i = begin; i < end; ++i)
+        distance[i] = (quad_tree.closest_point(samples.points[i], &polygon[i]) - samples.points[i]).norm();
+    }, qr::kTreeQueriesSerialBelow);
+    for (std::size_t i = 0; i < samples.points.size(); ++i) {
+      attribute(samples.face[i], distance[i]);
+      if (polygon[i] >= 0) quad_error[polygon[i]] = std::max(quad_error[polygon[i]], distance[i]);
     }
   }
   // The quads' vertices, then per quad its centroid and edge midpoints, against the input.
   std::vector<Sample> corner(quads.points.size());
   for (std::size_t v = 0; v < quads.points.size(); ++v) corner[v].point = quads.points[v];
-  query(corner, nullptr);
+  query(corner);
   for (const Sample& q : corner) attribute(q.face, q.distance);
   std::vector<std::size_t> first(quads.faces.size() + 1, 0);
   for (std::size_t f = 0; f < quads.faces.size(); ++f) first[f + 1] = first[f] + 1 + quads.faces[f].size();
@@ -322,7 +341,7 @@ std::vector<double> face_errors(const qr::QuadMesh& quads, double h, const qr::T
     for (std::size_t i = 0; i < face.size(); ++i)
       inner[first[f] + 1 + i].point = (quads.points[face[i]] + quads.points[face[(i + 1) % face.size()]]) / 2;
   }
-  query(inner, nullptr);
+  query(inner);
   for (std::size_t f = 0; f < quads.faces.size(); ++f) {
     const auto begin = inner.begin() + first[f], end = inner.begin() + first[f + 1];
     if (!stretched[f]) {
@@ -771,6 +790,12 @@ int main(int argc, char** argv) {
       if (!coarse_tree) coarse_tree.emplace(mesh);
       return *coarse_tree;
     };
+    // The size-field retry's input samples (face_errors), made when first asked for.
+    std::optional<InputSamples> retry_samples;
+    auto errors_input = [&]() -> const InputSamples& {
+      if (!retry_samples) retry_samples = input_samples(measured, mesh_tree());
+      return *retry_samples;
+    };
     const auto within_count = [&](const MapAttempt& a) {
       return length_option->count() ||
              std::abs(double(a.quads.faces.size()) / target_faces - 1) <= kSizedCountTolerance;
@@ -1064,7 +1089,7 @@ int main(int argc, char** argv) {
             error_options.target = kErrorAim * kHausdorffTarget / 100 * diagonal;
             if (next == Next::milder) error_options.min_factor = kMilderShrink, milder_tried = true;
             if (errors_of != kept)
-              kept_errors = face_errors(from.quads, from.h, measured, measured_tree, mesh, mesh_tree()), errors_of = kept;
+              kept_errors = face_errors(from.quads, from.h, measured_tree, mesh, mesh_tree(), errors_input()), errors_of = kept;
             std::vector<double> errors = kept_errors;
             if (next == Next::combined)
               for (std::size_t f = 0; f < errors.size(); ++f) errors[f] = std::max(errors[f], missed[f]);
@@ -1094,7 +1119,7 @@ int main(int argc, char** argv) {
           }
           std::vector<double> sized_errors;  // where a plain error step that is not nearer missed
           if (!better && next == Next::error && sized.hausdorff >= 0)
-            sized_errors = face_errors(sized.quads, sized.h, measured, measured_tree, mesh, mesh_tree());
+            sized_errors = face_errors(sized.quads, sized.h, measured_tree, mesh, mesh_tree(), errors_input());
           add(std::move(sized), reason);
           if (better) kept = attempts.size() - 1;
           release_unkept();

@@ -60,6 +60,33 @@ TEST_CASE("a polygon's distance bounds the distance to the surface and is it at 
   }
 }
 
+// SurfaceTree::max_distance skips the queries a polygon's distance settles: its result must be the
+// largest of distances(), bit for bit, on scattered points (few settled) and on runs of neighbours
+// along a curve (most settled), above the serial threshold so that the chunks run on the cores, and
+// for a far point placed last in a run of near ones.
+TEST_CASE("the largest distance with settled queries skipped is the largest of all distances", "[project]") {
+  const QuadMesh quads = cube_quads();
+  const TriMesh sphere = make_sphere(3);
+  const SurfaceTree quad_tree(quads), sphere_tree(sphere);
+  std::vector<Vec3> runs;
+  for (int i = 0; i < 3 * int(kTreeQueriesSerialBelow); ++i) {
+    const double t = 0.001 * i;
+    runs.push_back(Vec3(0.6 * std::cos(t), 0.6 * std::sin(3 * t), 0.3 * std::cos(7 * t)) * (1 + 0.2 * std::sin(11 * t)));
+  }
+  std::vector<Vec3> far_last = runs;
+  far_last.back() = Vec3(3, 0.1, -0.2);
+  for (const auto* points : {&runs, &far_last}) {
+    for (const SurfaceTree* tree : {&quad_tree, &sphere_tree}) {
+      const std::vector<double> all = tree->distances(*points);
+      CHECK(tree->max_distance(*points) == *std::max_element(all.begin(), all.end()));
+    }
+  }
+  const std::vector<Vec3> scattered = scattered_points(5000);
+  const std::vector<double> all = sphere_tree.distances(scattered);
+  CHECK(sphere_tree.max_distance(scattered) == *std::max_element(all.begin(), all.end()));
+  CHECK(sphere_tree.max_distance({}) == 0);
+}
+
 TEST_CASE("a triangle mesh's tree names each face by its index and gives its unit normal", "[project]") {
   // A TriMesh's tree keeps no face numbers or normals of its own (one triangle per face, in face
   // order): the closest face of a point just off a face's centroid is that face, and its normal
