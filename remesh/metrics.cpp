@@ -43,6 +43,30 @@ const SurfaceTree& tree_of(const TriMesh& input, const SurfaceTree* input_tree, 
   return input_tree ? *input_tree : own.emplace(input);
 }
 
+// The largest distance of the input's vertices `points` to the quads of `quad_tree`; with `sum`,
+// also the sum of all their distances, summed per chunk, the chunks' sums in chunk order (every
+// distance queried).
+double input_vertices_to_quads(const SurfaceTree& quad_tree, const std::vector<Vec3>& points, double* sum) {
+  if (!sum) return quad_tree.max_distance(points);
+  std::array<double, chunk_count> max_part{}, sum_part{};
+  for_each_chunk(points.size(), [&](int c, std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) {
+      const double d = quad_tree.distance(points[i]);
+      max_part[c] = std::max(max_part[c], d);
+      sum_part[c] += d;
+    }
+  }, kTreeQueriesSerialBelow);
+  double largest = 0;
+  *sum = 0;
+  for (int c = 0; c < chunk_count; ++c) largest = std::max(largest, max_part[c]), *sum += sum_part[c];
+  return largest;
+}
+
+// The mean of a sum of the input's vertex distances, in % of `diagonal` (0 without vertices).
+double mean_percent(double sum, std::size_t vertices, double diagonal) {
+  return diagonal > 0 && vertices > 0 ? 100 * sum / double(vertices) / diagonal : 0;
+}
+
 // Valence (or size) -> count as a JSON object keyed by the number.
 nlohmann::json counts_json(const std::map<int, int>& c) {
   nlohmann::json j = nlohmann::json::object();
@@ -60,7 +84,15 @@ double max_distance_percent(const std::vector<Vec3>& points, const TriMesh& inpu
   return diag > 0 ? 100 * d / diag : 0;
 }
 
-QuadMetrics quad_metrics(const QuadMesh& quads, const TriMesh* input, const SurfaceTree* input_tree_given) {
+double mean_input_to_quads(const QuadMesh& quads, const TriMesh& input) {
+  const std::vector<Vec3> points = mesh_points(input);
+  double sum = 0;
+  if (!quads.faces.empty()) input_vertices_to_quads(SurfaceTree(quads), points, &sum);
+  return mean_percent(sum, points.size(), bbox_diagonal(points));
+}
+
+QuadMetrics quad_metrics(const QuadMesh& quads, const TriMesh* input, const SurfaceTree* input_tree_given,
+                         bool with_mean) {
   QuadMetrics m;
   m.vertices = int(quads.points.size());
   m.faces = int(quads.faces.size());
@@ -162,28 +194,19 @@ QuadMetrics quad_metrics(const QuadMesh& quads, const TriMesh* input, const Surf
   // Maxima do not depend on the order; SurfaceTree::max_distance skips the queries that cannot
   // change them (a third of the retry's time on skull at 5000 quads, before).
   const double to_input = input_tree.max_distance(samples);
-  // Input -> quads from the input's vertices (their distances all queried: also their mean) and face
+  // Input -> quads from the input's vertices (with_mean: their distances all queried) and face
   // centroids (their maximum only).
   double to_quads = 0, sum_to_quads = 0;
   if (!quads.faces.empty()) {
     const SurfaceTree quad_tree(quads);
-    std::array<double, chunk_count> max_part{}, sum_part{};
-    for_each_chunk(input_points.size(), [&](int c, std::size_t begin, std::size_t end) {
-      for (std::size_t i = begin; i < end; ++i) {
-        const double d = quad_tree.distance(input_points[i]);
-        max_part[c] = std::max(max_part[c], d);
-        sum_part[c] += d;
-      }
-    }, kTreeQueriesSerialBelow);
-    for (int c = 0; c < chunk_count; ++c) to_quads = std::max(to_quads, max_part[c]), sum_to_quads += sum_part[c];
+    to_quads = input_vertices_to_quads(quad_tree, input_points, with_mean ? &sum_to_quads : nullptr);
     std::vector<Vec3> centroids;
     centroids.reserve(input->n_faces());
     for (std::size_t f = 0; f < input->n_faces(); ++f)
       centroids.push_back(input->calc_face_centroid(OpenMesh::FaceHandle(static_cast<int>(f))));
     to_quads = std::max(to_quads, quad_tree.max_distance(centroids));
   }
-  if (m.diagonal > 0 && !input_points.empty())
-    m.mean_input_to_quads = 100 * sum_to_quads / double(input_points.size()) / m.diagonal;
+  if (with_mean) m.mean_input_to_quads = mean_percent(sum_to_quads, input_points.size(), m.diagonal);
   m.quads_to_input = m.diagonal > 0 ? 100 * to_input / m.diagonal : 0;
   m.input_to_quads = m.diagonal > 0 ? 100 * to_quads / m.diagonal : 0;
   return m;

@@ -25,14 +25,22 @@ struct QuadMetrics {
   // from samples of the quads (vertices, edge midpoints, face centres) to the input, and from the
   // input's vertices and face centroids to the quads.
   double quads_to_input = 0, input_to_quads = 0;
-  double mean_input_to_quads = 0;        // mean distance of the input's vertices to the quads, same unit (not in to_json)
+  double mean_input_to_quads = 0;        // mean distance of the input's vertices to the quads, same unit (not in
+                                         // to_json; only when asked for, else 0)
   double diagonal = 0;
 };
 
 // Figures of `quads`; with `input`, also flipped faces and distances. `input_tree`, when given, is a
 // SurfaceTree of `input` (a caller that also projects onto the input builds it once: at 1M input
-// faces a tree costs about 1.3 s and 200 MB); without it one is built here.
-QuadMetrics quad_metrics(const QuadMesh& quads, const TriMesh* input = nullptr, const SurfaceTree* input_tree = nullptr);
+// faces a tree costs about 1.3 s and 200 MB); without it one is built here. Without `with_mean`,
+// mean_input_to_quads is left 0 and the input -> quads maximum skips the queries that cannot change
+// it (SurfaceTree::max_distance): a map being compared needs only the maxima.
+QuadMetrics quad_metrics(const QuadMesh& quads, const TriMesh* input = nullptr, const SurfaceTree* input_tree = nullptr,
+                         bool with_mean = true);
+
+// QuadMetrics::mean_input_to_quads of `quads` and `input` alone, the same value as quad_metrics with
+// with_mean gives (for a map measured without it and kept).
+double mean_input_to_quads(const QuadMesh& quads, const TriMesh& input);
 
 nlohmann::json to_json(const QuadMetrics& m);
 

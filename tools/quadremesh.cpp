@@ -1041,7 +1041,7 @@ int main(int argc, char** argv) {
         a.place_seconds = seconds_since(t);
       };
       auto measure = [&](MapAttempt& a) {
-        a.metrics = qr::quad_metrics(a.quads, &measured, &measured_tree);
+        a.metrics = qr::quad_metrics(a.quads, &measured, &measured_tree, false);  // the mean: once, of the kept map
         a.hausdorff = std::max(a.metrics->quads_to_input, a.metrics->input_to_quads);
         return a.hausdorff;
       };
@@ -1257,7 +1257,8 @@ int main(int argc, char** argv) {
 
     const qr::QuadMetrics metrics = map.metrics ? *map.metrics : qr::quad_metrics(quads, &measured, &measured_tree);
     const double mean_quads_to_input = mean_distance_percent(quad_samples(quads), measured_tree, diagonal);
-    const double mean_input_to_quads = metrics.mean_input_to_quads;
+    // A measured attempt's metrics leave the mean out (measure, above).
+    const double mean_input_to_quads = map.metrics ? qr::mean_input_to_quads(quads, measured) : metrics.mean_input_to_quads;
     finish_stage("metrics");
 
     const int detached = qr::write_quad_mesh(output_path, quads);

@@ -56,6 +56,26 @@ TEST_CASE("quad metrics measure both distances and the mean, with or without the
   CHECK(max_distance_percent(points, input) == max_distance_percent(points, input, &tree));
 }
 
+// Attempts are measured without the mean (their input -> quads maximum skipping queries): the same
+// figures otherwise, bit for bit, and the mean given apart is the one quad_metrics gives with it. On
+// a bumped, twisted grid of a sphere-sized input (enough points for the chunks on the cores).
+TEST_CASE("quad metrics without the mean give the same figures, and the mean apart is the same", "[metrics]") {
+  const TriMesh input = make_grid(120, 120, 4, 4);
+  QuadMesh quads = lifted_grid(30, 0.02);
+  for (std::size_t v = 0; v < quads.points.size(); ++v)
+    quads.points[v][2] += 0.1 * std::sin(0.7 * double(v)) * std::cos(quads.points[v][0]);
+  const SurfaceTree tree(input);
+  const QuadMetrics with = quad_metrics(quads, &input, &tree);
+  const QuadMetrics without = quad_metrics(quads, &input, &tree, false);
+  CHECK(to_json(with) == to_json(without));
+  CHECK(without.input_to_quads == with.input_to_quads);
+  CHECK(without.quads_to_input == with.quads_to_input);
+  CHECK(without.mean_input_to_quads == 0);
+  CHECK(with.mean_input_to_quads > 0);
+  CHECK(mean_input_to_quads(quads, input) == with.mean_input_to_quads);
+  CHECK(mean_input_to_quads(QuadMesh{}, input) == 0);
+}
+
 TEST_CASE("the largest distance of many points, queried on the cores, is the largest of their distances", "[metrics]") {
   // Enough points for the chunked queries (kTreeQueriesSerialBelow); the farthest one is put in the
   // last chunk, so a maximum that missed a chunk would not find it.
