@@ -112,6 +112,24 @@ def main(argv):
     if listing:
         for s, (v, d) in sorted(vertex_of.items()):
             print(f"  singularity {s} index {sings[s][0]}/4 -> v{v} valence {degree[v]} at {d:.2f} h")
+    # Why each singularity has no vertex: a non-quad face of index of its sign within 2 h (two
+    # -1/4 in a hexagon), an extra vertex of the wrong valence but the same sign within 1.5 h (two
+    # -1/4 as one valence 6, a +2/4 as two valence 3), else lost (wrapped star, fold, cluster).
+    centres = [(4 - len(face), tuple(sum(points[v][i] for v in face) / len(face) for i in range(3)))
+               for face in faces if len(face) != 4]
+    causes = {'in a non-quad': 0, 'wrong valence': 0, 'lost': 0}
+    for s in lonely:
+        k, p = sings[s]
+        if any(kf * k > 0 and dist(p, c) <= 2 for kf, c in centres):
+            causes['in a non-quad'] += 1
+        elif any((4 - degree[v]) * k > 0 and not border[v] and dist(p, points[v]) <= 1.5 for v in extra):
+            causes['wrong valence'] += 1
+        else:
+            causes['lost'] += 1
+    pairs_3_5 = sum(1 for v in extra for w in extra if v < w and not border[v] and not border[w]
+                    and degree[v] + degree[w] == 8 and dist(points[v], points[w]) < 1.5)
+    print(f"  summary: singularities without a vertex: " + ', '.join(f"{n} {c}" for c, n in causes.items())
+          + f"; extra irregular {len(extra)}, of them in valence-3/5 pairs < 1.5 h: {pairs_3_5} pairs")
     for face in faces:
         if len(face) == 4:
             continue
