@@ -58,7 +58,6 @@ class Editor {
         if (alive_[f] && mesh_.faces[f].size() != 4) changed = improve_around(f) || changed;
       if (!changed) break;
     }
-    cut_hexagons();
     stats.measured_polygons = measured_;
   }
 
@@ -398,47 +397,6 @@ class Editor {
     ++stats.patches;
     stats.removed_vertices += int(patch.interior.size());
     return true;
-  }
-
-  // Cuts each hexagon left by the passes into two quads by a diagonal between two interior
-  // corners of valence 4: a hexagon carries the index -2/4 of two valence-5 vertices, and on closed
-  // meshes it sits on two -1/4 field singularities closer than a cell (issue #5: spot, botijo,
-  // decimated_knight at 5000 quads; tools/match_singularities.py). The cut makes exactly those two
-  // vertices and leaves only quads. It is not left to the costs of the passes: there the cut
-  // (2 x vertex_cost 5 = 10) loses to the hexagon (8), and pricing the hexagon above 10 made
-  // vertex-star patches around it win, which drop a vertex (spot: 0.87 -> 1.37 % Hausdorff on
-  // its first map). No vertex moves or vanishes here; of the three diagonals the one whose quads
-  // have fewest folded corners (against the hexagon's normal), then the best corner angles, then
-  // the first, is taken, and none whose quads turn against the hexagon.
-  void cut_hexagons() {
-    const int n = int(mesh_.faces.size());
-    for (int f = 0; f < n; ++f) {
-      if (!alive_[f] || mesh_.faces[f].size() != 6) continue;
-      const std::vector<int> p = mesh_.faces[f];
-      const Vec3 n_f = normal(p);
-      auto regular = [&](int v) { return !border(v) && faces_of_[v].size() == 4; };
-      auto halves = [&](int i) {  // the two quads of the diagonal from corner i to corner i + 3
-        return std::vector<std::vector<int>>{{p[i], p[i + 1], p[i + 2], p[i + 3]},
-                                             {p[i + 3], p[(i + 4) % 6], p[(i + 5) % 6], p[i]}};
-      };
-      std::optional<std::tuple<int, double, int>> best;  // folds, angles, first corner
-      for (int i = 0; i < 3; ++i) {
-        const int a = p[i], b = p[i + 3];
-        if (!regular(a) || !regular(b) || face_of(a, b) >= 0 || face_of(b, a) >= 0) continue;
-        const std::vector<std::vector<int>> quads = halves(i);
-        if (!keeps_orientation({f}, quads)) continue;
-        int folds = 0;
-        const double angles = shape(quads[0], [&](int) { return n_f; }, &folds) +
-                              shape(quads[1], [&](int) { return n_f; }, &folds);
-        const std::tuple<int, double, int> c{folds, angles, i};
-        if (!best || c < *best) best = c;
-      }
-      if (!best) continue;
-      Choice cut;
-      cut.faces = halves(std::get<2>(*best));
-      apply(Patch{{f}, p, {}}, cut);
-      ++stats.split_polygons;
-    }
   }
 
   // Faces adjacent to f across its edges, in order.

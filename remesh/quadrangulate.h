@@ -9,8 +9,6 @@
 // border), then no folded corner, then corner angles nearest 90 degrees. A patch is replaced only
 // when the count of non-quads and irregular vertices strictly decreases, and only by diagonals that
 // are not already edges of the mesh, so the mesh stays a manifold with the same Euler characteristic.
-// After the passes, a hexagon with two opposite interior corners of valence 4 is cut between them
-// into two quads (two valence-5 vertices: the two -1/4 singularities it sits on, issue #5).
 #pragma once
 #include "remesh/quad_mesh.h"
 #include <vector>
