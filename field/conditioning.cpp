@@ -350,6 +350,7 @@ struct PhongSurface {
   std::vector<Kernel::Vector_3> normal;      // per halfedge of `facets`: the normal at its target in its face
   std::vector<char> smoothed;                // per face of `facets`: on a component to smooth
   std::vector<double> scale;                 // per vertex of `facets`: the factor on its lift (1: unlimited)
+  std::vector<double> lift;                  // per face of `facets`: its largest lift before limiting (0: not smoothed)
   long long limited = 0;                     // facets whose largest lift exceeded the limit
   double largest = 0;                        // the largest lift of a facet before limiting
   long long flat = 0;                        // facets of flat parts, not lifted
@@ -378,7 +379,8 @@ PhongSurface phong_surface(const Surface& surface, const Surface::Property_map<S
                            const std::vector<char>& smoothed_component, double max_lift, double planar_angle_deg,
                            int planar_facets) {
   PhongSurface out{surface, std::vector<Kernel::Vector_3>(surface.number_of_halfedges(), CGAL::NULL_VECTOR),
-                   std::vector<char>(surface.number_of_faces(), 0), std::vector<double>(surface.number_of_vertices(), 1.0)};
+                   std::vector<char>(surface.number_of_faces(), 0), std::vector<double>(surface.number_of_vertices(), 1.0),
+                   std::vector<double>(surface.number_of_faces(), 0.0)};
   bool any = false;
   for (auto f : surface.faces()) any |= (out.smoothed[f.idx()] = smoothed_component[component[f]]);
   if (!any) return out;
@@ -429,6 +431,7 @@ PhongSurface phong_surface(const Surface& surface, const Surface::Property_map<S
         largest = std::max(largest, std::sqrt(phong_lift(out, corner, p, l).squared_length()));
       }
     out.largest = std::max(out.largest, largest);
+    out.lift[f.idx()] = largest;
     if (!(largest > max_lift)) continue;
     const bool flat = size[parts.find(static_cast<int>(f.idx()))] >= planar_facets;
     ++(flat ? out.flat : out.limited);
@@ -484,6 +487,46 @@ long long place_on_phong_surface(Surface& surface, const Surface::Property_map<S
   auto on_phong = surface.add_property_map<Surface::Vertex_index, bool>(kOnPhongSurface, false).first;
   for (const auto& [v, p] : moves) surface.point(v) = p, on_phong[v] = true;
   return static_cast<long long>(moves.size());
+}
+
+// Of the creases released because the surface bends on beyond them (`bent`, constrained now
+// false), keeps again those lines whose rounding would move the surface far from the file's
+// facets: a line (bent edges joined at vertices with exactly two of them) is kept when one of its
+// facets lifts by more than bend_lift_limit * h on the Phong surface drawn with every bent line
+// released (the lift before limiting, phong_surface). The distance to the facets is what the output
+// is measured by: at 5000 quads suzanne's bent lines lift 0.2-1.5 h and decimated_knight's 0.25-1.0 h,
+// rocker_arm_1250's 0.13-0.65 h, whose rounding is the gain (14 -> 6 singularities).
+// Returns the number of edges kept again.
+long long keep_far_bends(Surface& surface, Surface::Property_map<Surface::Edge_index, bool> constrained,
+                         Surface::Property_map<Surface::Face_index, std::size_t> component,
+                         const std::vector<char>& smoothed, const std::vector<Surface::Edge_index>& bent, double h,
+                         const ConditioningOptions& options) {
+  if (bent.empty() || !(options.bend_lift_limit > 0)) return 0;
+  const PhongSurface trial = phong_surface(surface, constrained, component, smoothed, options.phong_lift_limit * h,
+                                           options.planar_angle_deg, options.planar_facets);
+  std::vector<int> bent_at(surface.number_of_vertices(), 0);
+  for (auto e : bent) ++bent_at[surface.source(surface.halfedge(e)).idx()], ++bent_at[surface.target(surface.halfedge(e)).idx()];
+  // Lines: bent edges meeting at a vertex with exactly two of them, found through their vertices.
+  UnionFind line(surface.number_of_vertices());
+  for (auto e : bent) {
+    const auto a = surface.source(surface.halfedge(e)), b = surface.target(surface.halfedge(e));
+    if (bent_at[a.idx()] == 2 && bent_at[b.idx()] == 2) line.unite(static_cast<int>(a.idx()), static_cast<int>(b.idx()));
+  }
+  // An edge's line is that of its end on two bent edges (either, when both are).
+  auto line_of = [&](Surface::Edge_index e) {
+    const auto a = surface.source(surface.halfedge(e)), b = surface.target(surface.halfedge(e));
+    return line.find(static_cast<int>((bent_at[a.idx()] == 2 ? a : b).idx()));
+  };
+  std::vector<double> lift(surface.number_of_vertices(), 0);
+  for (auto e : bent) {
+    const auto hh = surface.halfedge(e);
+    double& l = lift[line_of(e)];
+    l = std::max({l, trial.lift[surface.face(hh).idx()], trial.lift[surface.face(surface.opposite(hh)).idx()]});
+  }
+  long long kept = 0;
+  for (auto e : bent)
+    if (lift[line_of(e)] > options.bend_lift_limit * h) constrained[e] = true, ++kept;
+  return kept;
 }
 
 // Isotropic remeshing of every component that needs it, keeping border and sharp edges as
@@ -561,6 +604,7 @@ void remesh_components(Surface& surface, Surface::Property_map<Surface::Face_ind
                                                  options.bend_radius * bend_unit, options.bend_share)
                               : std::vector<char>(crease.size(), 0);
   long long folds = 0, bent = 0;
+  std::vector<Surface::Edge_index> bent_edges;
   for (auto e : surface.edges()) {
     if (surface.is_border(e)) {
       constrained[e] = true;
@@ -569,9 +613,11 @@ void remesh_components(Surface& surface, Surface::Property_map<Surface::Face_ind
       if (crease[c] && !bends[c]) continue;
       constrained[e] = false;
       ++folds;
-      bent += crease[c];
+      if (crease[c]) ++bent, bent_edges.push_back(e);
     }
   }
+  const long long kept_bends = keep_far_bends(surface, constrained, component, smoothed, bent_edges, h, options);
+  folds -= kept_bends, bent -= kept_bends;
   auto corner = surface.add_property_map<Surface::Vertex_index, bool>("v:corner", false).first;
   for (auto v : surface.vertices()) {
     int kept = 0;
@@ -607,6 +653,9 @@ void remesh_components(Surface& surface, Surface::Property_map<Surface::Face_ind
            " facets (the largest " + std::to_string(phong.largest / h) + " h), " + std::to_string(phong.flat) +
            " facets of flat parts not lifted; " + std::to_string(bent) + " of them on longer lines the surface bends on beyond (within " +
            std::to_string(options.bend_radius) + " h)");
+  note(report, "bent_creases_kept", kept_bends,
+       "sharp edges of longer lines the surface bends on beyond kept as creases: rounding them would lift "
+       "their facets by more than " + std::to_string(options.bend_lift_limit) + " h");
 }
 
 // Marks the vertices of the sharp edges on relief finer than the quads (fine_relief.h) as

@@ -72,6 +72,14 @@ struct ConditioningOptions {
   // component.
   double bend_radius = 3;
   double bend_share = 0.5;
+  // ... but such a line is kept after all where rounding it would lift one of its facets by more
+  // than bend_lift_limit * h off the file's facets (the Phong surface drawn with all such lines
+  // released): the output's distance is measured to the facets. At 5000 quads the lines' largest
+  // lifts: rocker_arm_1250 0.65 h, spot_lowres 0.44, skull_lowres 0.17, hand_lowres_open 0.51,
+  // nefertiti_disk 0.66, decimated_knight 1.02, suzanne 1.48; at 0.5, rocker_arm_1250 (one line
+  // kept) went 0.79 -> 1.00 % and hand_lowres_open 0.59 -> 0.77 % (34 singularities again), hence
+  // 0.75 (session 14, docs/conditioning.md). 0 rounds every such line.
+  double bend_lift_limit = 0.75;
   // The Phong surface of a smoothed component leaves its facets by at most phong_lift_limit * h:
   // on a large facet it spreads the bend of the facet's corners over the whole facet (helmet's flat
   // bottom, 36 h across, rose 2.9 h off the file's facets), while on the coarse organic meshes the

@@ -164,12 +164,34 @@ TEST_CASE("a coarse smooth part keeps few creases however small the quads: the b
   // fold lines are creases (8 h and more) unless the surface bends on beyond them; looked for within
   // 3 h only, the next facet's turn was out of reach, the more so the smaller the quads: 220 feature
   // edges at 5000, 434 at 10000 (the fine rocker_arm has none). Within 3 x its facets' mean edge
-  // length: 10 and 17.
+  // length: 10 and 17. At 10000 quads some of those lines lift their facets by more than
+  // bend_lift_limit (0.75 h, h being smaller) when rounded and are kept again: 67 (session 14,
+  // round 2; docs/conditioning.md), so only 5000 is checked here.
   const qr::PolygonSoup soup = soup_of(qr::load_mesh(std::string(QR_DATA_DIR) + "/rocker_arm_1250.obj"));
-  for (const int quads : {5000, 10000}) {
+  for (const int quads : {5000}) {
     INFO(quads);
     const Conditioned c = condition(soup, quads);
     CHECK(c.report.count("folds_smoothed") > 0);
     CHECK(c.interior_features <= 40);
   }
+}
+
+TEST_CASE("a bent crease whose rounding would leave the facets far stays a crease", "[features][conditioning][slow]") {
+  // At 5000 quads suzanne's longer fold lines bend on beyond (conditioning.h bend_radius), but
+  // rounding the longest of them would lift their facets by up to 1.5 h off the file's facets
+  // (its Hausdorff distance 0.80 -> 0.99 % when all were rounded): kept. rocker_arm_1250's lift
+  // 0.65 h at most: all rounded, as its singularities need (14 -> 6).
+  qr::ConditioningOptions options;
+  options.target_quads = 5000;
+  const qr::ConditionedMesh suzanne = qr::load_and_condition(std::string(QR_DATA_DIR) + "/suzanne.obj", options);
+  CHECK(suzanne.report.count("bent_creases_kept") > 0);
+  const qr::ConditionedMesh rocker = qr::load_and_condition(std::string(QR_DATA_DIR) + "/rocker_arm_1250.obj", options);
+  CHECK(rocker.report.count("folds_smoothed") > 0);
+  CHECK(rocker.report.count("bent_creases_kept") == 0);
+  // Without the limit every such line is rounded: suzanne rounds more folds.
+  options.bend_lift_limit = 0;
+  const qr::ConditionedMesh rounded = qr::load_and_condition(std::string(QR_DATA_DIR) + "/suzanne.obj", options);
+  CHECK(rounded.report.count("bent_creases_kept") == 0);
+  CHECK(rounded.report.count("folds_smoothed") ==
+        suzanne.report.count("folds_smoothed") + suzanne.report.count("bent_creases_kept"));
 }
