@@ -497,7 +497,7 @@ long long place_on_phong_surface(Surface& surface, const Surface::Property_map<S
 // is measured by: at 5000 quads suzanne's bent lines lift 0.2-1.5 h and decimated_knight's 0.25-1.0 h,
 // rocker_arm_1250's 0.13-0.65 h, whose rounding is the gain (14 -> 6 singularities).
 // Returns the number of edges kept again.
-long long keep_far_bends(Surface& surface, Surface::Property_map<Surface::Edge_index, bool> constrained,
+long long keep_far_bends(const Surface& surface, Surface::Property_map<Surface::Edge_index, bool> constrained,
                          Surface::Property_map<Surface::Face_index, std::size_t> component,
                          const std::vector<char>& smoothed, const std::vector<Surface::Edge_index>& bent, double h,
                          const ConditioningOptions& options) {
