@@ -1173,16 +1173,26 @@ int main(int argc, char** argv) {
           " % from the input and the field integrates poorly (relaxed energy " +
           fixed(attempts[maps.first].igm->energy_relaxed, 3) + "): a field with at most " +
           std::to_string(again.cancel_stages) + " wider cancellation stages, the requested spacing";
-      FieldMaps retried = parameterize(again, reason);
-      const bool better = replaces(attempts[retried.kept], attempts[maps.kept], within_count(attempts[retried.kept]));
+      // The fewer stages may cancel the same clusters (nefertiti_closed at 2000 quads): the same
+      // field would make the same maps again, so they are not made.
+      const bool same_field = again.design.field.theta == first_field.design.field.theta &&
+                              again.design.field.period_jump == first_field.design.field.period_jump;
+      if (same_field && !quiet) std::cerr << "[quadremesh] field retry: the same field, the first field's maps are kept\n";
       field_retry_report = {{"cancel_stages", again.cancel_stages},
                             {"singularities", again.found.size()},
-                            {"first_attempt", retried.first},
-                            {"energy_relaxed", attempts[retried.first].igm ? nlohmann::json(attempts[retried.first].igm->energy_relaxed)
-                                                                           : nlohmann::json()},
-                            {"kept", better}};
-      release(attempts[better ? maps.kept : retried.kept]);
-      if (better) maps = std::move(retried), chosen = &again;
+                            {"same_field", same_field},
+                            {"first_attempt", nullptr},
+                            {"energy_relaxed", nullptr},
+                            {"kept", false}};
+      if (!same_field) {
+        FieldMaps retried = parameterize(again, reason);
+        const bool better = replaces(attempts[retried.kept], attempts[maps.kept], within_count(attempts[retried.kept]));
+        field_retry_report["first_attempt"] = retried.first;
+        if (attempts[retried.first].igm) field_retry_report["energy_relaxed"] = attempts[retried.first].igm->energy_relaxed;
+        field_retry_report["kept"] = better;
+        release(attempts[better ? maps.kept : retried.kept]);
+        if (better) maps = std::move(retried), chosen = &again;
+      }
     }
     const qr::DesignResult& design = chosen->design;
     const std::vector<qr::Singularity>& found = chosen->found;

@@ -387,6 +387,7 @@ TEST_CASE("quadremesh: a poorly integrable field is made again with fewer cancel
   const auto& retry = report["param"]["field_retry"];
   INFO("field_retry: " << retry.dump());
   REQUIRE(retry.is_object());
+  CHECK(retry["same_field"] == false);
   const auto& attempts = report["param"]["attempts"];
   const std::size_t first = retry["first_attempt"].get<std::size_t>();
   REQUIRE(first >= 1);
