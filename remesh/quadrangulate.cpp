@@ -61,10 +61,53 @@ class Editor {
     stats.measured_polygons = measured_;
   }
 
-  std::vector<int> compact() {
+  // cut_hexagons (quadrangulate.h). Not a step of run(): there the cut (2 x vertex_cost 5 = 10)
+  // loses to the hexagon (8), and pricing the hexagon above 10 made vertex-star patches around it
+  // win, which drop a vertex (spot: 0.87 -> 1.37 % Hausdorff on its first map). Of the three
+  // diagonals the one whose quads have fewest folded corners (against the hexagon's normal), then
+  // the best corner angles, then the first, is taken, and none whose quads turn against the hexagon.
+  void cut_hexagons() {
+    const int n = int(mesh_.faces.size());
+    for (int f = 0; f < n; ++f) {
+      if (!alive_[f] || mesh_.faces[f].size() != 6) continue;
+      const std::vector<int> p = mesh_.faces[f];
+      const Vec3 n_f = normal(p);
+      auto regular = [&](int v) { return !border(v) && faces_of_[v].size() == 4; };
+      auto halves = [&](int i) {  // the two quads of the diagonal from corner i to corner i + 3
+        return std::vector<std::vector<int>>{{p[i], p[i + 1], p[i + 2], p[i + 3]},
+                                             {p[i + 3], p[(i + 4) % 6], p[(i + 5) % 6], p[i]}};
+      };
+      std::optional<std::tuple<int, double, int>> best;  // folds, angles, first corner
+      for (int i = 0; i < 3; ++i) {
+        const int a = p[i], b = p[i + 3];
+        if (!regular(a) || !regular(b) || face_of(a, b) >= 0 || face_of(b, a) >= 0) continue;
+        const std::vector<std::vector<int>> quads = halves(i);
+        if (!keeps_orientation({f}, quads)) continue;
+        int folds = 0;
+        const double angles = shape(quads[0], [&](int) { return n_f; }, &folds) +
+                              shape(quads[1], [&](int) { return n_f; }, &folds);
+        const std::tuple<int, double, int> c{folds, angles, i};
+        if (!best || c < *best) best = c;
+      }
+      if (!best) continue;
+      Choice cut;
+      cut.faces = halves(std::get<2>(*best));
+      apply(Patch{{f}, p, {}}, cut);
+      ++stats.split_polygons;
+    }
+  }
+
+  // Drops the replaced faces (the last edit: the editor's per-vertex faces are not renumbered);
+  // the points and their numbers stay.
+  void drop_dead_faces() {
     std::vector<std::vector<int>> faces;
     for (size_t f = 0; f < mesh_.faces.size(); ++f)
-      if (alive_[f]) faces.push_back(mesh_.faces[f]);
+      if (alive_[f]) faces.push_back(std::move(mesh_.faces[f]));
+    mesh_.faces = std::move(faces);
+  }
+
+  std::vector<int> compact() {
+    drop_dead_faces();
     std::vector<int> index(mesh_.points.size(), -1);
     std::vector<Vec3> points;
     for (size_t v = 0; v < mesh_.points.size(); ++v)
@@ -72,9 +115,8 @@ class Editor {
         index[v] = int(points.size());
         points.push_back(mesh_.points[v]);
       }
-    for (auto& f : faces)
+    for (auto& f : mesh_.faces)
       for (int& v : f) v = index[v];
-    mesh_.faces = std::move(faces);
     mesh_.points = std::move(points);
     return index;
   }
@@ -616,6 +658,13 @@ std::vector<int> improve_quads(QuadMesh& mesh, QuadrangulateStats* stats) {
   editor.run();
   if (stats) *stats = editor.stats;
   return editor.compact();
+}
+
+int cut_hexagons(QuadMesh& mesh) {
+  Editor editor(mesh);
+  editor.cut_hexagons();
+  editor.drop_dead_faces();
+  return editor.stats.split_polygons;
 }
 
 }  // namespace qr

@@ -29,4 +29,12 @@ struct QuadrangulateStats {
 // made (edge midpoints of continued iso-lines); unused points are dropped.
 std::vector<int> improve_quads(QuadMesh& mesh, QuadrangulateStats* stats = nullptr);
 
+// Cuts each hexagon of `mesh` by a diagonal between two opposite interior corners of valence 4
+// into two quads, where that diagonal is no edge yet and both quads keep the hexagon's
+// orientation. A hexagon carries the index -2/4 of two valence-5 vertices; on closed meshes it
+// sits on two -1/4 field singularities closer than a cell, and the cut makes exactly those two
+// vertices. No vertex moves, appears or vanishes (vertex indices are kept; the two quads of a cut
+// replace its hexagon at the end of the face list). Returns the number of hexagons cut.
+int cut_hexagons(QuadMesh& mesh);
+
 }  // namespace qr

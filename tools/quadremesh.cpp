@@ -24,6 +24,7 @@
 #include "remesh/metrics.h"
 #include "remesh/project.h"
 #include "remesh/quad_io.h"
+#include "remesh/quadrangulate.h"
 #include "remesh/subdivision.h"
 
 #include "tools/cli_common.h"
@@ -1215,6 +1216,11 @@ int main(int argc, char** argv) {
     qr::Parameterization& param = map.param;
     qr::ExtractStats& extraction = map.extraction;
     qr::QuadMesh& quads = map.quads;
+    // Hexagons on pairs of -1/4 singularities closer than a cell become two quads, in the kept
+    // output only: inside the attempts the cut changed which map the retry ended on (couplingdown
+    // 1.16 -> 1.35 %, docs/remesh.md "Session 14"). The kept map's measures are then redone.
+    const int hexagons_cut = qr::cut_hexagons(quads);
+    if (hexagons_cut > 0) map.metrics.reset();
     if (retry_field) stage_times.push_back({"field_retry", field_retry_seconds});
     stage_times.push_back({"param", seconds_since(stage_start) - field_retry_seconds - map.extract_seconds - map.place_seconds});
     stage_times.push_back({"extract", map.extract_seconds});
@@ -1379,6 +1385,7 @@ int main(int argc, char** argv) {
       if (pgp) param_report["pgp"] = pgp_json(*pgp);
       report["param"] = param_report;
       report["extract"] = extract_json(extraction);
+      report["extract"]["hexagons_cut"] = hexagons_cut;
       report["quad_metrics"] = to_json(metrics);
       report["detached_faces"] = detached;
       report["feature_vertices"] = feature_vertices;

@@ -176,3 +176,66 @@ TEST_CASE("a polygon folded over itself is left as it is without enumerating its
   // The ears only (a few measurements per side); the enumeration took thousands more.
   CHECK(stats.measured_polygons < 4 * long(loop.size()));
 }
+
+TEST_CASE("a hexagon whose corners are regular is cut into two quads with two valence-5 vertices", "[quadrangulate]") {
+  // The -2/4 defect of two -1/4 singularities closer than a cell (issue #5): a hexagon v0..v5,
+  // on each side a quad, at each corner a quad, so every hexagon corner has valence 4. The
+  // hexagon's index is that of two valence-5 vertices: cutting it keeps the defect and leaves
+  // quads only. The passes of improve_quads keep it (a hexagon costs 8, its cut 2 x 5).
+  QuadMesh q;
+  auto at = [](double r, double deg) { return Vec3(r * std::cos(deg * M_PI / 180), r * std::sin(deg * M_PI / 180), 0); };
+  for (int i = 0; i < 6; ++i) q.points.push_back(at(1, 60 * i));       // v_i = i
+  for (int i = 0; i < 6; ++i) q.points.push_back(at(2, 60 * i - 15));  // L_i = 6 + i
+  for (int i = 0; i < 6; ++i) q.points.push_back(at(2, 60 * i + 15));  // R_i = 12 + i
+  for (int i = 0; i < 6; ++i) q.points.push_back(at(2.6, 60 * i));     // C_i = 18 + i
+  q.faces.push_back({0, 1, 2, 3, 4, 5});
+  for (int i = 0; i < 6; ++i) {
+    const int j = (i + 1) % 6;
+    q.faces.push_back({j, i, 12 + i, 6 + j});       // side quad
+    q.faces.push_back({12 + i, i, 6 + i, 18 + i});  // corner quad
+  }
+  const QuadMetrics before = quad_metrics(q);
+  REQUIRE(non_quads(before) == 1);
+  REQUIRE(before.irregular_interior == 0);
+  improve_quads(q);
+  REQUIRE(non_quads(quad_metrics(q)) == 1);
+  const std::vector<Vec3> points = q.points;
+  CHECK(cut_hexagons(q) == 1);
+  const QuadMetrics m = quad_metrics(q);
+  CHECK(non_quads(m) == 0);
+  CHECK(m.faces == 14);
+  CHECK(m.irregular_interior == 2);
+  CHECK((m.interior_valence.count(5) && m.interior_valence.at(5) == 2));
+  CHECK(m.euler == before.euler);
+  CHECK(m.flipped_faces == 0);
+  CHECK(q.points == points);  // no vertex moved, appeared or vanished
+  CHECK(check_subdivision_topology(q).valid);
+}
+
+TEST_CASE("a hexagon whose cut would raise valences past 5 is kept", "[quadrangulate]") {
+  // Same ring, but every hexagon corner already has valence 5 (its corner quad split in two by an
+  // edge to the outside): a cut would make two valence-6 vertices, so it stays.
+  QuadMesh q;
+  auto at = [](double r, double deg) { return Vec3(r * std::cos(deg * M_PI / 180), r * std::sin(deg * M_PI / 180), 0); };
+  for (int i = 0; i < 6; ++i) q.points.push_back(at(1, 60 * i));
+  for (int i = 0; i < 6; ++i) q.points.push_back(at(2, 60 * i - 20));
+  for (int i = 0; i < 6; ++i) q.points.push_back(at(2, 60 * i + 20));
+  for (int i = 0; i < 6; ++i) q.points.push_back(at(2.6, 60 * i - 10));  // C_i = 18 + i
+  for (int i = 0; i < 6; ++i) q.points.push_back(at(2.6, 60 * i + 10));  // D_i = 24 + i
+  for (int i = 0; i < 6; ++i) q.points.push_back(at(3.0, 60 * i));       // E_i = 30 + i
+  q.faces.push_back({0, 1, 2, 3, 4, 5});
+  for (int i = 0; i < 6; ++i) {
+    const int j = (i + 1) % 6;
+    q.faces.push_back({j, i, 12 + i, 6 + j});
+    q.faces.push_back({i, 6 + i, 18 + i, 30 + i});  // the corner split by the edge v_i E_i
+    q.faces.push_back({12 + i, i, 30 + i, 24 + i});
+  }
+  const QuadMetrics before = quad_metrics(q);
+  REQUIRE(non_quads(before) == 1);
+  REQUIRE((before.interior_valence.count(5) && before.interior_valence.at(5) == 6));
+  CHECK(cut_hexagons(q) == 0);
+  const QuadMetrics m = quad_metrics(q);
+  CHECK(m.faces_by_size.count(6));
+  CHECK(m.irregular_interior == 6);
+  CHECK(m.euler == before.euler);
+}
