@@ -33,6 +33,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <set>
 #include <utility>
 
@@ -700,6 +701,29 @@ nlohmann::json to_json(const ConditioningReport& report) {
           {"changes", changes}};
 }
 
+// Faces the remeshing left with (near) zero area, which the loader refuses: each loses its shortest
+// edge by a collapse (where the link condition allows it) until none is left or none can go. Rare
+// slivers of the projection onto the Phong surface (bones.off of CGAL's data at 5000 quads: one
+// face of 0 area among 95k). Returns the number of collapses.
+long long collapse_zero_area_faces(Surface& surface, double zero_area) {
+  long long collapsed = 0;
+  for (bool progress = true; progress;) {
+    progress = false;
+    for (auto f : surface.faces()) {
+      if (surface.is_removed(f) || twice_area(surface, f) > zero_area) continue;
+      Surface::Halfedge_index shortest;
+      double shortest_length = std::numeric_limits<double>::infinity();
+      for (auto h : CGAL::halfedges_around_face(surface.halfedge(f), surface))
+        if (const double l = PMP::edge_length(h, surface); l < shortest_length) shortest = h, shortest_length = l;
+      if (!CGAL::Euler::does_satisfy_link_condition(surface.edge(shortest), surface)) continue;
+      CGAL::Euler::collapse_edge(surface.edge(shortest), surface);
+      ++collapsed;
+      progress = true;
+    }
+  }
+  return collapsed;  // the removed elements go with the garbage collection below
+}
+
 ConditionedMesh condition_soup(const std::string& path, const PolygonSoup& soup, const ConditioningOptions& options) {
   // OpenMesh meshes have no move constructor (std::move copies them: 0.2 s at 1M faces), so the
   // mesh is made where it is kept and copied into the result once.
@@ -745,6 +769,8 @@ ConditionedMesh condition_soup(const std::string& path, const PolygonSoup& soup,
   const double zero_area = zero_area_tolerance(surface);
   auto component = drop_junk_components(surface, h, zero_area, options, report);
   remesh_components(surface, component, h, zero_area, options, report, reference);
+  note(report, "zero_area_faces_collapsed", collapse_zero_area_faces(surface, zero_area),
+       "faces of zero area left by the remeshing, their shortest edge collapsed");
   if (loads && !report.changed()) return finish(as_loaded);
   // The file's numbering is lost now, and with it the only reason to keep unused vertices: they
   // would stretch the bounding box and count as surface samples in the distances.
