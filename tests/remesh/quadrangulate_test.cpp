@@ -177,17 +177,24 @@ TEST_CASE("a polygon folded over itself is left as it is without enumerating its
   CHECK(stats.measured_polygons < 4 * long(loop.size()));
 }
 
+// A point of the plane z = 0 at radius r and angle deg (degrees): the hexagon rings below.
+static Vec3 at(double r, double deg) { return Vec3(r * std::cos(deg * M_PI / 180), r * std::sin(deg * M_PI / 180), 0); }
+
+// Rings of six points at radius r, angles 60 i + offset (the hexagon tests' layers).
+static void add_ring(QuadMesh& q, double r, double offset) {
+  for (int i = 0; i < 6; ++i) q.points.push_back(at(r, 60 * i + offset));
+}
+
 TEST_CASE("a hexagon whose corners are regular is cut into two quads with two valence-5 vertices", "[quadrangulate]") {
   // The -2/4 defect of two -1/4 singularities closer than a cell (issue #5): a hexagon v0..v5,
   // on each side a quad, at each corner a quad, so every hexagon corner has valence 4. The
   // hexagon's index is that of two valence-5 vertices: cutting it keeps the defect and leaves
   // quads only. The passes of improve_quads keep it (a hexagon costs 8, its cut 2 x 5).
   QuadMesh q;
-  auto at = [](double r, double deg) { return Vec3(r * std::cos(deg * M_PI / 180), r * std::sin(deg * M_PI / 180), 0); };
-  for (int i = 0; i < 6; ++i) q.points.push_back(at(1, 60 * i));       // v_i = i
-  for (int i = 0; i < 6; ++i) q.points.push_back(at(2, 60 * i - 15));  // L_i = 6 + i
-  for (int i = 0; i < 6; ++i) q.points.push_back(at(2, 60 * i + 15));  // R_i = 12 + i
-  for (int i = 0; i < 6; ++i) q.points.push_back(at(2.6, 60 * i));     // C_i = 18 + i
+  add_ring(q, 1, 0);     // v_i = i
+  add_ring(q, 2, -15);   // L_i = 6 + i
+  add_ring(q, 2, 15);    // R_i = 12 + i
+  add_ring(q, 2.6, 0);   // C_i = 18 + i
   q.faces.push_back({0, 1, 2, 3, 4, 5});
   for (int i = 0; i < 6; ++i) {
     const int j = (i + 1) % 6;
@@ -216,13 +223,12 @@ TEST_CASE("a hexagon whose cut would raise valences past 5 is kept", "[quadrangu
   // Same ring, but every hexagon corner already has valence 5 (its corner quad split in two by an
   // edge to the outside): a cut would make two valence-6 vertices, so it stays.
   QuadMesh q;
-  auto at = [](double r, double deg) { return Vec3(r * std::cos(deg * M_PI / 180), r * std::sin(deg * M_PI / 180), 0); };
-  for (int i = 0; i < 6; ++i) q.points.push_back(at(1, 60 * i));
-  for (int i = 0; i < 6; ++i) q.points.push_back(at(2, 60 * i - 20));
-  for (int i = 0; i < 6; ++i) q.points.push_back(at(2, 60 * i + 20));
-  for (int i = 0; i < 6; ++i) q.points.push_back(at(2.6, 60 * i - 10));  // C_i = 18 + i
-  for (int i = 0; i < 6; ++i) q.points.push_back(at(2.6, 60 * i + 10));  // D_i = 24 + i
-  for (int i = 0; i < 6; ++i) q.points.push_back(at(3.0, 60 * i));       // E_i = 30 + i
+  add_ring(q, 1, 0);
+  add_ring(q, 2, -20);
+  add_ring(q, 2, 20);
+  add_ring(q, 2.6, -10);  // C_i = 18 + i
+  add_ring(q, 2.6, 10);   // D_i = 24 + i
+  add_ring(q, 3.0, 0);    // E_i = 30 + i
   q.faces.push_back({0, 1, 2, 3, 4, 5});
   for (int i = 0; i < 6; ++i) {
     const int j = (i + 1) % 6;
