@@ -592,17 +592,9 @@ void remesh_components(Surface& surface, Surface::Property_map<Surface::Face_ind
       const int c = coarse_edge(e);
       smoothed_crease[c] = crease[c];
     }
-  // The bend is looked for in units of the larger of h and the facets' size (the mean edge length
-  // of the smoothed components): beyond a fold the next one lies a facet away, whatever the quads.
-  double smoothed_edge_length = 0;
-  long long smoothed_edges = 0;
-  for (auto e : surface.edges())
-    if (!surface.is_border(e) && smoothed[component[surface.face(surface.halfedge(e))]])
-      smoothed_edge_length += PMP::edge_length(e, surface), ++smoothed_edges;
-  const double bend_unit = std::max(h, smoothed_edges > 0 ? smoothed_edge_length / smoothed_edges : 0.0);
   const std::vector<char> bends =
       options.bend_radius > 0 ? continuing_bends(coarse_mesh, smoothed_crease, options.crease_line_turn_deg,
-                                                 options.bend_radius * bend_unit, options.bend_share)
+                                                 options.bend_radius * h, options.bend_share)
                               : std::vector<char>(crease.size(), 0);
   long long folds = 0, bent = 0;
   std::vector<Surface::Edge_index> bent_edges;

@@ -61,12 +61,13 @@ struct ConditioningOptions {
   double fold_share = 0.3;
   double fold_length = 1;
   // In a smoothed component, a long or closed line is a fold too when the surface beyond it keeps
-  // bending the same way within bend_radius * max(h, the smoothed components' mean edge length)
-  // (its median edge turns on by at least bend_share of its own angle: features.h
-  // continuing_bends): a fillet or a finger tessellated by a few long facets. The next facet's turn
-  // lies a facet away whatever the quads: within 3 h only, rocker_arm_1250 (facets 3.4 h at 5000
-  // quads, 4.8 h at 10000) kept 220 and 434 feature edges and 14 and 22 singularities (rocker_arm:
-  // none, 4 and 2); within 3 facet edges 10 and 17, 2 and 4 singularities (session 14). At 5000 quads (with the Phong kinks no features, features.h kOnPhongSurface), 0 / 3 / 5:
+  // bending the same way within bend_radius * h (its median edge turns on by at least bend_share
+  // of its own angle: features.h continuing_bends): a fillet or a finger tessellated by a few long
+  // facets. Within 3 x max(h, the facets' mean edge) instead (session 14) rocker_arm_1250 (facets
+  // 3.4 h at 5000 quads) kept 10 instead of 220 feature edges and 6 instead of 14 singularities,
+  // but held-out meshes lost: bones.off (CGAL data) 0.90 -> 1.93 % with 651 non-quads, cactus 0.59
+  // -> 0.91 %, three_peaks 0.55 -> 0.80 %, skull_lowres 0.76 -> 0.90 %; reverted (docs/conditioning.md,
+  // "Session 14"). At 5000 quads (with the Phong kinks no features, features.h kOnPhongSurface), 0 / 3 / 5:
   // skull_lowres 50 / 8 / 16 singularities (skull 14), rocker_arm_1250 14 / 14 / 4 (rocker_arm 12;
   // at 5 its field is too free: Hausdorff 0.72 -> 1.26 %). 0 keeps every long line of a smoothed
   // component.

@@ -159,30 +159,15 @@ TEST_CASE("a coarse torus refined smooth at the quads' scale: its Phong kinks ar
   CHECK(qr::detect_features(mesh, 4, options).edges.size() >= 32);
 }
 
-TEST_CASE("a coarse smooth part keeps few creases however small the quads: the bend is looked for a facet away", "[features][conditioning][slow]") {
-  // rocker_arm_1250: its facets' edges are 3.4 h long at 5000 quads and 4.8 h at 10000. Its long
-  // fold lines are creases (8 h and more) unless the surface bends on beyond them; looked for within
-  // 3 h only, the next facet's turn was out of reach, the more so the smaller the quads: 220 feature
-  // edges at 5000, 434 at 10000 (the fine rocker_arm has none). Within 3 x its facets' mean edge
-  // length: 10 and 17. At 10000 quads some of those lines lift their facets by more than
-  // bend_lift_limit (0.75 h, h being smaller) when rounded and are kept again: 67 (session 14,
-  // round 2; docs/conditioning.md), so only 5000 is checked here.
-  const qr::PolygonSoup soup = soup_of(qr::load_mesh(std::string(QR_DATA_DIR) + "/rocker_arm_1250.obj"));
-  for (const int quads : {5000}) {
-    INFO(quads);
-    const Conditioned c = condition(soup, quads);
-    CHECK(c.report.count("folds_smoothed") > 0);
-    CHECK(c.interior_features <= 40);
-  }
-}
-
 TEST_CASE("a bent crease whose rounding would leave the facets far stays a crease", "[features][conditioning][slow]") {
-  // At 5000 quads suzanne's longer fold lines bend on beyond (conditioning.h bend_radius), but
-  // rounding the longest of them would lift their facets by up to 1.5 h off the file's facets
-  // (its Hausdorff distance 0.80 -> 0.99 % when all were rounded): kept. rocker_arm_1250's lift
-  // 0.65 h at most: all rounded, as its singularities need (14 -> 6).
+  // Looked for within 10 h (conditioning.h bend_radius; about 3 facets of these meshes at 5000
+  // quads, as tried in session 14) suzanne's longer fold lines bend on beyond, but rounding the
+  // longest of them would lift their facets by up to 1.5 h off the file's facets (its Hausdorff
+  // distance 0.80 -> 0.99 % when all were rounded): kept. rocker_arm_1250's lift 0.65 h at most:
+  // all rounded.
   qr::ConditioningOptions options;
   options.target_quads = 5000;
+  options.bend_radius = 10;
   const qr::ConditionedMesh suzanne = qr::load_and_condition(std::string(QR_DATA_DIR) + "/suzanne.obj", options);
   CHECK(suzanne.report.count("bent_creases_kept") > 0);
   const qr::ConditionedMesh rocker = qr::load_and_condition(std::string(QR_DATA_DIR) + "/rocker_arm_1250.obj", options);
