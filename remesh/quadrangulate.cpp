@@ -21,6 +21,7 @@ constexpr int kStripDepth = 4;        // odd faces are paired through at most th
 constexpr int kTraceLength = 24;      // faces crossed by a continued iso-line at most
 constexpr size_t kStarFaces = 6;      // vertex stars up to this size are candidate patches
 constexpr int kFoldCost = 3;          // per folded corner, like an irregular vertex
+constexpr int kRelaxRounds = 3;       // rounds of smoothing of the all-quads pass's new vertices
 
 // Adds n to the sum of vertex v, starting from zero (Vec3's default constructor leaves it
 // uninitialized, which made the choices depend on the heap).
@@ -95,6 +96,21 @@ class Editor {
       apply(Patch{{f}, p, {}}, cut);
       ++stats.split_polygons;
     }
+  }
+
+  // make_all_quads (quadrangulate.h): merges, paths and splits, then the cuts.
+  AllQuadsStats all_quads(const SurfaceTree* surface) {
+    AllQuadsStats out;
+    for (int f = 0; f < int(mesh_.faces.size()); ++f) out.odd_faces += alive_[f] && mesh_.faces[f].size() % 2 == 1;
+    out.irregular_before = irregular();
+    const int first_new = int(mesh_.points.size());
+    merge_odd_neighbours(out);
+    split_dual_paths(surface, out);
+    cut_even_polygons(surface, out);
+    relax_new_points(surface, first_new);
+    for (int f = 0; f < int(mesh_.faces.size()); ++f) out.left += alive_[f] && mesh_.faces[f].size() != 4;
+    out.irregular_after = irregular();
+    return out;
   }
 
   // Drops the replaced faces (the last edit: the editor's per-vertex faces are not renumbered);
@@ -441,6 +457,234 @@ class Editor {
     return true;
   }
 
+  // Vertices in faces whose valence is not regular (4 inside; 2, or 1 at a corner, on the border).
+  int irregular() const {
+    int count = 0;
+    for (size_t v = 0; v < faces_of_.size(); ++v) {
+      const int n = int(faces_of_[v].size());
+      count += n > 0 && (border(int(v)) ? n > 2 : n != 4);
+    }
+    return count;
+  }
+
+  // Point p on the surface, unless its closest point there is more than `reach` away (a thin part's
+  // other sheet): then p itself.
+  static Vec3 onto(const SurfaceTree* surface, const Vec3& p, double reach) {
+    if (!surface) return p;
+    const Vec3 q = surface->closest_point(p);
+    return (q - p).norm() <= reach ? q : p;
+  }
+
+  // Appends a point inside the mesh (a midpoint or a centre) and returns its index.
+  int add_point(const Vec3& p, bool on_border) {
+    mesh_.points.push_back(p);
+    faces_of_.emplace_back();
+    border_.push_back(on_border);
+    return int(mesh_.points.size()) - 1;
+  }
+
+  // Replaces face f by `polygons` (no check).
+  void replace(int f, const std::vector<std::vector<int>>& polygons) {
+    detach(f);
+    for (const auto& p : polygons) {
+      mesh_.faces.push_back(p);
+      alive_.push_back(true);
+      attach(int(mesh_.faces.size()) - 1);
+    }
+  }
+
+  // Merges adjacent odd faces whose union is a simple polygon with no vertex inside, leaving every
+  // vertex off the border in at least three faces; unions of fewer sides first (two triangles: a
+  // quad at once), then the better-shaped; two triangles only into a quad with no folded corner.
+  void merge_odd_neighbours(AllQuadsStats& out) {
+    struct Merge {
+      size_t sides;
+      double shape;
+      int f, g;
+      std::vector<int> loop;
+      bool operator<(const Merge& o) const { return std::tie(sides, shape, f, g) < std::tie(o.sides, o.shape, o.f, o.g); }
+    };
+    std::vector<Merge> merges;
+    for (int f = 0; f < int(mesh_.faces.size()); ++f) {
+      if (!alive_[f] || mesh_.faces[f].size() % 2 == 0) continue;
+      for (int g : neighbours(f)) {
+        if (g < f || mesh_.faces[g].size() % 2 == 0) continue;
+        Patch patch;
+        if (!make_patch({f, g}, patch) || !patch.interior.empty()) continue;
+        bool thin = false;
+        for (int v : patch.loop) {
+          const auto& around = faces_of_[v];
+          const bool both = std::count(around.begin(), around.end(), f) && std::count(around.begin(), around.end(), g);
+          thin = thin || (both && !border(v) && around.size() < 4);
+        }
+        if (thin) continue;
+        const Vec3 n = normal(mesh_.faces[f]) + normal(mesh_.faces[g]);
+        int folds = 0;
+        const double angles = shape(patch.loop, [&](int) { return n; }, &folds);
+        if (patch.loop.size() == 4 && folds > 0) continue;
+        merges.push_back({patch.loop.size(), angles, f, g, patch.loop});
+      }
+    }
+    std::sort(merges.begin(), merges.end());
+    for (const Merge& m : merges) {
+      if (!alive_[m.f] || !alive_[m.g]) continue;
+      apply(Patch{{m.f, m.g}, m.loop, {}}, Choice{0, 0, {m.loop}});
+      ++out.merged_pairs;
+    }
+  }
+
+  // Joins each odd face to the nearest unpaired odd face (or border edge) by a breadth-first dual
+  // path and splits the edges crossed an odd number of times at their midpoints.
+  void split_dual_paths(const SurfaceTree* surface, AllQuadsStats& out) {
+    const int n = int(mesh_.faces.size());
+    std::vector<bool> paired(n, false);
+    std::map<std::uint64_t, int> crossings;  // undirected edge (low, high) -> paths across it
+    auto cross = [&](int a, int b) { crossings[key(std::min(a, b), std::max(a, b))] ^= 1; };
+    for (int f = 0; f < n; ++f) {
+      if (!alive_[f] || mesh_.faces[f].size() % 2 == 0 || paired[f]) continue;
+      paired[f] = true;
+      // parent face and the edge (a, b) of it crossed into each face reached
+      std::unordered_map<int, std::tuple<int, int, int>> parent{{f, {-1, -1, -1}}};
+      std::vector<int> layer{f};
+      int target = -1;
+      std::pair<int, int> border_edge{-1, -1};
+      int border_face = -1;
+      // A border path at depth d splits d + 1 edges for one odd face, a path to an odd face at
+      // depth e splits e for two: the search goes on for an odd face up to twice as deep.
+      int border_depth = -1;
+      for (int depth = 0; !layer.empty() && target < 0; ++depth) {
+        if (border_face >= 0 && depth > 2 * (border_depth + 1)) break;
+        std::vector<int> next;
+        for (int g : layer) {
+          const auto& p = mesh_.faces[g];
+          for (size_t i = 0; i < p.size(); ++i) {
+            const int a = p[i], b = p[(i + 1) % p.size()], h = face_of(b, a);
+            if (h < 0) {
+              if (border_face < 0) border_face = g, border_edge = {a, b}, border_depth = depth;
+              continue;
+            }
+            if (parent.count(h)) continue;
+            parent[h] = {g, a, b};
+            if (target < 0 && h < n && mesh_.faces[h].size() % 2 == 1 && !paired[h]) target = h;
+            next.push_back(h);
+          }
+        }
+        layer = std::move(next);
+      }
+      int end = target;
+      if (target >= 0) {
+        paired[target] = true;
+        ++out.paths;
+      } else if (border_face >= 0) {
+        cross(border_edge.first, border_edge.second);
+        end = border_face;
+        ++out.border_paths;
+      } else {
+        continue;  // no partner: the face stays odd (counted in `left`)
+      }
+      for (int g = end; std::get<0>(parent.at(g)) >= 0; g = std::get<0>(parent.at(g)))
+        cross(std::get<1>(parent.at(g)), std::get<2>(parent.at(g)));
+    }
+    std::unordered_map<std::uint64_t, int> midpoint;  // directed edge (both ways) -> new vertex
+    for (const auto& [edge, odd] : crossings) {
+      if (!odd) continue;
+      const int a = int(edge >> 32), b = int(edge & 0xffffffffu);
+      const Vec3 m = (mesh_.points[a] + mesh_.points[b]) * 0.5;
+      const int v = add_point(onto(surface, m, 0.25 * (mesh_.points[a] - mesh_.points[b]).norm()),
+                              face_of(a, b) < 0 || face_of(b, a) < 0);
+      midpoint[key(a, b)] = midpoint[key(b, a)] = v;
+      ++out.edges_split;
+    }
+    const int faces_now = int(mesh_.faces.size());
+    for (int f = 0; f < faces_now; ++f) {
+      if (!alive_[f]) continue;
+      const std::vector<int> p = mesh_.faces[f];
+      std::vector<int> q;
+      for (size_t i = 0; i < p.size(); ++i) {
+        q.push_back(p[i]);
+        const auto it = midpoint.find(key(p[i], p[(i + 1) % p.size()]));
+        if (it != midpoint.end()) q.push_back(it->second);
+      }
+      if (q.size() != p.size()) replace(f, {q});
+    }
+  }
+
+  // A midpoint at a triangle's end is a corner of 180 degrees, a centre sits where the polygon's
+  // corners average: the new vertices off the border move, in kRelaxRounds rounds, to the mean of
+  // their neighbours along edges, then onto the surface, where none of their faces turns by more
+  // than a right angle or comes to face against its normal before the move.
+  void relax_new_points(const SurfaceTree* surface, int first_new) {
+    for (int round = 0; round < kRelaxRounds; ++round)
+      for (int v = first_new; v < int(mesh_.points.size()); ++v) {
+        if (border(v) || faces_of_[v].empty()) continue;
+        Vec3 sum(0, 0, 0);
+        int count = 0;
+        double reach = 0;
+        std::vector<Vec3> normals;
+        for (int f : faces_of_[v]) {
+          const auto& p = mesh_.faces[f];
+          const size_t n = p.size(), i = std::find(p.begin(), p.end(), v) - p.begin();
+          for (int w : {p[(i + 1) % n], p[(i + n - 1) % n]}) {
+            sum += mesh_.points[w];
+            reach = std::max(reach, (mesh_.points[w] - mesh_.points[v]).norm());
+          }
+          count += 2;
+          normals.push_back(normal(p));
+        }
+        const Vec3 old = mesh_.points[v];
+        mesh_.points[v] = onto(surface, sum / double(count), 0.5 * reach);
+        bool ok = true;
+        for (size_t k = 0; k < faces_of_[v].size() && ok; ++k) ok = OpenMesh::dot(normal(mesh_.faces[faces_of_[v][k]]), normals[k]) > 0;
+        if (!ok) mesh_.points[v] = old;
+      }
+  }
+
+  // Cuts every even polygon beyond a quad: its best quadrangulation by diagonals if one keeps the
+  // orientation, else the fan around its projected centroid (the start corner whose quads are
+  // better shaped).
+  void cut_even_polygons(const SurfaceTree* surface, AllQuadsStats& out) {
+    const int n = int(mesh_.faces.size());
+    for (int f = 0; f < n; ++f) {
+      if (!alive_[f] || mesh_.faces[f].size() <= 4 || mesh_.faces[f].size() % 2 == 1) continue;
+      Patch patch;
+      if (make_patch({f}, patch)) {
+        Choice best, current;
+        evaluate(patch, best, current);
+        if (!best.faces.empty() && keeps_orientation(patch.faces, best.faces)) {
+          bool quads = true;
+          for (const auto& q : best.faces) quads = quads && q.size() == 4;
+          if (quads) {
+            apply(patch, best);
+            ++out.polygons_cut;
+            continue;
+          }
+        }
+      }
+      const std::vector<int> p = mesh_.faces[f];
+      const Vec3 n_f = normal(p);
+      double reach = 0;
+      const Vec3 c = polygon_centroid(mesh_, p);
+      for (int v : p) reach = std::max(reach, (mesh_.points[v] - c).norm());
+      const int centre = add_point(onto(surface, c, 0.5 * reach), false);
+      auto fan = [&](size_t start) {
+        std::vector<std::vector<int>> quads;
+        for (size_t i = start; i < start + p.size(); i += 2)
+          quads.push_back({p[i % p.size()], p[(i + 1) % p.size()], p[(i + 2) % p.size()], centre});
+        return quads;
+      };
+      std::optional<std::pair<double, size_t>> best;
+      for (size_t start : {size_t(0), size_t(1)}) {
+        int folds = 0;
+        double angles = 0;
+        for (const auto& q : fan(start)) angles += shape(q, [&](int) { return n_f; }, &folds);
+        const std::pair<double, size_t> cost{kFoldCost * folds + angles, start};
+        if (!best || cost < *best) best = cost;
+      }
+      replace(f, fan(best->second));
+      ++out.fans;
+    }
+  }
+
   // Faces adjacent to f across its edges, in order.
   std::vector<int> neighbours(int f) const {
     std::vector<int> out;
@@ -658,6 +902,13 @@ std::vector<int> improve_quads(QuadMesh& mesh, QuadrangulateStats* stats) {
   editor.run();
   if (stats) *stats = editor.stats;
   return editor.compact();
+}
+
+AllQuadsStats make_all_quads(QuadMesh& mesh, const SurfaceTree* surface) {
+  Editor editor(mesh);
+  const AllQuadsStats stats = editor.all_quads(surface);
+  editor.drop_dead_faces();
+  return stats;
 }
 
 int cut_hexagons(QuadMesh& mesh) {

@@ -11,6 +11,7 @@
 // are not already edges of the mesh, so the mesh stays a manifold with the same Euler characteristic.
 #pragma once
 #include "remesh/quad_mesh.h"
+#include "remesh/project.h"
 #include <vector>
 
 namespace qr {
@@ -36,5 +37,33 @@ std::vector<int> improve_quads(QuadMesh& mesh, QuadrangulateStats* stats = nullp
 // vertices. No vertex moves, appears or vanishes (vertex indices are kept; the two quads of a cut
 // replace its hexagon at the end of the face list). Returns the number of hexagons cut.
 int cut_hexagons(QuadMesh& mesh);
+
+struct AllQuadsStats {
+  int odd_faces = 0;         // faces of odd size before the pass
+  int merged_pairs = 0;      // pairs of adjacent odd faces merged into one even polygon
+  int paths = 0;             // dual paths between two odd faces
+  int border_paths = 0;      // dual paths from an odd face to a border edge
+  int edges_split = 0;       // edges split at their midpoint (crossed by an odd number of paths)
+  int polygons_cut = 0;      // even polygons of 6 or more sides cut into quads by diagonals
+  int fans = 0;              // even polygons cut into quads around a new centre vertex
+  int left = 0;              // faces that are not quads after the pass (0 unless the mesh is not manifold)
+  int irregular_before = 0;  // vertices of valence != 4 (inside) or > 2 (on the border)
+  int irregular_after = 0;
+};
+
+// Makes every face of `mesh` (manifold, consistently oriented) a quad, accepting the irregular
+// vertices that takes. Adjacent odd faces are merged first (pairs whose union is a simple even
+// polygon, two triangles into an unfolded quad best-shaped first); each remaining odd face is
+// joined by the shortest dual path (breadth-first, through any faces) to the nearest unpaired odd
+// face or, failing a nearer one, to a border edge; every edge crossed by an odd number of paths is
+// split at its midpoint, so each face on a path gains two corners and each end one: all faces are
+// then even. Every polygon that is not a quad is cut into quads by its best diagonals (the
+// enumeration of improve_quads, its vertex and fold costs: a triangle's end leaves one valence-3
+// vertex, a pentagon's one valence 5), or, where no diagonals keep it unfolded and oriented, into
+// a fan of quads around a new vertex at its centroid. New points are projected onto `surface`
+// (when given; not where that moves a midpoint by more than a quarter of its edge: another sheet).
+// The Euler characteristic, borders, components and orientation are kept; vertex indices are kept,
+// the new points appended. Returns what it did.
+AllQuadsStats make_all_quads(QuadMesh& mesh, const SurfaceTree* surface = nullptr);
 
 }  // namespace qr

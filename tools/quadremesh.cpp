@@ -551,6 +551,7 @@ int main(int argc, char** argv) {
   int target_faces = kDefaultQuads, levels = 2;
   double edge_length = 0, adaptive_size = 0;
   bool no_smoothing = false, quiet = false, no_conditioning = false, strict = false, no_coarsening = false;
+  bool keep_polygons = false;
   std::string param_method = "igm";
   qr::AutoFieldOptions auto_options;
 
@@ -595,6 +596,9 @@ int main(int argc, char** argv) {
                "run the field and parameterization on the input itself, even when it is much finer than the quads");
   app.add_flag("--strict", strict, "refuse an input that conditioning would repair, instead of repairing it");
   app.add_flag("--no-smoothing", no_smoothing, "only project the extracted vertices: no tangential smoothing, no snapping onto missed input corners");
+  app.add_flag("--keep-polygons", keep_polygons,
+               "keep the output's few non-quads (odd faces at dislocations, polygons of failed regions) instead of "
+               "pairing them by dual paths and cutting them into quads (which adds irregular vertices)");
   app.add_flag("--quiet", quiet, "no progress on stderr (warnings are still printed)");
 
   if (const auto stop = qr::parse_command_line(app, argc, argv, "quadremesh")) return *stop;
@@ -1221,6 +1225,12 @@ int main(int argc, char** argv) {
     // 1.16 -> 1.35 %, docs/remesh.md "Session 14"). The kept map's measures are then redone.
     const int hexagons_cut = qr::cut_hexagons(quads);
     if (hexagons_cut > 0) map.metrics.reset();
+    // Then every face a quad (issue #5), on the kept output only, like the cut above.
+    std::optional<qr::AllQuadsStats> all_quads;
+    if (!keep_polygons) {
+      all_quads = qr::make_all_quads(quads, &build_trees().input);
+      if (all_quads->merged_pairs + all_quads->edges_split + all_quads->polygons_cut + all_quads->fans > 0) map.metrics.reset();
+    }
     if (retry_field) stage_times.push_back({"field_retry", field_retry_seconds});
     stage_times.push_back({"param", seconds_since(stage_start) - field_retry_seconds - map.extract_seconds - map.place_seconds});
     stage_times.push_back({"extract", map.extract_seconds});
@@ -1386,6 +1396,17 @@ int main(int argc, char** argv) {
       report["param"] = param_report;
       report["extract"] = extract_json(extraction);
       report["extract"]["hexagons_cut"] = hexagons_cut;
+      report["all_quads"] = all_quads ? nlohmann::json{{"odd_faces", all_quads->odd_faces},
+                                                       {"merged_pairs", all_quads->merged_pairs},
+                                                       {"paths", all_quads->paths},
+                                                       {"border_paths", all_quads->border_paths},
+                                                       {"edges_split", all_quads->edges_split},
+                                                       {"polygons_cut", all_quads->polygons_cut},
+                                                       {"fans", all_quads->fans},
+                                                       {"left", all_quads->left},
+                                                       {"irregular_before", all_quads->irregular_before},
+                                                       {"irregular_after", all_quads->irregular_after}}
+                                      : nlohmann::json();
       report["quad_metrics"] = to_json(metrics);
       report["detached_faces"] = detached;
       report["feature_vertices"] = feature_vertices;
