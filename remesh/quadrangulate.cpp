@@ -540,36 +540,45 @@ class Editor {
     std::vector<bool> paired(n, false);
     std::map<std::uint64_t, int> crossings;  // undirected edge (low, high) -> paths across it
     auto cross = [&](int a, int b) { crossings[key(std::min(a, b), std::max(a, b))] ^= 1; };
+    // Faces turned against the surface (folds of a failed map) are crossed only when no path
+    // avoids them: their halves would stay turned.
+    std::vector<bool> folded(n, false);
+    for (int f = 0; f < n; ++f) folded[f] = alive_[f] && turned(surface, {mesh_.faces[f]}) > 0;
     for (int f = 0; f < n; ++f) {
       if (!alive_[f] || mesh_.faces[f].size() % 2 == 0 || paired[f]) continue;
       paired[f] = true;
       // parent face and the edge (a, b) of it crossed into each face reached
-      std::unordered_map<int, std::tuple<int, int, int>> parent{{f, {-1, -1, -1}}};
-      std::vector<int> layer{f};
-      int target = -1;
+      std::unordered_map<int, std::tuple<int, int, int>> parent;
+      int target = -1, border_face = -1;
       std::pair<int, int> border_edge{-1, -1};
-      int border_face = -1;
-      // A border path at depth d splits d + 1 edges for one odd face, a path to an odd face at
-      // depth e splits e for two: the search goes on for an odd face up to twice as deep.
-      int border_depth = -1;
-      for (int depth = 0; !layer.empty() && target < 0; ++depth) {
-        if (border_face >= 0 && depth > 2 * (border_depth + 1)) break;
-        std::vector<int> next;
-        for (int g : layer) {
-          const auto& p = mesh_.faces[g];
-          for (size_t i = 0; i < p.size(); ++i) {
-            const int a = p[i], b = p[(i + 1) % p.size()], h = face_of(b, a);
-            if (h < 0) {
-              if (border_face < 0) border_face = g, border_edge = {a, b}, border_depth = depth;
-              continue;
+      for (const bool avoid : {true, false}) {
+        parent = {{f, {-1, -1, -1}}};
+        std::vector<int> layer{f};
+        // A border path at depth d splits d + 1 edges for one odd face, a path to an odd face at
+        // depth e splits e for two: the search goes on for an odd face up to twice as deep.
+        int border_depth = -1;
+        for (int depth = 0; !layer.empty() && target < 0; ++depth) {
+          if (border_face >= 0 && depth > 2 * (border_depth + 1)) break;
+          std::vector<int> next;
+          for (int g : layer) {
+            const auto& p = mesh_.faces[g];
+            for (size_t i = 0; i < p.size(); ++i) {
+              const int a = p[i], b = p[(i + 1) % p.size()], h = face_of(b, a);
+              if (h < 0) {
+                if (border_face < 0) border_face = g, border_edge = {a, b}, border_depth = depth;
+                continue;
+              }
+              if (parent.count(h)) continue;
+              const bool odd = h < n && mesh_.faces[h].size() % 2 == 1 && !paired[h];
+              if (avoid && !odd && h < n && folded[h]) continue;
+              parent[h] = {g, a, b};
+              if (target < 0 && odd) target = h;
+              next.push_back(h);
             }
-            if (parent.count(h)) continue;
-            parent[h] = {g, a, b};
-            if (target < 0 && h < n && mesh_.faces[h].size() % 2 == 1 && !paired[h]) target = h;
-            next.push_back(h);
           }
+          layer = std::move(next);
         }
-        layer = std::move(next);
+        if (target >= 0 || border_face >= 0) break;
       }
       int end = target;
       if (target >= 0) {
@@ -632,33 +641,50 @@ class Editor {
           normals.push_back(normal(p));
         }
         const Vec3 old = mesh_.points[v];
+        std::vector<std::vector<int>> around;
+        for (int f : faces_of_[v]) around.push_back(mesh_.faces[f]);
+        const int turned_before = turned(surface, around);
         mesh_.points[v] = onto(surface, sum / double(count), 0.5 * reach);
-        bool ok = true;
+        bool ok = turned(surface, around) <= turned_before;
         for (size_t k = 0; k < faces_of_[v].size() && ok; ++k) ok = OpenMesh::dot(normal(mesh_.faces[faces_of_[v][k]]), normals[k]) > 0;
         if (!ok) mesh_.points[v] = old;
       }
   }
 
-  // Cuts every even polygon beyond a quad: its best quadrangulation by diagonals if one keeps the
-  // orientation, else the fan around its projected centroid (the start corner whose quads are
-  // better shaped).
+  // Polygons of `polygons` whose Newell normal points against the surface's normal at the
+  // closest point to their centroid (none without a surface).
+  int turned(const SurfaceTree* surface, const std::vector<std::vector<int>>& polygons) const {
+    if (!surface) return 0;
+    int count = 0;
+    for (const auto& p : polygons) {
+      int triangle = -1;
+      surface->closest_point(polygon_centroid(mesh_, p), &triangle);
+      count += OpenMesh::dot(normal(p), surface->normal(triangle)) <= 0;
+    }
+    return count;
+  }
+
+  // Cuts every even polygon beyond a quad: by its best quadrangulation by diagonals if one keeps the
+  // orientation, else (or where that one has more faces turned against the surface) by the fan around
+  // its projected centroid, the start corner whose quads are better shaped.
   void cut_even_polygons(const SurfaceTree* surface, AllQuadsStats& out) {
     const int n = int(mesh_.faces.size());
     for (int f = 0; f < n; ++f) {
       if (!alive_[f] || mesh_.faces[f].size() <= 4 || mesh_.faces[f].size() % 2 == 1) continue;
       Patch patch;
+      std::optional<Choice> diagonals;
       if (make_patch({f}, patch)) {
         Choice best, current;
         evaluate(patch, best, current);
-        if (!best.faces.empty() && keeps_orientation(patch.faces, best.faces)) {
-          bool quads = true;
-          for (const auto& q : best.faces) quads = quads && q.size() == 4;
-          if (quads) {
-            apply(patch, best);
-            ++out.polygons_cut;
-            continue;
-          }
-        }
+        bool quads = !best.faces.empty() && keeps_orientation(patch.faces, best.faces);
+        for (const auto& q : best.faces) quads = quads && q.size() == 4;
+        if (quads) diagonals = std::move(best);
+      }
+      const int diagonals_turned = diagonals ? turned(surface, diagonals->faces) : 0;
+      if (diagonals && diagonals_turned == 0) {
+        apply(patch, *diagonals);
+        ++out.polygons_cut;
+        continue;
       }
       const std::vector<int> p = mesh_.faces[f];
       const Vec3 n_f = normal(p);
@@ -672,15 +698,23 @@ class Editor {
           quads.push_back({p[i % p.size()], p[(i + 1) % p.size()], p[(i + 2) % p.size()], centre});
         return quads;
       };
-      std::optional<std::pair<double, size_t>> best;
+      std::optional<std::tuple<int, double, size_t>> best;  // turned, shape, start
       for (size_t start : {size_t(0), size_t(1)}) {
         int folds = 0;
         double angles = 0;
-        for (const auto& q : fan(start)) angles += shape(q, [&](int) { return n_f; }, &folds);
-        const std::pair<double, size_t> cost{kFoldCost * folds + angles, start};
+        const auto quads = fan(start);
+        for (const auto& q : quads) angles += shape(q, [&](int) { return n_f; }, &folds);
+        const std::tuple<int, double, size_t> cost{turned(surface, quads), kFoldCost * folds + angles, start};
         if (!best || cost < *best) best = cost;
       }
-      replace(f, fan(best->second));
+      if (diagonals && diagonals_turned <= std::get<0>(*best)) {
+        // The fan is no better: its centre (the last point, in no face) is taken back.
+        mesh_.points.pop_back(), faces_of_.pop_back(), border_.pop_back();
+        apply(patch, *diagonals);
+        ++out.polygons_cut;
+        continue;
+      }
+      replace(f, fan(std::get<2>(*best)));
       ++out.fans;
     }
   }

@@ -1,5 +1,6 @@
 // The all-quads pass (remesh/quadrangulate.h, make_all_quads) on planted odd faces: every face a
 // quad, the topology kept, no face turned against the surface.
+#include "field/mesh.h"
 #include "remesh/metrics.h"
 #include "remesh/project.h"
 #include "remesh/quad_io.h"
@@ -148,30 +149,20 @@ TEST_CASE("all quads: a closed prism's two triangle caps are joined through its 
 }
 
 TEST_CASE("all quads: the PGP quads of m3x10_screw, new points on its surface, nothing turned", "[all_quads]") {
+  const TriMesh input = load_mesh(std::string(QR_DATA_DIR) + "/m3x10_screw.obj");
+  const SurfaceTree surface(input);
   QuadMesh q = read_quad_mesh(std::string(QR_DATA_DIR) + "/m3x10_screw_pgp_quads.obj");
-  const QuadMetrics before = quad_metrics(q);
+  const QuadMetrics before = quad_metrics(q, &input, &surface);
   REQUIRE(non_quads(q) > 0);
-  const SurfaceTree surface(q);  // the mesh before the pass: the surface its new points go onto
-  // Faces turned against the polygon of the old mesh nearest their centroid (its sharp thread
-  // edges turn some even before the pass): the pass may not add any.
-  auto against = [&]() {
-    int count = 0;
-    for (const auto& f : q.faces) {
-      int polygon = -1;
-      surface.closest_point(polygon_centroid(q, f), &polygon);
-      count += OpenMesh::dot(polygon_normal(q, f), surface.normal(polygon)) <= 0;
-    }
-    return count;
-  };
-  const int against_before = against();
   const size_t old_points = q.points.size();
   const AllQuadsStats stats = make_all_quads(q, &surface);
   check_all_quads(q, before, stats);
-  CHECK(q.points.size() > old_points);
-  double far = 0, scale = 0;
+  REQUIRE(q.points.size() > old_points);
+  double far = 0;
   for (size_t v = old_points; v < q.points.size(); ++v) far = std::max(far, surface.distance(q.points[v]));
-  for (const auto& f : q.faces) scale = std::max(scale, (q.points[f[0]] - q.points[f[2]]).norm());
-  CHECK(far < 1e-3 * scale);
-  CHECK(against() <= against_before);
-  WARN("faces turned: " << against_before << " -> " << against());
+  CHECK(far < 1e-9 * before.diagonal);
+  const QuadMetrics after = quad_metrics(q, &input, &surface);
+  CHECK(after.flipped_faces <= before.flipped_faces);
+  CHECK(after.quads_to_input <= before.quads_to_input * 1.05);
+  CHECK(after.input_to_quads <= before.input_to_quads * 1.05);
 }
