@@ -7,6 +7,7 @@
 #include <functional>
 #include <map>
 #include <optional>
+#include <queue>
 #include <set>
 #include <tuple>
 #include <unordered_map>
@@ -22,6 +23,7 @@ constexpr int kTraceLength = 24;      // faces crossed by a continued iso-line a
 constexpr size_t kStarFaces = 6;      // vertex stars up to this size are candidate patches
 constexpr int kFoldCost = 3;          // per folded corner, like an irregular vertex
 constexpr int kRelaxRounds = 3;       // rounds of smoothing of the all-quads pass's new vertices
+constexpr int kStepCost = 2, kTurnCost = 8, kFoldedCost = 40, kBorderFactor = 3;  // dual paths' costs
 
 // Adds n to the sum of vertex v, starting from zero (Vec3's default constructor leaves it
 // uninitialized, which made the choices depend on the heap).
@@ -104,7 +106,7 @@ class Editor {
     for (int f = 0; f < int(mesh_.faces.size()); ++f) out.odd_faces += alive_[f] && mesh_.faces[f].size() % 2 == 1;
     out.irregular_before = irregular();
     const int first_new = int(mesh_.points.size());
-    merge_odd_neighbours(out);
+    merge_odd_neighbours(surface, out);
     split_dual_paths(surface, out);
     cut_even_polygons(surface, out);
     relax_new_points(surface, first_new);
@@ -496,7 +498,9 @@ class Editor {
   // Merges adjacent odd faces whose union is a simple polygon with no vertex inside, leaving every
   // vertex off the border in at least three faces; unions of fewer sides first (two triangles: a
   // quad at once), then the better-shaped; two triangles only into a quad with no folded corner.
-  void merge_odd_neighbours(AllQuadsStats& out) {
+  // (Before the other steps: a merge costs no new vertex, and a path between neighbours would split
+  // their shared edge, leaving a valence-2 vertex.)
+  void merge_odd_neighbours(const SurfaceTree* surface, AllQuadsStats& out) {
     struct Merge {
       size_t sides;
       double shape;
@@ -522,6 +526,8 @@ class Editor {
         int folds = 0;
         const double angles = shape(patch.loop, [&](int) { return n; }, &folds);
         if (patch.loop.size() == 4 && folds > 0) continue;
+        // Nor may the union face against the surface where neither face did.
+        if (turned(surface, {patch.loop}) > turned(surface, {mesh_.faces[f], mesh_.faces[g]})) continue;
         merges.push_back({patch.loop.size(), angles, f, g, patch.loop});
       }
     }
@@ -533,66 +539,89 @@ class Editor {
     }
   }
 
-  // Joins each odd face to the nearest unpaired odd face (or border edge) by a breadth-first dual
-  // path and splits the edges crossed an odd number of times at their midpoints.
+  // Joins each odd face (in face order) to the cheapest unpaired odd face or border edge by a dual
+  // path (Dijkstra over (face, edge entered by) states) and splits the edges crossed an odd number
+  // of times at their midpoints. A step into a face costs kStepCost; leaving an even face by any
+  // edge but the one opposite the entry adds kTurnCost (the cut of a quad a path turns in leaves a
+  // valence 3 and a valence 5 where a straight one leaves none); entering a face turned against
+  // the surface adds kFoldedCost (its halves would stay turned). A border end serves one odd face
+  // where a path to another serves two: its cost counts kBorderFactor times (the border takes the
+  // odd one out, and odd faces near it).
   void split_dual_paths(const SurfaceTree* surface, AllQuadsStats& out) {
     const int n = int(mesh_.faces.size());
     std::vector<bool> paired(n, false);
-    std::map<std::uint64_t, int> crossings;  // undirected edge (low, high) -> paths across it
+    std::map<std::uint64_t, int> crossings;  // undirected edge (low, high) -> paths across it, mod 2
     auto cross = [&](int a, int b) { crossings[key(std::min(a, b), std::max(a, b))] ^= 1; };
-    // Faces turned against the surface (folds of a failed map) are crossed only when no path
-    // avoids them: their halves would stay turned.
     std::vector<bool> folded(n, false);
     for (int f = 0; f < n; ++f) folded[f] = alive_[f] && turned(surface, {mesh_.faces[f]}) > 0;
+    using State = std::pair<int, int>;                 // face, index of the edge it was entered by
+    using Item = std::tuple<int, int, int, int>;       // cost, kind (0: a face, 1: a border end), face, edge
+    struct Reached {
+      int cost;
+      State from;
+      int a, b;  // the edge crossed
+    };
     for (int f = 0; f < n; ++f) {
       if (!alive_[f] || mesh_.faces[f].size() % 2 == 0 || paired[f]) continue;
       paired[f] = true;
-      // parent face and the edge (a, b) of it crossed into each face reached
-      std::unordered_map<int, std::tuple<int, int, int>> parent;
-      int target = -1, border_face = -1;
-      std::pair<int, int> border_edge{-1, -1};
-      for (const bool avoid : {true, false}) {
-        parent = {{f, {-1, -1, -1}}};
-        std::vector<int> layer{f};
-        // A border path at depth d splits d + 1 edges for one odd face, a path to an odd face at
-        // depth e splits e for two: the search goes on for an odd face up to twice as deep.
-        int border_depth = -1;
-        for (int depth = 0; !layer.empty() && target < 0; ++depth) {
-          if (border_face >= 0 && depth > 2 * (border_depth + 1)) break;
-          std::vector<int> next;
-          for (int g : layer) {
-            const auto& p = mesh_.faces[g];
-            for (size_t i = 0; i < p.size(); ++i) {
-              const int a = p[i], b = p[(i + 1) % p.size()], h = face_of(b, a);
-              if (h < 0) {
-                if (border_face < 0) border_face = g, border_edge = {a, b}, border_depth = depth;
-                continue;
-              }
-              if (parent.count(h)) continue;
-              const bool odd = h < n && mesh_.faces[h].size() % 2 == 1 && !paired[h];
-              if (avoid && !odd && h < n && folded[h]) continue;
-              parent[h] = {g, a, b};
-              if (target < 0 && odd) target = h;
-              next.push_back(h);
-            }
-          }
-          layer = std::move(next);
+      std::map<State, Reached> reached{{{f, -1}, {0, {-1, -1}, -1, -1}}};
+      std::map<State, std::pair<int, int>> border_end;  // (face, border edge) -> cost, entry
+      std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
+      queue.push({0, 0, f, -1});
+      std::optional<State> end;
+      int border_edge = -1;
+      while (!queue.empty()) {
+        const auto [c, kind, g, e] = queue.top();
+        queue.pop();
+        if (kind == 1) {
+          end = State{g, border_end.at({g, e}).second};
+          border_edge = e;
+          break;
         }
-        if (target >= 0 || border_face >= 0) break;
+        if (reached.at({g, e}).cost < c) continue;
+        if (g != f && mesh_.faces[g].size() % 2 == 1 && !paired[g]) {
+          end = State{g, e};
+          break;
+        }
+        const auto& p = mesh_.faces[g];
+        const int m = int(p.size());
+        for (int j = 0; j < m; ++j) {
+          if (j == e) continue;
+          const int a = p[j], b = p[(j + 1) % m], h = face_of(b, a);
+          int cost = c + kStepCost + (e >= 0 && m % 2 == 0 && j != (e + m / 2) % m ? kTurnCost : 0);
+          if (h < 0) {
+            const auto it = border_end.find({g, j});
+            if (it == border_end.end() || kBorderFactor * cost < it->second.first) {
+              border_end[{g, j}] = {kBorderFactor * cost, e};
+              queue.push({kBorderFactor * cost, 1, g, j});
+            }
+            continue;
+          }
+          const bool target = mesh_.faces[h].size() % 2 == 1 && !paired[h];
+          if (folded[h] && !target) cost += kFoldedCost;
+          const auto& q = mesh_.faces[h];
+          const State s{h, int(std::find(q.begin(), q.end(), b) - q.begin())};  // q[k] = b, q[k + 1] = a
+          const auto it = reached.find(s);
+          if (it == reached.end() || cost < it->second.cost) {
+            reached[s] = {cost, {g, e}, a, b};
+            queue.push({cost, 0, s.first, s.second});
+          }
+        }
       }
-      int end = target;
-      if (target >= 0) {
-        paired[target] = true;
-        ++out.paths;
-      } else if (border_face >= 0) {
-        cross(border_edge.first, border_edge.second);
-        end = border_face;
+      if (!end) continue;  // no partner: the face stays odd (counted in `left`)
+      if (border_edge >= 0) {
+        const auto& p = mesh_.faces[end->first];
+        cross(p[border_edge], p[(border_edge + 1) % p.size()]);
         ++out.border_paths;
       } else {
-        continue;  // no partner: the face stays odd (counted in `left`)
+        paired[end->first] = true;
+        ++out.paths;
       }
-      for (int g = end; std::get<0>(parent.at(g)) >= 0; g = std::get<0>(parent.at(g)))
-        cross(std::get<1>(parent.at(g)), std::get<2>(parent.at(g)));
+      for (State s = *end; s.first != f || s.second != -1;) {
+        const Reached& r = reached.at(s);
+        cross(r.a, r.b);
+        s = r.from;
+      }
     }
     std::unordered_map<std::uint64_t, int> midpoint;  // directed edge (both ways) -> new vertex
     for (const auto& [edge, odd] : crossings) {
