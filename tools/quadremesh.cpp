@@ -1227,8 +1227,11 @@ int main(int argc, char** argv) {
     if (hexagons_cut > 0) map.metrics.reset();
     // Then every face a quad (issue #5), on the kept output only, like the cut above.
     std::optional<qr::AllQuadsStats> all_quads;
+    double all_quads_seconds = 0;
     if (!keep_polygons) {
+      const auto all_quads_start = Clock::now();
       all_quads = qr::make_all_quads(quads, &build_trees().input);
+      all_quads_seconds = seconds_since(all_quads_start);
       if (all_quads->merged_pairs + all_quads->edges_split + all_quads->polygons_cut + all_quads->fans > 0) map.metrics.reset();
     }
     if (retry_field) stage_times.push_back({"field_retry", field_retry_seconds});
@@ -1405,7 +1408,8 @@ int main(int argc, char** argv) {
                                                        {"fans", all_quads->fans},
                                                        {"left", all_quads->left},
                                                        {"irregular_before", all_quads->irregular_before},
-                                                       {"irregular_after", all_quads->irregular_after}}
+                                                       {"irregular_after", all_quads->irregular_after},
+                                                       {"seconds", all_quads_seconds}}
                                       : nlohmann::json();
       report["quad_metrics"] = to_json(metrics);
       report["detached_faces"] = detached;
