@@ -84,7 +84,7 @@ void check_remesh(const std::string& mesh_name, int faces, int euler, int genus,
   CHECK(out.faces == out.faces_in_file);
   CHECK(out.manifold);
   CHECK(out.vertices - out.edges + out.faces == euler);
-  CHECK(out.quads >= 0.9 * out.faces);
+  CHECK(out.quads == out.faces);  // all quads (the all-quads pass)
 
   const auto report = nlohmann::json::parse(contents(box.dir / "r.json"));
   CHECK(report["topology"]["input"]["euler"] == euler);
@@ -455,6 +455,34 @@ TEST_CASE("quadremesh: quads placed on a rounded input stay near the file's face
   const auto s = nlohmann::json::parse(contents(box.dir / "s.json"));
   CHECK(s["conditioning"]["changes"].dump().find("folds_smoothed") != std::string::npos);
   CHECK(s["distances_percent_of_diagonal"]["hausdorff"].get<double>() < 1.0);
+}
+
+TEST_CASE("quadremesh: every output face a quad; --keep-polygons keeps the odd faces", "[quadremesh]") {
+  // nefertiti_disk (a disk) at 1000 quads: the kept map leaves 4 triangles at dislocations, which
+  // the all-quads pass pairs by dual paths (or to the border) and cuts into quads.
+  REQUIRE(fs::exists(kProgram));
+  Sandbox box("all_quads");
+  const std::string mesh = quoted(kData + "/nefertiti_disk.obj");
+  const Run kept = box.run(mesh + " k.obj --faces 1000 --keep-polygons --report k.json --quiet");
+  const Run quads = box.run(mesh + " q.obj --faces 1000 --report q.json --quiet");
+  REQUIRE(kept.exit_code == 0);
+  REQUIRE(quads.exit_code == 0);
+  const auto k = nlohmann::json::parse(contents(box.dir / "k.json"));
+  const auto q = nlohmann::json::parse(contents(box.dir / "q.json"));
+  REQUIRE(k["faces_by_size"].size() > 1);  // the case this test is about
+  CHECK(k["all_quads"].is_null());
+  CHECK(q["faces_by_size"].size() == 1);
+  CHECK(q["faces_by_size"]["4"].get<int>() == q["face_count"]["obtained"].get<int>());
+  CHECK(q["all_quads"]["odd_faces"].get<int>() > 0);
+  CHECK(q["all_quads"]["left"].get<int>() == 0);
+  const ReadBack out = read_back(box / "q.obj");
+  CHECK(out.manifold);
+  CHECK(out.faces == out.faces_in_file);
+  CHECK(out.quads == out.faces);
+  CHECK(out.vertices - out.edges + out.faces == 1);
+  CHECK(q["topology"]["output"] == k["topology"]["output"]);  // chi, genus, borders, components
+  CHECK(q["distances_percent_of_diagonal"]["hausdorff"].get<double>() < 1.0);
+  CHECK(q["subdivision"]["valid"] == true);
 }
 
 TEST_CASE("quadremesh: --min-component sets which small components are dropped", "[quadremesh]") {
