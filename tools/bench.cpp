@@ -203,7 +203,8 @@ void run_coarsen(const std::string& path, int k, int quads) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  qr::fix_blas_threads();  // as the programs it times
+  qr::quiet_blas_workers(argv);  // as the programs it times
+  qr::fix_blas_threads();
   CLI::App app{"Benchmark of the field core, or with --param of the field core, PGP and IGM (prints a table)"};
   std::vector<std::string> meshes;
   std::vector<int> subdivisions{0};

@@ -1,11 +1,13 @@
-// What the command-line programs share: one-line messages, CLI11 parsing with our exit codes, and
-// a fixed BLAS thread count.
+// What the command-line programs share: one-line messages, CLI11 parsing with our exit codes, a
+// fixed BLAS thread count and a BLAS worker that sleeps when idle.
 #pragma once
 #include "field/field.h"
 #include "field/field_io.h"
 
 #include <CLI/CLI.hpp>
+#include <cstdlib>
 #include <dlfcn.h>
+#include <unistd.h>
 #include <map>
 #include <vector>
 #include <iostream>
@@ -21,6 +23,21 @@ namespace qr {
 inline void fix_blas_threads() {
   using SetThreads = void (*)(int);
   if (auto set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) set(2);
+}
+
+// OpenBLAS's idle worker spins on sched_yield for 2^28 cycles after each job before it sleeps,
+// and CHOLMOD's calls come often enough that it never sleeps: igea at 10k quads made 450,000
+// calls, 2.3 s of system and 1 s of user time (of 10.4 s), a core taken from the other programs
+// and from our own threads. The library reads the timeout from OPENBLAS_THREAD_TIMEOUT when it
+// loads, before main, so the program runs itself again with it at the minimum, 2^4 cycles (the
+// worker sleeps at once and is woken for the next job; how the sums are split, and so the
+// output, does not change). Call first in main, with main's argv. Returns without doing anything
+// when the variable is set (by the user, or in the program run again) or the BLAS is not
+// OpenBLAS, and when the new run cannot start (the worker then spins as before).
+inline void quiet_blas_workers(char** argv) {
+  if (std::getenv("OPENBLAS_THREAD_TIMEOUT") || !dlsym(RTLD_DEFAULT, "openblas_set_num_threads")) return;
+  if (::setenv("OPENBLAS_THREAD_TIMEOUT", "4", 1) != 0) return;
+  ::execv("/proc/self/exe", argv);
 }
 
 // Messages are one line: newlines become spaces, trailing spaces go.

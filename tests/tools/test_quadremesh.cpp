@@ -497,6 +497,13 @@ TEST_CASE("quadremesh: same input and options give the same bytes; --quiet", "[q
   ::unsetenv("OPENBLAS_NUM_THREADS");
   REQUIRE(one_thread.exit_code == 0);
   CHECK(contents(box.dir / "a.obj") == contents(box.dir / "d.obj"));
+  // ... and whether OpenBLAS's idle worker sleeps at once (the program runs itself again with the
+  // shortest timeout, cli_common.h) or spins for the library's default 2^28 cycles.
+  ::setenv("OPENBLAS_THREAD_TIMEOUT", "28", 1);
+  const Run spinning = box.run(mesh + " e.obj --faces 400 --quiet");
+  ::unsetenv("OPENBLAS_THREAD_TIMEOUT");
+  REQUIRE(spinning.exit_code == 0);
+  CHECK(contents(box.dir / "a.obj") == contents(box.dir / "e.obj"));
   CHECK(contents(box.dir / "a.obj").size() > 1000);
   CHECK(contents(box.dir / "b.off").rfind("OFF", 0) == 0);
 }
