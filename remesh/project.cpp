@@ -241,8 +241,14 @@ struct Gap {
 // else a distance of at most `tolerance` (all that snap_to_missed_points compares it with needs).
 // A point closer than `tolerance` to the polygon nearest the last point queried is no gap and
 // changes no largest gap: it needs no tree query. Input points come in runs of neighbours (file
-// order), so most are settled so (igea 1.07M at 10k quads: 1.6M queries, 1.2 s, before).
-std::vector<Gap> gaps(const QuadMesh& quads, const TriMesh& input, double tolerance, double& largest) {
+// order), so most are settled so (igea 1.07M at 10k quads: 1.6M queries, 1.2 s, before). A
+// point is first tried on `nearest[i]`, the polygon that settled it or was found for it in the
+// previous round of snap_to_missed_points (-1: none yet), where the quads barely moved: the
+// 400k skull at 10k quads queried 150k of its 600k points in every round, now in the first round
+// only, then 0.6-2.8k. Which points are gaps, their distances and polygons (tree queries) and
+// so the moves do not depend on these bounds.
+std::vector<Gap> gaps(const QuadMesh& quads, const TriMesh& input, double tolerance, double& largest,
+                      std::vector<int>& nearest) {
   const SurfaceTree tree(quads);
   std::vector<Gap> result;
   largest = 0;
@@ -262,8 +268,16 @@ std::vector<Gap> gaps(const QuadMesh& quads, const TriMesh& input, double tolera
     for (std::size_t i = begin; i < end; ++i) {
       const Vec3 p = i < V ? input.point(OpenMesh::VertexHandle(static_cast<int>(i)))
                            : input.calc_face_centroid(OpenMesh::FaceHandle(static_cast<int>(i - V)));
-      if (near >= 0 && tree.polygon_distance(p, near) < settled) continue;
+      if (nearest[i] >= 0 && tree.polygon_distance(p, nearest[i]) < settled) {
+        near = nearest[i];
+        continue;
+      }
+      if (near >= 0 && tree.polygon_distance(p, near) < settled) {
+        nearest[i] = near;
+        continue;
+      }
       const double d = (tree.closest_point(p, &near) - p).norm();
+      nearest[i] = near;
       part_largest[c] = std::max(part_largest[c], d);
       if (d > tolerance) part[c].push_back({d, near, p});
     }
@@ -327,8 +341,9 @@ int snap_to_missed_points(QuadMesh& quads, const TriMesh& input, const SurfaceTr
     }
     return true;
   };
+  std::vector<int> nearest(input.n_vertices() + input.n_faces(), -1);  // gaps()' hints
   for (int round = 0; round <= rounds; ++round) {
-    const std::vector<Gap> missed = gaps(quads, input, tolerance, largest);
+    const std::vector<Gap> missed = gaps(quads, input, tolerance, largest, nearest);
     if (round == 0) first_largest = largest;
     if (round == rounds || missed.empty()) break;
     std::vector<bool> busy(quads.points.size(), false);  // on a face whose vertex moved this round
