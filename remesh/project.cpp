@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <map>
 
 namespace qr {
@@ -313,6 +314,11 @@ int snap_to_missed_points(QuadMesh& quads, const TriMesh& input, const SurfaceTr
   held.resize(quads.points.size(), false);
   double first_largest = 0, largest = 0;
   int moves = 0;
+  // Per face, its gap and whether it faces the input before the moves: a face changes only when a
+  // vertex of it moves, which makes all its vertices busy for the rest of the round, and a refused
+  // move puts its vertex back; so each is computed once a round (NaN, -1: not yet this round).
+  std::vector<double> gap_before;
+  std::vector<signed char> facing_before;
   // Moves v to p if the faces around v stay valid (see the header), else leaves it.
   auto try_move = [&](int v, const Vec3& p) {
     std::vector<Vec3> normals;
@@ -321,10 +327,12 @@ int snap_to_missed_points(QuadMesh& quads, const TriMesh& input, const SurfaceTr
     for (int f : faces_of[v]) {
       const auto& face = quads.faces[f];
       normals.push_back(polygon_normal(quads, face));
-      face_gaps.push_back(std::max(tolerance, face_gap(quads, face, input_tree)));
+      if (std::isnan(gap_before[f])) gap_before[f] = face_gap(quads, face, input_tree);
+      face_gaps.push_back(std::max(tolerance, gap_before[f]));
       good.emplace_back(face.size() + 1);
       for (size_t c = 0; c < face.size(); ++c) good.back()[c] = good_corner(quads, face, c, normals.back());
-      good.back()[face.size()] = faces_input(quads, face, normals.back(), input_tree);
+      if (facing_before[f] < 0) facing_before[f] = faces_input(quads, face, normals.back(), input_tree);
+      good.back()[face.size()] = facing_before[f] == 1;
     }
     const Vec3 before = quads.points[v];
     quads.points[v] = p;
@@ -347,6 +355,8 @@ int snap_to_missed_points(QuadMesh& quads, const TriMesh& input, const SurfaceTr
     if (round == 0) first_largest = largest;
     if (round == rounds || missed.empty()) break;
     std::vector<bool> busy(quads.points.size(), false);  // on a face whose vertex moved this round
+    gap_before.assign(quads.faces.size(), std::numeric_limits<double>::quiet_NaN());
+    facing_before.assign(quads.faces.size(), -1);
     std::vector<int> tries(quads.points.size(), 0);  // moves tried this round, per vertex
     for (const Gap& gap : missed) {
       // The vertices of the closest polygon that may move, nearest first; the first valid move is made.
