@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <map>
 
 namespace qr {
@@ -241,8 +242,14 @@ struct Gap {
 // else a distance of at most `tolerance` (all that snap_to_missed_points compares it with needs).
 // A point closer than `tolerance` to the polygon nearest the last point queried is no gap and
 // changes no largest gap: it needs no tree query. Input points come in runs of neighbours (file
-// order), so most are settled so (igea 1.07M at 10k quads: 1.6M queries, 1.2 s, before).
-std::vector<Gap> gaps(const QuadMesh& quads, const TriMesh& input, double tolerance, double& largest) {
+// order), so most are settled so (igea 1.07M at 10k quads: 1.6M queries, 1.2 s, before). A
+// point is first tried on `nearest[i]`, the polygon that settled it or was found for it in the
+// previous round of snap_to_missed_points (-1: none yet), where the quads barely moved: the
+// 400k skull at 10k quads queried 150k of its 600k points in every round, now in the first round
+// only, then 0.6-2.8k. Which points are gaps, their distances and polygons (tree queries) and
+// so the moves do not depend on these bounds.
+std::vector<Gap> gaps(const QuadMesh& quads, const TriMesh& input, double tolerance, double& largest,
+                      std::vector<int>& nearest) {
   const SurfaceTree tree(quads);
   std::vector<Gap> result;
   largest = 0;
@@ -262,8 +269,16 @@ std::vector<Gap> gaps(const QuadMesh& quads, const TriMesh& input, double tolera
     for (std::size_t i = begin; i < end; ++i) {
       const Vec3 p = i < V ? input.point(OpenMesh::VertexHandle(static_cast<int>(i)))
                            : input.calc_face_centroid(OpenMesh::FaceHandle(static_cast<int>(i - V)));
-      if (near >= 0 && tree.polygon_distance(p, near) < settled) continue;
+      if (nearest[i] >= 0 && tree.polygon_distance(p, nearest[i]) < settled) {
+        near = nearest[i];
+        continue;
+      }
+      if (near >= 0 && tree.polygon_distance(p, near) < settled) {
+        nearest[i] = near;
+        continue;
+      }
       const double d = (tree.closest_point(p, &near) - p).norm();
+      nearest[i] = near;
       part_largest[c] = std::max(part_largest[c], d);
       if (d > tolerance) part[c].push_back({d, near, p});
     }
@@ -299,6 +314,11 @@ int snap_to_missed_points(QuadMesh& quads, const TriMesh& input, const SurfaceTr
   held.resize(quads.points.size(), false);
   double first_largest = 0, largest = 0;
   int moves = 0;
+  // Per face, its gap and whether it faces the input before the moves: a face changes only when a
+  // vertex of it moves, which makes all its vertices busy for the rest of the round, and a refused
+  // move puts its vertex back; so each is computed once a round (NaN, -1: not yet this round).
+  std::vector<double> gap_before;
+  std::vector<signed char> facing_before;
   // Moves v to p if the faces around v stay valid (see the header), else leaves it.
   auto try_move = [&](int v, const Vec3& p) {
     std::vector<Vec3> normals;
@@ -307,10 +327,12 @@ int snap_to_missed_points(QuadMesh& quads, const TriMesh& input, const SurfaceTr
     for (int f : faces_of[v]) {
       const auto& face = quads.faces[f];
       normals.push_back(polygon_normal(quads, face));
-      face_gaps.push_back(std::max(tolerance, face_gap(quads, face, input_tree)));
+      if (std::isnan(gap_before[f])) gap_before[f] = face_gap(quads, face, input_tree);
+      face_gaps.push_back(std::max(tolerance, gap_before[f]));
       good.emplace_back(face.size() + 1);
       for (size_t c = 0; c < face.size(); ++c) good.back()[c] = good_corner(quads, face, c, normals.back());
-      good.back()[face.size()] = faces_input(quads, face, normals.back(), input_tree);
+      if (facing_before[f] < 0) facing_before[f] = faces_input(quads, face, normals.back(), input_tree);
+      good.back()[face.size()] = facing_before[f] == 1;
     }
     const Vec3 before = quads.points[v];
     quads.points[v] = p;
@@ -327,11 +349,14 @@ int snap_to_missed_points(QuadMesh& quads, const TriMesh& input, const SurfaceTr
     }
     return true;
   };
+  std::vector<int> nearest(input.n_vertices() + input.n_faces(), -1);  // gaps()' hints
   for (int round = 0; round <= rounds; ++round) {
-    const std::vector<Gap> missed = gaps(quads, input, tolerance, largest);
+    const std::vector<Gap> missed = gaps(quads, input, tolerance, largest, nearest);
     if (round == 0) first_largest = largest;
     if (round == rounds || missed.empty()) break;
     std::vector<bool> busy(quads.points.size(), false);  // on a face whose vertex moved this round
+    gap_before.assign(quads.faces.size(), std::numeric_limits<double>::quiet_NaN());
+    facing_before.assign(quads.faces.size(), -1);
     std::vector<int> tries(quads.points.size(), 0);  // moves tried this round, per vertex
     for (const Gap& gap : missed) {
       // The vertices of the closest polygon that may move, nearest first; the first valid move is made.
