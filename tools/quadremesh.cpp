@@ -26,6 +26,7 @@
 #include "remesh/quad_io.h"
 #include "remesh/quadrangulate.h"
 #include "remesh/subdivision.h"
+#include "remesh/untangle.h"
 
 #include "tools/cli_common.h"
 
@@ -1234,6 +1235,21 @@ int main(int argc, char** argv) {
       all_quads_seconds = seconds_since(all_quads_start);
       if (all_quads->merged_pairs + all_quads->edges_split + all_quads->polygons_cut + all_quads->fans > 0) map.metrics.reset();
     }
+    // Then no face turned against the surface (issue #5): the vertices of flipped and degenerate
+    // faces move into their kernels on the input, those on sharp features held as `place` holds
+    // them (remesh/untangle.h). Not with --no-smoothing, whose vertices are only projected.
+    std::optional<qr::UntangleStats> untangled;
+    double untangle_seconds = 0;
+    if (!no_smoothing) {
+      const auto untangle_start = Clock::now();
+      const std::vector<char>& is_feature = chosen->features.is_feature;
+      const std::vector<bool> held = std::find(is_feature.begin(), is_feature.end(), 1) != is_feature.end()
+                                         ? on_features(quads, mesh, mesh_tree(), is_feature, 1e-6 * diagonal)
+                                         : std::vector<bool>();
+      untangled = qr::untangle(quads, build_trees().input, held, &measured_tree);
+      untangle_seconds = seconds_since(untangle_start);
+      if (untangled->moved_vertices > 0) map.metrics.reset();
+    }
     if (retry_field) stage_times.push_back({"field_retry", field_retry_seconds});
     stage_times.push_back({"param", seconds_since(stage_start) - field_retry_seconds - map.extract_seconds - map.place_seconds});
     stage_times.push_back({"extract", map.extract_seconds});
@@ -1411,6 +1427,14 @@ int main(int argc, char** argv) {
                                                        {"irregular_after", all_quads->irregular_after},
                                                        {"seconds", all_quads_seconds}}
                                       : nlohmann::json();
+      report["untangle"] = untangled ? nlohmann::json{{"flipped_before", untangled->flipped_before},
+                                                      {"degenerate_before", untangled->degenerate_before},
+                                                      {"flipped_after", untangled->flipped_after},
+                                                      {"degenerate_after", untangled->degenerate_after},
+                                                      {"moved_vertices", untangled->moved_vertices},
+                                                      {"rounds", untangled->rounds},
+                                                      {"seconds", untangle_seconds}}
+                                     : nlohmann::json();
       report["quad_metrics"] = to_json(metrics);
       report["detached_faces"] = detached;
       report["feature_vertices"] = feature_vertices;

@@ -1,0 +1,39 @@
+// Untangling the output: moving the vertices of faces turned against the surface (issue #5).
+#pragma once
+#include "remesh/project.h"
+#include "remesh/quad_mesh.h"
+#include <vector>
+
+namespace qr {
+
+struct UntangleStats {
+  int flipped_before = 0;     // faces whose vector area opposes the input's normal at their centroid
+  int degenerate_before = 0;  // faces of (near) zero area or with a repeated vertex
+  int flipped_after = 0;
+  int degenerate_after = 0;
+  int moved_vertices = 0;     // distinct vertices moved
+  int rounds = 0;             // rounds run (each visits the region once)
+};
+
+// Moves vertices of `mesh` so that fewer faces are flipped or degenerate, by the measure of
+// remesh/metrics.cpp: a face is flipped when its vector area (polygon_normal) has a negative dot
+// product with the normal of the `input` triangle closest to its centroid, degenerate when half
+// its vector area is at most 1e-12 diagonal^2. The region is the vertices of those faces, grown by
+// one ring of faces after a round that fixed none (at most kMaxGrowth times). Each region vertex
+// in index order moves, within the input's tangent plane at it, to the centre of the largest
+// circle inside its kernel (the intersection of the half-planes in which each face around it
+// keeps a positive area against its own input normal: a small linear programme solved exactly by
+// its vertices), the move bounded by a box of half its mean edge length, then onto the input. The
+// move is kept only when the faces around the vertex then count fewer bad ones (or as many, with a
+// larger smallest area), the closest point faces the same way, the vertex moved at most its mean
+// edge length, and the edge midpoints and centroids around it stay within max(their distance
+// before, 0.25 mean edge) of the input (the quads -> input samples of the metrics). `fixed`
+// vertices (on sharp features; empty = none) and border vertices never move, nor vertices repeated
+// in a face. `reference`, when given, replaces `input` as the surface the faces are judged and
+// measured against (the metrics' `measured`: conditioning places the quads on a rounded surface
+// and judges them against the file's facets); vertices still land on `input`. A mesh without a bad
+// face is not touched. Deterministic (serial, index order).
+UntangleStats untangle(QuadMesh& mesh, const SurfaceTree& input, const std::vector<bool>& fixed,
+                       const SurfaceTree* reference = nullptr);
+
+}  // namespace qr

@@ -1,0 +1,106 @@
+// The untangling pass (remesh/untangle.h): folded quads unfolded on the surface, borders and fixed
+// vertices held, an untangled mesh left as it is.
+#include "field/mesh.h"
+#include "remesh/metrics.h"
+#include "remesh/project.h"
+#include "remesh/quad_io.h"
+#include "remesh/untangle.h"
+
+#include <catch2/catch.hpp>
+#include <cmath>
+
+using namespace qr;
+
+namespace {
+// n x n unit quads in the plane z = 0, counterclockwise about +z; vertex (i, j) is j * (n + 1) + i.
+QuadMesh grid(int n) {
+  QuadMesh q;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) q.points.push_back(Vec3(i, j, 0));
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) q.faces.push_back({j * (n + 1) + i, j * (n + 1) + i + 1, (j + 1) * (n + 1) + i + 1, (j + 1) * (n + 1) + i});
+  return q;
+}
+
+// The plane z = 0 as two triangles covering [-1, n + 1]^2 (normal +z).
+TriMesh plane(int n) {
+  TriMesh m;
+  const auto a = m.add_vertex(Vec3(-1, -1, 0)), b = m.add_vertex(Vec3(n + 1, -1, 0)), c = m.add_vertex(Vec3(n + 1, n + 1, 0)),
+             d = m.add_vertex(Vec3(-1, n + 1, 0));
+  m.add_face(a, b, c);
+  m.add_face(a, c, d);
+  return m;
+}
+
+int flipped(const QuadMesh& q, const TriMesh& input) { return quad_metrics(q, &input).flipped_faces; }
+}  // namespace
+
+TEST_CASE("untangle: a vertex dragged across its neighbour is moved back into its kernel", "[untangle]") {
+  const int n = 6;
+  QuadMesh q = grid(n);
+  const TriMesh input = plane(n);
+  const SurfaceTree tree(input);
+  // Vertex (3, 3) dragged past (4, 3) and (5, 3): two quads fold over.
+  const int v = 3 * (n + 1) + 3;
+  q.points[v] = Vec3(5.8, 3.4, 0);
+  const QuadMesh before = q;
+  const int folded = flipped(q, input) + quad_metrics(q).degenerate_faces;
+  REQUIRE(folded > 0);
+  const UntangleStats stats = untangle(q, tree, {});
+  CHECK(stats.flipped_before + stats.degenerate_before == folded);
+  CHECK(stats.flipped_after == 0);
+  CHECK(stats.degenerate_after == 0);
+  CHECK(flipped(q, input) == 0);
+  CHECK(quad_metrics(q).degenerate_faces == 0);
+  CHECK(stats.moved_vertices >= 1);
+  // Every vertex stays on the plane; the dragged one came back towards its place.
+  for (const Vec3& p : q.points) CHECK(std::abs(p[2]) < 1e-12);
+  CHECK((q.points[v] - Vec3(3, 3, 0)).norm() < (before.points[v] - Vec3(3, 3, 0)).norm());
+  // The result is the same on a second run from the same start (deterministic).
+  QuadMesh again = before;
+  untangle(again, tree, {});
+  CHECK(again.points == q.points);
+}
+
+TEST_CASE("untangle: border and fixed vertices do not move", "[untangle]") {
+  const int n = 8;
+  QuadMesh q = grid(n);
+  const TriMesh input = plane(n);
+  const SurfaceTree tree(input);
+  // A border vertex pulled inwards past its inner neighbours, an interior vertex folded and held.
+  const int border = 3, held = 5 * (n + 1) + 5;
+  q.points[border] = Vec3(3.2, 2.5, 0);
+  q.points[held] = Vec3(7.2, 5.4, 0);
+  std::vector<bool> fixed(q.points.size(), false);
+  fixed[held] = true;
+  const QuadMesh before = q;
+  REQUIRE(flipped(q, input) > 0);
+  const UntangleStats stats = untangle(q, tree, fixed);
+  CHECK(q.points[border] == before.points[border]);
+  CHECK(q.points[held] == before.points[held]);
+  for (int i = 0; i <= n; ++i) {
+    CHECK(q.points[i] == before.points[i]);  // the bottom border row
+    CHECK(q.points[n * (n + 1) + i] == before.points[n * (n + 1) + i]);
+  }
+  // The neighbours moved instead, and fewer faces are folded.
+  CHECK(stats.flipped_after + stats.degenerate_after < stats.flipped_before + stats.degenerate_before);
+  CHECK(flipped(q, input) == stats.flipped_after);
+}
+
+TEST_CASE("untangle: a mesh without a flipped face is not touched", "[untangle]") {
+  const int n = 5;
+  QuadMesh q = grid(n);
+  // An irregular but unfolded grid: every interior vertex jittered by a fixed pattern.
+  for (int j = 1; j < n; ++j)
+    for (int i = 1; i < n; ++i) q.points[j * (n + 1) + i] += Vec3(0.3 * std::sin(i * 7.0 + j), 0.3 * std::cos(j * 5.0 + i), 0);
+  const TriMesh input = plane(n);
+  const SurfaceTree tree(input);
+  REQUIRE(flipped(q, input) == 0);
+  const QuadMesh before = q;
+  const UntangleStats stats = untangle(q, tree, {});
+  CHECK(stats.flipped_before == 0);
+  CHECK(stats.moved_vertices == 0);
+  CHECK(stats.rounds == 0);
+  CHECK(q.points == before.points);
+  CHECK(q.faces == before.faces);
+}
