@@ -152,8 +152,9 @@ struct Untangler {
       constraints.push_back({gx, gy, -w, OpenMesh::dot(polygon_normal(mesh, face), m)});
     }
     if (constraints.empty()) return false;
-    // The square of half-diagonal `reach` about the start, in the plane.
-    const double box = reach[v] / std::sqrt(2.0);
+    // The square of half-diagonal 0.9 `reach` about the start, in the plane (the projection onto
+    // the input may add a little).
+    const double box = 0.9 * reach[v] / std::sqrt(2.0);
     const double cx = OpenMesh::dot(start[v] - p0, e1), cy = OpenMesh::dot(start[v] - p0, e2);
     constraints.push_back({-1, 0, 0, cx + box});
     constraints.push_back({1, 0, 0, box - cx});
