@@ -104,3 +104,22 @@ TEST_CASE("untangle: a mesh without a flipped face is not touched", "[untangle]"
   CHECK(q.points == before.points);
   CHECK(q.faces == before.faces);
 }
+
+TEST_CASE("untangle: decimated_knight's quads at 5000 (main's output) lose flipped faces, not distance", "[untangle]") {
+  // The quads were placed on conditioning's rounded surface; here the file's facets are both the
+  // surface they go back onto and the one they are judged against.
+  const TriMesh input = load_mesh(std::string(QR_DATA_DIR) + "/decimated_knight.obj");
+  const SurfaceTree tree(input);
+  QuadMesh q = read_quad_mesh(std::string(QR_DATA_DIR) + "/decimated_knight_quads_5000.obj");
+  const QuadMetrics before = quad_metrics(q, &input, &tree);
+  REQUIRE(before.flipped_faces > 0);
+  const UntangleStats stats = untangle(q, tree, {});
+  const QuadMetrics after = quad_metrics(q, &input, &tree);
+  CHECK(stats.flipped_before == before.flipped_faces);
+  CHECK(stats.flipped_after == after.flipped_faces);
+  CHECK(after.flipped_faces < before.flipped_faces);
+  CHECK(after.degenerate_faces <= before.degenerate_faces);
+  CHECK(std::max(after.quads_to_input, after.input_to_quads) <= std::max(before.quads_to_input, before.input_to_quads) * 1.02);
+  CHECK(after.faces_by_size == before.faces_by_size);
+  CHECK(after.euler == before.euler);
+}
