@@ -186,14 +186,55 @@ double bbox_diagonal(const std::vector<Vec3>& points) {
   return (hi - lo).norm();
 }
 
+// The input -> quads samples of the metrics: `measured`'s vertices and face centroids.
+std::vector<Vec3> input_samples(const TriMesh& measured) {
+  std::vector<Vec3> samples;
+  samples.reserve(measured.n_vertices() + measured.n_faces());
+  for (const auto v : measured.vertices()) samples.push_back(measured.point(v));
+  for (const auto f : measured.faces()) samples.push_back(measured.calc_face_centroid(f));
+  return samples;
+}
+
+// Puts back the moved vertices that let an input sample get farther from the quads than any was
+// before the pass (a vertex moved off a tip it sampled): the moved corners of the polygon nearest
+// each such sample, until none is; after kMaxRestores such rounds, every vertex. Returns whether
+// any vertex was put back.
+bool restore_uncovered(QuadMesh& mesh, const std::vector<Vec3>& start, std::vector<bool>& moved,
+                       const std::vector<Vec3>& samples, double before) {
+  constexpr int kMaxRestores = 8;
+  const double limit = before * (1 + 1e-9);  // the two trees' roundings
+  for (int round = 0;; ++round) {
+    const SurfaceTree quads(mesh);
+    const std::vector<double> distances = quads.distances(samples);
+    std::vector<bool> back(mesh.points.size(), false);
+    bool any = false;
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      if (distances[i] <= limit) continue;
+      int polygon = -1;
+      quads.closest_point(samples[i], &polygon);
+      if (polygon < 0) continue;
+      for (const int v : mesh.faces[polygon])
+        if (moved[v]) back[v] = any = true;
+    }
+    if (!any) return round > 0;
+    const bool all = round == kMaxRestores;
+    for (std::size_t v = 0; v < mesh.points.size(); ++v)
+      if (moved[v] && (all || back[v])) {
+        mesh.points[v] = start[v];
+        moved[v] = false;
+      }
+    if (all) return true;
+  }
+}
+
 }  // namespace
 
-UntangleStats untangle(QuadMesh& mesh, const SurfaceTree& input, const std::vector<bool>& fixed,
-                       const SurfaceTree* reference) {
+UntangleStats untangle(QuadMesh& mesh, const SurfaceTree& input, const TriMesh& measured,
+                       const SurfaceTree& measured_tree, const std::vector<bool>& fixed) {
   UntangleStats stats;
   const double diagonal = bbox_diagonal(mesh.points);
   // The metrics' "half the vector area <= 1e-12 diagonal^2".
-  Untangler u{mesh, input, reference ? *reference : input, 2 * 1e-12 * diagonal * diagonal, {}, {}, mesh.points,
+  Untangler u{mesh, input, measured_tree, 2 * 1e-12 * diagonal * diagonal, {}, {}, mesh.points,
               std::vector<double>(mesh.points.size(), -1)};
   auto count = [&](int& flipped, int& degenerate) {
     flipped = degenerate = 0;
@@ -246,6 +287,21 @@ UntangleStats untangle(QuadMesh& mesh, const SurfaceTree& input, const std::vect
     bad = count(stats.flipped_after, stats.degenerate_after);
     if (int(bad.size()) >= bad_count && ++growth > kMaxGrowth) break;
     bad_count = std::min(bad_count, int(bad.size()));
+  }
+  // The moves watched the quads -> input samples around each vertex; the input -> quads maximum
+  // is watched here, over the whole mesh, once (a tree of the quads before and after).
+  if (std::find(moved.begin(), moved.end(), true) != moved.end()) {
+    const std::vector<Vec3> samples = input_samples(measured);
+    QuadMesh original = mesh;
+    original.points = u.start;
+    const double before = SurfaceTree(original).max_distance(samples);
+    if (restore_uncovered(mesh, u.start, moved, samples, before)) bad = count(stats.flipped_after, stats.degenerate_after);
+    // Putting back a vertex whose neighbours moved may turn faces again: then nothing is kept.
+    if (int(bad.size()) > stats.flipped_before + stats.degenerate_before) {
+      mesh.points = u.start;
+      std::fill(moved.begin(), moved.end(), false);
+      count(stats.flipped_after, stats.degenerate_after);
+    }
   }
   stats.moved_vertices = int(std::count(moved.begin(), moved.end(), true));
   return stats;

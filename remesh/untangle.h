@@ -29,11 +29,15 @@ struct UntangleStats {
 // edge length, and the edge midpoints and centroids around it stay within max(their distance
 // before, 0.25 mean edge) of the input (the quads -> input samples of the metrics). `fixed`
 // vertices (on sharp features; empty = none) and border vertices never move, nor vertices repeated
-// in a face. `reference`, when given, replaces `input` as the surface the faces are judged and
-// measured against (the metrics' `measured`: conditioning places the quads on a rounded surface
-// and judges them against the file's facets); vertices still land on `input`. A mesh without a bad
-// face is not touched. Deterministic (serial, index order).
-UntangleStats untangle(QuadMesh& mesh, const SurfaceTree& input, const std::vector<bool>& fixed,
-                       const SurfaceTree* reference = nullptr);
+// in a face. Faces are judged and distances measured against `measured` (its tree
+// `measured_tree`; the metrics' surface: conditioning places the quads on a rounded `input` and
+// judges them against the file's facets), while moved vertices land on `input`. Last, the input ->
+// quads samples of the metrics (`measured`'s vertices and face centroids) that came farther from
+// the quads than the largest distance before put back the moved corners of the polygon nearest
+// them, until none does (a vertex moved off a tip it sampled); if that turns more faces than
+// before, nothing is kept. A mesh without a bad face is not touched. Deterministic (serial, index
+// order).
+UntangleStats untangle(QuadMesh& mesh, const SurfaceTree& input, const TriMesh& measured,
+                       const SurfaceTree& measured_tree, const std::vector<bool>& fixed);
 
 }  // namespace qr

@@ -1246,7 +1246,7 @@ int main(int argc, char** argv) {
       const std::vector<bool> held = std::find(is_feature.begin(), is_feature.end(), 1) != is_feature.end()
                                          ? on_features(quads, mesh, mesh_tree(), is_feature, 1e-6 * diagonal)
                                          : std::vector<bool>();
-      untangled = qr::untangle(quads, build_trees().input, held, &measured_tree);
+      untangled = qr::untangle(quads, build_trees().input, measured, measured_tree, held);
       untangle_seconds = seconds_since(untangle_start);
       if (untangled->moved_vertices > 0) map.metrics.reset();
     }

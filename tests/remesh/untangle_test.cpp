@@ -46,7 +46,7 @@ TEST_CASE("untangle: a vertex dragged across its neighbour is moved back into it
   const QuadMesh before = q;
   const int folded = flipped(q, input) + quad_metrics(q).degenerate_faces;
   REQUIRE(folded > 0);
-  const UntangleStats stats = untangle(q, tree, {});
+  const UntangleStats stats = untangle(q, tree, input, tree, {});
   CHECK(stats.flipped_before + stats.degenerate_before == folded);
   CHECK(stats.flipped_after == 0);
   CHECK(stats.degenerate_after == 0);
@@ -58,7 +58,7 @@ TEST_CASE("untangle: a vertex dragged across its neighbour is moved back into it
   CHECK((q.points[v] - Vec3(3, 3, 0)).norm() < (before.points[v] - Vec3(3, 3, 0)).norm());
   // The result is the same on a second run from the same start (deterministic).
   QuadMesh again = before;
-  untangle(again, tree, {});
+  untangle(again, tree, input, tree, {});
   CHECK(again.points == q.points);
 }
 
@@ -75,7 +75,7 @@ TEST_CASE("untangle: border and fixed vertices do not move", "[untangle]") {
   fixed[held] = true;
   const QuadMesh before = q;
   REQUIRE(flipped(q, input) > 0);
-  const UntangleStats stats = untangle(q, tree, fixed);
+  const UntangleStats stats = untangle(q, tree, input, tree, fixed);
   CHECK(q.points[border] == before.points[border]);
   CHECK(q.points[held] == before.points[held]);
   for (int i = 0; i <= n; ++i) {
@@ -97,7 +97,7 @@ TEST_CASE("untangle: a mesh without a flipped face is not touched", "[untangle]"
   const SurfaceTree tree(input);
   REQUIRE(flipped(q, input) == 0);
   const QuadMesh before = q;
-  const UntangleStats stats = untangle(q, tree, {});
+  const UntangleStats stats = untangle(q, tree, input, tree, {});
   CHECK(stats.flipped_before == 0);
   CHECK(stats.moved_vertices == 0);
   CHECK(stats.rounds == 0);
@@ -113,7 +113,7 @@ TEST_CASE("untangle: decimated_knight's quads at 5000 (main's output) lose flipp
   QuadMesh q = read_quad_mesh(std::string(QR_DATA_DIR) + "/decimated_knight_quads_5000.obj");
   const QuadMetrics before = quad_metrics(q, &input, &tree);
   REQUIRE(before.flipped_faces > 0);
-  const UntangleStats stats = untangle(q, tree, {});
+  const UntangleStats stats = untangle(q, tree, input, tree, {});
   const QuadMetrics after = quad_metrics(q, &input, &tree);
   CHECK(stats.flipped_before == before.flipped_faces);
   CHECK(stats.flipped_after == after.flipped_faces);
