@@ -11,7 +11,8 @@ namespace qr {
 
 namespace {
 
-// Rounds without progress after which the region grows by one ring, and the most growths.
+// The region grows by one ring after each round that leaves no fewer bad faces than the best so
+// far, at most kMaxGrowth times (then the pass stops); at most kMaxRounds rounds in all.
 constexpr int kMaxGrowth = 3;
 constexpr int kMaxRounds = 12;
 // A move may take the samples around a vertex this many mean edges from the surface (when they were
