@@ -11,16 +11,6 @@ namespace qr {
 
 namespace {
 
-double bbox_diagonal(const std::vector<Vec3>& points) {
-  if (points.empty()) return 0;
-  Vec3 lo = points[0], hi = points[0];
-  for (const auto& p : points) {
-    lo.minimize(p);
-    hi.maximize(p);
-  }
-  return (hi - lo).norm();
-}
-
 std::vector<Vec3> mesh_points(const TriMesh& mesh) {
   std::vector<Vec3> p;
   for (auto v : mesh.vertices()) p.push_back(mesh.point(v));

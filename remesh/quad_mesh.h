@@ -18,6 +18,18 @@ inline Vec3 polygon_normal(const QuadMesh& quads, const std::vector<int>& face) 
   return n;
 }
 
+// The length of the diagonal of the bounding box of `points` (0 when empty): the scale that
+// distances are given in percent of.
+inline double bbox_diagonal(const std::vector<Vec3>& points) {
+  if (points.empty()) return 0;
+  Vec3 lo = points[0], hi = points[0];
+  for (const auto& p : points) {
+    lo.minimize(p);
+    hi.maximize(p);
+  }
+  return (hi - lo).norm();
+}
+
 // The mean of the corners of polygon `face`.
 inline Vec3 polygon_centroid(const QuadMesh& quads, const std::vector<int>& face) {
   Vec3 c(0, 0, 0);

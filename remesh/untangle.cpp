@@ -177,16 +177,6 @@ struct Untangler {
   }
 };
 
-double bbox_diagonal(const std::vector<Vec3>& points) {
-  if (points.empty()) return 0;
-  Vec3 lo = points[0], hi = points[0];
-  for (const auto& p : points) {
-    lo.minimize(p);
-    hi.maximize(p);
-  }
-  return (hi - lo).norm();
-}
-
 // The input -> quads samples of the metrics: `measured`'s vertices and face centroids.
 std::vector<Vec3> input_samples(const TriMesh& measured) {
   std::vector<Vec3> samples;

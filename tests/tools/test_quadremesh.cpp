@@ -483,6 +483,9 @@ TEST_CASE("quadremesh: every output face a quad; --keep-polygons keeps the odd f
   CHECK(q["topology"]["output"] == k["topology"]["output"]);  // chi, genus, borders, components
   CHECK(q["distances_percent_of_diagonal"]["hausdorff"].get<double>() < 1.0);
   CHECK(q["subdivision"]["valid"] == true);
+  // The untangling pass runs after it and never leaves more turned faces than it found.
+  CHECK(q["untangle"]["flipped_after"].get<int>() <= q["untangle"]["flipped_before"].get<int>());
+  CHECK(q["untangle"]["flipped_after"] == q["quad_metrics"]["flipped_faces"]);
 }
 
 TEST_CASE("quadremesh: --min-component sets which small components are dropped", "[quadremesh]") {
