@@ -8,21 +8,13 @@
 #include "remesh/subdivision.h"
 
 #include <catch2/catch.hpp>
+#include "tests/remesh/quad_grid.h"
 #include <algorithm>
 #include <cmath>
 
 using namespace qr;
 
 namespace {
-// n x n unit quads in the plane z = 0, counterclockwise about +z; cell (i, j) is face j * n + i.
-QuadMesh grid(int n) {
-  QuadMesh q;
-  for (int j = 0; j <= n; ++j)
-    for (int i = 0; i <= n; ++i) q.points.push_back(Vec3(i, j, 0));
-  for (int j = 0; j < n; ++j)
-    for (int i = 0; i < n; ++i) q.faces.push_back({j * (n + 1) + i, j * (n + 1) + i + 1, (j + 1) * (n + 1) + i + 1, (j + 1) * (n + 1) + i});
-  return q;
-}
 
 void replace(QuadMesh& q, std::vector<int> cells, const std::vector<std::vector<int>>& polygons) {
   std::sort(cells.rbegin(), cells.rend());
@@ -58,7 +50,7 @@ void check_all_quads(const QuadMesh& q, const QuadMetrics& before, const AllQuad
 
 TEST_CASE("all quads: a triangle and a pentagon three quads apart are joined by one path", "[all_quads]") {
   const int n = 10, k = 6;
-  QuadMesh q = grid(n);
+  QuadMesh q = test::quad_grid(n);
   auto L = [&](int j) { return j * (n + 1) + 5; };
   auto R = [&](int j) { return j * (n + 1) + 6; };
   // Column 5, cells 1..k, cut along slanted diagonals: a pentagon, k - 2 quads, a triangle.
@@ -86,7 +78,7 @@ TEST_CASE("all quads: a triangle and a pentagon three quads apart are joined by 
 }
 
 TEST_CASE("all quads: a lone triangle beside the border ends its path there", "[all_quads]") {
-  QuadMesh q = grid(6);
+  QuadMesh q = test::quad_grid(6);
   // A triangle glued below the bottom edge of cell (2, 0).
   q.points.push_back(Vec3(2.5, -0.5, 0));
   q.faces.push_back({3, 2, int(q.points.size()) - 1});
@@ -101,7 +93,7 @@ TEST_CASE("all quads: a lone triangle beside the border ends its path there", "[
 
 TEST_CASE("all quads: a patch of triangles inside a quad grid is paired back into the grid's squares", "[all_quads]") {
   const int n = 8;
-  QuadMesh q = grid(n);
+  QuadMesh q = test::quad_grid(n);
   std::vector<int> cells;
   std::vector<std::vector<int>> triangles;
   for (int j = 2; j < 6; ++j)

@@ -4,22 +4,13 @@
 #include "remesh/subdivision.h"
 
 #include <catch2/catch.hpp>
+#include "tests/remesh/quad_grid.h"
 #include <algorithm>
 #include <cmath>
 
 using namespace qr;
 
 namespace {
-// n x n unit quads in the plane z = 0, counterclockwise about +z; cell (i, j) is face j * n + i.
-QuadMesh grid(int n) {
-  QuadMesh q;
-  for (int j = 0; j <= n; ++j)
-    for (int i = 0; i <= n; ++i) q.points.push_back(Vec3(i, j, 0));
-  auto id = [n](int i, int j) { return j * (n + 1) + i; };
-  for (int j = 0; j < n; ++j)
-    for (int i = 0; i < n; ++i) q.faces.push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)});
-  return q;
-}
 
 // Replaces the faces `cells` by `polygons`.
 void replace(QuadMesh& q, std::vector<int> cells, const std::vector<std::vector<int>>& polygons) {
@@ -32,7 +23,7 @@ int non_quads(const QuadMetrics& m) { return m.faces - (m.faces_by_size.count(4)
 }  // namespace
 
 TEST_CASE("a triangle next to a pentagon becomes two quads, the grid regular again", "[quadrangulate]") {
-  QuadMesh q = grid(6);
+  QuadMesh q = test::quad_grid(6);
   const int n = 6;
   auto id = [n](int i, int j) { return j * (n + 1) + i; };
   // Cells (2, 3) and (3, 3) form a hexagon a b c d e f; cut it into a pentagon and a triangle.
@@ -54,7 +45,7 @@ TEST_CASE("a triangle next to a pentagon becomes two quads, the grid regular aga
 }
 
 TEST_CASE("a triangle and a pentagon a strip of quads apart are paired through the strip", "[quadrangulate]") {
-  QuadMesh q = grid(8);
+  QuadMesh q = test::quad_grid(8);
   const int n = 8;
   auto id = [n](int i, int j) { return j * (n + 1) + i; };
   // The column of cells (5, 1)..(5, 4) cut along slanted diagonals: a pentagon, a quad, a triangle
@@ -81,7 +72,7 @@ TEST_CASE("a triangle and a pentagon a strip of quads apart are paired through t
 
 TEST_CASE("large polygons are cut into quads (an odd one keeps one triangle)", "[quadrangulate]") {
   for (const int hole : {2, 3, 5}) {
-    QuadMesh q = grid(9);
+    QuadMesh q = test::quad_grid(9);
     const int n = 9;
     auto id = [n](int i, int j) { return j * (n + 1) + i; };
     // The block of hole x hole cells at (2, 2) becomes one polygon of 4 * hole sides.
@@ -107,7 +98,7 @@ TEST_CASE("large polygons are cut into quads (an odd one keeps one triangle)", "
 }
 
 TEST_CASE("a regular quad mesh is left unchanged", "[quadrangulate]") {
-  QuadMesh q = grid(5);
+  QuadMesh q = test::quad_grid(5);
   const QuadMesh before = q;
   QuadrangulateStats stats;
   improve_quads(q, &stats);

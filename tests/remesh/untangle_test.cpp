@@ -7,20 +7,12 @@
 #include "remesh/untangle.h"
 
 #include <catch2/catch.hpp>
+#include "tests/remesh/quad_grid.h"
 #include <cmath>
 
 using namespace qr;
 
 namespace {
-// n x n unit quads in the plane z = 0, counterclockwise about +z; vertex (i, j) is j * (n + 1) + i.
-QuadMesh grid(int n) {
-  QuadMesh q;
-  for (int j = 0; j <= n; ++j)
-    for (int i = 0; i <= n; ++i) q.points.push_back(Vec3(i, j, 0));
-  for (int j = 0; j < n; ++j)
-    for (int i = 0; i < n; ++i) q.faces.push_back({j * (n + 1) + i, j * (n + 1) + i + 1, (j + 1) * (n + 1) + i + 1, (j + 1) * (n + 1) + i});
-  return q;
-}
 
 // The plane z = 0 as two triangles covering [-1, n + 1]^2 (normal +z).
 TriMesh plane(int n) {
@@ -37,7 +29,7 @@ int flipped(const QuadMesh& q, const TriMesh& input) { return quad_metrics(q, &i
 
 TEST_CASE("untangle: a vertex dragged across its neighbour is moved back into its kernel", "[untangle]") {
   const int n = 6;
-  QuadMesh q = grid(n);
+  QuadMesh q = test::quad_grid(n);
   const TriMesh input = plane(n);
   const SurfaceTree tree(input);
   // Vertex (3, 3) dragged past (4, 3) and (5, 3): two quads fold over.
@@ -64,7 +56,7 @@ TEST_CASE("untangle: a vertex dragged across its neighbour is moved back into it
 
 TEST_CASE("untangle: border and fixed vertices do not move", "[untangle]") {
   const int n = 8;
-  QuadMesh q = grid(n);
+  QuadMesh q = test::quad_grid(n);
   const TriMesh input = plane(n);
   const SurfaceTree tree(input);
   // A border vertex pulled inwards past its inner neighbours, an interior vertex folded and held.
@@ -89,7 +81,7 @@ TEST_CASE("untangle: border and fixed vertices do not move", "[untangle]") {
 
 TEST_CASE("untangle: a mesh without a flipped face is not touched", "[untangle]") {
   const int n = 5;
-  QuadMesh q = grid(n);
+  QuadMesh q = test::quad_grid(n);
   // An irregular but unfolded grid: every interior vertex jittered by a fixed pattern.
   for (int j = 1; j < n; ++j)
     for (int i = 1; i < n; ++i) q.points[j * (n + 1) + i] += Vec3(0.3 * std::sin(i * 7.0 + j), 0.3 * std::cos(j * 5.0 + i), 0);
