@@ -1,10 +1,11 @@
 #include "remesh/project.h"
 #include "param/parallel_chunks.h"
 
+#include <CGAL/AABB_primitive.h>
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
-#include <CGAL/AABB_triangle_primitive.h>
 #include <CGAL/Simple_cartesian.h>
+#include <boost/iterator/counting_iterator.hpp>
 
 #include <algorithm>
 #include <array>
@@ -17,8 +18,36 @@ namespace qr {
 namespace {
 using Kernel = CGAL::Simple_cartesian<double>;
 using Triangle = Kernel::Triangle_3;
-using Iterator = std::vector<Triangle>::const_iterator;
-using Primitive = CGAL::AABB_triangle_primitive<Kernel, Iterator>;
+
+// The tree's triangles as corner indices into one point array (24 bytes a triangle and the points,
+// where CGAL's triangle primitive stores 72 and an iterator): the input's tree is built when
+// quadremesh's memory peaks (igea: 14 MB less). Triangle t's datum is made from its corners when
+// the tree asks; its reference point is its first corner, as CGAL's triangle primitive's.
+struct Triangles {
+  std::vector<Kernel::Point_3> points;
+  std::vector<std::array<int, 3>> corners;
+  Triangle operator[](int t) const {
+    const auto& c = corners[t];
+    return {points[c[0]], points[c[1]], points[c[2]]};
+  }
+};
+struct TriangleMap {
+  using key_type = int;
+  using value_type = Triangle;
+  using reference = Triangle;
+  using category = boost::readable_property_map_tag;
+  const Triangles* triangles;
+  friend Triangle get(const TriangleMap& m, int t) { return (*m.triangles)[t]; }
+};
+struct FirstCornerMap {
+  using key_type = int;
+  using value_type = Kernel::Point_3;
+  using reference = const Kernel::Point_3&;
+  using category = boost::readable_property_map_tag;
+  const Triangles* triangles;
+  friend const Kernel::Point_3& get(const FirstCornerMap& m, int t) { return m.triangles->points[m.triangles->corners[t][0]]; }
+};
+using Primitive = CGAL::AABB_primitive<int, TriangleMap, FirstCornerMap, CGAL::Tag_true, CGAL::Tag_false>;
 using Tree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, Primitive>>;
 Kernel::Point_3 to_cgal(const Vec3& p) { return {p[0], p[1], p[2]}; }
 Vec3 to_vec3(const Kernel::Point_3& p) { return Vec3(p.x(), p.y(), p.z()); }
@@ -34,13 +63,15 @@ Vec3 unit_normal(const Vec3& a, const Vec3& b, const Vec3& c) {
 // empty (the identity, and the triangle's own normal), 32 bytes a face less (35 MB at 1M faces,
 // where the tree's construction makes quadremesh's peak).
 struct SurfaceTree::Impl {
-  std::vector<Triangle> triangles;
+  Triangles triangles;
   std::vector<int> owner;  // polygon of each triangle (empty: triangle t is face t)
   std::vector<int> first;  // first triangle of each polygon, and their number at the end (empty: as owner)
   Tree tree;
   void build() {
-    if (!first.empty()) first.push_back(static_cast<int>(triangles.size()));
-    tree.insert(triangles.begin(), triangles.end());
+    const int n = static_cast<int>(triangles.corners.size());
+    if (!first.empty()) first.push_back(n);
+    tree.insert(boost::counting_iterator<int>(0), boost::counting_iterator<int>(n), TriangleMap{&triangles},
+                FirstCornerMap{&triangles});
     tree.accelerate_distance_queries();
   }
 };
@@ -48,13 +79,14 @@ struct SurfaceTree::Impl {
 // Reserved and filled without a per-face vector: at 1M faces the growing vectors took a quarter of
 // the construction (the tree itself is built at the first query).
 SurfaceTree::SurfaceTree(const TriMesh& mesh) : impl_(std::make_unique<Impl>()) {
-  impl_->triangles.reserve(mesh.n_faces());
+  Triangles& t = impl_->triangles;
+  t.points.reserve(mesh.n_vertices());
+  for (auto v : mesh.vertices()) t.points.push_back(to_cgal(mesh.point(v)));
+  t.corners.reserve(mesh.n_faces());
   for (auto f : mesh.faces()) {
     const auto h = face_halfedges(mesh, f);
     // The corners in the face-vertex circulator's order.
-    const Vec3 &a = mesh.point(mesh.to_vertex_handle(h[0])), &b = mesh.point(mesh.to_vertex_handle(h[1])),
-               &c = mesh.point(mesh.to_vertex_handle(h[2]));
-    impl_->triangles.emplace_back(to_cgal(a), to_cgal(b), to_cgal(c));
+    t.corners.push_back({mesh.to_vertex_handle(h[0]).idx(), mesh.to_vertex_handle(h[1]).idx(), mesh.to_vertex_handle(h[2]).idx()});
   }
   impl_->build();
 }
@@ -66,24 +98,21 @@ SurfaceTree::SurfaceTree(const QuadMesh& mesh) : impl_(std::make_unique<Impl>())
     for (size_t i = 0; i < face.size(); ++i)
       n += OpenMesh::cross(mesh.points[face[i]], mesh.points[face[(i + 1) % face.size()]]);
     normals_.push_back(n.norm() > 0 ? n / n.norm() : n);
-    impl_->first.push_back(static_cast<int>(impl_->triangles.size()));
+    impl_->first.push_back(static_cast<int>(impl_->triangles.corners.size()));
     for (size_t i = 1; i + 1 < face.size(); ++i) {
-      impl_->triangles.emplace_back(to_cgal(mesh.points[face[0]]), to_cgal(mesh.points[face[i]]),
-                                    to_cgal(mesh.points[face[i + 1]]));
+      impl_->triangles.corners.push_back({face[0], face[i], face[i + 1]});
       impl_->owner.push_back(int(f));
     }
   }
+  for (const Vec3& p : mesh.points) impl_->triangles.points.push_back(to_cgal(p));
   impl_->build();
 }
 
 SurfaceTree::~SurfaceTree() = default;
 
 Vec3 SurfaceTree::closest_point(const Vec3& p, int* triangle) const {
-  const auto [point, it] = impl_->tree.closest_point_and_primitive(to_cgal(p));
-  if (triangle) {
-    const int t = static_cast<int>(it - impl_->triangles.begin());
-    *triangle = impl_->owner.empty() ? t : impl_->owner[t];
-  }
+  const auto [point, t] = impl_->tree.closest_point_and_primitive(to_cgal(p));
+  if (triangle) *triangle = impl_->owner.empty() ? t : impl_->owner[t];
   return to_vec3(point);
 }
 
@@ -98,7 +127,7 @@ double SurfaceTree::polygon_distance(const Vec3& p, int polygon) const {
 
 Vec3 SurfaceTree::normal(int triangle) const {
   if (!normals_.empty()) return normals_[triangle];
-  const Triangle& t = impl_->triangles[triangle];
+  const Triangle t = impl_->triangles[triangle];
   return unit_normal(to_vec3(t.vertex(0)), to_vec3(t.vertex(1)), to_vec3(t.vertex(2)));
 }
 
@@ -114,9 +143,12 @@ double SurfaceTree::max_distance(const std::vector<Vec3>& points) const {
   // The margin covers the rounding of either distance, relative to the distances and absolute in
   // the coordinates' magnitude (as gaps() below): below it, the tree's distance is below too.
   double magnitude = 0;
-  for (const Triangle& t : impl_->triangles)
-    for (int i = 0; i < 3; ++i)
-      magnitude = std::max({magnitude, std::abs(t.vertex(i).x()), std::abs(t.vertex(i).y()), std::abs(t.vertex(i).z())});
+  const Triangles& triangles = impl_->triangles;
+  for (const auto& corners : triangles.corners)
+    for (const int c : corners) {
+      const Kernel::Point_3& q = triangles.points[c];
+      magnitude = std::max({magnitude, std::abs(q.x()), std::abs(q.y()), std::abs(q.z())});
+    }
   for (const Vec3& p : points) magnitude = std::max(magnitude, p.l8_norm());
   const double slack = 1e-12 * magnitude;
   std::array<double, chunk_count> part{};
