@@ -16,12 +16,6 @@ using namespace qr;
 
 namespace {
 
-void replace(QuadMesh& q, std::vector<int> cells, const std::vector<std::vector<int>>& polygons) {
-  std::sort(cells.rbegin(), cells.rend());
-  for (int c : cells) q.faces.erase(q.faces.begin() + c);
-  for (const auto& p : polygons) q.faces.push_back(p);
-}
-
 int non_quads(const QuadMesh& q) {
   return int(std::count_if(q.faces.begin(), q.faces.end(), [](const auto& f) { return f.size() != 4; }));
 }
@@ -59,7 +53,7 @@ TEST_CASE("all quads: a triangle and a pentagon three quads apart are joined by 
   column.push_back({L(k), R(k + 1), L(k + 1)});
   std::vector<int> cells;
   for (int j = 1; j <= k; ++j) cells.push_back(j * n + 5);
-  replace(q, cells, column);
+  test::replace_cells(q, cells, column);
   const QuadMetrics before = quad_metrics(q);
   REQUIRE(non_quads(q) == 2);
   REQUIRE(before.nonmanifold_edges == 0);
@@ -104,7 +98,7 @@ TEST_CASE("all quads: a patch of triangles inside a quad grid is paired back int
       if ((i + j) % 2) triangles.push_back({f[0], f[1], f[2]}), triangles.push_back({f[0], f[2], f[3]});
       else triangles.push_back({f[0], f[1], f[3]}), triangles.push_back({f[1], f[2], f[3]});
     }
-  replace(q, cells, triangles);
+  test::replace_cells(q, cells, triangles);
   const QuadMetrics before = quad_metrics(q);
   REQUIRE(non_quads(q) == 32);
   const AllQuadsStats stats = make_all_quads(q);

@@ -1,7 +1,9 @@
-// A plane grid of quads for the tests of the passes on finished quad meshes (quadrangulate,
+// A plane grid of quads, and faces replaced in it, for the tests of the passes on finished quad meshes (quadrangulate,
 // all quads, untangle).
 #pragma once
 #include "remesh/quad_mesh.h"
+#include <algorithm>
+#include <vector>
 
 namespace qr::test {
 
@@ -15,6 +17,13 @@ inline QuadMesh quad_grid(int n) {
   for (int j = 0; j < n; ++j)
     for (int i = 0; i < n; ++i) q.faces.push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)});
   return q;
+}
+
+// Replaces the faces `cells` of `q` by `polygons` (appended at the end of the face list).
+inline void replace_cells(QuadMesh& q, std::vector<int> cells, const std::vector<std::vector<int>>& polygons) {
+  std::sort(cells.rbegin(), cells.rend());
+  for (int c : cells) q.faces.erase(q.faces.begin() + c);
+  for (const auto& p : polygons) q.faces.push_back(p);
 }
 
 }  // namespace qr::test

@@ -12,13 +12,6 @@ using namespace qr;
 
 namespace {
 
-// Replaces the faces `cells` by `polygons`.
-void replace(QuadMesh& q, std::vector<int> cells, const std::vector<std::vector<int>>& polygons) {
-  std::sort(cells.rbegin(), cells.rend());
-  for (int c : cells) q.faces.erase(q.faces.begin() + c);
-  for (const auto& p : polygons) q.faces.push_back(p);
-}
-
 int non_quads(const QuadMetrics& m) { return m.faces - (m.faces_by_size.count(4) ? m.faces_by_size.at(4) : 0); }
 }  // namespace
 
@@ -28,7 +21,7 @@ TEST_CASE("a triangle next to a pentagon becomes two quads, the grid regular aga
   auto id = [n](int i, int j) { return j * (n + 1) + i; };
   // Cells (2, 3) and (3, 3) form a hexagon a b c d e f; cut it into a pentagon and a triangle.
   const int a = id(2, 3), b = id(3, 3), c = id(4, 3), d = id(4, 4), e = id(3, 4), f = id(2, 4);
-  replace(q, {3 * n + 2, 3 * n + 3}, {{a, b, c, d, e}, {a, e, f}});
+  test::replace_cells(q, {3 * n + 2, 3 * n + 3}, {{a, b, c, d, e}, {a, e, f}});
   const QuadMetrics before = quad_metrics(q);
   REQUIRE(non_quads(before) == 2);
   QuadrangulateStats stats;
@@ -52,7 +45,7 @@ TEST_CASE("a triangle and a pentagon a strip of quads apart are paired through t
   // and a quad (an iso-line that ends, as PGP dislocations leave them).
   auto L = [&](int j) { return id(5, j); };
   auto R = [&](int j) { return id(6, j); };
-  replace(q, {4 * n + 5, 3 * n + 5, 2 * n + 5, 1 * n + 5},
+  test::replace_cells(q, {4 * n + 5, 3 * n + 5, 2 * n + 5, 1 * n + 5},
           {{L(1), R(1), R(2), R(3), L(2)}, {L(2), R(3), R(4), L(3)}, {L(3), R(4), L(4)}, {L(4), R(4), R(5), L(5)}});
   const QuadMetrics planted = quad_metrics(q);
   REQUIRE(non_quads(planted) == 2);
@@ -83,7 +76,7 @@ TEST_CASE("large polygons are cut into quads (an odd one keeps one triangle)", "
     for (int j = 2; j < 2 + hole; ++j) loop.push_back(id(2 + hole, j));
     for (int i = 2 + hole; i > 2; --i) loop.push_back(id(i, 2 + hole));
     for (int j = 2 + hole; j > 2; --j) loop.push_back(id(2, j));
-    replace(q, cells, {loop});
+    test::replace_cells(q, cells, {loop});
     QuadrangulateStats stats;
     improve_quads(q, &stats);
     const QuadMetrics m = quad_metrics(q);
