@@ -81,6 +81,19 @@ double mean_input_to_quads(const QuadMesh& quads, const TriMesh& input) {
   return mean_percent(sum, points.size(), bbox_diagonal(points));
 }
 
+bool degenerate_face(const QuadMesh& quads, const std::vector<int>& face, double diagonal) {
+  std::vector<int> sorted = face;
+  std::sort(sorted.begin(), sorted.end());
+  return std::adjacent_find(sorted.begin(), sorted.end()) != sorted.end() ||
+         polygon_normal(quads, face).norm() / 2 <= 1e-12 * diagonal * diagonal;
+}
+
+bool flipped_face(const QuadMesh& quads, const std::vector<int>& face, const SurfaceTree& surface) {
+  int triangle = -1;
+  surface.closest_point(polygon_centroid(quads, face), &triangle);
+  return triangle >= 0 && OpenMesh::dot(polygon_normal(quads, face), surface.normal(triangle)) < 0;
+}
+
 QuadMetrics quad_metrics(const QuadMesh& quads, const TriMesh* input, const SurfaceTree* input_tree_given,
                          bool with_mean) {
   QuadMetrics m;
@@ -94,20 +107,15 @@ QuadMetrics quad_metrics(const QuadMesh& quads, const TriMesh* input, const Surf
   std::vector<double> angles;
   for (const auto& face : quads.faces) {
     ++m.faces_by_size[int(face.size())];
-    Vec3 normal(0, 0, 0);
     for (size_t i = 0; i < face.size(); ++i) {
       const int a = face[i], b = face[(i + 1) % face.size()], c = face[(i + 2) % face.size()];
       ++directed[{a, b}];
       parent[find(parent, a)] = find(parent, b);
-      normal += OpenMesh::cross(quads.points[a], quads.points[b]);
       const Vec3 u = quads.points[a] - quads.points[b], w = quads.points[c] - quads.points[b];
       if (u.norm() > 0 && w.norm() > 0)
         angles.push_back(std::acos(std::clamp(OpenMesh::dot(u, w) / (u.norm() * w.norm()), -1.0, 1.0)) * 180 / M_PI);
     }
-    std::vector<int> sorted = face;
-    std::sort(sorted.begin(), sorted.end());
-    if (std::adjacent_find(sorted.begin(), sorted.end()) != sorted.end() || normal.norm() / 2 <= 1e-12 * diag * diag)
-      ++m.degenerate_faces;
+    m.degenerate_faces += degenerate_face(quads, face, diag);
   }
   std::vector<int> valence(quads.points.size(), 0);
   std::vector<bool> on_border(quads.points.size(), false);
@@ -165,20 +173,14 @@ QuadMetrics quad_metrics(const QuadMesh& quads, const TriMesh* input, const Surf
   const SurfaceTree& input_tree = tree_of(*input, input_tree_given, own);
   const std::vector<Vec3> input_points = mesh_points(*input);
   m.diagonal = bbox_diagonal(input_points);
-  // Quads -> input from their vertices, edge midpoints and face centres. A quad's centre also
-  // tells whether it faces away from the input there; those queries (one a quad) run in chunks on
-  // the cores, counted per chunk.
+  // Quads -> input from their vertices, edge midpoints and face centres. Whether a quad faces away
+  // from the input (a query at its centre) runs in chunks on the cores, counted per chunk.
   std::vector<Vec3> samples = quads.points;
   for (const auto& [e, n] : directed) samples.push_back((quads.points[e.first] + quads.points[e.second]) / 2);
-  const std::size_t first_centre = samples.size();
   for (const auto& face : quads.faces) samples.push_back(polygon_centroid(quads, face));
   std::array<int, chunk_count> flipped_part{};
   for_each_chunk(quads.faces.size(), [&](int c, std::size_t begin, std::size_t end) {
-    for (std::size_t f = begin; f < end; ++f) {
-      int triangle = -1;
-      input_tree.closest_point(samples[first_centre + f], &triangle);
-      if (OpenMesh::dot(polygon_normal(quads, quads.faces[f]), input_tree.normal(triangle)) < 0) ++flipped_part[c];
-    }
+    for (std::size_t f = begin; f < end; ++f) flipped_part[c] += flipped_face(quads, quads.faces[f], input_tree);
   }, kTreeQueriesSerialBelow);
   for (const int n : flipped_part) m.flipped_faces += n;
   // Maxima do not depend on the order; SurfaceTree::max_distance skips the queries that cannot

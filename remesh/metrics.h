@@ -30,7 +30,16 @@ struct QuadMetrics {
   double diagonal = 0;
 };
 
-// Figures of `quads`; with `input`, also flipped faces and distances. `input_tree`, when given, is a
+// Whether polygon `face` of `quads` is degenerate: a vertex repeated, or half its vector area at
+// most 1e-12 diagonal^2 (`diagonal`: of the quads' bounding box).
+bool degenerate_face(const QuadMesh& quads, const std::vector<int>& face, double diagonal);
+
+// Whether polygon `face` of `quads` is flipped: its vector area has a negative dot product with the
+// normal of the `surface` triangle closest to its centroid.
+bool flipped_face(const QuadMesh& quads, const std::vector<int>& face, const SurfaceTree& surface);
+
+// Figures of `quads` (degenerate faces by degenerate_face); with `input`, also flipped faces
+// (flipped_face) and distances. `input_tree`, when given, is a
 // SurfaceTree of `input` (a caller that also projects onto the input builds it once: at 1M input
 // faces a tree costs about 1.3 s and 200 MB); without it one is built here. Without `with_mean`,
 // mean_input_to_quads is left 0 and the input -> quads maximum skips the queries that cannot change

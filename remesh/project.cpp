@@ -162,6 +162,14 @@ double SurfaceTree::max_distance(const std::vector<Vec3>& points) const {
   return *std::max_element(part.begin(), part.end());
 }
 
+std::vector<Vec3> surface_samples(const TriMesh& mesh) {
+  std::vector<Vec3> samples;
+  samples.reserve(mesh.n_vertices() + mesh.n_faces());
+  for (const auto v : mesh.vertices()) samples.push_back(mesh.point(v));
+  for (const auto f : mesh.faces()) samples.push_back(mesh.calc_face_centroid(f));
+  return samples;
+}
+
 void project_onto(QuadMesh& quads, const SurfaceTree& input) {
   for_each_chunk(quads.points.size(), [&](int, std::size_t begin, std::size_t end) {
     for (std::size_t v = begin; v < end; ++v) quads.points[v] = input.closest_point(quads.points[v]);
@@ -269,8 +277,8 @@ struct Gap {
   Vec3 point;   // the input point
 };
 
-// The input's vertices and face centroids farther than `tolerance` from the quads, farthest first
-// (ties in input order); `largest` receives the largest distance of all when there is such a gap,
+// The input's `samples` (surface_samples, made once per snap_to_missed_points, not per round) farther than `tolerance` from the quads, farthest first (ties in input
+// order); `largest` receives the largest distance of all when there is such a gap,
 // else a distance of at most `tolerance` (all that snap_to_missed_points compares it with needs).
 // A point closer than `tolerance` to the polygon nearest the last point queried is no gap and
 // changes no largest gap: it needs no tree query. Input points come in runs of neighbours (file
@@ -280,7 +288,7 @@ struct Gap {
 // 400k skull at 10k quads queried 150k of its 600k points in every round, now in the first round
 // only, then 0.6-2.8k. Which points are gaps, their distances and polygons (tree queries) and
 // so the moves do not depend on these bounds.
-std::vector<Gap> gaps(const QuadMesh& quads, const TriMesh& input, double tolerance, double& largest,
+std::vector<Gap> gaps(const QuadMesh& quads, const std::vector<Vec3>& samples, double tolerance, double& largest,
                       std::vector<int>& nearest) {
   const SurfaceTree tree(quads);
   std::vector<Gap> result;
@@ -293,14 +301,12 @@ std::vector<Gap> gaps(const QuadMesh& quads, const TriMesh& input, double tolera
   // In chunks on the cores (param/parallel_chunks.h), each with its own last polygon: a point the
   // bound settles is no gap whichever polygon settled it, so the gaps, in input order, are those
   // of one pass.
-  const std::size_t V = input.n_vertices(), n = V + input.n_faces();
   std::array<std::vector<Gap>, chunk_count> part;
   std::array<double, chunk_count> part_largest{};
-  for_each_chunk(n, [&](int c, std::size_t begin, std::size_t end) {
+  for_each_chunk(samples.size(), [&](int c, std::size_t begin, std::size_t end) {
     int near = -1;  // polygon nearest the last point queried
     for (std::size_t i = begin; i < end; ++i) {
-      const Vec3 p = i < V ? input.point(OpenMesh::VertexHandle(static_cast<int>(i)))
-                           : input.calc_face_centroid(OpenMesh::FaceHandle(static_cast<int>(i - V)));
+      const Vec3& p = samples[i];
       if (nearest[i] >= 0 && tree.polygon_distance(p, nearest[i]) < settled) {
         near = nearest[i];
         continue;
@@ -381,9 +387,10 @@ int snap_to_missed_points(QuadMesh& quads, const TriMesh& input, const SurfaceTr
     }
     return true;
   };
-  std::vector<int> nearest(input.n_vertices() + input.n_faces(), -1);  // gaps()' hints
+  const std::vector<Vec3> samples = surface_samples(input);
+  std::vector<int> nearest(samples.size(), -1);  // gaps()' hints
   for (int round = 0; round <= rounds; ++round) {
-    const std::vector<Gap> missed = gaps(quads, input, tolerance, largest, nearest);
+    const std::vector<Gap> missed = gaps(quads, samples, tolerance, largest, nearest);
     if (round == 0) first_largest = largest;
     if (round == rounds || missed.empty()) break;
     std::vector<bool> busy(quads.points.size(), false);  // on a face whose vertex moved this round

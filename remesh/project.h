@@ -47,6 +47,11 @@ class SurfaceTree {
 // for_each_chunk's serial_below) from this many queries on.
 inline constexpr std::size_t kTreeQueriesSerialBelow = 2048;
 
+// The points an input surface is sampled at, for its distance to the quads: its vertices, then its
+// face centroids, in index order (the metrics' input -> quads samples; snap_to_missed_points' and
+// untangle's).
+std::vector<Vec3> surface_samples(const TriMesh& mesh);
+
 // Moves every vertex to its closest point on the input surface.
 void project_onto(QuadMesh& quads, const SurfaceTree& input);
 

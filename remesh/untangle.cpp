@@ -1,4 +1,5 @@
 #include "remesh/untangle.h"
+#include "remesh/metrics.h"
 
 #include <algorithm>
 #include <array>
@@ -64,7 +65,7 @@ struct Untangler {
   QuadMesh& mesh;
   const SurfaceTree& input;
   const SurfaceTree& judged;                     // the surface the faces are judged and measured against
-  double area_floor = 0;                         // degenerate at or below this vector-area norm
+  double diagonal = 0;                           // of the quads' bounding box (degenerate_face)
   std::vector<std::vector<int>> faces_of;        // vertex -> faces around it
   std::vector<bool> still;                       // border, fixed or repeated in a face
   std::vector<Vec3> start;                       // the positions before the pass
@@ -76,13 +77,8 @@ struct Untangler {
     judged.closest_point(polygon_centroid(mesh, mesh.faces[f]), &triangle);
     return triangle < 0 ? Vec3(0, 0, 0) : judged.normal(triangle);
   }
-  bool repeated(int f) const {
-    std::vector<int> sorted = mesh.faces[f];
-    std::sort(sorted.begin(), sorted.end());
-    return std::adjacent_find(sorted.begin(), sorted.end()) != sorted.end();
-  }
-  bool degenerate(int f) const { return repeated(f) || polygon_normal(mesh, mesh.faces[f]).norm() <= area_floor; }
-  bool flipped(int f) const { return OpenMesh::dot(polygon_normal(mesh, mesh.faces[f]), face_reference(f)) < 0; }
+  bool degenerate(int f) const { return degenerate_face(mesh, mesh.faces[f], diagonal); }
+  bool flipped(int f) const { return flipped_face(mesh, mesh.faces[f], judged); }
   bool bad(int f) const { return degenerate(f) || flipped(f); }
 
   // Bad faces around v and the smallest of their areas against their input normals, relative to
@@ -177,15 +173,6 @@ struct Untangler {
   }
 };
 
-// The input -> quads samples of the metrics: `measured`'s vertices and face centroids.
-std::vector<Vec3> input_samples(const TriMesh& measured) {
-  std::vector<Vec3> samples;
-  samples.reserve(measured.n_vertices() + measured.n_faces());
-  for (const auto v : measured.vertices()) samples.push_back(measured.point(v));
-  for (const auto f : measured.faces()) samples.push_back(measured.calc_face_centroid(f));
-  return samples;
-}
-
 // Puts back the moved vertices that let an input sample get farther from the quads than any was
 // before the pass (a vertex moved off a tip it sampled): the moved corners of the polygon nearest
 // each such sample, until none is; after kMaxRestores such rounds, every vertex. Returns whether
@@ -223,9 +210,7 @@ bool restore_uncovered(QuadMesh& mesh, const std::vector<Vec3>& start, std::vect
 UntangleStats untangle(QuadMesh& mesh, const SurfaceTree& input, const TriMesh& measured,
                        const SurfaceTree& measured_tree, const std::vector<bool>& fixed) {
   UntangleStats stats;
-  const double diagonal = bbox_diagonal(mesh.points);
-  // The metrics' "half the vector area <= 1e-12 diagonal^2".
-  Untangler u{mesh, input, measured_tree, 2 * 1e-12 * diagonal * diagonal, {}, {}, mesh.points,
+  Untangler u{mesh, input, measured_tree, bbox_diagonal(mesh.points), {}, {}, mesh.points,
               std::vector<double>(mesh.points.size(), -1)};
   auto count = [&](int& flipped, int& degenerate) {
     flipped = degenerate = 0;
@@ -282,7 +267,7 @@ UntangleStats untangle(QuadMesh& mesh, const SurfaceTree& input, const TriMesh& 
   // The moves watched the quads -> input samples around each vertex; the input -> quads maximum
   // is watched here, over the whole mesh, once (a tree of the quads before and after).
   if (std::find(moved.begin(), moved.end(), true) != moved.end()) {
-    const std::vector<Vec3> samples = input_samples(measured);
+    const std::vector<Vec3> samples = surface_samples(measured);
     QuadMesh original = mesh;
     original.points = u.start;
     const double before = SurfaceTree(original).max_distance(samples);

@@ -15,10 +15,8 @@ struct UntangleStats {
   int rounds = 0;             // rounds run (each visits the region once)
 };
 
-// Moves vertices of `mesh` so that fewer faces are flipped or degenerate, by the measure of
-// remesh/metrics.cpp: a face is flipped when its vector area (polygon_normal) has a negative dot
-// product with the normal of the `input` triangle closest to its centroid, degenerate when half
-// its vector area is at most 1e-12 diagonal^2. The region is the vertices of those faces, grown by
+// Moves vertices of `mesh` so that fewer faces are flipped or degenerate, by the metrics' measure
+// (flipped_face against `measured_tree`, degenerate_face, remesh/metrics.h). The region is the vertices of those faces, grown by
 // one ring of faces after a round that fixed none (at most kMaxGrowth times). Each region vertex
 // in index order moves, within the input's tangent plane at it, to the centre of the largest
 // circle inside its kernel (the intersection of the half-planes in which each face around it

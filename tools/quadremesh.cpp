@@ -260,9 +260,7 @@ struct InputSamples {
 };
 InputSamples input_samples(const qr::TriMesh& input, const qr::SurfaceTree& mesh_tree) {
   InputSamples s;
-  s.points.reserve(input.n_vertices() + input.n_faces());
-  for (const auto v : input.vertices()) s.points.push_back(input.point(v));
-  for (const auto f : input.faces()) s.points.push_back(input.calc_face_centroid(f));
+  s.points = qr::surface_samples(input);
   s.face.assign(s.points.size(), -1);
   qr::for_each_chunk(s.points.size(), [&](int, std::size_t begin, std::size_t end) {
     for (std::size_t i = begin; i < end; ++i) mesh_tree.closest_point(s.points[i], &s.face[i]);
@@ -797,6 +795,14 @@ int main(int argc, char** argv) {
       if (!coarse_tree) coarse_tree.emplace(mesh);
       return *coarse_tree;
     };
+    // The quad vertices on sharp features of `mesh` (coarsening kept them as they are in `input`),
+    // held by the smoothing, the snapping and the untangling; without any feature edge none is,
+    // and mesh_tree() is not built for it.
+    auto held_on_features = [&](const qr::QuadMesh& quads, const std::vector<char>& is_feature) {
+      if (std::find(is_feature.begin(), is_feature.end(), 1) == is_feature.end())
+        return std::vector<bool>(quads.points.size(), false);
+      return on_features(quads, mesh, mesh_tree(), is_feature, 1e-6 * diagonal);
+    };
     // The size-field retry's input samples (face_errors), made when first asked for.
     std::optional<InputSamples> retry_samples;
     auto errors_input = [&]() -> const InputSamples& {
@@ -1025,10 +1031,6 @@ int main(int argc, char** argv) {
       const Trees& trees = build_trees();
       const qr::SurfaceTree& input_tree = trees.input;
       const qr::SurfaceTree& measured_tree = trees.measured();
-      // Features are the edges of `mesh`; coarsening kept them as they are in `input`. Without any,
-      // no vertex is held.
-      const bool has_features =
-          std::find(features.is_feature.begin(), features.is_feature.end(), 1) != features.is_feature.end();
       // Placement of an attempt's quads: projection onto the input, then (unless --no-smoothing)
       // tangential smoothing with the vertices on sharp features held, and the snapping of missed
       // tips and corners (remesh/project.h).
@@ -1036,9 +1038,7 @@ int main(int argc, char** argv) {
         const auto t = Clock::now();
         qr::project_onto(a.quads, input_tree);
         if (!no_smoothing) {
-          const std::vector<bool> fixed =
-              has_features ? on_features(a.quads, mesh, mesh_tree(), features.is_feature, 1e-6 * diagonal)
-                           : std::vector<bool>(a.quads.points.size(), false);
+          const std::vector<bool> fixed = held_on_features(a.quads, features.is_feature);
           a.feature_vertices = static_cast<int>(std::count(fixed.begin(), fixed.end(), true));
           smooth_keeping_features(a.quads, input_tree, fixed, kSmoothingRounds);
           a.snapped_vertices = qr::snap_to_missed_points(a.quads, input, input_tree, fixed, kSnapTolerance * a.h);
@@ -1243,11 +1243,8 @@ int main(int argc, char** argv) {
     double untangle_seconds = 0;
     if (!no_smoothing) {
       const auto untangle_start = Clock::now();
-      const std::vector<char>& is_feature = chosen->features.is_feature;
-      const std::vector<bool> held = std::find(is_feature.begin(), is_feature.end(), 1) != is_feature.end()
-                                         ? on_features(quads, mesh, mesh_tree(), is_feature, 1e-6 * diagonal)
-                                         : std::vector<bool>();
-      untangled = qr::untangle(quads, build_trees().input, measured, measured_tree, held);
+      untangled = qr::untangle(quads, build_trees().input, measured, measured_tree,
+                               held_on_features(quads, chosen->features.is_feature));
       untangle_seconds = seconds_since(untangle_start);
       if (untangled->moved_vertices > 0) map.metrics.reset();
     }
