@@ -59,6 +59,8 @@ constexpr double kRefineSteps[] = {0.7071067811865476, 0.5};
 // With --faces, a valid map whose face count misses the request by more than this is redone once
 // at the spacing that count calls for.
 constexpr double kCountTolerance = 0.08;
+// A map whose regions keep the input's faces gets up to this many calibrated maps (below).
+constexpr int kKeepingCalibrations = 2;
 constexpr int kSmoothingRounds = 5;
 // Quad vertices placed on conditioning's rounded surface are kept within this (% of the
 // bounding-box diagonal) of the file's facets: half the Hausdorff target, the rest for the chords.
@@ -498,6 +500,7 @@ struct MapAttempt {
   bool integrable = true;
   std::string reason;        // why it was made (kWhy..., or the error size field's step)
   bool calibration = false;  // the spacing corrected for the face count of a valid map
+  bool keeps_input = false;  // extracted with the regions it cannot cover kept as the input's faces
   std::string size_field;    // "uniform", "curvature" (--adaptive-size T) or "error"
   std::vector<double> scale; // its face_scale (empty = uniform)
   double hausdorff = -1;     // % of the diagonal after placement, when measured for the retry
@@ -509,6 +512,15 @@ struct MapAttempt {
   qr::QuadMesh quads;
   double extract_seconds = 0;
 };
+
+// The faces the user gets of `quads`: the kept output's hexagons are cut and, unless
+// --keep-polygons, every face made a quad (below), which adds faces where the polygons are.
+std::size_t delivered_faces(const qr::QuadMesh& quads, bool keep_polygons) {
+  qr::QuadMesh cut = quads;
+  qr::cut_hexagons(cut);
+  if (!keep_polygons) qr::make_all_quads(cut);
+  return cut.faces.size();
+}
 
 // Whether `candidate`, a map placed and measured like `kept`, replaces it as the map kept
 // (`counted`: its face count is within kSizedCountTolerance of --faces, or no count was asked).
@@ -980,6 +992,7 @@ int main(int argc, char** argv) {
         extract_options.keep_input_faces = true;
         for (const std::size_t i : candidates) {
           MapAttempt keeping = attempts[i];
+          keeping.keeps_input = true;
           extract(keeping);
           keeping.failure = validation_failure(keeping.extraction);
           const bool valid = keeping.extraction.valid;
@@ -1001,25 +1014,51 @@ int main(int argc, char** argv) {
       else if (attempts[kept].quads.faces.empty())
         kept = first([](const MapAttempt& a) { return !a.quads.faces.empty(); }).value_or(kept);
       // Border cells and feature strips make the count drift from area / h² (elephant_with_holes
-      // +16 %, blade +20 % at 5000 quads): one more map at the spacing that count asks for, kept when
-      // it is valid and nearer the request.
-      // (Not on a map whose regions kept the input's faces: no other spacing validated.)
-      if (!length_option->count() && attempts[kept].extraction.valid && attempts[kept].h == h &&
-          attempts[kept].reason != kWhyKeepInput) {
-        const auto miss = [&](const MapAttempt& a) { return std::abs(double(a.quads.faces.size()) / target_faces - 1); };
-        if (miss(attempts[kept]) > kCountTolerance) {
-          const double spacing = h * std::sqrt(double(attempts[kept].quads.faces.size()) / target_faces);
+      // +16 %, blade +20 % at 5000 quads): one more map at the spacing the delivered count asks
+      // for, kept when it is valid and nearer the request.
+      // A map whose regions keep the input's faces delivers many more quads than it extracts (the
+      // all-quads pass cuts those regions' triangles and polygons: boot 4933 + 712 faces became
+      // 6107 quads) and its kept regions do not scale with h: when it misses by more than
+      // kSizedCountTolerance it gets up to kKeepingCalibrations such maps, each from the nearest so
+      // far, aimed kCountTolerance inside the tolerance rather than at the request, since every
+      // widening of the quads costs distance and no size-field retry runs on such maps (boot aimed
+      // at 5000: 5210 quads, 0.86 -> 1.02 %, 27 -> 47 flipped).
+      if (!length_option->count() && attempts[kept].extraction.valid &&
+          (attempts[kept].h == h || attempts[kept].keeps_input)) {
+        const bool keeping = attempts[kept].keeps_input;
+        std::size_t kept_count = delivered_faces(attempts[kept].quads, keep_polygons);
+        const auto miss = [&](std::size_t count) { return std::abs(double(count) / target_faces - 1); };
+        const double tolerance = keeping ? kSizedCountTolerance : kCountTolerance;
+        std::optional<std::pair<double, double>> previous;  // the nearest map before: spacing, count
+        for (int round = 0; round < (keeping ? kKeepingCalibrations : 1) && miss(kept_count) > tolerance; ++round) {
+          const double aim = !keeping ? target_faces
+                             : double(kept_count) > target_faces ? target_faces * (1 + kCountTolerance)
+                                                         : target_faces * (1 - kCountTolerance);
+          double spacing = attempts[kept].h * std::sqrt(double(kept_count) / aim);
+          // After a round, count = a / h² + k through the last two maps: k, the kept regions' share,
+          // does not shrink with h (helmet at 200 quads: 313 extracted at h, 261 after two
+          // rounds of h·√(count / aim)).
+          if (previous) {
+            const double s0 = previous->first, n0 = previous->second, s1 = attempts[kept].h, n1 = double(kept_count);
+            const double a = (n0 - n1) / (1 / (s0 * s0) - 1 / (s1 * s1)), k = n1 - a / (s1 * s1);
+            if (a > 0 && aim > k) spacing = std::sqrt(a / (aim - k));
+          }
           const bool pgp = attempts[kept].pgp.has_value();
-          const std::size_t uncalibrated = kept;
+          bool nearer = false;
           for (const double nudge : {1.0, kNudgeSteps[0], kNudgeSteps[1]}) {
+            extract_options.keep_input_faces = keeping;
             MapAttempt calibrated = pgp ? pgp_attempt(spacing * nudge) : igm_attempt(spacing * nudge);
+            extract_options.keep_input_faces = false;
             calibrated.calibration = true;
+            calibrated.keeps_input = keeping;
             const bool valid = calibrated.extraction.valid;
-            const bool better = valid && miss(calibrated) < miss(attempts[uncalibrated]);
+            const std::size_t count = valid ? delivered_faces(calibrated.quads, keep_polygons) : 0;
+            nearer = valid && miss(count) < miss(kept_count);
             add(std::move(calibrated), nudge == 1.0 ? kWhyCalibration : kWhyNudge);
-            if (better) kept = attempts.size() - 1;
+            if (nearer) previous = {attempts[kept].h, double(kept_count)}, kept = attempts.size() - 1, kept_count = count;
             if (valid || pgp) break;
           }
+          if (!nearer) break;
         }
       }
       // From here on only attempts[kept] of this field's maps can still be kept or compounded on.
@@ -1062,7 +1101,7 @@ int main(int argc, char** argv) {
       // "Size field").
       place(attempts[kept]);
       if (!adaptive_option->count() && attempts[kept].igm && attempts[kept].extraction.valid &&
-          attempts[kept].reason != kWhyFiner && attempts[kept].reason != kWhyKeepInput &&
+          attempts[kept].reason != kWhyFiner && !attempts[kept].keeps_input &&
           measure(attempts[kept]) > kHausdorffTarget) {
         // Each step is one map: the error size field of the nearest attempt so far while the steps
         // get nearer; after a step that does not, the error size field of both (below); after one
@@ -1210,7 +1249,7 @@ int main(int argc, char** argv) {
       warn("the integer-grid map of " + input_path + (map.extraction.valid ? " validates" : " has quads") +
            " only at h = " + fixed(map.h, 6) + " (requested " + fixed(h, 6) + "): about " +
            fixed(h * h / (map.h * map.h), 1) + "x the quads asked for");
-    if (map.reason == kWhyKeepInput) {
+    if (map.keeps_input) {
       const auto quads = std::count_if(map.quads.faces.begin(), map.quads.faces.end(), [](const auto& f) { return f.size() == 4; });
       warn("no parameterization of " + input_path + " gives a valid quad mesh (features, cones or handles closer than a quad): " +
            std::to_string(map.extraction.input_regions) + " regions keep the input's triangles; " + std::to_string(quads) +
@@ -1400,6 +1439,7 @@ int main(int argc, char** argv) {
                          {"failure", a.failure.empty() ? validation_failure(a.extraction) : a.failure},
                          {"reason", a.reason},
                          {"calibration", a.calibration},
+                         {"keeps_input", a.keeps_input},
                          {"size_field", a.size_field},
                          {"kept", &a == &map},
                          {"hausdorff", a.hausdorff >= 0 ? nlohmann::json(a.hausdorff) : nlohmann::json()},

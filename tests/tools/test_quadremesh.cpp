@@ -276,6 +276,33 @@ TEST_CASE("quadremesh: the spacing is corrected once when the face count misses 
   CHECK(run.err.empty());  // a calibration is not a warning
 }
 
+TEST_CASE("quadremesh: a map that keeps the input's faces is calibrated on the quads it delivers", "[quadremesh]") {
+  // data/helmet.obj (genus 3, 1000 triangles) at 200 quads: its handles are thinner than a quad, no map
+  // validates, and the map at h keeps the input's triangles around them; made all quads, those
+  // regions give 362 faces for 200 asked. The spacing is corrected for the delivered count (after
+  // the all-quads pass), twice, the second time through the last two maps' counts.
+  Sandbox box("keep-calibrate");
+  const auto report = report_of(box, quoted(kData + "/helmet.obj") + " out.obj --faces 200 --report r.json --quiet");
+  const auto& attempts = report["param"]["attempts"];
+  std::vector<const nlohmann::json*> keeping;
+  for (const auto& a : attempts)
+    if (a["keeps_input"] == true) keeping.push_back(&a);
+  REQUIRE(keeping.size() >= 2);
+  CHECK((*keeping[0])["calibration"] == false);
+  for (std::size_t i = 1; i < keeping.size(); ++i) {
+    CHECK((*keeping[i])["calibration"] == true);
+    CHECK((*keeping[i])["h"].get<double>() > (*keeping[i - 1])["h"].get<double>());  // wider each round
+  }
+  const auto kept = std::find_if(attempts.begin(), attempts.end(), [](const auto& a) { return a["kept"] == true; });
+  REQUIRE(kept != attempts.end());
+  CHECK((*kept)["keeps_input"] == true);
+  CHECK((*kept)["calibration"] == true);
+  const int obtained = report["face_count"]["obtained"].get<int>();
+  CHECK(report["faces_by_size"]["4"].get<int>() == obtained);
+  CHECK(std::abs(obtained - 200) <= 0.15 * 200);
+  CHECK(report["topology"]["output"] == report["topology"]["input"]);
+}
+
 TEST_CASE("quadremesh: input corners no quad vertex sampled get one (snapping)", "[quadremesh]") {
   // decimated_knight (1000 triangles, 25 % of its edges sharper than 45 degrees) at 1000 quads:
   // the quads' vertices lie on the input but miss its polyhedral corners, which chords cut off
