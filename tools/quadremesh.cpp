@@ -821,9 +821,13 @@ int main(int argc, char** argv) {
       if (!retry_samples) retry_samples = input_samples(measured, mesh_tree());
       return *retry_samples;
     };
+    // The faces a map is counted for: what a map that keeps the input's faces delivers (its kept
+    // regions' polygons become many quads; the calibration below), what the others extract.
+    const auto counted_faces = [&](const MapAttempt& a) {
+      return a.keeps_input ? delivered_faces(a.quads, keep_polygons) : a.quads.faces.size();
+    };
     const auto within_count = [&](const MapAttempt& a) {
-      return length_option->count() ||
-             std::abs(double(a.quads.faces.size()) / target_faces - 1) <= kSizedCountTolerance;
+      return length_option->count() || std::abs(double(counted_faces(a)) / target_faces - 1) <= kSizedCountTolerance;
     };
     // A field's maps: attempts[first, end) and the one kept of them.
     struct FieldMaps {
@@ -1101,8 +1105,7 @@ int main(int argc, char** argv) {
       // "Size field").
       place(attempts[kept]);
       if (!adaptive_option->count() && attempts[kept].igm && attempts[kept].extraction.valid &&
-          attempts[kept].reason != kWhyFiner && !attempts[kept].keeps_input &&
-          measure(attempts[kept]) > kHausdorffTarget) {
+          attempts[kept].reason != kWhyFiner && measure(attempts[kept]) > kHausdorffTarget) {
         // Each step is one map: the error size field of the nearest attempt so far while the steps
         // get nearer; after a step that does not, the error size field of both (below); after one
         // that still does not, the curvature size field once, and error steps again from it when it
@@ -1142,7 +1145,7 @@ int main(int argc, char** argv) {
             face_scale = qr::error_size_field(mesh, design.frames, from.scale, errors, error_options);
             // The shrunk faces' quads come from the faces with slack, but a seamless map follows the
             // field only in part: the spacing is corrected for the count the measured map had.
-            if (!length_option->count()) spacing *= std::sqrt(double(from.quads.faces.size()) / target_faces);
+            if (!length_option->count()) spacing *= std::sqrt(double(counted_faces(from)) / target_faces);
             reason += next == Next::combined ? "error size field with the last step's misses, step "
                       : next == Next::milder ? "the last step gave no valid map: error size field shrinking by at most " +
                                                    fixed(kMilderShrink, 1) + ", step "
@@ -1155,7 +1158,12 @@ int main(int argc, char** argv) {
             reason += from.hausdorff <= kHausdorffTarget ? "quads turned over: curvature size field"
                                                          : "the error size field did not get nearer: curvature size field";
           }
+          // A map that keeps the input's faces is followed by maps extracted the same way.
+          const bool keeping = from.keeps_input;
+          extract_options.keep_input_faces = keeping;
           MapAttempt sized = igm_attempt(spacing);
+          extract_options.keep_input_faces = false;
+          sized.keeps_input = keeping;
           if (next != Next::curvature) sized.size_field = "error";
           bool better = false;
           if (sized.extraction.valid) {

@@ -276,27 +276,33 @@ TEST_CASE("quadremesh: the spacing is corrected once when the face count misses 
   CHECK(run.err.empty());  // a calibration is not a warning
 }
 
-TEST_CASE("quadremesh: a map that keeps the input's faces is calibrated on the quads it delivers", "[quadremesh]") {
-  // data/helmet.obj (genus 3, 1000 triangles) at 200 quads: its handles are thinner than a quad, no map
-  // validates, and the map at h keeps the input's triangles around them; made all quads, those
-  // regions give 362 faces for 200 asked. The spacing is corrected for the delivered count (after
-  // the all-quads pass), twice, the second time through the last two maps' counts.
+TEST_CASE("quadremesh: maps that keep the input's faces are calibrated on the quads they deliver, then retried by their error", "[quadremesh]") {
+  // data/helmet.obj (genus 3, 1000 triangles) at 200 quads: its handles are thinner than a quad,
+  // no map validates, and the map at h keeps the input's triangles around them; made all quads,
+  // those regions give 362 faces for 200 asked. The spacing is corrected for the delivered count
+  // (after the all-quads pass), twice, the second time through the last two maps' counts; the
+  // calibrated map, more than 1 % from the input, is then redone with the size fields of its error
+  // like any other map, extracted the same way.
   Sandbox box("keep-calibrate");
   const auto report = report_of(box, quoted(kData + "/helmet.obj") + " out.obj --faces 200 --report r.json --quiet");
   const auto& attempts = report["param"]["attempts"];
-  std::vector<const nlohmann::json*> keeping;
-  for (const auto& a : attempts)
-    if (a["keeps_input"] == true) keeping.push_back(&a);
-  REQUIRE(keeping.size() >= 2);
-  CHECK((*keeping[0])["calibration"] == false);
-  for (std::size_t i = 1; i < keeping.size(); ++i) {
-    CHECK((*keeping[i])["calibration"] == true);
-    CHECK((*keeping[i])["h"].get<double>() > (*keeping[i - 1])["h"].get<double>());  // wider each round
+  std::vector<const nlohmann::json*> keeping, calibrated, sized;
+  for (const auto& a : attempts) {
+    if (a["keeps_input"] != true) continue;
+    keeping.push_back(&a);
+    if (a["calibration"] == true) calibrated.push_back(&a);
+    if (a["size_field"] != "uniform") sized.push_back(&a);
   }
+  REQUIRE(keeping.size() >= 3);
+  CHECK((*keeping[0])["calibration"] == false);
+  REQUIRE(calibrated.size() == 2);
+  CHECK((*calibrated[0])["h"].get<double>() > (*keeping[0])["h"].get<double>());  // wider each round
+  CHECK((*calibrated[1])["h"].get<double>() > (*calibrated[0])["h"].get<double>());
+  CHECK(!sized.empty());
   const auto kept = std::find_if(attempts.begin(), attempts.end(), [](const auto& a) { return a["kept"] == true; });
   REQUIRE(kept != attempts.end());
   CHECK((*kept)["keeps_input"] == true);
-  CHECK((*kept)["calibration"] == true);
+  CHECK(report["distances_percent_of_diagonal"]["hausdorff"].get<double>() <= (*calibrated[1])["hausdorff"].get<double>());
   const int obtained = report["face_count"]["obtained"].get<int>();
   CHECK(report["faces_by_size"]["4"].get<int>() == obtained);
   CHECK(std::abs(obtained - 200) <= 0.15 * 200);
