@@ -1102,10 +1102,13 @@ int main(int argc, char** argv) {
       // keeps the count, compounding on the nearest attempt so far while each step gets nearer;
       // when a step does not, the curvature size field (nearer on some meshes where the error field
       // is not: skull, plane_holes) is tried, then error steps on it, at most kSizedSteps maps in all. The nearest valid map within kSizedCountTolerance of --faces is kept (docs/param.md,
-      // "Size field").
+      // "Size field"). Not on a map that keeps the input's faces and is off the count even so
+      // (cheese_genus133 at 2000 quads: 10260 faces; sized maps at its spacing are as far off, and
+      // such maps are not kept).
       place(attempts[kept]);
       if (!adaptive_option->count() && attempts[kept].igm && attempts[kept].extraction.valid &&
-          attempts[kept].reason != kWhyFiner && measure(attempts[kept]) > kHausdorffTarget) {
+          attempts[kept].reason != kWhyFiner && (!attempts[kept].keeps_input || within_count(attempts[kept])) &&
+          measure(attempts[kept]) > kHausdorffTarget) {
         // Each step is one map: the error size field of the nearest attempt so far while the steps
         // get nearer; after a step that does not, the error size field of both (below); after one
         // that still does not, the curvature size field once, and error steps again from it when it
