@@ -22,6 +22,13 @@ constexpr double kDistanceSlack = 0.25;
 // No vertex ends farther than this many of its first mean edge lengths from where it started: the
 // input points it sampled (a tip, a corner snapped onto) stay within that of the quads.
 constexpr double kMoveLimit = 0.35;
+// The joint moves (Untangler::joint): descent steps, the corner area aimed at (in squared mean
+// edges) and the weight of the squared displacement from the start (idem) in the energy.
+constexpr int kJointSteps = 40;
+constexpr double kJointMargin = 0.05;
+constexpr double kJointAnchor = 0.01;
+// A joint move may take a vertex this many of its first mean edge lengths from its start.
+constexpr double kJointLimit = 0.6;
 
 // A constraint a x + b y + c t + d >= 0 of the kernel's largest-circle programme.
 struct Constraint {
@@ -171,31 +178,231 @@ struct Untangler {
     mesh.points[v] = p0;
     return false;
   }
+
+  // The signed doubled area of the corner triangle (v, next, prev) of face f at position `at`,
+  // against normal m.
+  double corner_area(const std::vector<int>& face, std::size_t at, const Vec3& m) const {
+    const Vec3& v = mesh.points[face[at]];
+    const Vec3& next = mesh.points[face[(at + 1) % face.size()]];
+    const Vec3& prev = mesh.points[face[(at + face.size() - 1) % face.size()]];
+    return OpenMesh::dot(OpenMesh::cross(next - v, prev - v), m);
+  }
+
+  // The energy of the joint moves over `faces`: for every corner whose doubled area against its
+  // face's input normal (face_reference, at the face's current centroid) is a < kJointMargin
+  // squared `edge`s, (kJointMargin - a / edge^2)^2; plus kJointAnchor times the squared
+  // displacements of `free` from their start, in squared `edge`s (a modified-area penalty in the
+  // spirit of Escobar et al.'s untangling, with the reference normals the metrics judge by).
+  // With `gradient` (sized as mesh.points), adds the energy's gradient to it (the normals taken
+  // as constant).
+  double joint_energy(const std::vector<int>& faces, const std::vector<int>& free, double edge,
+                      std::vector<Vec3>* gradient) const {
+    const double scale = 1 / (edge * edge);
+    double energy = 0;
+    for (const int f : faces) {
+      const auto& face = mesh.faces[f];
+      const Vec3 m = face_reference(f);
+      for (std::size_t at = 0; at < face.size(); ++at) {
+        const double shortfall = kJointMargin - corner_area(face, at, m) * scale;
+        if (shortfall <= 0) continue;
+        energy += shortfall * shortfall;
+        if (!gradient) continue;
+        // d a / d v = cross(next - prev, m), d a / d next = cross(prev - v, m), d a / d prev = cross(m, next - v).
+        const int v = face[at], next = face[(at + 1) % face.size()], prev = face[(at + face.size() - 1) % face.size()];
+        const double w = -2 * shortfall * scale;
+        (*gradient)[v] += OpenMesh::cross(mesh.points[next] - mesh.points[prev], m) * w;
+        (*gradient)[next] += OpenMesh::cross(mesh.points[prev] - mesh.points[v], m) * w;
+        (*gradient)[prev] += OpenMesh::cross(m, mesh.points[next] - mesh.points[v]) * w;
+      }
+    }
+    for (const int v : free) {
+      const Vec3 d = mesh.points[v] - start[v];
+      energy += kJointAnchor * d.sqrnorm() * scale;
+      if (gradient) (*gradient)[v] += d * (2 * kJointAnchor * scale);
+    }
+    return energy;
+  }
+
+  // Among `faces`: the flipped ones, the degenerate ones, and those with a corner of negative area
+  // against their input normal.
+  std::array<int, 3> region_counts(const std::vector<int>& faces) const {
+    int flipped_faces = 0, degenerate_faces = 0, folded = 0;
+    for (const int f : faces) {
+      flipped_faces += flipped(f);
+      degenerate_faces += degenerate(f);
+      const auto& face = mesh.faces[f];
+      const Vec3 m = face_reference(f);
+      for (std::size_t at = 0; at < face.size(); ++at)
+        if (corner_area(face, at, m) < 0) {
+          ++folded;
+          break;
+        }
+    }
+    return {flipped_faces, degenerate_faces, folded};
+  }
+
+  // Moves the free vertices among `region` together, for a fold several vertices deep where no
+  // single vertex's kernel is in reach: descent on joint_energy over the faces around them, each
+  // step within the input's tangent planes, then onto the input, each vertex within kJointLimit
+  // of its first mean edge of its start, the step halved until the energy drops. Kept when those
+  // faces count fewer bad ones and no more with a negative corner (no bowtie made), every moved
+  // vertex's closest triangle faces the way it did, and their edge midpoints and centroids stay
+  // within max(before, min(0.25 mean edge, `distance_limit`)) of the input (`distance_limit`:
+  // the mesh's quads -> input maximum before the joint moves, so that it cannot grow). Returns
+  // the vertices moved (none when not kept).
+  std::vector<int> joint(const std::set<int>& region, double distance_limit) {
+    std::vector<int> free;
+    for (const int v : region)
+      if (!still[v]) free.push_back(v);
+    if (free.empty()) return {};
+    std::set<int> around;
+    double edge = 0;
+    std::vector<double> limit;
+    for (const int v : free) {
+      around.insert(faces_of[v].begin(), faces_of[v].end());
+      const double e = mean_edge(v);
+      if (reach[v] < 0) reach[v] = kMoveLimit * e;
+      limit.push_back(reach[v] / kMoveLimit * kJointLimit);
+      edge += e;
+    }
+    edge /= double(free.size());
+    if (edge <= 0) return {};
+    const std::vector<int> faces(around.begin(), around.end());
+    const auto [flipped_before, degenerate_before, folded_before] = region_counts(faces);
+    double distance_before = 0;
+    for (const int v : free) distance_before = std::max(distance_before, sample_distance(v));
+    std::vector<Vec3> before(free.size()), facing(free.size());
+    for (std::size_t i = 0; i < free.size(); ++i) {
+      before[i] = mesh.points[free[i]];
+      int triangle = -1;
+      input.closest_point(before[i], &triangle);
+      facing[i] = triangle < 0 ? Vec3(0, 0, 0) : input.normal(triangle);
+    }
+    std::vector<Vec3> gradient(mesh.points.size(), Vec3(0, 0, 0)), current(free.size());
+    double step = 0;
+    double energy = joint_energy(faces, free, edge, nullptr);
+    for (int iteration = 0; iteration < kJointSteps && energy > 0; ++iteration) {
+      for (const int v : free) gradient[v] = Vec3(0, 0, 0);
+      joint_energy(faces, free, edge, &gradient);
+      // The gradient within each vertex's tangent plane.
+      double largest = 0;
+      for (const int v : free) {
+        int triangle = -1;
+        input.closest_point(mesh.points[v], &triangle);
+        if (triangle >= 0) gradient[v] -= input.normal(triangle) * OpenMesh::dot(gradient[v], input.normal(triangle));
+        largest = std::max(largest, gradient[v].norm());
+      }
+      if (largest <= 0) break;
+      if (step == 0) step = 0.1 * edge / largest;  // the first step moves a vertex a tenth of an edge at most
+      for (std::size_t i = 0; i < free.size(); ++i) current[i] = mesh.points[free[i]];
+      bool descended = false;
+      for (int halving = 0; halving < 8 && !descended; ++halving, step /= 2) {
+        for (std::size_t i = 0; i < free.size(); ++i) {
+          const int v = free[i];
+          Vec3 q = input.closest_point(current[i] - gradient[v] * step);
+          const double away = (q - start[v]).norm();
+          if (away > limit[i]) q = input.closest_point(start[v] + (q - start[v]) * (limit[i] / away));
+          mesh.points[v] = q;
+        }
+        const double trial = joint_energy(faces, free, edge, nullptr);
+        if (trial < energy) energy = trial, descended = true;
+      }
+      if (!descended) {
+        for (std::size_t i = 0; i < free.size(); ++i) mesh.points[free[i]] = current[i];
+        break;
+      }
+      step *= 4;  // undo the last halving and try a larger step next
+    }
+    const auto [flipped_after, degenerate_after, folded_after] = region_counts(faces);
+    bool kept = flipped_after + degenerate_after < flipped_before + degenerate_before && flipped_after <= flipped_before &&
+                degenerate_after <= degenerate_before && folded_after <= folded_before;
+    double distance_after = 0;
+    for (std::size_t i = 0; kept && i < free.size(); ++i) {
+      int triangle = -1;
+      input.closest_point(mesh.points[free[i]], &triangle);
+      kept = triangle >= 0 && OpenMesh::dot(input.normal(triangle), facing[i]) > 0;
+      distance_after = std::max(distance_after, sample_distance(free[i]));
+    }
+    if (kept && distance_after <= std::max(distance_before, std::min(kDistanceSlack * edge, distance_limit))) {
+      std::vector<int> moved;
+      for (std::size_t i = 0; i < free.size(); ++i)
+        if (mesh.points[free[i]] != before[i]) moved.push_back(free[i]);
+      return moved;
+    }
+    for (std::size_t i = 0; i < free.size(); ++i) mesh.points[free[i]] = before[i];
+    return {};
+  }
 };
 
-// Puts back the moved vertices that let an input sample get farther from the quads than any was
-// before the pass (a vertex moved off a tip it sampled): the moved corners of the polygon nearest
-// each such sample, until none is; after kMaxRestores such rounds, every vertex. Returns whether
-// any vertex was put back.
-bool restore_uncovered(QuadMesh& mesh, const std::vector<Vec3>& start, std::vector<bool>& moved,
-                       const std::vector<Vec3>& samples, double before) {
+// The vertices of the `bad` faces and of `rings` rings of faces around them (`faces_of`: vertex ->
+// faces around it).
+std::set<int> grown_region(const QuadMesh& mesh, const std::vector<std::vector<int>>& faces_of, const std::vector<int>& bad,
+                           int rings) {
+  std::set<int> region;
+  for (const int f : bad) region.insert(mesh.faces[f].begin(), mesh.faces[f].end());
+  for (int ring = 0; ring < rings; ++ring) {
+    std::set<int> grown = region;
+    for (const int v : region)
+      for (const int f : faces_of[v]) grown.insert(mesh.faces[f].begin(), mesh.faces[f].end());
+    region = std::move(grown);
+  }
+  return region;
+}
+
+// `region` split into its parts connected through faces, in the order of their smallest vertex.
+std::vector<std::set<int>> clusters(const QuadMesh& mesh, const std::vector<std::vector<int>>& faces_of,
+                                    const std::set<int>& region) {
+  std::vector<std::set<int>> parts;
+  std::set<int> seen;
+  for (const int root : region) {
+    if (!seen.insert(root).second) continue;
+    std::set<int> part{root};
+    std::vector<int> stack{root};
+    while (!stack.empty()) {
+      const int v = stack.back();
+      stack.pop_back();
+      for (const int f : faces_of[v])
+        for (const int w : mesh.faces[f])
+          if (region.count(w) && seen.insert(w).second) part.insert(w), stack.push_back(w);
+    }
+    parts.push_back(std::move(part));
+  }
+  return parts;
+}
+
+// Puts back the moved vertices that let an input sample get farther from the quads than `before`
+// (a vertex moved off a tip it sampled): the moved corners of the polygon nearest each such
+// sample, or when it has none and `rings` > 0 (a joint move opened the gap from further away) the
+// moved vertices of the faces within `rings` rings of it (`faces_of`: vertex -> faces around it),
+// back to `start`, until no sample is farther; after kMaxRestores such rounds, or when a far
+// sample has no moved vertex within `rings` rings, every vertex. Returns whether any vertex was
+// put back.
+bool restore_uncovered(QuadMesh& mesh, const std::vector<std::vector<int>>& faces_of, const std::vector<Vec3>& start,
+                       std::vector<bool>& moved, const std::vector<Vec3>& samples, double before, int rings) {
   constexpr int kMaxRestores = 8;
   const double limit = before * (1 + 1e-9);  // the two trees' roundings
   for (int round = 0;; ++round) {
     const SurfaceTree quads(mesh);
     const std::vector<double> distances = quads.distances(samples);
     std::vector<bool> back(mesh.points.size(), false);
-    bool any = false;
+    bool any = false, unexplained = false;
     for (std::size_t i = 0; i < samples.size(); ++i) {
       if (distances[i] <= limit) continue;
       int polygon = -1;
       quads.closest_point(samples[i], &polygon);
       if (polygon < 0) continue;
+      bool found = false;
       for (const int v : mesh.faces[polygon])
-        if (moved[v]) back[v] = any = true;
+        if (moved[v]) back[v] = found = true;
+      if (!found && rings > 0) {
+        for (const int v : grown_region(mesh, faces_of, {polygon}, rings))
+          if (moved[v]) back[v] = found = true;
+        unexplained = unexplained || !found;
+      }
+      any = any || found;
     }
-    if (!any) return round > 0;
-    const bool all = round == kMaxRestores;
+    if (!any && !unexplained) return round > 0;
+    const bool all = round == kMaxRestores || unexplained;
     for (std::size_t v = 0; v < mesh.points.size(); ++v)
       if (moved[v] && (all || back[v])) {
         mesh.points[v] = start[v];
@@ -249,16 +456,7 @@ UntangleStats untangle(QuadMesh& mesh, const SurfaceTree& input, const TriMesh& 
   int bad_count = int(bad.size());
   while (stats.rounds < kMaxRounds && !bad.empty()) {
     ++stats.rounds;
-    // The region: the bad faces' vertices and `growth` rings of faces around them.
-    std::set<int> region;
-    for (const int f : bad) region.insert(mesh.faces[f].begin(), mesh.faces[f].end());
-    for (int ring = 0; ring < growth; ++ring) {
-      std::set<int> grown = region;
-      for (const int v : region)
-        for (const int f : u.faces_of[v]) grown.insert(mesh.faces[f].begin(), mesh.faces[f].end());
-      region = std::move(grown);
-    }
-    for (const int v : region)
+    for (const int v : grown_region(mesh, u.faces_of, bad, growth))
       if (!u.still[v] && u.move(v)) moved[v] = true;
     bad = count(stats.flipped_after, stats.degenerate_after);
     if (int(bad.size()) >= bad_count && ++growth > kMaxGrowth) break;
@@ -266,17 +464,56 @@ UntangleStats untangle(QuadMesh& mesh, const SurfaceTree& input, const TriMesh& 
   }
   // The moves watched the quads -> input samples around each vertex; the input -> quads maximum
   // is watched here, over the whole mesh, once (a tree of the quads before and after).
+  std::vector<Vec3> samples;
   if (std::find(moved.begin(), moved.end(), true) != moved.end()) {
-    const std::vector<Vec3> samples = surface_samples(measured);
+    samples = surface_samples(measured);
     QuadMesh original = mesh;
     original.points = u.start;
     const double before = SurfaceTree(original).max_distance(samples);
-    if (restore_uncovered(mesh, u.start, moved, samples, before)) bad = count(stats.flipped_after, stats.degenerate_after);
+    if (restore_uncovered(mesh, u.faces_of, u.start, moved, samples, before, 0)) bad = count(stats.flipped_after, stats.degenerate_after);
     // Putting back a vertex whose neighbours moved may turn faces again: then nothing is kept.
     if (int(bad.size()) > stats.flipped_before + stats.degenerate_before) {
       mesh.points = u.start;
       std::fill(moved.begin(), moved.end(), false);
-      count(stats.flipped_after, stats.degenerate_after);
+      bad = count(stats.flipped_after, stats.degenerate_after);
+    }
+  }
+  // The folds left: each cluster of bad faces sharing vertices moves jointly (Untangler::joint),
+  // with one ring of faces around it, then two. Kept only when fewer faces are bad in all and
+  // neither distance of the metrics grows: the quads -> input samples of each cluster stay within
+  // the farthest of the whole mesh, and the input -> quads samples that got farther than the
+  // farthest put back the joint moves around them, as above.
+  if (!bad.empty()) {
+    const std::vector<Vec3> single = mesh.points;  // after the single-vertex moves
+    const std::vector<bool> moved_single = moved;
+    const int bad_single = int(bad.size());
+    const int flipped_single = stats.flipped_after, degenerate_single = stats.degenerate_after;
+    std::vector<Vec3> quad_samples = single;
+    for (const auto& face : mesh.faces) {
+      for (std::size_t i = 0; i < face.size(); ++i) quad_samples.push_back((single[face[i]] + single[face[(i + 1) % face.size()]]) / 2);
+      quad_samples.push_back(polygon_centroid(mesh, face));  // (mesh.points are `single` here)
+    }
+    const double farthest = measured_tree.max_distance(quad_samples);
+    std::vector<bool> moved_jointly(mesh.points.size(), false);
+    for (int rings = 1; rings <= 2 && !bad.empty(); ++rings) {
+      for (const std::set<int>& region : clusters(mesh, u.faces_of, grown_region(mesh, u.faces_of, bad, rings)))
+        for (const int v : u.joint(region, farthest)) moved_jointly[v] = true;
+      bad = count(stats.flipped_after, stats.degenerate_after);
+    }
+    if (std::find(moved_jointly.begin(), moved_jointly.end(), true) != moved_jointly.end()) {
+      if (samples.empty()) samples = surface_samples(measured);
+      QuadMesh original = mesh;
+      original.points = single;
+      const double before = SurfaceTree(original).max_distance(samples);
+      if (restore_uncovered(mesh, u.faces_of, single, moved_jointly, samples, before, 2))
+        bad = count(stats.flipped_after, stats.degenerate_after);
+    }
+    if (int(bad.size()) < bad_single && stats.flipped_after <= flipped_single && stats.degenerate_after <= degenerate_single) {
+      for (std::size_t v = 0; v < moved.size(); ++v) moved[v] = moved[v] || moved_jointly[v];
+    } else {
+      mesh.points = single;
+      moved = moved_single;
+      stats.flipped_after = flipped_single, stats.degenerate_after = degenerate_single;
     }
   }
   stats.moved_vertices = int(std::count(moved.begin(), moved.end(), true));

@@ -33,8 +33,16 @@ struct UntangleStats {
 // quads samples of the metrics (`measured`'s vertices and face centroids) that came farther from
 // the quads than the largest distance before put back the moved corners of the polygon nearest
 // them, until none does (a vertex moved off a tip it sampled); if that turns more faces than
-// before, nothing is kept. A mesh without a bad face is not touched. Deterministic (serial, index
-// order).
+// before, nothing is kept. Then the folds left (several vertices deep, no single vertex's kernel
+// in reach): each cluster of bad faces with one ring of faces around it, then two, moves jointly by
+// descent on a penalty of the corners' areas below a margin (against the faces' input normals,
+// each step in the tangent planes then onto the input, each vertex within 0.6 of its first mean
+// edge of its start), kept when its faces count fewer flipped + degenerate ones, none more of
+// either, none more with a negative corner (no bowtie), and its samples stay within max(before,
+// min(0.25 mean edge, the mesh's quads -> input maximum)); the input -> quads samples that then
+// got farther put back the joint moves within two rings of them; the joint moves stay only when
+// the mesh then counts fewer bad faces. A mesh without a bad face is not touched. Deterministic
+// (serial, index order).
 UntangleStats untangle(QuadMesh& mesh, const SurfaceTree& input, const TriMesh& measured,
                        const SurfaceTree& measured_tree, const std::vector<bool>& fixed);
 

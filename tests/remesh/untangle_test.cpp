@@ -115,3 +115,32 @@ TEST_CASE("untangle: decimated_knight's quads at 5000 (main's output) lose flipp
   CHECK(after.faces_by_size == before.faces_by_size);
   CHECK(after.euler == before.euler);
 }
+
+TEST_CASE("untangle: a fold two vertices deep opens by the joint moves", "[untangle]") {
+  const int n = 8;
+  QuadMesh q = test::quad_grid(n);
+  const TriMesh input = plane(n);
+  const SurfaceTree tree(input);
+  // Vertices (2..4, 4) pulled 1.7 down, below row 3: the quads between the two rows fold over, and
+  // each pulled vertex alone cannot go back past row 3 within its move limit while its neighbours
+  // stay (the single-vertex moves left 2 of the 2 flipped).
+  for (int i = 2; i <= 4; ++i) q.points[4 * (n + 1) + i] += Vec3(0, -1.7, 0);
+  const QuadMesh before = q;
+  REQUIRE(flipped(q, input) == 2);
+  const UntangleStats stats = untangle(q, tree, input, tree, {});
+  CHECK(stats.flipped_before == 2);
+  CHECK(stats.flipped_after == 0);
+  CHECK(flipped(q, input) == 0);
+  CHECK(quad_metrics(q).degenerate_faces == 0);
+  // No corner folded (no bowtie left or made), every vertex on the plane, borders where they were.
+  for (const auto& face : q.faces)
+    for (std::size_t at = 0; at < face.size(); ++at) {
+      const Vec3 v = q.points[face[at]], next = q.points[face[(at + 1) % 4]], prev = q.points[face[(at + 3) % 4]];
+      CHECK(OpenMesh::cross(next - v, prev - v)[2] > 0);
+    }
+  for (const Vec3& p : q.points) CHECK(std::abs(p[2]) < 1e-12);
+  for (int i = 0; i <= n; ++i) CHECK(q.points[i] == before.points[i]);
+  QuadMesh again = before;
+  untangle(again, tree, input, tree, {});
+  CHECK(again.points == q.points);
+}
