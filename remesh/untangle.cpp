@@ -29,6 +29,11 @@ constexpr double kJointMargin = 0.05;
 constexpr double kJointAnchor = 0.01;
 // A joint move may take a vertex this many of its first mean edge lengths from its start.
 constexpr double kJointLimit = 0.6;
+// The joint moves' regions: the clusters of bad faces with 0, 1, ..., kJointRings rings of faces
+// around them, that sequence kJointPasses times (a second pass: tower_holes 18 -> 14 flipped at
+// 5000 quads, a third changed nothing on 11 meshes).
+constexpr int kJointRings = 2;
+constexpr int kJointPasses = 2;
 
 // A constraint a x + b y + c t + d >= 0 of the kernel's largest-circle programme.
 struct Constraint {
@@ -479,7 +484,7 @@ UntangleStats untangle(QuadMesh& mesh, const SurfaceTree& input, const TriMesh& 
     }
   }
   // The folds left: each cluster of bad faces sharing vertices moves jointly (Untangler::joint),
-  // with one ring of faces around it, then two. Kept only when fewer faces are bad in all and
+  // alone, then with one ring of faces around it, then two, twice over. Kept only when fewer faces are bad in all and
   // neither distance of the metrics grows: the quads -> input samples of each cluster stay within
   // the farthest of the whole mesh, and the input -> quads samples that got farther than the
   // farthest put back the joint moves around them, as above.
@@ -495,11 +500,12 @@ UntangleStats untangle(QuadMesh& mesh, const SurfaceTree& input, const TriMesh& 
     }
     const double farthest = measured_tree.max_distance(quad_samples);
     std::vector<bool> moved_jointly(mesh.points.size(), false);
-    for (int rings = 1; rings <= 2 && !bad.empty(); ++rings) {
-      for (const std::set<int>& region : clusters(mesh, u.faces_of, grown_region(mesh, u.faces_of, bad, rings)))
-        for (const int v : u.joint(region, farthest)) moved_jointly[v] = true;
-      bad = count(stats.flipped_after, stats.degenerate_after);
-    }
+    for (int pass = 0; pass < kJointPasses; ++pass)
+      for (int rings = 0; rings <= kJointRings && !bad.empty(); ++rings) {
+        for (const std::set<int>& region : clusters(mesh, u.faces_of, grown_region(mesh, u.faces_of, bad, rings)))
+          for (const int v : u.joint(region, farthest)) moved_jointly[v] = true;
+        bad = count(stats.flipped_after, stats.degenerate_after);
+      }
     if (std::find(moved_jointly.begin(), moved_jointly.end(), true) != moved_jointly.end()) {
       if (samples.empty()) samples = surface_samples(measured);
       QuadMesh original = mesh;

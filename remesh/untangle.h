@@ -34,7 +34,7 @@ struct UntangleStats {
 // the quads than the largest distance before put back the moved corners of the polygon nearest
 // them, until none does (a vertex moved off a tip it sampled); if that turns more faces than
 // before, nothing is kept. Then the folds left (several vertices deep, no single vertex's kernel
-// in reach): each cluster of bad faces with one ring of faces around it, then two, moves jointly by
+// in reach): each cluster of bad faces alone, with one ring of faces, then two (twice), moves jointly by
 // descent on a penalty of the corners' areas below a margin (against the faces' input normals,
 // each step in the tangent planes then onto the input, each vertex within 0.6 of its first mean
 // edge of its start), kept when its faces count fewer flipped + degenerate ones, none more of
