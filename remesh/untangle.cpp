@@ -500,12 +500,15 @@ UntangleStats untangle(QuadMesh& mesh, const SurfaceTree& input, const TriMesh& 
     }
     const double farthest = measured_tree.max_distance(quad_samples);
     std::vector<bool> moved_jointly(mesh.points.size(), false);
-    for (int pass = 0; pass < kJointPasses; ++pass)
+    // A pass after one that fixed nothing would repeat it.
+    for (int pass = 0, bad_before_pass = bad_single + 1; pass < kJointPasses && int(bad.size()) < bad_before_pass; ++pass) {
+      bad_before_pass = int(bad.size());
       for (int rings = 0; rings <= kJointRings && !bad.empty(); ++rings) {
         for (const std::set<int>& region : clusters(mesh, u.faces_of, grown_region(mesh, u.faces_of, bad, rings)))
           for (const int v : u.joint(region, farthest)) moved_jointly[v] = true;
         bad = count(stats.flipped_after, stats.degenerate_after);
       }
+    }
     if (std::find(moved_jointly.begin(), moved_jointly.end(), true) != moved_jointly.end()) {
       if (samples.empty()) samples = surface_samples(measured);
       QuadMesh original = mesh;
