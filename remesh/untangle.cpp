@@ -484,10 +484,10 @@ UntangleStats untangle(QuadMesh& mesh, const SurfaceTree& input, const TriMesh& 
     }
   }
   // The folds left: each cluster of bad faces sharing vertices moves jointly (Untangler::joint),
-  // alone, then with one ring of faces around it, then two, twice over. Kept only when fewer faces are bad in all and
-  // neither distance of the metrics grows: the quads -> input samples of each cluster stay within
-  // the farthest of the whole mesh, and the input -> quads samples that got farther than the
-  // farthest put back the joint moves around them, as above.
+  // alone, then with one ring of faces around it, then two, twice over. Kept only when fewer faces
+  // are bad in all and neither distance of the metrics grows: the quads -> input samples of each
+  // cluster stay within the farthest of the whole mesh, and the input -> quads samples that got
+  // farther than the farthest put back the joint moves around them, as above.
   if (!bad.empty()) {
     const std::vector<Vec3> single = mesh.points;  // after the single-vertex moves
     const std::vector<bool> moved_single = moved;
