@@ -539,6 +539,42 @@ class Editor {
     }
   }
 
+  // Whether a dual path that turns in quad g between its edges `shared` (the one g shares with
+  // triangle t) and `other`, about their common corner v, can instead merge t into g: when v is
+  // off the border in five faces and the shared edge's other end w off it in four. The union is the
+  // pentagon (w, .., v, ..) whose corner w (now in three faces) lies opposite `other`: the path's
+  // midpoint there, cut to w, brings w back to four, and v drops to four — the triangle's +1/4 and
+  // v's -1/4 cancel, where the split path leaves v's valence 5, a valence 3 at the triangle's
+  // midpoint and a 3/5 pair at the turn. Neither face may be turned, nor their union where they
+  // are not.
+  bool absorbs(const SurfaceTree* surface, int t, int g, int shared, int other) const {
+    const auto& p = mesh_.faces[g];
+    if (p.size() != 4 || !alive_[t] || mesh_.faces[t].size() != 3) return false;
+    const int v = other == (shared + 1) % 4 ? p[(shared + 1) % 4] : p[shared];
+    const int w = v == p[shared] ? p[(shared + 1) % 4] : p[shared];
+    if (face_of(p[(shared + 1) % 4], p[shared]) != t) return false;
+    if (border(v) || faces_of_[v].size() != 5 || border(w) || faces_of_[w].size() != 4) return false;
+    for (int x : mesh_.faces[t])
+      if (x != v && x != w && std::count(p.begin(), p.end(), x)) return false;
+    Patch patch;
+    if (!make_patch({std::min(t, g), std::max(t, g)}, patch) || !patch.interior.empty() || patch.loop.size() != 5) return false;
+    return turned(surface, {patch.loop, mesh_.faces[t], p}) == 0;
+  }
+
+  // The corner of quad g that a dual path turning in it (entered by edge e, leaving by the adjacent
+  // edge j) can bring from valence 3 to 4, or -1: the far end of the entry edge or of the exit edge
+  // (off the border, in three faces, not in `taken`). The cut from that corner to the opposite
+  // midpoint leaves the valence 3 on the other midpoint and no 5: the turn costs no irregular
+  // vertex, where it otherwise leaves a 3/5 pair.
+  int turn_corner(int g, int e, int j, const std::set<int>& taken) const {
+    const auto& p = mesh_.faces[g];
+    if (p.size() != 4) return -1;
+    const bool left = j == (e + 1) % 4;  // the turn's inner corner is p[e + 1], else p[e]
+    for (int v : {left ? p[e] : p[(e + 1) % 4], left ? p[(e + 2) % 4] : p[(e + 3) % 4]})
+      if (!border(v) && faces_of_[v].size() == 3 && !taken.count(v)) return v;
+    return -1;
+  }
+
   // Joins each odd face (in face order) to the cheapest unpaired odd face or border edge by a dual
   // path (Dijkstra over (face, edge entered by) states) and splits the edges crossed an odd number
   // of times at their midpoints. A step into a face costs kStepCost; leaving an even face by any
@@ -546,20 +582,29 @@ class Editor {
   // valence 3 and a valence 5 where a straight one leaves none); entering a face turned against
   // the surface adds kFoldedCost (its halves would stay turned). A border end serves one odd face
   // where a path to another serves two: its cost counts kBorderFactor times (the border takes the
-  // odd one out, and odd faces near it).
+  // odd one out, and odd faces near it). A turn at a `turn_corner` costs nothing (each such corner
+  // serves one turn). A turn next to an end triangle that `absorbs` instead subtracts kTurnCost
+  // (two irregular vertices fewer than a straight end: the bonus makes the search label-correcting,
+  // states are expanded again when reached cheaper); its triangle is then merged into the quad,
+  // whose shared edge is not split, and both are closed to later paths. Quads crossed by an
+  // earlier path get neither (their cut is no longer the one costed).
   void split_dual_paths(const SurfaceTree* surface, AllQuadsStats& out) {
     const int n = int(mesh_.faces.size());
-    std::vector<bool> paired(n, false);
+    std::vector<bool> paired(n, false), used(n, false), closed(n, false);
     std::map<std::uint64_t, int> crossings;  // undirected edge (low, high) -> paths across it, mod 2
     auto cross = [&](int a, int b) { crossings[key(std::min(a, b), std::max(a, b))] ^= 1; };
     std::vector<bool> folded(n, false);
     for (int f = 0; f < n; ++f) folded[f] = alive_[f] && turned(surface, {mesh_.faces[f]}) > 0;
+    std::vector<std::pair<int, int>> merges;  // (triangle, quad)
+    std::set<int> taken;                      // valence-3 corners a turn already brings to four
     using State = std::pair<int, int>;                 // face, index of the edge it was entered by
     using Item = std::tuple<int, int, int, int>;       // cost, kind (0: a face, 1: a border end), face, edge
     struct Reached {
       int cost;
       State from;
-      int a, b;  // the edge crossed
+      int a, b;           // the edge crossed
+      int merge = -1;     // a triangle merged into `from`'s quad instead of crossing into it or out
+      int corner = -1;    // a valence-3 corner of `from`'s quad the turn there brings to four
     };
     for (int f = 0; f < n; ++f) {
       if (!alive_[f] || mesh_.faces[f].size() % 2 == 0 || paired[f]) continue;
@@ -585,10 +630,12 @@ class Editor {
         }
         const auto& p = mesh_.faces[g];
         const int m = int(p.size());
+        const bool from_start = e >= 0 && reached.at({g, e}).from == State{f, -1};
         for (int j = 0; j < m; ++j) {
           if (j == e) continue;
           const int a = p[j], b = p[(j + 1) % m], h = face_of(b, a);
-          int cost = c + kStepCost + (e >= 0 && m % 2 == 0 && j != (e + m / 2) % m ? kTurnCost : 0);
+          const bool turn = e >= 0 && m % 2 == 0 && j != (e + m / 2) % m;
+          int cost = c + kStepCost + (turn ? kTurnCost : 0);
           if (h < 0) {
             const auto it = border_end.find({g, j});
             if (it == border_end.end() || kBorderFactor * cost < it->second.first) {
@@ -597,13 +644,22 @@ class Editor {
             }
             continue;
           }
+          if (closed[h]) continue;
           const bool target = mesh_.faces[h].size() % 2 == 1 && !paired[h];
           if (folded[h] && !target) cost += kFoldedCost;
+          int merge = -1;
+          if (turn && !used[g] && !folded[g]) {
+            if (from_start && absorbs(surface, f, g, e, j)) merge = f;
+            else if (target && absorbs(surface, h, g, j, e)) merge = h;
+          }
+          if (merge >= 0) cost -= 2 * kTurnCost;
+          const int corner = turn && merge < 0 && !used[g] ? turn_corner(g, e, j, taken) : -1;
+          if (corner >= 0) cost -= kTurnCost;
           const auto& q = mesh_.faces[h];
           const State s{h, int(std::find(q.begin(), q.end(), b) - q.begin())};  // q[k] = b, q[k + 1] = a
           const auto it = reached.find(s);
           if (it == reached.end() || cost < it->second.cost) {
-            reached[s] = {cost, {g, e}, a, b};
+            reached[s] = {cost, {g, e}, a, b, merge, corner};
             queue.push({cost, 0, s.first, s.second});
           }
         }
@@ -617,11 +673,39 @@ class Editor {
         paired[end->first] = true;
         ++out.paths;
       }
+      // The path's steps from its end back to f: edges[k] lies between faces[k] and faces[k + 1].
+      std::vector<std::pair<int, int>> edges;
+      std::vector<int> faces{end->first};
+      std::vector<std::tuple<size_t, int, int>> path_merges;  // (edge not crossed, triangle, quad)
       for (State s = *end; s.first != f || s.second != -1;) {
         const Reached& r = reached.at(s);
-        cross(r.a, r.b);
+        edges.push_back({r.a, r.b});
+        faces.push_back(r.from.first);
+        // The quad is the face stepped from; at the start the edge into it (the next step back)
+        // is the one not crossed, at the end the one out of it.
+        if (r.merge >= 0) path_merges.push_back({r.merge == f ? edges.size() : edges.size() - 1, r.merge, r.from.first});
+        if (r.corner >= 0) taken.insert(r.corner);
         s = r.from;
       }
+      std::vector<bool> skip(edges.size(), false);
+      for (const auto& [i, t, g] : path_merges) {
+        // The search may have reached the quad again by another way since: then the path does not
+        // touch the triangle there, or passes the quad twice, and its edges are crossed as usual.
+        const bool at_end = t == f ? i + 1 == edges.size() && faces[i + 1] == f : i == 0 && faces[0] == t;
+        if (!at_end || faces[i + (t == f ? 0 : 1)] != g || std::count(faces.begin(), faces.end(), g) != 1) continue;
+        skip[i] = true;
+        merges.push_back({t, g});
+        closed[t] = closed[g] = true;
+      }
+      for (size_t i = 0; i < edges.size(); ++i)
+        if (!skip[i]) cross(edges[i].first, edges[i].second);
+      for (int g : faces) used[g] = true;
+    }
+    for (const auto& [t, g] : merges) {
+      Patch patch;
+      make_patch({std::min(t, g), std::max(t, g)}, patch);
+      apply(patch, Choice{0, 0, {patch.loop}});
+      ++out.absorbed_corners;
     }
     std::unordered_map<std::uint64_t, int> midpoint;  // directed edge (both ways) -> new vertex
     for (const auto& [edge, odd] : crossings) {

@@ -43,6 +43,7 @@ struct AllQuadsStats {
   int merged_pairs = 0;      // pairs of adjacent odd faces merged into one even polygon
   int paths = 0;             // dual paths between two odd faces
   int border_paths = 0;      // dual paths from an odd face to a border edge
+  int absorbed_corners = 0;  // end triangles merged into the quad their path turns in (valence-5 corner)
   int edges_split = 0;       // edges split at their midpoint (crossed by an odd number of paths)
   int polygons_cut = 0;      // even polygons of 6 or more sides cut into quads by diagonals
   int fans = 0;              // even polygons cut into quads around a new centre vertex
@@ -54,10 +55,14 @@ struct AllQuadsStats {
 // Makes every face of `mesh` (manifold, consistently oriented) a quad, accepting the irregular
 // vertices that takes. Adjacent odd faces are merged first (pairs whose union is a simple even
 // polygon, two triangles into an unfolded quad best-shaped first); each remaining odd face is
-// joined by the shortest dual path (breadth-first, through any faces) to the nearest unpaired odd
-// face or, failing a nearer one, to a border edge; every edge crossed by an odd number of paths is
+// joined by the cheapest dual path (Dijkstra over steps, turns and folded faces, through any faces)
+// to an unpaired odd face or to a border edge; every edge crossed by an odd number of paths is
 // split at its midpoint, so each face on a path gains two corners and each end one: all faces are
-// then even. Every polygon that is not a quad is cut into quads by its best diagonals (the
+// then even. A turn in a quad with a valence-3 corner at the end of its entry or exit edge costs
+// nothing (the cut brings that corner to four). A triangle with a corner of valence 5 whose path
+// turns about that corner in the next quad is merged into that quad instead of split: its +1/4
+// and the corner's -1/4 cancel, where the split leaves the 5 and a valence 3 at the midpoint.
+// Every polygon that is not a quad is cut into quads by its best diagonals (the
 // enumeration of improve_quads, its vertex and fold costs: a triangle's end leaves one valence-3
 // vertex, a pentagon's one valence 5), or, where no diagonals keep it unfolded and oriented, into
 // a fan of quads around a new vertex at its centroid. New points are projected onto `surface`

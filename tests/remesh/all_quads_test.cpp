@@ -71,6 +71,43 @@ TEST_CASE("all quads: a triangle and a pentagon three quads apart are joined by 
   CHECK(m.angle_min > 10);  // no sliver (the planted column itself has 45-degree corners)
 }
 
+TEST_CASE("all quads: a triangle whose path turns about its valence-5 corner is merged, leaving no irregular vertex there", "[all_quads]") {
+  // The column of the first case, three cells from the right border and far from the others: its
+  // pentagon (bottom) pairs with the border below; its triangle's corner R(k + 1) has valence 5.
+  // The triangle's cheapest way out is to the right border, turning about that corner in the cell
+  // above or below it: merged into that cell, the triangle's +1/4 and the corner's -1/4 cancel.
+  // (Splitting the path instead, up to the top border, left R(k + 1) at 5 and a 3 at the midpoint.)
+  const int n = 14, k = 8, c = n - 3;
+  QuadMesh q = test::quad_grid(n);
+  auto L = [&](int j) { return j * (n + 1) + c; };
+  auto R = [&](int j) { return j * (n + 1) + c + 1; };
+  std::vector<std::vector<int>> column{{L(1), R(1), R(2), R(3), L(2)}};
+  for (int j = 2; j < k; ++j) column.push_back({L(j), R(j + 1), R(j + 2), L(j + 1)});
+  column.push_back({L(k), R(k + 1), L(k + 1)});
+  std::vector<int> cells;
+  for (int j = 1; j <= k; ++j) cells.push_back(j * n + c);
+  test::replace_cells(q, cells, column);
+  const QuadMetrics before = quad_metrics(q);
+  REQUIRE(non_quads(q) == 2);
+  REQUIRE(before.interior_valence.at(5) == 1);  // R(k + 1)
+  const Vec3 centre = polygon_centroid(q, column.back());
+  const AllQuadsStats stats = make_all_quads(q);
+  check_all_quads(q, before, stats);
+  CHECK(stats.absorbed_corners == 1);
+  CHECK(stats.border_paths == 2);
+  CHECK(turned(q, [](const Vec3&) { return Vec3(0, 0, 1); }) == 0);
+  // Every vertex within two cells of the triangle is regular (4 faces inside, 2 on the border).
+  std::vector<int> faces_at(q.points.size(), 0);
+  for (const auto& f : q.faces)
+    for (int v : f) ++faces_at[v];
+  for (size_t v = 0; v < q.points.size(); ++v) {
+    if ((q.points[v] - centre).norm() > 2) continue;
+    INFO("vertex " << v << " at " << q.points[v]);
+    CHECK(faces_at[v] == 4);
+  }
+  CHECK(quad_metrics(q).angle_min > 10);
+}
+
 TEST_CASE("all quads: a lone triangle beside the border ends its path there", "[all_quads]") {
   QuadMesh q = test::quad_grid(6);
   // A triangle glued below the bottom edge of cell (2, 0).
