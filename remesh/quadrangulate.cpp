@@ -563,15 +563,19 @@ class Editor {
 
   // The corner of quad g that a dual path turning in it (entered by edge e, leaving by the adjacent
   // edge j) can bring from valence 3 to 4, or -1: the far end of the entry edge or of the exit edge
-  // (off the border, in three faces, not in `taken`). The cut from that corner to the opposite
-  // midpoint leaves the valence 3 on the other midpoint and no 5: the turn costs no irregular
-  // vertex, where it otherwise leaves a 3/5 pair.
+  // (off the border, in three faces, not in `taken`, and in no face that a cut of its own could
+  // give the corner another edge: only quads and triangles). The cut from that corner to the
+  // opposite midpoint leaves the valence 3 on the other midpoint and no 5: the turn costs no
+  // irregular vertex, where it otherwise leaves a 3/5 pair.
   int turn_corner(int g, int e, int j, const std::set<int>& taken) const {
     const auto& p = mesh_.faces[g];
     if (p.size() != 4) return -1;
     const bool left = j == (e + 1) % 4;  // the turn's inner corner is p[e + 1], else p[e]
-    for (int v : {left ? p[e] : p[(e + 1) % 4], left ? p[(e + 2) % 4] : p[(e + 3) % 4]})
-      if (!border(v) && faces_of_[v].size() == 3 && !taken.count(v)) return v;
+    for (int v : {left ? p[e] : p[(e + 1) % 4], left ? p[(e + 2) % 4] : p[(e + 3) % 4]}) {
+      if (border(v) || faces_of_[v].size() != 3 || taken.count(v)) continue;
+      const auto& around = faces_of_[v];
+      if (std::all_of(around.begin(), around.end(), [&](int h) { return mesh_.faces[h].size() <= 4; })) return v;
+    }
     return -1;
   }
 
@@ -587,7 +591,7 @@ class Editor {
   // (two irregular vertices fewer than a straight end: the bonus makes the search label-correcting,
   // states are expanded again when reached cheaper); its triangle is then merged into the quad,
   // whose shared edge is not split, and both are closed to later paths. Quads crossed by an
-  // earlier path get neither (their cut is no longer the one costed).
+  // earlier path or turned against the surface get neither.
   void split_dual_paths(const SurfaceTree* surface, AllQuadsStats& out) {
     const int n = int(mesh_.faces.size());
     std::vector<bool> paired(n, false), used(n, false), closed(n, false);
@@ -647,13 +651,14 @@ class Editor {
           if (closed[h]) continue;
           const bool target = mesh_.faces[h].size() % 2 == 1 && !paired[h];
           if (folded[h] && !target) cost += kFoldedCost;
-          int merge = -1;
+          // The bonuses are for a cut that stays as costed: not in a quad crossed before or turned.
+          int merge = -1, corner = -1;
           if (turn && !used[g] && !folded[g]) {
             if (from_start && absorbs(surface, f, g, e, j)) merge = f;
             else if (target && absorbs(surface, h, g, j, e)) merge = h;
+            else corner = turn_corner(g, e, j, taken);
           }
           if (merge >= 0) cost -= 2 * kTurnCost;
-          const int corner = turn && merge < 0 && !used[g] ? turn_corner(g, e, j, taken) : -1;
           if (corner >= 0) cost -= kTurnCost;
           const auto& q = mesh_.faces[h];
           const State s{h, int(std::find(q.begin(), q.end(), b) - q.begin())};  // q[k] = b, q[k + 1] = a
