@@ -547,7 +547,7 @@ class Editor {
   // v's -1/4 cancel, where the split path leaves v's valence 5, a valence 3 at the triangle's
   // midpoint and a 3/5 pair at the turn. Neither face may be turned, nor their union where they
   // are not.
-  bool absorbs(const SurfaceTree* surface, int t, int g, int shared, int other) const {
+  bool absorbs(const SurfaceTree* surface, int t, int g, int shared, int other) {
     const auto& p = mesh_.faces[g];
     if (p.size() != 4 || !alive_[t] || mesh_.faces[t].size() != 3) return false;
     const int v = other == (shared + 1) % 4 ? p[(shared + 1) % 4] : p[shared];
@@ -558,25 +558,30 @@ class Editor {
       if (x != v && x != w && std::count(p.begin(), p.end(), x)) return false;
     Patch patch;
     if (!make_patch({std::min(t, g), std::max(t, g)}, patch) || !patch.interior.empty() || patch.loop.size() != 5) return false;
-    return turned(surface, {patch.loop, mesh_.faces[t], p}) == 0;
-  }
-
-  // The corner of quad g that a dual path turning in it (entered by edge e, leaving by the adjacent
-  // edge j) can bring from valence 3 to 4, or -1: the far end of the entry edge or of the exit edge
-  // (off the border, in three faces, not in `taken`, and in no face that a cut of its own could
-  // give the corner another edge: only quads and triangles). The cut from that corner to the
-  // opposite midpoint leaves the valence 3 on the other midpoint and no 5: the turn costs no
-  // irregular vertex, where it otherwise leaves a 3/5 pair.
-  int turn_corner(int g, int e, int j, const std::set<int>& taken) const {
-    const auto& p = mesh_.faces[g];
-    if (p.size() != 4) return -1;
-    const bool left = j == (e + 1) % 4;  // the turn's inner corner is p[e + 1], else p[e]
-    for (int v : {left ? p[e] : p[(e + 1) % 4], left ? p[(e + 2) % 4] : p[(e + 3) % 4]}) {
-      if (border(v) || faces_of_[v].size() != 3 || taken.count(v)) continue;
-      const auto& around = faces_of_[v];
-      if (std::all_of(around.begin(), around.end(), [&](int h) { return mesh_.faces[h].size() <= 4; })) return v;
+    if (turned(surface, {patch.loop, mesh_.faces[t], p}) > 0) return false;
+    // The two quads the cut from the path's midpoint m to w will make must keep the orientation, face
+    // the surface and fold no corner, or cut_even_polygons makes a fan there instead (cow, knight).
+    const int a = p[other], b = p[(other + 1) % 4];
+    const int m = int(mesh_.points.size());
+    const std::vector<Vec3> extra{(mesh_.points[a] + mesh_.points[b]) * 0.5};
+    std::vector<int> hexagon;
+    for (size_t i = 0; i < 5; ++i) {
+      const int x = patch.loop[i], y = patch.loop[(i + 1) % 5];
+      hexagon.push_back(x);
+      if ((x == a && y == b) || (x == b && y == a)) hexagon.push_back(m);
     }
-    return -1;
+    const size_t i = std::find(hexagon.begin(), hexagon.end(), m) - hexagon.begin();
+    if (hexagon.size() != 6 || hexagon[(i + 3) % 6] != w) return false;
+    const std::vector<std::vector<int>> quads{{hexagon[i], hexagon[(i + 1) % 6], hexagon[(i + 2) % 6], w},
+                                              {w, hexagon[(i + 4) % 6], hexagon[(i + 5) % 6], m}};
+    if (!keeps_orientation({t, g}, quads, extra)) return false;
+    mesh_.points.push_back(extra[0]);  // m measured in place, then taken back
+    int folds = 0;
+    const Vec3 n = normal(mesh_.faces[t]) + normal(p);
+    for (const auto& q : quads) shape(q, [&](int) { return n; }, &folds);
+    const bool facing = turned(surface, quads) == 0;
+    mesh_.points.pop_back();
+    return folds == 0 && facing;
   }
 
   // Joins each odd face (in face order) to the cheapest unpaired odd face or border edge by a dual
@@ -586,12 +591,12 @@ class Editor {
   // valence 3 and a valence 5 where a straight one leaves none); entering a face turned against
   // the surface adds kFoldedCost (its halves would stay turned). A border end serves one odd face
   // where a path to another serves two: its cost counts kBorderFactor times (the border takes the
-  // odd one out, and odd faces near it). A turn at a `turn_corner` costs nothing (each such corner
-  // serves one turn). A turn next to an end triangle that `absorbs` instead subtracts kTurnCost
-  // (two irregular vertices fewer than a straight end: the bonus makes the search label-correcting,
-  // states are expanded again when reached cheaper); its triangle is then merged into the quad,
-  // whose shared edge is not split, and both are closed to later paths. Quads crossed by an
-  // earlier path or turned against the surface get neither.
+  // odd one out, and odd faces near it). A turn next to an end triangle that `absorbs` instead
+  // subtracts kTurnCost (two irregular vertices fewer than a straight end: the bonus makes the
+  // search label-correcting, states are expanded again when reached cheaper); its triangle is then
+  // merged into the quad, whose shared edge is not split, and both are closed to later paths. Not
+  // in a quad crossed by an earlier path (its cut is no longer the one costed) or turned against
+  // the surface.
   void split_dual_paths(const SurfaceTree* surface, AllQuadsStats& out) {
     const int n = int(mesh_.faces.size());
     std::vector<bool> paired(n, false), used(n, false), closed(n, false);
@@ -600,7 +605,6 @@ class Editor {
     std::vector<bool> folded(n, false);
     for (int f = 0; f < n; ++f) folded[f] = alive_[f] && turned(surface, {mesh_.faces[f]}) > 0;
     std::vector<std::pair<int, int>> merges;  // (triangle, quad)
-    std::set<int> taken;                      // valence-3 corners a turn already brings to four
     using State = std::pair<int, int>;                 // face, index of the edge it was entered by
     using Item = std::tuple<int, int, int, int>;       // cost, kind (0: a face, 1: a border end), face, edge
     struct Reached {
@@ -608,7 +612,6 @@ class Editor {
       State from;
       int a, b;           // the edge crossed
       int merge = -1;     // a triangle merged into `from`'s quad instead of crossing into it or out
-      int corner = -1;    // a valence-3 corner of `from`'s quad the turn there brings to four
     };
     for (int f = 0; f < n; ++f) {
       if (!alive_[f] || mesh_.faces[f].size() % 2 == 0 || paired[f]) continue;
@@ -651,20 +654,17 @@ class Editor {
           if (closed[h]) continue;
           const bool target = mesh_.faces[h].size() % 2 == 1 && !paired[h];
           if (folded[h] && !target) cost += kFoldedCost;
-          // The bonuses are for a cut that stays as costed: not in a quad crossed before or turned.
-          int merge = -1, corner = -1;
+          int merge = -1;
           if (turn && !used[g] && !folded[g]) {
             if (from_start && absorbs(surface, f, g, e, j)) merge = f;
             else if (target && absorbs(surface, h, g, j, e)) merge = h;
-            else corner = turn_corner(g, e, j, taken);
           }
           if (merge >= 0) cost -= 2 * kTurnCost;
-          if (corner >= 0) cost -= kTurnCost;
           const auto& q = mesh_.faces[h];
           const State s{h, int(std::find(q.begin(), q.end(), b) - q.begin())};  // q[k] = b, q[k + 1] = a
           const auto it = reached.find(s);
           if (it == reached.end() || cost < it->second.cost) {
-            reached[s] = {cost, {g, e}, a, b, merge, corner};
+            reached[s] = {cost, {g, e}, a, b, merge};
             queue.push({cost, 0, s.first, s.second});
           }
         }
@@ -689,7 +689,6 @@ class Editor {
         // The quad is the face stepped from; at the start the edge into it (the next step back)
         // is the one not crossed, at the end the one out of it.
         if (r.merge >= 0) path_merges.push_back({r.merge == f ? edges.size() : edges.size() - 1, r.merge, r.from.first});
-        if (r.corner >= 0) taken.insert(r.corner);
         s = r.from;
       }
       std::vector<bool> skip(edges.size(), false);

@@ -58,12 +58,11 @@ struct AllQuadsStats {
 // joined by the cheapest dual path (Dijkstra over steps, turns and folded faces, through any faces)
 // to an unpaired odd face or to a border edge; every edge crossed by an odd number of paths is
 // split at its midpoint, so each face on a path gains two corners and each end one: all faces are
-// then even. A turn in a quad with a valence-3 corner at the end of its entry or exit edge costs
-// nothing (the cut brings that corner to four). A triangle with a corner of valence 5 whose path
-// turns about that corner in the next quad is merged into that quad instead of split: its +1/4
-// and the corner's -1/4 cancel, where the split leaves the 5 and a valence 3 at the midpoint.
-// Every polygon that is not a quad is cut into quads by its best diagonals (the
-// enumeration of improve_quads, its vertex and fold costs: a triangle's end leaves one valence-3
+// then even. A triangle with a corner of valence 5 whose path turns about that corner in the next
+// quad is merged into that quad instead of split: its +1/4 and the corner's -1/4 cancel, where the
+// split leaves the 5 and a valence 3 at the midpoint. Every polygon that is not a quad is cut into
+// quads by its best diagonals (the enumeration of improve_quads, its vertex and fold costs: a
+// triangle's end leaves one valence-3
 // vertex, a pentagon's one valence 5), or, where no diagonals keep it unfolded and oriented, into
 // a fan of quads around a new vertex at its centroid. New points are projected onto `surface`
 // (when given; not where that moves a midpoint by more than a quarter of its edge: another sheet).
