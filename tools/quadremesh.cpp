@@ -1471,6 +1471,7 @@ int main(int argc, char** argv) {
                                                        {"edges_split", all_quads->edges_split},
                                                        {"polygons_cut", all_quads->polygons_cut},
                                                        {"fans", all_quads->fans},
+                                                       {"absorbed_corners", all_quads->absorbed_corners},
                                                        {"left", all_quads->left},
                                                        {"irregular_before", all_quads->irregular_before},
                                                        {"irregular_after", all_quads->irregular_after},
