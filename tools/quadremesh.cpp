@@ -60,7 +60,7 @@ constexpr double kRefineSteps[] = {0.7071067811865476, 0.5};
 // at the spacing that count calls for.
 constexpr double kCountTolerance = 0.08;
 // A map whose regions keep the input's faces gets up to this many calibrated maps (below).
-constexpr int kKeepingCalibrations = 2;
+constexpr int kKeepingCalibrations = 3;
 constexpr int kSmoothingRounds = 5;
 // Quad vertices placed on conditioning's rounded surface are kept within this (% of the
 // bounding-box diagonal) of the file's facets: half the Hausdorff target, the rest for the chords.
@@ -1018,19 +1018,21 @@ int main(int argc, char** argv) {
       else if (attempts[kept].quads.faces.empty())
         kept = first([](const MapAttempt& a) { return !a.quads.faces.empty(); }).value_or(kept);
       // Border cells and feature strips make the count drift from area / h² (elephant_with_holes
-      // +16 %, blade +20 % at 5000 quads): one more map at the spacing the delivered count asks
-      // for, kept when it is valid and nearer the request.
+      // +16 %, blade +20 % at 5000 quads): one more map at the spacing that count asks for, kept
+      // when it is valid and nearer the request. (Judged by the extracted count: by the delivered
+      // one, elephant_with_holes at 2000 quads, 2679 extracted and 2434 delivered since the
+      // all-quads pass merges adjacent odd faces, asks for a spacing that fails validation.)
       // A map whose regions keep the input's faces delivers many more quads than it extracts (the
       // all-quads pass cuts those regions' triangles and polygons: boot 4933 + 712 faces became
-      // 6107 quads) and its kept regions do not scale with h: when it misses by more than
-      // kSizedCountTolerance it gets up to kKeepingCalibrations such maps, each from the nearest so
-      // far, aimed kCountTolerance inside the tolerance rather than at the request, since every
-      // widening of the quads costs distance and no size-field retry runs on such maps (boot aimed
-      // at 5000: 5210 quads, 0.86 -> 1.02 %, 27 -> 47 flipped).
+      // 6107 quads) and its kept regions do not scale with h: when its delivered count misses by
+      // more than kSizedCountTolerance it gets up to kKeepingCalibrations such maps, each from the
+      // nearest so far, aimed kCountTolerance inside the tolerance rather than at the request, since
+      // every widening of the quads costs distance (boot aimed at 5000: 5210 quads, 0.86 -> 1.02 %,
+      // 27 -> 47 flipped).
       if (!length_option->count() && attempts[kept].extraction.valid &&
           (attempts[kept].h == h || attempts[kept].keeps_input)) {
         const bool keeping = attempts[kept].keeps_input;
-        std::size_t kept_count = delivered_faces(attempts[kept].quads, keep_polygons);
+        std::size_t kept_count = counted_faces(attempts[kept]);
         const auto miss = [&](std::size_t count) { return std::abs(double(count) / target_faces - 1); };
         const double tolerance = keeping ? kSizedCountTolerance : kCountTolerance;
         std::optional<std::pair<double, double>> previous;  // the nearest map before: spacing, count
@@ -1041,7 +1043,7 @@ int main(int argc, char** argv) {
           double spacing = attempts[kept].h * std::sqrt(double(kept_count) / aim);
           // After a round, count = a / h² + k through the last two maps: k, the kept regions' share,
           // does not shrink with h (helmet at 200 quads: 313 extracted at h, 261 after two
-          // rounds of h·√(count / aim)).
+          // rounds of h·√(count / aim); three rounds of the model: 229, 224, 169 extracted).
           if (previous) {
             const double s0 = previous->first, n0 = previous->second, s1 = attempts[kept].h, n1 = double(kept_count);
             const double a = (n0 - n1) / (1 / (s0 * s0) - 1 / (s1 * s1)), k = n1 - a / (s1 * s1);
@@ -1056,7 +1058,7 @@ int main(int argc, char** argv) {
             calibrated.calibration = true;
             calibrated.keeps_input = keeping;
             const bool valid = calibrated.extraction.valid;
-            const std::size_t count = valid ? delivered_faces(calibrated.quads, keep_polygons) : 0;
+            const std::size_t count = valid ? counted_faces(calibrated) : 0;
             nearer = valid && miss(count) < miss(kept_count);
             add(std::move(calibrated), nudge == 1.0 ? kWhyCalibration : kWhyNudge);
             if (nearer) previous = {attempts[kept].h, double(kept_count)}, kept = attempts.size() - 1, kept_count = count;

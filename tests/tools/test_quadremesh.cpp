@@ -280,7 +280,8 @@ TEST_CASE("quadremesh: maps that keep the input's faces are calibrated on the qu
   // data/helmet.obj (genus 3, 1000 triangles) at 200 quads: its handles are thinner than a quad,
   // no map validates, and the map at h keeps the input's triangles around them; made all quads,
   // those regions give 362 faces for 200 asked. The spacing is corrected for the delivered count
-  // (after the all-quads pass), twice, the second time through the last two maps' counts; the
+  // (after the all-quads pass), up to three times, from the second on through the last two maps'
+  // counts; the
   // calibrated map, more than 1 % from the input, is then redone with the size fields of its error
   // like any other map, extracted the same way.
   Sandbox box("keep-calibrate");
@@ -295,14 +296,16 @@ TEST_CASE("quadremesh: maps that keep the input's faces are calibrated on the qu
   }
   REQUIRE(keeping.size() >= 3);
   CHECK((*keeping[0])["calibration"] == false);
-  REQUIRE(calibrated.size() == 2);
+  REQUIRE(calibrated.size() >= 2);
+  REQUIRE(calibrated.size() <= 3);
   CHECK((*calibrated[0])["h"].get<double>() > (*keeping[0])["h"].get<double>());  // wider each round
-  CHECK((*calibrated[1])["h"].get<double>() > (*calibrated[0])["h"].get<double>());
+  for (std::size_t i = 1; i < calibrated.size(); ++i)
+    CHECK((*calibrated[i])["h"].get<double>() > (*calibrated[i - 1])["h"].get<double>());
   CHECK(!sized.empty());
   const auto kept = std::find_if(attempts.begin(), attempts.end(), [](const auto& a) { return a["kept"] == true; });
   REQUIRE(kept != attempts.end());
   CHECK((*kept)["keeps_input"] == true);
-  CHECK(report["distances_percent_of_diagonal"]["hausdorff"].get<double>() <= (*calibrated[1])["hausdorff"].get<double>());
+  CHECK(report["distances_percent_of_diagonal"]["hausdorff"].get<double>() <= (*calibrated.back())["hausdorff"].get<double>());
   const int obtained = report["face_count"]["obtained"].get<int>();
   CHECK(report["faces_by_size"]["4"].get<int>() == obtained);
   CHECK(std::abs(obtained - 200) <= 0.15 * 200);
