@@ -375,16 +375,19 @@ std::vector<std::set<int>> clusters(const QuadMesh& mesh, const std::vector<std:
   return parts;
 }
 
-// Puts back the moved vertices that let an input sample get farther from the quads than `before`
-// (a vertex moved off a tip it sampled): the moved corners of the polygon nearest each such
+// Puts back the moved vertices that let an input sample get farther from the quads than any was
+// with the vertices at `start` (a vertex moved off a tip it sampled): the moved corners of the polygon nearest each such
 // sample, or when it has none and `rings` > 0 (a joint move opened the gap from further away) the
 // moved vertices of the faces within `rings` rings of it (`faces_of`: vertex -> faces around it),
 // back to `start`, until no sample is farther; after kMaxRestores such rounds, or when a far
 // sample has no moved vertex within `rings` rings, every vertex. Returns whether any vertex was
 // put back.
 bool restore_uncovered(QuadMesh& mesh, const std::vector<std::vector<int>>& faces_of, const std::vector<Vec3>& start,
-                       std::vector<bool>& moved, const std::vector<Vec3>& samples, double before, int rings) {
+                       std::vector<bool>& moved, const std::vector<Vec3>& samples, int rings) {
   constexpr int kMaxRestores = 8;
+  QuadMesh original = mesh;
+  original.points = start;
+  const double before = SurfaceTree(original).max_distance(samples);
   const double limit = before * (1 + 1e-9);  // the two trees' roundings
   for (int round = 0;; ++round) {
     const SurfaceTree quads(mesh);
@@ -472,10 +475,7 @@ UntangleStats untangle(QuadMesh& mesh, const SurfaceTree& input, const TriMesh& 
   std::vector<Vec3> samples;
   if (std::find(moved.begin(), moved.end(), true) != moved.end()) {
     samples = surface_samples(measured);
-    QuadMesh original = mesh;
-    original.points = u.start;
-    const double before = SurfaceTree(original).max_distance(samples);
-    if (restore_uncovered(mesh, u.faces_of, u.start, moved, samples, before, 0)) bad = count(stats.flipped_after, stats.degenerate_after);
+    if (restore_uncovered(mesh, u.faces_of, u.start, moved, samples, 0)) bad = count(stats.flipped_after, stats.degenerate_after);
     // Putting back a vertex whose neighbours moved may turn faces again: then nothing is kept.
     if (int(bad.size()) > stats.flipped_before + stats.degenerate_before) {
       mesh.points = u.start;
@@ -511,10 +511,7 @@ UntangleStats untangle(QuadMesh& mesh, const SurfaceTree& input, const TriMesh& 
     }
     if (std::find(moved_jointly.begin(), moved_jointly.end(), true) != moved_jointly.end()) {
       if (samples.empty()) samples = surface_samples(measured);
-      QuadMesh original = mesh;
-      original.points = single;
-      const double before = SurfaceTree(original).max_distance(samples);
-      if (restore_uncovered(mesh, u.faces_of, single, moved_jointly, samples, before, 2))
+      if (restore_uncovered(mesh, u.faces_of, single, moved_jointly, samples, 2))
         bad = count(stats.flipped_after, stats.degenerate_after);
     }
     if (int(bad.size()) < bad_single && stats.flipped_after <= flipped_single && stats.degenerate_after <= degenerate_single) {

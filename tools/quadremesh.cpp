@@ -858,8 +858,10 @@ int main(int argc, char** argv) {
       if (adaptive_size > 0) face_scale = curvature_field(adaptive_size);
       qr::ExtractOptions extract_options;
       extract_options.singularities = field.found;  // a singular region holding one gets its vertex there
+      // Extracts `a` as it asks: keeping the input's faces where the map cannot cover, or not.
       auto extract = [&](MapAttempt& a) {
         const auto t = Clock::now();
+        extract_options.keep_input_faces = a.keeps_input;
         a.quads = qr::extract_quads(mesh, a.param, extract_options, &a.extraction);
         a.extract_seconds = seconds_since(t);
       };
@@ -870,9 +872,10 @@ int main(int argc, char** argv) {
       // after a released-walls retry that was not kept (below): prepared again, the same system, only
       // if another integer-grid map is asked for.
       std::optional<qr::IntegerGridMapSystem> igm_system;
-      auto igm_attempt = [&](double spacing) {
+      auto igm_attempt = [&](double spacing, bool keeps_input = false) {
         MapAttempt a;
         a.h = spacing;
+        a.keeps_input = keeps_input;
         a.size_field = face_scale.empty() ? "uniform" : "curvature";
         a.scale = face_scale;
         qr::IgmOptions igm_options;
@@ -932,7 +935,7 @@ int main(int argc, char** argv) {
         }
         return a;
       };
-      auto pgp_attempt = [&](double spacing) {
+      auto pgp_attempt = [&](double spacing, bool keeps_input = false) {
         // PGP's periodic functions alias on triangles larger than half a period (the integer-grid
         // map, piecewise linear in (u, v) itself, does not).
         if (spacing < kNyquistEdges * mean_edge)
@@ -942,6 +945,7 @@ int main(int argc, char** argv) {
                " quads are safe without refining the input");
         MapAttempt a;
         a.h = spacing;
+        a.keeps_input = keeps_input;
         a.size_field = face_scale.empty() ? "uniform" : "curvature";
         qr::PgpOptions pgp_options;
         pgp_options.edge_length = spacing;
@@ -993,7 +997,6 @@ int main(int argc, char** argv) {
         std::vector<std::size_t> candidates{base + (attempts[base].igm || attempts.size() == base + 1 ? 0 : 1)};
         for (std::size_t i = base + 1; i < attempts.size(); ++i)
           if (attempts[i].igm && attempts[i].reason == kWhyNudge) candidates.push_back(i);
-        extract_options.keep_input_faces = true;
         for (const std::size_t i : candidates) {
           MapAttempt keeping = attempts[i];
           keeping.keeps_input = true;
@@ -1003,7 +1006,6 @@ int main(int argc, char** argv) {
           add(std::move(keeping), kWhyKeepInput);
           if (valid) break;
         }
-        extract_options.keep_input_faces = false;
       }
       // The first valid map; else the last resort at the requested spacing, unless it has no faces
       // and another attempt has some (an invalid mesh, reported, is more use than none).
@@ -1052,11 +1054,8 @@ int main(int argc, char** argv) {
           const bool pgp = attempts[kept].pgp.has_value();
           bool nearer = false;
           for (const double nudge : {1.0, kNudgeSteps[0], kNudgeSteps[1]}) {
-            extract_options.keep_input_faces = keeping;
-            MapAttempt calibrated = pgp ? pgp_attempt(spacing * nudge) : igm_attempt(spacing * nudge);
-            extract_options.keep_input_faces = false;
+            MapAttempt calibrated = pgp ? pgp_attempt(spacing * nudge, keeping) : igm_attempt(spacing * nudge, keeping);
             calibrated.calibration = true;
-            calibrated.keeps_input = keeping;
             const bool valid = calibrated.extraction.valid;
             const std::size_t count = valid ? counted_faces(calibrated) : 0;
             nearer = valid && miss(count) < miss(kept_count);
@@ -1164,17 +1163,14 @@ int main(int argc, char** argv) {
                                                          : "the error size field did not get nearer: curvature size field";
           }
           // A map that keeps the input's faces is followed by maps extracted the same way.
-          const bool keeping = from.keeps_input;
-          extract_options.keep_input_faces = keeping;
-          MapAttempt sized = igm_attempt(spacing);
-          extract_options.keep_input_faces = false;
-          sized.keeps_input = keeping;
+          MapAttempt sized = igm_attempt(spacing, from.keeps_input);
           if (next != Next::curvature) sized.size_field = "error";
           bool better = false;
           if (sized.extraction.valid) {
             place(sized);
-            if (within_count(sized)) measure(sized);  // a map off the count is not measured (not kept)
-            better = replaces(sized, attempts[kept], within_count(sized));
+            const bool counted = within_count(sized);
+            if (counted) measure(sized);  // a map off the count is not measured (not kept)
+            better = replaces(sized, attempts[kept], counted);
           }
           std::vector<double> sized_errors;  // where a plain error step that is not nearer missed
           if (!better && next == Next::error && sized.hausdorff >= 0)
