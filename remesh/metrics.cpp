@@ -95,7 +95,7 @@ bool flipped_face(const QuadMesh& quads, const std::vector<int>& face, const Sur
 }
 
 QuadMetrics quad_metrics(const QuadMesh& quads, const TriMesh* input, const SurfaceTree* input_tree_given,
-                         bool with_mean) {
+                         bool with_mean, const SurfaceComponents* input_parts) {
   QuadMetrics m;
   m.vertices = int(quads.points.size());
   m.faces = int(quads.faces.size());
@@ -178,9 +178,12 @@ QuadMetrics quad_metrics(const QuadMesh& quads, const TriMesh* input, const Surf
   std::vector<Vec3> samples = quads.points;
   for (const auto& [e, n] : directed) samples.push_back((quads.points[e.first] + quads.points[e.second]) / 2);
   for (const auto& face : quads.faces) samples.push_back(polygon_centroid(quads, face));
+  std::optional<SurfaceComponents> own_parts;
+  const std::vector<const SurfaceTree*> judged =
+      face_surfaces(quads, input_tree, input_parts ? *input_parts : own_parts.emplace(surface_components(*input)));
   std::array<int, chunk_count> flipped_part{};
   for_each_chunk(quads.faces.size(), [&](int c, std::size_t begin, std::size_t end) {
-    for (std::size_t f = begin; f < end; ++f) flipped_part[c] += flipped_face(quads, quads.faces[f], input_tree);
+    for (std::size_t f = begin; f < end; ++f) flipped_part[c] += flipped_face(quads, quads.faces[f], *judged[f]);
   }, kTreeQueriesSerialBelow);
   for (const int n : flipped_part) m.flipped_faces += n;
   // Maxima do not depend on the order; SurfaceTree::max_distance skips the queries that cannot

@@ -2,6 +2,7 @@
 #pragma once
 #include "field/field.h"
 #include "field/mesh.h"
+#include "remesh/components.h"
 #include "remesh/project.h"
 #include "remesh/quad_mesh.h"
 #include <map>
@@ -20,7 +21,7 @@ struct QuadMetrics {
   int nonmanifold_edges = 0;             // edges with more than two faces, or used twice the same way
   double angle_p01 = 0, angle_p99 = 0, angle_min = 0, angle_max = 0;  // corner angles, degrees
   int degenerate_faces = 0;              // repeated vertex, or area below 1e-12 of the bbox diagonal^2
-  int flipped_faces = 0;                 // normal opposite to the input's (only with an input)
+  int flipped_faces = 0;                 // normal opposite to the input's own component's (only with an input)
   // One-sided Hausdorff distances in % of the input's bounding-box diagonal (only with an input):
   // from samples of the quads (vertices, edge midpoints, face centres) to the input, and from the
   // input's vertices and face centroids to the quads.
@@ -44,8 +45,10 @@ bool flipped_face(const QuadMesh& quads, const std::vector<int>& face, const Sur
 // faces a tree costs about 1.3 s and 200 MB); without it one is built here. Without `with_mean`,
 // mean_input_to_quads is left 0 and the input -> quads maximum skips the queries that cannot change
 // it (SurfaceTree::max_distance): a map being compared needs only the maxima.
+// A face is judged against the component of the input its own component lies on (remesh/components.h:
+// `input_parts`, surface_components(*input), built here when not given).
 QuadMetrics quad_metrics(const QuadMesh& quads, const TriMesh* input = nullptr, const SurfaceTree* input_tree = nullptr,
-                         bool with_mean = true);
+                         bool with_mean = true, const SurfaceComponents* input_parts = nullptr);
 
 // QuadMetrics::mean_input_to_quads of `quads` and `input` alone, the same value as quad_metrics with
 // with_mean gives (for a map measured without it and kept).

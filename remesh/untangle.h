@@ -2,6 +2,7 @@
 #pragma once
 #include "remesh/project.h"
 #include "remesh/quad_mesh.h"
+#include <algorithm>
 #include <vector>
 
 namespace qr {
@@ -13,6 +14,13 @@ struct UntangleStats {
   int degenerate_after = 0;
   int moved_vertices = 0;     // distinct vertices moved
   int rounds = 0;             // rounds run (each visits the region once)
+  // The figures of two parts of a mesh untangled apart (its components): counts add, rounds are the most.
+  UntangleStats& operator+=(const UntangleStats& o) {
+    flipped_before += o.flipped_before, degenerate_before += o.degenerate_before;
+    flipped_after += o.flipped_after, degenerate_after += o.degenerate_after;
+    moved_vertices += o.moved_vertices, rounds = std::max(rounds, o.rounds);
+    return *this;
+  }
 };
 
 // Moves vertices of `mesh` so that fewer faces are flipped or degenerate, by the metrics' measure

@@ -20,6 +20,7 @@
 #include "param/param_obj.h"
 #include "param/pgp.h"
 #include "param/size_field.h"
+#include "remesh/components.h"
 #include "remesh/extract.h"
 #include "remesh/metrics.h"
 #include "remesh/project.h"
@@ -786,13 +787,19 @@ int main(int argc, char** argv) {
     // Distances are the user's: to the file's surface. Conditioning that rounds a coarse smooth
     // input's facets (folds_smoothed) places the quads on the rounded surface, measured to the facets.
     const qr::TriMesh& measured = reference.n_faces() > 0 ? reference : input;
+    // With them the components of both surfaces when there are several (remesh/components.h): each
+    // component of the quads is placed on and judged against its own.
     struct Trees {
       qr::SurfaceTree input;
       std::optional<qr::SurfaceTree> reference;  // of `measured`, when it is not the input
-      Trees(const qr::TriMesh& input_mesh, const qr::TriMesh& measured_mesh) : input(input_mesh) {
-        if (&measured_mesh != &input_mesh) reference.emplace(measured_mesh);
+      qr::SurfaceComponents input_parts, reference_parts;
+      Trees(const qr::TriMesh& input_mesh, const qr::TriMesh& measured_mesh)
+          : input(input_mesh), input_parts(qr::surface_components(input_mesh)) {
+        if (&measured_mesh != &input_mesh)
+          reference.emplace(measured_mesh), reference_parts = qr::surface_components(measured_mesh);
       }
       const qr::SurfaceTree& measured() const { return reference ? *reference : input; }
+      const qr::SurfaceComponents& measured_parts() const { return reference ? reference_parts : input_parts; }
     };
     std::optional<Trees> built_trees;
     auto build_trees = [&]() -> const Trees& {
@@ -814,6 +821,40 @@ int main(int argc, char** argv) {
       if (std::find(is_feature.begin(), is_feature.end(), 1) == is_feature.end())
         return std::vector<bool>(quads.points.size(), false);
       return on_features(quads, mesh, mesh_tree(), is_feature, 1e-6 * diagonal);
+    };
+    // The surfaces a placement step works on: the input, where vertices go, and the measured surface,
+    // what they are judged against; whole, or one component of each.
+    struct Surfaces {
+      const qr::TriMesh& input;
+      const qr::SurfaceTree& input_tree;
+      const qr::TriMesh& measured;
+      const qr::SurfaceTree& measured_tree;
+      const qr::SurfaceTree* reference_tree;  // measured_tree when the measured surface is not the input
+    };
+    // Runs step(quads, fixed, surfaces) on each component of `quads` with the components of the
+    // input and of the measured surface it lies on, or once on the whole when the input has one
+    // component or the quads' components do not correspond one for one (remesh/components.h).
+    // `fixed` is per vertex of `quads`; the step may move vertices, not change faces.
+    auto on_own_components = [&](qr::QuadMesh& quads, const std::vector<bool>& fixed, auto&& step) {
+      const Trees& trees = build_trees();
+      const Surfaces whole{input, trees.input, measured, trees.measured(),
+                           trees.reference ? &*trees.reference : nullptr};
+      if (trees.input_parts.meshes.empty()) return step(quads, fixed, whole);
+      const qr::QuadComponents components = qr::quad_components(quads);
+      const std::vector<int> on_input = qr::components_lying_on(quads, components, trees.input, trees.input_parts);
+      const std::vector<int> on_measured =
+          trees.reference ? qr::components_lying_on(quads, components, *trees.reference, trees.reference_parts)
+                          : on_input;
+      if (on_input.empty() || on_measured.empty()) return step(quads, fixed, whole);
+      const qr::SurfaceComponents& measured_parts = trees.measured_parts();
+      qr::for_each_component(quads, components, [&](qr::QuadMesh& piece, const std::vector<int>& vertex, int c) {
+        std::vector<bool> piece_fixed;
+        for (const int v : vertex) piece_fixed.push_back(fixed[v]);
+        const int i = on_input[c], m = on_measured[c];
+        step(piece, piece_fixed,
+             Surfaces{trees.input_parts.meshes[i], trees.input_parts.trees[i], measured_parts.meshes[m],
+                      measured_parts.trees[m], trees.reference ? &measured_parts.trees[m] : nullptr});
+      });
     };
     // The size-field retry's input samples (face_errors), made when first asked for.
     std::optional<InputSamples> retry_samples;
@@ -1073,26 +1114,36 @@ int main(int argc, char** argv) {
       };
       release_unkept();
       const Trees& trees = build_trees();
-      const qr::SurfaceTree& input_tree = trees.input;
       const qr::SurfaceTree& measured_tree = trees.measured();
       // Placement of an attempt's quads: projection onto the input, then (unless --no-smoothing)
-      // tangential smoothing with the vertices on sharp features held, and the snapping of missed
-      // tips and corners (remesh/project.h).
+      // tangential smoothing with the vertices on sharp features held, each component of the quads
+      // on its own (on_own_components), and the snapping of missed tips and corners
+      // (remesh/project.h).
       auto place = [&](MapAttempt& a) {
         const auto t = Clock::now();
-        qr::project_onto(a.quads, input_tree);
+        const std::vector<bool> fixed = no_smoothing ? std::vector<bool>(a.quads.points.size(), false)
+                                                     : held_on_features(a.quads, features.is_feature);
+        a.feature_vertices = static_cast<int>(std::count(fixed.begin(), fixed.end(), true));
+        on_own_components(a.quads, fixed, [&](qr::QuadMesh& quads, const std::vector<bool>& held, const Surfaces& on) {
+          qr::project_onto(quads, on.input_tree);
+          if (!no_smoothing) smooth_keeping_features(quads, on.input_tree, held, kSmoothingRounds);
+        });
         if (!no_smoothing) {
-          const std::vector<bool> fixed = held_on_features(a.quads, features.is_feature);
-          a.feature_vertices = static_cast<int>(std::count(fixed.begin(), fixed.end(), true));
-          smooth_keeping_features(a.quads, input_tree, fixed, kSmoothingRounds);
-          a.snapped_vertices = qr::snap_to_missed_points(a.quads, input, input_tree, fixed, kSnapTolerance * a.h);
+          // The gaps of the union: the distance is measured to all the quads, and per component the
+          // parts of one lying inside another count as gaps and take the vertices its tips need
+          // (held-out bones at 5000 quads: 0.90 -> 1.05 %).
+          a.snapped_vertices = qr::snap_to_missed_points(a.quads, input, trees.input, fixed, kSnapTolerance * a.h);
           // Placed on conditioning's rounded surface, judged against the file's facets.
-          if (trees.reference) qr::limit_distance(a.quads, *trees.reference, kReferenceDistance / 100 * diagonal);
+          if (trees.reference)
+            on_own_components(a.quads, fixed, [&](qr::QuadMesh& quads, const std::vector<bool>&, const Surfaces& on) {
+              qr::limit_distance(quads, *on.reference_tree, kReferenceDistance / 100 * diagonal);
+            });
         }
         a.place_seconds = seconds_since(t);
       };
       auto measure = [&](MapAttempt& a) {
-        a.metrics = qr::quad_metrics(a.quads, &measured, &measured_tree, false);  // the mean: once, of the kept map
+        // The mean: once, of the kept map.
+        a.metrics = qr::quad_metrics(a.quads, &measured, &measured_tree, false, &trees.measured_parts());
         a.hausdorff = std::max(a.metrics->quads_to_input, a.metrics->input_to_quads);
         return a.hausdorff;
       };
@@ -1291,8 +1342,11 @@ int main(int argc, char** argv) {
     double untangle_seconds = 0;
     if (!no_smoothing) {
       const auto untangle_start = Clock::now();
-      untangled = qr::untangle(quads, build_trees().input, measured, measured_tree,
-                               held_on_features(quads, chosen->features.is_feature));
+      untangled.emplace();
+      on_own_components(quads, held_on_features(quads, chosen->features.is_feature),
+                        [&](qr::QuadMesh& piece, const std::vector<bool>& held, const Surfaces& on) {
+                          *untangled += qr::untangle(piece, on.input_tree, on.measured, on.measured_tree, held);
+                        });
       untangle_seconds = seconds_since(untangle_start);
       if (untangled->moved_vertices > 0) map.metrics.reset();
     }
@@ -1346,7 +1400,8 @@ int main(int argc, char** argv) {
       warn("OpenSubdiv rejects the quad mesh of " + input_path + " (" + qr::one_line(subdivision.check.message) +
            "); it is written anyway" + (preview_path.empty() ? "" : ", the preview is not"));
 
-    const qr::QuadMetrics metrics = map.metrics ? *map.metrics : qr::quad_metrics(quads, &measured, &measured_tree);
+    const qr::QuadMetrics metrics =
+        map.metrics ? *map.metrics : qr::quad_metrics(quads, &measured, &measured_tree, true, &build_trees().measured_parts());
     const double mean_quads_to_input = mean_distance_percent(quad_samples(quads), measured_tree, diagonal);
     // A measured attempt's metrics leave the mean out (measure, above).
     const double mean_input_to_quads = map.metrics ? qr::mean_input_to_quads(quads, measured) : metrics.mean_input_to_quads;
