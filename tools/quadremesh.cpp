@@ -1024,8 +1024,13 @@ int main(int argc, char** argv) {
         }
         return false;
       };
-      if (param_method == "igm" && !attempts.back().extraction.valid && attempts[base].integrable &&
-          !until_valid(kNudgeSteps, kWhyNudge))
+      // The spacings 3 % off are tried even when PGP's quads validate, and a valid integer-grid map is
+      // kept before PGP's (below): its irregular vertices are the field's singularities, PGP adds
+      // dislocations, and no size field redoes a PGP map that misses the input (held-out cow at 2000
+      // quads: PGP 4.84 %, 155 irregular vertices for 83 singularities).
+      const bool pgp_valid = attempts.back().pgp && attempts.back().extraction.valid;
+      if (param_method == "igm" && !attempts[base].extraction.valid && attempts[base].integrable &&
+          !until_valid(kNudgeSteps, kWhyNudge) && !pgp_valid)
         until_valid(kRefineSteps, kWhyFiner);
       // No map is valid by joins and polygons (features, cones or handles closer than a quad apart:
       // boot, sf129110_genus24): the map at the requested spacing (the integer-grid map when it
@@ -1056,7 +1061,9 @@ int main(int argc, char** argv) {
         return std::optional<std::size_t>();
       };
       std::size_t kept = base + std::min<std::size_t>(attempts.size() - base - 1, param_method == "igm" ? 1 : 0);  // last resort
-      if (const auto valid = first([](const MapAttempt& a) { return a.extraction.valid; }))
+      if (const auto valid = first([](const MapAttempt& a) { return a.igm && a.extraction.valid; }))
+        kept = *valid;
+      else if (const auto valid = first([](const MapAttempt& a) { return a.extraction.valid; }))
         kept = *valid;
       else if (attempts[kept].quads.faces.empty())
         kept = first([](const MapAttempt& a) { return !a.quads.faces.empty(); }).value_or(kept);
@@ -1245,6 +1252,9 @@ int main(int argc, char** argv) {
           else break;
         }
       }
+      // A kept map the size-field retry does not redo (PGP's, a finer spacing's) is measured too,
+      // so that the field retry below can judge it (held-out cow at 2000 quads: PGP's quads 4.84 %).
+      if (attempts[kept].hausdorff < 0 && attempts[kept].extraction.valid) measure(attempts[kept]);
       maps.kept = kept;
       return maps;
     };

@@ -216,6 +216,29 @@ TEST_CASE("quadremesh: a map that fails validation at the requested size is retr
   CHECK(out.vertices - out.edges + out.faces == -16);
 }
 
+TEST_CASE("quadremesh: an integer-grid map 3 % off the spacing is kept before a valid PGP map", "[quadremesh][slow]") {
+  // data/dino.off (CGAL's demo data, Debian libcgal-demo 5.5.1) at 2000 quads: the integer-grid map
+  // at h fails validation (non-manifold edges), PGP's quads validate with dislocations (261 irregular
+  // vertices for 86 singularities, 2.22 %); the map at 0.97 h validates and is kept (then retried
+  // by its error): 69 irregular vertices.
+  Sandbox box("igm_before_pgp");
+  const auto report = report_of(box, quoted(kData + "/dino.off") + " out.obj --faces 2000 --report r.json --quiet");
+  const auto& attempts = report["param"]["attempts"];
+  REQUIRE(attempts.size() >= 3);
+  CHECK(attempts[0]["method"] == "igm");
+  CHECK(attempts[0]["valid"] == false);
+  CHECK(attempts[1]["method"] == "pgp");
+  CHECK(attempts[1]["valid"] == true);
+  CHECK(attempts[1]["kept"] == false);
+  CHECK(attempts[2]["method"] == "igm");
+  CHECK(attempts[2]["valid"] == true);
+  CHECK(report["param"]["method"] == "igm");
+  const int irregular = report["irregular_vertices"]["interior"].get<int>();
+  const int singularities = static_cast<int>(report["singularities"].size());
+  CHECK(irregular < 2 * singularities);
+  CHECK(report["topology"]["output"] == report["topology"]["input"]);
+}
+
 TEST_CASE("quadremesh: after an error step that fails validation, a milder step from the same map", "[quadremesh][slow]") {
   // couplingdown at 5000 quads: the first error step is 1.56 % from the input, the next fails
   // validation (2417 faces, chi -16 -> -6: its rounding folds); before session 14 the curvature
