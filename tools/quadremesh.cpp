@@ -123,9 +123,10 @@ valid map, one step shrinking by at most 0.7; then the curvature size field at 0
 error steps on it); the nearest valid result within 15 % of --faces is kept,
 a map that reaches 1 % only if it turns no more quads over than the kept one (the report's param.attempts say what was
 tried and why). When the kept quads are still farther than 1 % and the field is poorly integrable
-(the integer-grid map's relaxed energy above 0.1), the automatic field is made again with two fewer
-wider cancellation stages (more singularities) and parameterized again; its result is kept by the
-same rule (param.field_retry; not with --constraints). An explicit --adaptive-size T replaces that: the curvature size field at T
+(the integer-grid map's relaxed energy above 0.1), or the field admits no seamless grid at all (PGP
+was kept), the automatic field is made again with two fewer wider cancellation stages (more
+singularities) and parameterized again; its result is kept by the same rule (param.field_retry; not
+with --constraints). An explicit --adaptive-size T replaces that: the curvature size field at T
 (smaller quads where an edge of side h would miss the surface by more than T h), no retry;
 --adaptive-size 0 means uniform quads, no retry.
 PGP needs h >= ~2 mesh edge lengths; a finer request is run but warned about (expect dislocations,
@@ -1274,9 +1275,15 @@ int main(int argc, char** argv) {
     const int accepted_stages = first_field.automatic.stats.cancel_stages_accepted;
     // Not with a constraints file: its edits name singularities of the automatic choice, which the
     // retried field's clean-up may not have (a "remove" would find nothing to remove).
-    if (constraints_path.empty() && !adaptive_option->count() && attempts[maps.kept].hausdorff > kHausdorffTarget &&
-        attempts[maps.first].igm && attempts[maps.first].igm->energy_relaxed > kPoorlyIntegrable &&
-        accepted_stages > 0) {
+    // A field that admits no seamless grid at all (NotIntegrable) is retried the same way whatever
+    // PGP's distance: PGP's dislocations are irregular vertices that are no singularities (the
+    // held-out knot, a tube without singularities, at 5000 quads: PGP 456 irregular vertices for
+    // none, 0.55 %; the retried field's integer-grid map 32 for 32, 0.53 %).
+    const MapAttempt& first_map = attempts[maps.first];
+    const bool poorly_integrable =
+        !first_map.integrable || (first_map.igm && first_map.igm->energy_relaxed > kPoorlyIntegrable);
+    if (constraints_path.empty() && !adaptive_option->count() && poorly_integrable && accepted_stages > 0 &&
+        (attempts[maps.kept].hausdorff > kHausdorffTarget || !first_map.integrable)) {
       const auto field_start = Clock::now();
       const FieldChoice& again = retry_field.emplace(make_field(std::max(0, accepted_stages - kFewerCancelStages)));
       field_retry_seconds = seconds_since(field_start);
@@ -1286,9 +1293,10 @@ int main(int argc, char** argv) {
                   << again.cancel_stages << " wider cancellation stages)\n";
       const std::string reason =
           "attempt " + std::to_string(maps.kept) + " is " + fixed(attempts[maps.kept].hausdorff, 2) +
-          " % from the input and the field integrates poorly (relaxed energy " +
-          fixed(attempts[maps.first].igm->energy_relaxed, 3) + "): a field with at most " +
-          std::to_string(again.cancel_stages) + " wider cancellation stages, the requested spacing";
+          " % from the input and the field " +
+          (first_map.integrable ? "integrates poorly (relaxed energy " + fixed(first_map.igm->energy_relaxed, 3) + ")"
+                                : std::string("admits no seamless grid")) +
+          ": a field with at most " + std::to_string(again.cancel_stages) + " wider cancellation stages, the requested spacing";
       // The fewer stages may cancel the same clusters (nefertiti_closed at 2000 quads): the same
       // field would make the same maps again, so they are not made.
       const bool same_field = again.design.field.theta == first_field.design.field.theta &&

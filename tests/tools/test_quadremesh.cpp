@@ -492,6 +492,33 @@ TEST_CASE("quadremesh: a poorly integrable field is made again with fewer cancel
   CHECK(edited["param"]["attempts"].size() == first);
 }
 
+TEST_CASE("quadremesh: a field that admits no seamless grid is made again before PGP is kept", "[quadremesh][slow]") {
+  // data/knot.off (CGAL's demo data, Debian libcgal-demo 5.5.1; a knotted tube, genus 1) at 2000
+  // quads: the automatic field has no singularity and no seamless grid integrates it (relaxed
+  // energy 0.41); PGP's quads validate with dislocations (229 irregular vertices for none). The
+  // field made again with fewer cancellation stages has singularities, and its integer-grid map
+  // is kept: irregular vertices about its singularities.
+  Sandbox box("not_integrable");
+  const auto report = report_of(box, quoted(kData + "/knot.off") + " out.obj --faces 2000 --report r.json --quiet");
+  const auto& attempts = report["param"]["attempts"];
+  REQUIRE(attempts.size() >= 3);
+  CHECK(attempts[0]["method"] == "igm");
+  CHECK(attempts[0]["failure"].get<std::string>().find("admits no seamless grid") != std::string::npos);
+  CHECK(attempts[1]["method"] == "pgp");
+  CHECK(attempts[1]["valid"] == true);
+  CHECK(attempts[1]["kept"] == false);
+  const auto& retry = report["param"]["field_retry"];
+  REQUIRE(retry.is_object());
+  CHECK(retry["kept"] == true);
+  CHECK(report["param"]["method"] == "igm");
+  const int irregular = report["irregular_vertices"]["interior"].get<int>();
+  const int singularities = static_cast<int>(report["singularities"].size());
+  CHECK(singularities > 0);
+  CHECK(irregular <= singularities + 4);
+  CHECK(report["distances_percent_of_diagonal"]["hausdorff"].get<double>() < 1.0);
+  CHECK(report["topology"]["output"] == report["topology"]["input"]);
+}
+
 TEST_CASE("quadremesh: stretched quads shrink as a whole in the error size field", "[quadremesh][slow]") {
   // oblong_misoriented at 5000 quads: the uniform map's quads 1.5-2.6 h long at the corners of its
   // top are 1.75 % from the input at their middle; with their error given to their whole footprint
