@@ -365,23 +365,31 @@ class Extractor {
   // Singular faces sharing a vertex form one region (so the non-singular faces around any vertex
   // form one fan). Region ids follow the smallest face index: deterministic.
   std::vector<int> region_of_faces(int* count) const {
-    std::vector<int> of_face(mesh_.n_faces(), -1);
+    // Union-find over the vertices of singular faces (two such faces sharing a vertex are joined
+    // through it), then ids in the order of each region's smallest face.
+    std::vector<int> parent(mesh_.n_vertices(), -1);
+    auto root = [&](int x) {
+      while (parent[x] != x) x = parent[x] = parent[parent[x]];
+      return x;
+    };
+    for (auto f : mesh_.faces()) {
+      if (valid(f)) continue;
+      const auto [h0, h1, h2] = face_halfedges(mesh_, f);
+      const int a = mesh_.to_vertex_handle(h0).idx();
+      if (parent[a] < 0) parent[a] = a;
+      for (const HH h : {h1, h2}) {
+        const int b = mesh_.to_vertex_handle(h).idx();
+        if (parent[b] < 0) parent[b] = b;
+        parent[root(b)] = root(a);
+      }
+    }
+    std::vector<int> of_face(mesh_.n_faces(), -1), id_of_root(mesh_.n_vertices(), -1);
     int id = 0;
     for (auto f : mesh_.faces()) {
-      if (valid(f) || of_face[f.idx()] >= 0) continue;
-      std::vector<FH> stack{f};
-      of_face[f.idx()] = id;
-      while (!stack.empty()) {
-        const FH g = stack.back();
-        stack.pop_back();
-        for (auto v : mesh_.fv_range(g))
-          for (auto n : mesh_.vf_range(v))
-            if (!valid(n) && of_face[n.idx()] < 0) {
-              of_face[n.idx()] = id;
-              stack.push_back(n);
-            }
-      }
-      ++id;
+      if (valid(f)) continue;
+      int& r = id_of_root[root(mesh_.to_vertex_handle(mesh_.halfedge_handle(f)).idx())];
+      if (r < 0) r = id++;
+      of_face[f.idx()] = r;
     }
     *count = id;
     return of_face;
@@ -445,6 +453,10 @@ class Extractor {
     // A vertex where a region's faces form several fans (a pinch): its whole star joins the region.
     // Around a border vertex the fan is open (from its first face to its last).
     for (auto v : mesh_.vertices()) {
+      // Two runs need singular and non-singular faces around v (most vertices have one kind only).
+      bool singular = false, regular = false;
+      for (auto f : mesh_.vf_range(v)) (valid(f) ? regular : singular) = true;
+      if (!singular || !regular) continue;
       const bool border = mesh_.is_boundary(v);
       const auto out = border ? border_fan(v) : outgoing_ccw(v);
       const int n = int(out.size());
@@ -488,6 +500,9 @@ class Extractor {
       pr.erase(std::unique(pr.begin(), pr.end()), pr.end());
     }
     if (keep_ == KeepInput::all) return keep_non_disk_pieces(piece, int(piece_size.size()), grow);
+    // The regions that are not disks: the pieces they fill, or their faces whose stars they take
+    // (each list in face order, made in one pass over the faces).
+    std::vector<bool> fill_piece(piece_size.size(), false), spread(count, false);
     for (int r = 0; r < count; ++r) {
       if (euler[r] == 1) continue;
       int largest = -1;
@@ -500,18 +515,16 @@ class Extractor {
       }
       bool filled = false;
       for (int id : enclosed)
-        if (id != largest) {
-          for (auto f : mesh_.faces())
-            if (piece[f.idx()] == id) grow(f);
-          filled = true;
-        }
+        if (id != largest) fill_piece[id] = filled = true;
       // A region that keeps the input's faces needs no disk: it is not grown over the handle.
-      if (filled || keep_ != KeepInput::none) continue;
-      for (auto f : mesh_.faces()) {
-        if (of_face[f.idx()] != r) continue;
-        for (auto v : mesh_.fv_range(f))
-          for (auto n : mesh_.vf_range(v)) grow(n);
-      }
+      spread[r] = !filled && keep_ == KeepInput::none;
+    }
+    for (auto f : mesh_.faces())
+      if (piece[f.idx()] >= 0 && fill_piece[piece[f.idx()]]) grow(f);
+    for (auto f : mesh_.faces()) {
+      if (of_face[f.idx()] < 0 || !spread[of_face[f.idx()]]) continue;
+      for (auto v : mesh_.fv_range(f))
+        for (auto n : mesh_.vf_range(v)) grow(n);
     }
     return changed;
   }
