@@ -1766,61 +1766,96 @@ Shape input_shape(const TriMesh& mesh) {
 // Euler characteristic, border loops, components and manifoldness of a polygon mesh: each
 // undirected edge in at most two faces and each directed edge in at most one (consistent
 // orientation); around each vertex the corners (previous, next neighbour) link into a single fan.
+// Sorted arrays instead of maps: it runs after every extraction (b9_multicomponent at 5000 quads:
+// 353 times).
 Validation validate(const QuadMesh& q) {
   Validation r;
-  std::map<std::pair<int, int>, int> directed;
+  const int nv = int(q.points.size());
+  // The directed edges with their multiplicity, sorted.
+  std::vector<std::pair<int, int>> all;
   for (const auto& f : q.faces)
-    for (size_t i = 0; i < f.size(); ++i) ++directed[{f[i], f[(i + 1) % f.size()]}];
-  std::vector<bool> bad(q.points.size(), false), used(q.points.size(), false);
+    for (size_t i = 0; i < f.size(); ++i) all.push_back({f[i], f[(i + 1) % f.size()]});
+  std::sort(all.begin(), all.end());
+  std::vector<std::pair<std::pair<int, int>, int>> directed;
+  for (const auto& e : all)
+    if (!directed.empty() && directed.back().first == e) ++directed.back().second;
+    else directed.push_back({e, 1});
+  auto count_of = [&](int a, int b) {
+    const auto it = std::lower_bound(directed.begin(), directed.end(), std::pair(std::pair(a, b), 0));
+    return it != directed.end() && it->first == std::pair(a, b) ? it->second : 0;
+  };
+  std::vector<bool> bad(nv, false), used(nv, false);
+  std::vector<int> border_next(nv, -1);  // along the directed edges without a twin
   int edges = 0;
   for (const auto& [e, count] : directed) {
-    const auto back = directed.find({e.second, e.first});
-    const int twin = back == directed.end() ? 0 : back->second;
+    const int twin = count_of(e.second, e.first);
     if (e.first < e.second || twin == 0) ++edges;
     if (count > 1 || twin > 1) {
       ++r.nonmanifold_edges;
       bad[e.first] = bad[e.second] = true;
     }
+    if (twin == 0) border_next[e.first] = e.second;
   }
   // Fans: per vertex, union-find over its neighbours joined by each corner.
-  std::vector<std::vector<std::pair<int, int>>> corners(q.points.size());
+  std::vector<int> first(nv + 1, 0);
+  for (const auto& f : q.faces)
+    for (int x : f) {
+      ++first[x + 1];
+      used[x] = true;
+    }
+  std::partial_sum(first.begin(), first.end(), first.begin());
+  std::vector<std::pair<int, int>> corners(first[nv]);
+  std::vector<int> fill(first.begin(), first.end() - 1);
   for (const auto& f : q.faces)
     for (size_t i = 0; i < f.size(); ++i) {
       const size_t n = f.size();
-      corners[f[i]].push_back({f[(i + n - 1) % n], f[(i + 1) % n]});
-      used[f[i]] = true;
+      corners[fill[f[i]]++] = {f[(i + n - 1) % n], f[(i + 1) % n]};
     }
-  for (size_t v = 0; v < corners.size(); ++v) {
-    std::map<int, int> parent;
-    std::function<int(int)> root = [&](int x) { return parent[x] == x ? x : parent[x] = root(parent[x]); };
-    for (const auto& [a, b] : corners[v]) {
-      parent.try_emplace(a, a);
-      parent.try_emplace(b, b);
+  std::vector<int> ids, parent;
+  for (int v = 0; v < nv; ++v) {
+    ids.clear();
+    for (int k = first[v]; k < first[v + 1]; ++k) {
+      ids.push_back(corners[k].first);
+      ids.push_back(corners[k].second);
     }
-    for (const auto& [a, b] : corners[v]) parent[root(a)] = root(b);
-    int roots = 0;
-    for (const auto& [x, p] : parent) roots += root(x) == x;
+    std::sort(ids.begin(), ids.end());
+    ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+    parent.resize(ids.size());
+    std::iota(parent.begin(), parent.end(), 0);
+    auto root = [&](int x) {
+      while (parent[x] != x) x = parent[x] = parent[parent[x]];
+      return x;
+    };
+    auto index = [&](int x) { return int(std::lower_bound(ids.begin(), ids.end(), x) - ids.begin()); };
+    int roots = int(ids.size());
+    for (int k = first[v]; k < first[v + 1]; ++k) {
+      const int a = root(index(corners[k].first)), b = root(index(corners[k].second));
+      if (a != b) {
+        parent[a] = b;
+        --roots;
+      }
+    }
     if (roots > 1) bad[v] = true;
   }
-  for (size_t v = 0; v < bad.size(); ++v)
-    if (bad[v]) r.bad_vertices.push_back(int(v));
+  for (int v = 0; v < nv; ++v)
+    if (bad[v]) r.bad_vertices.push_back(v);
   r.shape.euler = int(std::count(used.begin(), used.end(), true)) - edges + int(q.faces.size());
-  // Border loops: the directed edges without a twin, each followed by the one leaving its end.
-  std::map<int, int> border_next;
-  for (const auto& [e, count] : directed)
-    if (!directed.count({e.second, e.first})) border_next[e.first] = e.second;
-  std::map<int, bool> seen;
-  for (const auto& [a, b] : border_next) {
-    if (seen[a]) continue;
+  // Border loops: each border edge followed by the one leaving its end.
+  std::vector<bool> seen(nv, false);
+  for (int a = 0; a < nv; ++a) {
+    if (border_next[a] < 0 || seen[a]) continue;
     ++r.shape.borders;
-    for (int x = a; !seen[x] && border_next.count(x); x = border_next[x]) seen[x] = true;
+    for (int x = a; x >= 0 && !seen[x]; x = border_next[x]) seen[x] = true;
   }
-  std::vector<int> parent(q.points.size());
-  std::iota(parent.begin(), parent.end(), 0);
-  std::function<int(int)> root = [&](int x) { return parent[x] == x ? x : parent[x] = root(parent[x]); };
+  std::vector<int> component(nv);
+  std::iota(component.begin(), component.end(), 0);
+  auto root = [&](int x) {
+    while (component[x] != x) x = component[x] = component[component[x]];
+    return x;
+  };
   for (const auto& f : q.faces)
-    for (int x : f) parent[root(x)] = root(f[0]);
-  for (size_t v = 0; v < q.points.size(); ++v) r.shape.components += used[v] && root(int(v)) == int(v);
+    for (int x : f) component[root(x)] = root(f[0]);
+  for (int v = 0; v < nv; ++v) r.shape.components += used[v] && root(v) == v;
   return r;
 }
 
