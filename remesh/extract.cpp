@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdint>
 #include <deque>
+#include <exception>
 #include <functional>
 #include <iomanip>
 #include <limits>
@@ -16,6 +17,7 @@
 #include <set>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 
 namespace qr {
 namespace {
@@ -2137,30 +2139,58 @@ std::optional<Attempt> search_kept_faces(const TriMesh& mesh, const Parameteriza
   blocks.emplace_back(mesh.n_faces());
   std::iota(blocks.front().begin(), blocks.front().end(), 0);
   int budget = kMaxKeepSearch;
+  // The two halves of a block are independent extractions: with two hardware threads the second
+  // runs on another thread beside the first, and is used only where the serial search would have
+  // run it (the first did not validate, budget left), so the result does not depend on the
+  // threads. It saves the wait where the first half fails, about half of the steps (boot's first
+  // search at 5000 quads: 54 extractions in 34 steps, so 34 waits instead of 54), at the cost of a
+  // discarded extraction where the first validates (14 more extractions there).
+  const bool beside = std::thread::hardware_concurrency() >= 2;
+  auto attempt_keeping = [&](const std::vector<bool>& kept_faces) {
+    return extract_attempt(mesh, param, options, input, polygon_regions, KeepInput::non_disks, border_on_grid, kept_faces);
+  };
   while (!blocks.empty() && budget > 0) {
     const std::vector<int> block = std::move(blocks.front());
     blocks.pop_front();
     if (block.size() <= kSmallestKeptBlock) continue;
     auto [first, second] = halves(mesh, topology, block);
-    bool halved = false;
-    for (std::vector<int>* kept : {&first, &second}) {
-      if (budget == 0) break;
-      --budget;
-      const std::vector<int>& released = kept == &first ? second : first;
-      for (int f : released) forced[f] = false;
-      Attempt a = extract_attempt(mesh, param, options, input, polygon_regions, KeepInput::non_disks, border_on_grid, forced);
-      if (a.stats.valid) {
-        best = std::move(a);
-        blocks.push_back(std::move(*kept));
-        halved = true;
-        break;
-      }
-      for (int f : released) forced[f] = true;
+    // Keeping one half: the other released to the map.
+    std::vector<bool> keeping_first = forced, keeping_second = forced;
+    for (int f : second) keeping_first[f] = false;
+    for (int f : first) keeping_second[f] = false;
+    std::optional<Attempt> a, b;
+    std::exception_ptr b_failed;
+    {
+      std::optional<std::jthread> other;
+      if (beside && budget >= 2) other.emplace([&] {
+        try {
+          b = attempt_keeping(keeping_second);
+        } catch (...) {
+          b_failed = std::current_exception();
+        }
+      });
+      a = attempt_keeping(keeping_first);
     }
-    if (!halved) {
+    --budget;
+    if (a->stats.valid) {
+      best = std::move(a);
+      forced = std::move(keeping_first);
       blocks.push_back(std::move(first));
-      blocks.push_back(std::move(second));
+      continue;
     }
+    if (budget > 0) {
+      --budget;
+      if (b_failed) std::rethrow_exception(b_failed);
+      if (!b) b = attempt_keeping(keeping_second);
+      if (b->stats.valid) {
+        best = std::move(b);
+        forced = std::move(keeping_second);
+        blocks.push_back(std::move(second));
+        continue;
+      }
+    }
+    blocks.push_back(std::move(first));
+    blocks.push_back(std::move(second));
   }
   return best;
 }
