@@ -157,6 +157,19 @@ class Extractor {
     if (param.halfedge_uv.size() != mesh.n_halfedges() || param.transition.size() != mesh.n_edges() ||
         param.singular.size() != mesh.n_faces())
       throw std::invalid_argument("extract_quads: parameterization sizes do not match the mesh");
+    face_corner_.resize(mesh.n_faces());
+    face_across_.resize(mesh.n_faces());
+    vertex_faces_.assign(mesh.n_vertices(), 0);
+    for (auto f : mesh.faces()) {
+      int k = 0;
+      for (auto h : mesh.fh_range(f)) {
+        const FH o = mesh.face_handle(mesh.opposite_halfedge_handle(h));
+        face_corner_[f.idx()][k] = mesh.to_vertex_handle(h).idx();
+        face_across_[f.idx()][k++] = o.is_valid() ? o.idx() : -1;
+        ++vertex_faces_[mesh.to_vertex_handle(h).idx()];
+      }
+    }
+    border_loops_ = input_border_loops();
   }
 
   QuadMesh run(ExtractStats& stats) {
@@ -198,6 +211,11 @@ class Extractor {
   const bool border_on_grid_;
   const std::vector<bool> forced_;  // a copy: the default argument is a temporary
   std::vector<bool> valid_;
+  // The mesh as arrays for the passes of every growth round (grow_regions): per face its corners
+  // and the faces across its sides (-1 on the border), per vertex its number of faces.
+  std::vector<std::array<int, 3>> face_corner_, face_across_;
+  std::vector<int> vertex_faces_;
+  std::vector<std::vector<HH>> border_loops_;  // input_border_loops(), made once
   std::vector<bool> stale_;  // per vertex: a face of it made singular since sanitize placed it
   int placed_round_ = -1;    // the round of the positions in uv_, lattice_ (sanitize)
 
@@ -376,20 +394,16 @@ class Extractor {
     };
     for (auto f : mesh_.faces()) {
       if (valid(f)) continue;
-      const auto [h0, h1, h2] = face_halfedges(mesh_, f);
-      const int a = mesh_.to_vertex_handle(h0).idx();
-      if (parent[a] < 0) parent[a] = a;
-      for (const HH h : {h1, h2}) {
-        const int b = mesh_.to_vertex_handle(h).idx();
+      const auto& c = face_corner_[f.idx()];
+      for (int b : c)
         if (parent[b] < 0) parent[b] = b;
-        parent[root(b)] = root(a);
-      }
+      for (int k = 1; k < 3; ++k) parent[root(c[k])] = root(c[0]);
     }
     std::vector<int> of_face(mesh_.n_faces(), -1), id_of_root(mesh_.n_vertices(), -1);
     int id = 0;
     for (auto f : mesh_.faces()) {
       if (valid(f)) continue;
-      int& r = id_of_root[root(mesh_.to_vertex_handle(mesh_.halfedge_handle(f)).idx())];
+      int& r = id_of_root[root(face_corner_[f.idx()][0])];
       if (r < 0) r = id++;
       of_face[f.idx()] = r;
     }
@@ -401,7 +415,7 @@ class Extractor {
   // region's; then they are all one region's, regions being vertex-connected).
   std::vector<int> surrounded_holes(const std::vector<int>& of_face, int count) const {
     std::vector<int> holes(count, 0);
-    for (const auto& loop : input_border_loops()) {
+    for (const auto& loop : border_loops_) {
       bool inside = true;
       for (HH bh : loop)
         for (auto f : mesh_.vf_range(mesh_.to_vertex_handle(bh))) inside = inside && !valid(f);
@@ -426,12 +440,13 @@ class Extractor {
   std::vector<int> region_euler(const std::vector<int>& of_face, int count) const {
     std::vector<int> euler = surrounded_holes(of_face, count);
     add_faces_minus_edges(of_face, euler);
-    for (auto v : mesh_.vertices()) {
-      int region = -1;
-      for (auto f : mesh_.vf_range(v))
-        if (!valid(f)) region = of_face[f.idx()];
-      if (region >= 0) ++euler[region];
-    }
+    // Each vertex of a region once (the singular faces around a vertex are one region's).
+    std::vector<int> region_at(mesh_.n_vertices(), -1);
+    for (auto f : mesh_.faces())
+      if (!valid(f))
+        for (int c : face_corner_[f.idx()]) region_at[c] = of_face[f.idx()];
+    for (int r : region_at)
+      if (r >= 0) ++euler[r];
     return euler;
   }
 
@@ -454,11 +469,13 @@ class Extractor {
     };
     // A vertex where a region's faces form several fans (a pinch): its whole star joins the region.
     // Around a border vertex the fan is open (from its first face to its last).
+    std::vector<int> singular_at(mesh_.n_vertices(), 0);  // singular faces around each vertex
+    for (auto f : mesh_.faces())
+      if (!valid(f))
+        for (int c : face_corner_[f.idx()]) ++singular_at[c];
     for (auto v : mesh_.vertices()) {
       // Two runs need singular and non-singular faces around v (most vertices have one kind only).
-      bool singular = false, regular = false;
-      for (auto f : mesh_.vf_range(v)) (valid(f) ? regular : singular) = true;
-      if (!singular || !regular) continue;
+      if (singular_at[v.idx()] == 0 || singular_at[v.idx()] == vertex_faces_[v.idx()]) continue;
       const bool border = mesh_.is_boundary(v);
       const auto out = border ? border_fan(v) : outgoing_ccw(v);
       const int n = int(out.size());
@@ -481,18 +498,17 @@ class Extractor {
       piece_size.push_back(0);
       piece_regions.emplace_back();
       piece_open.push_back(false);
-      std::vector<FH> stack{f};
+      std::vector<int> stack{f.idx()};
       piece[f.idx()] = id;
       while (!stack.empty()) {
-        const FH g = stack.back();
+        const int g = stack.back();
         stack.pop_back();
         ++piece_size[id];
-        for (auto h : mesh_.fh_range(g)) {
-          const FH o = mesh_.face_handle(mesh_.opposite_halfedge_handle(h));
-          if (!o.is_valid()) piece_open[id] = true;
-          else if (!valid(o)) piece_regions[id].push_back(of_face[o.idx()]);
-          else if (piece[o.idx()] < 0) {
-            piece[o.idx()] = id;
+        for (int o : face_across_[g]) {
+          if (o < 0) piece_open[id] = true;
+          else if (!valid_[o]) piece_regions[id].push_back(of_face[o]);
+          else if (piece[o] < 0) {
+            piece[o] = id;
             stack.push_back(o);
           }
         }
@@ -545,7 +561,7 @@ class Extractor {
         if (piece[f.idx()] >= 0) p = piece[f.idx()];
       if (p >= 0) ++euler[p];
     }
-    for (const auto& loop : input_border_loops()) {
+    for (const auto& loop : border_loops_) {
       int p = piece[mesh_.face_handle(mesh_.opposite_halfedge_handle(loop[0])).idx()];
       for (HH bh : loop)
         if (piece[mesh_.face_handle(mesh_.opposite_halfedge_handle(bh)).idx()] != p) p = -1;
@@ -832,7 +848,7 @@ class Extractor {
     for (auto f : mesh_.faces()) stats.kept_input_faces += kept_face(f);
     chain_vertex_of_.assign(mesh_.n_vertices(), -1);
     input_vertex_of_.assign(mesh_.n_vertices(), -1);
-    for (const auto& loop : input_border_loops()) close_border(loop, cuts_on);
+    for (const auto& loop : border_loops_) close_border(loop, cuts_on);
     for (const auto& loop : boundary_loops()) {
       int borders = 0;
       for (HH bh : loop) borders += mesh_.is_boundary(bh);
@@ -878,8 +894,16 @@ class Extractor {
   int vertex_key(HH h) const {
     const VH v = mesh_.from_vertex_handle(h);
     if (mesh_.is_boundary(v)) return fan_key(h);
-    const auto out = outgoing_ccw(v);
-    return int(std::find(out.begin(), out.end(), h) - out.begin());
+    return ccw_steps(mesh_.halfedge_handle(v), h);
+  }
+
+  // Counterclockwise turns from outgoing halfedge `from` to `to` at their vertex: the position of
+  // `to` in outgoing_ccw from `from`, counted without making that list (it is asked for every
+  // edge that kept faces add).
+  int ccw_steps(HH from, HH to) const {
+    int k = 0;
+    for (HH o = from; o != to && k <= int(mesh_.n_halfedges()); o = mesh_.ccw_rotated_halfedge_handle(o)) ++k;
+    return k;
   }
 
   // The output vertex of cut c, on a singular arc or loop, kept (not a relay), and its iso-line.
@@ -943,8 +967,10 @@ class Extractor {
 
   // Position of the outgoing halfedge h in border_fan(from(h)): its counterclockwise key there.
   int fan_key(HH h) const {
-    const auto out = border_fan(mesh_.from_vertex_handle(h));
-    return int(std::find(out.begin(), out.end(), h) - out.begin());
+    const VH v = mesh_.from_vertex_handle(h);
+    HH b = mesh_.halfedge_handle(v);  // the first border halfedge counterclockwise from it
+    for (int k = 0; !mesh_.is_boundary(b) && k <= int(mesh_.n_halfedges()); ++k) b = mesh_.ccw_rotated_halfedge_handle(b);
+    return ccw_steps(mesh_.is_boundary(b) ? b : mesh_.halfedge_handle(v), h);
   }
 
   // A border vertex both singular and non-singular faces touch: singular arcs end there.
@@ -1579,8 +1605,15 @@ class Extractor {
         return d / double(f.size());
       };
       int best = -1;
-      for (int f = 0; f < int(out.faces.size()); ++f)
-        if (winding(out.faces[f]) > 0.5 && (best < 0 || distance(out.faces[f]) < distance(out.faces[best]))) best = f;
+      // The winding (an atan2 per side) only for the faces nearer than the best so far.
+      double best_distance = 0;
+      for (int f = 0; f < int(out.faces.size()); ++f) {
+        const double d = distance(out.faces[f]);
+        if ((best < 0 || d < best_distance) && winding(out.faces[f]) > 0.5) {
+          best = f;
+          best_distance = d;
+        }
+      }
       if (best < 0) {
         ++stats.lost_borders;
         continue;
