@@ -108,7 +108,8 @@ struct ExtractStats {
 // iso-lines on their sides), so the output has the input's topology whatever the map (tested);
 // after that last one, a search by halving (from every face kept, a block of kept faces replaced by
 // one of its halves whenever the output still validates, the regions that are not disks keeping
-// their faces too) finds a smaller set of input faces to keep, taken when it gives more quads.
+// their faces too) finds a smaller set of input faces to keep, taken when it gives more quads
+// (a step's two halves are extracted at once on two threads; the result does not depend on it).
 // `stats->valid` tells whether validation passed; `stats->input_regions` how many regions kept
 // the input's faces, `stats->kept_input_faces` how many faces they have.
 QuadMesh extract_quads(const TriMesh& mesh, const Parameterization& param, const ExtractOptions& options,
