@@ -218,6 +218,8 @@ class Extractor {
   std::vector<std::vector<HH>> border_loops_;  // input_border_loops(), made once
   std::vector<bool> stale_;  // per vertex: a face of it made singular since sanitize placed it
   int placed_round_ = -1;    // the round of the positions in uv_, lattice_ (sanitize)
+  std::vector<HH> fan_;      // place_vertex's buffers, reused from vertex to vertex
+  std::vector<int> starts_;
 
   bool is_forced(int f) const { return !forced_.empty() && forced_[f]; }
   std::vector<P2> uv_;  // per halfedge of a valid face: lattice coordinates of its to-vertex
@@ -244,13 +246,20 @@ class Extractor {
 
   std::vector<HH> outgoing_ccw(VH v) const {
     std::vector<HH> out;
+    outgoing_ccw(v, out);
+    return out;
+  }
+
+  // The same into `out`, a buffer the caller reuses: sanitize asks for every vertex's fan, and
+  // malloc/free were 38 % of the perf samples in cheese_genus133's keep-input extractions.
+  void outgoing_ccw(VH v, std::vector<HH>& out) const {
+    out.clear();
     const HH start = mesh_.halfedge_handle(v);
     HH o = start;
     do {
       out.push_back(o);
       o = mesh_.ccw_rotated_halfedge_handle(o);
     } while (o != start && out.size() <= mesh_.n_halfedges());
-    return out;
   }
 
   // Outward direction (64 offset units long) at a border vertex in the chart of the first face of
@@ -324,14 +333,16 @@ class Extractor {
   // The lattice positions of vertex v in the faces of its fans (see sanitize); its other incoming
   // halfedges get none (0, 0).
   void place_vertex(VH v, int round, bool& changed) {
-    const auto out = outgoing_ccw(v);
+    std::vector<HH>& out = fan_;
+    outgoing_ccw(v, out);
     const int n = int(out.size());
     for (const HH o : out) {
       const HH in = mesh_.prev_halfedge_handle(o);
       uv_[in.idx()] = lattice_[in.idx()] = P2{};
     }
     auto ok = [&](int k) { return valid(mesh_.face_handle(out[((k % n) + n) % n])); };
-    std::vector<int> starts;
+    std::vector<int>& starts = starts_;
+    starts.clear();
     for (int k = 0; k < n; ++k)
       if (ok(k) && !ok(k - 1)) starts.push_back(k);
     const bool closed = starts.empty();
