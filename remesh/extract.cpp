@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdint>
 #include <deque>
+#include <exception>
 #include <functional>
 #include <iomanip>
 #include <limits>
@@ -16,6 +17,7 @@
 #include <set>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 
 namespace qr {
 namespace {
@@ -155,6 +157,19 @@ class Extractor {
     if (param.halfedge_uv.size() != mesh.n_halfedges() || param.transition.size() != mesh.n_edges() ||
         param.singular.size() != mesh.n_faces())
       throw std::invalid_argument("extract_quads: parameterization sizes do not match the mesh");
+    face_corner_.resize(mesh.n_faces());
+    face_across_.resize(mesh.n_faces());
+    vertex_faces_.assign(mesh.n_vertices(), 0);
+    for (auto f : mesh.faces()) {
+      int k = 0;
+      for (auto h : mesh.fh_range(f)) {
+        const FH o = mesh.face_handle(mesh.opposite_halfedge_handle(h));
+        face_corner_[f.idx()][k] = mesh.to_vertex_handle(h).idx();
+        face_across_[f.idx()][k++] = o.is_valid() ? o.idx() : -1;
+        ++vertex_faces_[mesh.to_vertex_handle(h).idx()];
+      }
+    }
+    border_loops_ = input_border_loops();
   }
 
   QuadMesh run(ExtractStats& stats) {
@@ -196,6 +211,15 @@ class Extractor {
   const bool border_on_grid_;
   const std::vector<bool> forced_;  // a copy: the default argument is a temporary
   std::vector<bool> valid_;
+  // The mesh as arrays for the passes of every growth round (grow_regions): per face its corners
+  // and the faces across its sides (-1 on the border), per vertex its number of faces.
+  std::vector<std::array<int, 3>> face_corner_, face_across_;
+  std::vector<int> vertex_faces_;
+  std::vector<std::vector<HH>> border_loops_;  // input_border_loops(), made once
+  std::vector<bool> stale_;  // per vertex: a face of it made singular since sanitize placed it
+  int placed_round_ = -1;    // the round of the positions in uv_, lattice_ (sanitize)
+  std::vector<HH> fan_;      // place_vertex's buffers, reused from vertex to vertex
+  std::vector<int> starts_;
 
   bool is_forced(int f) const { return !forced_.empty() && forced_[f]; }
   std::vector<P2> uv_;  // per halfedge of a valid face: lattice coordinates of its to-vertex
@@ -222,13 +246,20 @@ class Extractor {
 
   std::vector<HH> outgoing_ccw(VH v) const {
     std::vector<HH> out;
+    outgoing_ccw(v, out);
+    return out;
+  }
+
+  // The same into `out`, a buffer the caller reuses: sanitize asks for every vertex's fan, and
+  // malloc/free were 38 % of the perf samples in cheese_genus133's keep-input extractions.
+  void outgoing_ccw(VH v, std::vector<HH>& out) const {
+    out.clear();
     const HH start = mesh_.halfedge_handle(v);
     HH o = start;
     do {
       out.push_back(o);
       o = mesh_.ccw_rotated_halfedge_handle(o);
     } while (o != start && out.size() <= mesh_.n_halfedges());
-    return out;
   }
 
   // Outward direction (64 offset units long) at a border vertex in the chart of the first face of
@@ -256,65 +287,97 @@ class Extractor {
 
   void invalidate(FH f, bool& changed) {
     if (valid(f)) {
-      valid_[f.idx()] = false;
+      make_singular(f);
       changed = true;
     }
+  }
+
+  // Marks face f singular; its corners are placed again by the next sanitize.
+  void make_singular(FH f) {
+    valid_[f.idx()] = false;
+    for (auto v : mesh_.fv_range(f)) stale_[v.idx()] = true;
   }
 
   // Gives every vertex one lattice position per fan of non-singular faces around it and carries it
   // to the other faces of the fan with the exact transitions. A closed fan whose transitions do
   // not compose to the identity, a folded face and a face too large to scan become singular.
+  // A vertex's positions depend on the round and on which of its own faces are singular only, so
+  // only the vertices with a face made singular since their last placing (all in a new round) are
+  // placed again, in vertex order as a full pass would, and only the faces with a corner placed
+  // again are checked for folds: the result is that of placing every vertex on every pass, at a
+  // fraction of the cost (a call after a few faces grew touches a few vertices; boot at 5000
+  // quads: 1353 calls, 15.6 -> 2.5 s).
   bool sanitize(int round) {
+    if (round != placed_round_) {
+      placed_round_ = round;
+      uv_.assign(mesh_.n_halfedges(), P2{});
+      lattice_.assign(mesh_.n_halfedges(), P2{});
+      stale_.assign(mesh_.n_vertices(), true);
+    }
     bool changed = false;
-    uv_.assign(mesh_.n_halfedges(), P2{});
-    lattice_.assign(mesh_.n_halfedges(), P2{});
+    std::vector<bool> moved(mesh_.n_faces(), false);  // faces with a corner placed again
     for (auto v : mesh_.vertices()) {
-      const auto out = outgoing_ccw(v);
-      const int n = int(out.size());
-      auto ok = [&](int k) { return valid(mesh_.face_handle(out[((k % n) + n) % n])); };
-      std::vector<int> starts;
-      for (int k = 0; k < n; ++k)
-        if (ok(k) && !ok(k - 1)) starts.push_back(k);
-      const bool closed = starts.empty();
-      if (closed) {
-        if (!ok(0)) continue;
-        int best = 0;
-        for (int k = 1; k < n; ++k)
-          if (mesh_.face_handle(out[k]).idx() < mesh_.face_handle(out[best]).idx()) best = k;
-        starts.push_back(best);
-      }
-      for (int s : starts) {
-        const HH first = mesh_.prev_halfedge_handle(out[s]);
-        const UV& x = param_.halfedge_uv[first.idx()];
-        if (!(std::abs(x.u) < kMaxCoordinate && std::abs(x.v) < kMaxCoordinate)) {
-          for (int k = 0; k < n; ++k)
-            if (ok(k)) invalidate(mesh_.face_handle(out[k]), changed);
-          break;
-        }
-        const std::uint64_t key = (std::uint64_t(round) << 48) ^ (std::uint64_t(v.idx()) << 8) ^
-                                  std::uint64_t(mesh_.face_handle(out[s]).idx()) * 0x100000001ULL;
-        const P2 push = mesh_.is_boundary(v) ? outward(out, s) : P2{};
-        const P2 base{offset_coordinate(x.u, push.u, 2 * key), offset_coordinate(x.v, push.v, 2 * key + 1)};
-        const P2 lattice{on_lattice(x.u), on_lattice(x.v)};
-        GridMap m;
-        int k = s;
-        do {
-          const HH in = mesh_.prev_halfedge_handle(out[k % n]);
-          uv_[in.idx()] = apply(m, base);
-          lattice_[in.idx()] = apply(m, lattice);
-          m = after(transition(in), m);
-          ++k;
-        } while (ok(k) && k % n != s);
-        if (closed && !m.identity())
-          for (int j = 0; j < n; ++j) invalidate(mesh_.face_handle(out[j]), changed);
-      }
+      if (!stale_[v.idx()]) continue;
+      stale_[v.idx()] = false;
+      place_vertex(v, round, changed);
+      for (auto f : mesh_.vf_range(v)) moved[f.idx()] = true;
     }
     for (auto f : mesh_.faces()) {
-      if (!valid(f)) continue;
+      if (!moved[f.idx()] || !valid(f)) continue;
       const auto c = corners(f);
       if (orient(c[0], c[1], c[2]) <= 0) invalidate(f, changed);
     }
     return changed;
+  }
+
+  // The lattice positions of vertex v in the faces of its fans (see sanitize); its other incoming
+  // halfedges get none (0, 0).
+  void place_vertex(VH v, int round, bool& changed) {
+    std::vector<HH>& out = fan_;
+    outgoing_ccw(v, out);
+    const int n = int(out.size());
+    for (const HH o : out) {
+      const HH in = mesh_.prev_halfedge_handle(o);
+      uv_[in.idx()] = lattice_[in.idx()] = P2{};
+    }
+    auto ok = [&](int k) { return valid(mesh_.face_handle(out[((k % n) + n) % n])); };
+    std::vector<int>& starts = starts_;
+    starts.clear();
+    for (int k = 0; k < n; ++k)
+      if (ok(k) && !ok(k - 1)) starts.push_back(k);
+    const bool closed = starts.empty();
+    if (closed) {
+      if (!ok(0)) return;
+      int best = 0;
+      for (int k = 1; k < n; ++k)
+        if (mesh_.face_handle(out[k]).idx() < mesh_.face_handle(out[best]).idx()) best = k;
+      starts.push_back(best);
+    }
+    for (int s : starts) {
+      const HH first = mesh_.prev_halfedge_handle(out[s]);
+      const UV& x = param_.halfedge_uv[first.idx()];
+      if (!(std::abs(x.u) < kMaxCoordinate && std::abs(x.v) < kMaxCoordinate)) {
+        for (int k = 0; k < n; ++k)
+          if (ok(k)) invalidate(mesh_.face_handle(out[k]), changed);
+        return;
+      }
+      const std::uint64_t key = (std::uint64_t(round) << 48) ^ (std::uint64_t(v.idx()) << 8) ^
+                                std::uint64_t(mesh_.face_handle(out[s]).idx()) * 0x100000001ULL;
+      const P2 push = mesh_.is_boundary(v) ? outward(out, s) : P2{};
+      const P2 base{offset_coordinate(x.u, push.u, 2 * key), offset_coordinate(x.v, push.v, 2 * key + 1)};
+      const P2 lattice{on_lattice(x.u), on_lattice(x.v)};
+      GridMap m;
+      int k = s;
+      do {
+        const HH in = mesh_.prev_halfedge_handle(out[k % n]);
+        uv_[in.idx()] = apply(m, base);
+        lattice_[in.idx()] = apply(m, lattice);
+        m = after(transition(in), m);
+        ++k;
+      } while (ok(k) && k % n != s);
+      if (closed && !m.identity())
+        for (int j = 0; j < n; ++j) invalidate(mesh_.face_handle(out[j]), changed);
+    }
   }
 
   // Input border edges of non-singular faces whose two ends, before the offset, lie on one
@@ -333,23 +396,27 @@ class Extractor {
   // Singular faces sharing a vertex form one region (so the non-singular faces around any vertex
   // form one fan). Region ids follow the smallest face index: deterministic.
   std::vector<int> region_of_faces(int* count) const {
-    std::vector<int> of_face(mesh_.n_faces(), -1);
+    // Union-find over the vertices of singular faces (two such faces sharing a vertex are joined
+    // through it), then ids in the order of each region's smallest face.
+    std::vector<int> parent(mesh_.n_vertices(), -1);
+    auto root = [&](int x) {
+      while (parent[x] != x) x = parent[x] = parent[parent[x]];
+      return x;
+    };
+    for (auto f : mesh_.faces()) {
+      if (valid(f)) continue;
+      const auto& c = face_corner_[f.idx()];
+      for (int b : c)
+        if (parent[b] < 0) parent[b] = b;
+      for (int k = 1; k < 3; ++k) parent[root(c[k])] = root(c[0]);
+    }
+    std::vector<int> of_face(mesh_.n_faces(), -1), id_of_root(mesh_.n_vertices(), -1);
     int id = 0;
     for (auto f : mesh_.faces()) {
-      if (valid(f) || of_face[f.idx()] >= 0) continue;
-      std::vector<FH> stack{f};
-      of_face[f.idx()] = id;
-      while (!stack.empty()) {
-        const FH g = stack.back();
-        stack.pop_back();
-        for (auto v : mesh_.fv_range(g))
-          for (auto n : mesh_.vf_range(v))
-            if (!valid(n) && of_face[n.idx()] < 0) {
-              of_face[n.idx()] = id;
-              stack.push_back(n);
-            }
-      }
-      ++id;
+      if (valid(f)) continue;
+      int& r = id_of_root[root(face_corner_[f.idx()][0])];
+      if (r < 0) r = id++;
+      of_face[f.idx()] = r;
     }
     *count = id;
     return of_face;
@@ -359,7 +426,7 @@ class Extractor {
   // region's; then they are all one region's, regions being vertex-connected).
   std::vector<int> surrounded_holes(const std::vector<int>& of_face, int count) const {
     std::vector<int> holes(count, 0);
-    for (const auto& loop : input_border_loops()) {
+    for (const auto& loop : border_loops_) {
       bool inside = true;
       for (HH bh : loop)
         for (auto f : mesh_.vf_range(mesh_.to_vertex_handle(bh))) inside = inside && !valid(f);
@@ -384,12 +451,13 @@ class Extractor {
   std::vector<int> region_euler(const std::vector<int>& of_face, int count) const {
     std::vector<int> euler = surrounded_holes(of_face, count);
     add_faces_minus_edges(of_face, euler);
-    for (auto v : mesh_.vertices()) {
-      int region = -1;
-      for (auto f : mesh_.vf_range(v))
-        if (!valid(f)) region = of_face[f.idx()];
-      if (region >= 0) ++euler[region];
-    }
+    // Each vertex of a region once (the singular faces around a vertex are one region's).
+    std::vector<int> region_at(mesh_.n_vertices(), -1);
+    for (auto f : mesh_.faces())
+      if (!valid(f))
+        for (int c : face_corner_[f.idx()]) region_at[c] = of_face[f.idx()];
+    for (int r : region_at)
+      if (r >= 0) ++euler[r];
     return euler;
   }
 
@@ -403,16 +471,22 @@ class Extractor {
     const auto of_face = region_of_faces(&count);
     const std::vector<int> euler = region_euler(of_face, count);
     bool changed = false;
-    auto make_singular = [&](FH f) {
+    auto grow = [&](FH f) {
       if (valid(f)) {
-        valid_[f.idx()] = false;
+        make_singular(f);
         ++stats.grown_faces;
         changed = true;
       }
     };
     // A vertex where a region's faces form several fans (a pinch): its whole star joins the region.
     // Around a border vertex the fan is open (from its first face to its last).
+    std::vector<int> singular_at(mesh_.n_vertices(), 0);  // singular faces around each vertex
+    for (auto f : mesh_.faces())
+      if (!valid(f))
+        for (int c : face_corner_[f.idx()]) ++singular_at[c];
     for (auto v : mesh_.vertices()) {
+      // Two runs need singular and non-singular faces around v (most vertices have one kind only).
+      if (singular_at[v.idx()] == 0 || singular_at[v.idx()] == vertex_faces_[v.idx()]) continue;
       const bool border = mesh_.is_boundary(v);
       const auto out = border ? border_fan(v) : outgoing_ccw(v);
       const int n = int(out.size());
@@ -421,7 +495,7 @@ class Extractor {
         runs += !valid(mesh_.face_handle(out[k])) &&
                 ((border && k == 1) || valid(mesh_.face_handle(out[(k + n - 1) % n])));
       if (runs > 1)
-        for (auto f : mesh_.vf_range(v)) make_singular(f);
+        for (auto f : mesh_.vf_range(v)) grow(f);
     }
     if (changed) return true;
     // A region with holes: the non-singular pieces it alone surrounds are filled, all but the
@@ -435,18 +509,17 @@ class Extractor {
       piece_size.push_back(0);
       piece_regions.emplace_back();
       piece_open.push_back(false);
-      std::vector<FH> stack{f};
+      std::vector<int> stack{f.idx()};
       piece[f.idx()] = id;
       while (!stack.empty()) {
-        const FH g = stack.back();
+        const int g = stack.back();
         stack.pop_back();
         ++piece_size[id];
-        for (auto h : mesh_.fh_range(g)) {
-          const FH o = mesh_.face_handle(mesh_.opposite_halfedge_handle(h));
-          if (!o.is_valid()) piece_open[id] = true;
-          else if (!valid(o)) piece_regions[id].push_back(of_face[o.idx()]);
-          else if (piece[o.idx()] < 0) {
-            piece[o.idx()] = id;
+        for (int o : face_across_[g]) {
+          if (o < 0) piece_open[id] = true;
+          else if (!valid_[o]) piece_regions[id].push_back(of_face[o]);
+          else if (piece[o] < 0) {
+            piece[o] = id;
             stack.push_back(o);
           }
         }
@@ -455,7 +528,10 @@ class Extractor {
       std::sort(pr.begin(), pr.end());
       pr.erase(std::unique(pr.begin(), pr.end()), pr.end());
     }
-    if (keep_ == KeepInput::all) return keep_non_disk_pieces(piece, int(piece_size.size()), make_singular);
+    if (keep_ == KeepInput::all) return keep_non_disk_pieces(piece, int(piece_size.size()), grow);
+    // The regions that are not disks: the pieces they fill, or their faces whose stars they take
+    // (each list in face order, made in one pass over the faces).
+    std::vector<bool> fill_piece(piece_size.size(), false), spread(count, false);
     for (int r = 0; r < count; ++r) {
       if (euler[r] == 1) continue;
       int largest = -1;
@@ -468,18 +544,16 @@ class Extractor {
       }
       bool filled = false;
       for (int id : enclosed)
-        if (id != largest) {
-          for (auto f : mesh_.faces())
-            if (piece[f.idx()] == id) make_singular(f);
-          filled = true;
-        }
+        if (id != largest) fill_piece[id] = filled = true;
       // A region that keeps the input's faces needs no disk: it is not grown over the handle.
-      if (filled || keep_ != KeepInput::none) continue;
-      for (auto f : mesh_.faces()) {
-        if (of_face[f.idx()] != r) continue;
-        for (auto v : mesh_.fv_range(f))
-          for (auto n : mesh_.vf_range(v)) make_singular(n);
-      }
+      spread[r] = !filled && keep_ == KeepInput::none;
+    }
+    for (auto f : mesh_.faces())
+      if (piece[f.idx()] >= 0 && fill_piece[piece[f.idx()]]) grow(f);
+    for (auto f : mesh_.faces()) {
+      if (of_face[f.idx()] < 0 || !spread[of_face[f.idx()]]) continue;
+      for (auto v : mesh_.fv_range(f))
+        for (auto n : mesh_.vf_range(v)) grow(n);
     }
     return changed;
   }
@@ -489,7 +563,7 @@ class Extractor {
   // does not cross) join them: the face walk would close each of their boundary loops the grid
   // does not reach by its own face, which is a disk. True if a face changed.
   template <class MakeSingular>
-  bool keep_non_disk_pieces(const std::vector<int>& piece, int count, MakeSingular&& make_singular) const {
+  bool keep_non_disk_pieces(const std::vector<int>& piece, int count, MakeSingular&& grow) const {
     std::vector<int> euler(count, 0);
     add_faces_minus_edges(piece, euler);
     for (auto v : mesh_.vertices()) {
@@ -498,7 +572,7 @@ class Extractor {
         if (piece[f.idx()] >= 0) p = piece[f.idx()];
       if (p >= 0) ++euler[p];
     }
-    for (const auto& loop : input_border_loops()) {
+    for (const auto& loop : border_loops_) {
       int p = piece[mesh_.face_handle(mesh_.opposite_halfedge_handle(loop[0])).idx()];
       for (HH bh : loop)
         if (piece[mesh_.face_handle(mesh_.opposite_halfedge_handle(bh)).idx()] != p) p = -1;
@@ -507,7 +581,7 @@ class Extractor {
     bool changed = false;
     for (auto f : mesh_.faces())
       if (piece[f.idx()] >= 0 && euler[piece[f.idx()]] != 1) {
-        make_singular(f);
+        grow(f);
         changed = true;
       }
     return changed;
@@ -534,7 +608,7 @@ class Extractor {
     bool changed = false;
     for (auto f : mesh_.faces())
       if (const int k = topology.face_component[f.idx()]; valid(f) && (!reached[k] || area[k] < 1)) {
-        valid_[f.idx()] = false;
+        make_singular(f);
         ++stats.grown_faces;
         changed = true;
       }
@@ -785,7 +859,7 @@ class Extractor {
     for (auto f : mesh_.faces()) stats.kept_input_faces += kept_face(f);
     chain_vertex_of_.assign(mesh_.n_vertices(), -1);
     input_vertex_of_.assign(mesh_.n_vertices(), -1);
-    for (const auto& loop : input_border_loops()) close_border(loop, cuts_on);
+    for (const auto& loop : border_loops_) close_border(loop, cuts_on);
     for (const auto& loop : boundary_loops()) {
       int borders = 0;
       for (HH bh : loop) borders += mesh_.is_boundary(bh);
@@ -831,8 +905,16 @@ class Extractor {
   int vertex_key(HH h) const {
     const VH v = mesh_.from_vertex_handle(h);
     if (mesh_.is_boundary(v)) return fan_key(h);
-    const auto out = outgoing_ccw(v);
-    return int(std::find(out.begin(), out.end(), h) - out.begin());
+    return ccw_steps(mesh_.halfedge_handle(v), h);
+  }
+
+  // Counterclockwise turns from outgoing halfedge `from` to `to` at their vertex: the position of
+  // `to` in outgoing_ccw from `from`, counted without making that list (it is asked for every
+  // edge that kept faces add).
+  int ccw_steps(HH from, HH to) const {
+    int k = 0;
+    for (HH o = from; o != to && k <= int(mesh_.n_halfedges()); o = mesh_.ccw_rotated_halfedge_handle(o)) ++k;
+    return k;
   }
 
   // The output vertex of cut c, on a singular arc or loop, kept (not a relay), and its iso-line.
@@ -896,8 +978,10 @@ class Extractor {
 
   // Position of the outgoing halfedge h in border_fan(from(h)): its counterclockwise key there.
   int fan_key(HH h) const {
-    const auto out = border_fan(mesh_.from_vertex_handle(h));
-    return int(std::find(out.begin(), out.end(), h) - out.begin());
+    const VH v = mesh_.from_vertex_handle(h);
+    HH b = mesh_.halfedge_handle(v);  // the first border halfedge counterclockwise from it
+    for (int k = 0; !mesh_.is_boundary(b) && k <= int(mesh_.n_halfedges()); ++k) b = mesh_.ccw_rotated_halfedge_handle(b);
+    return ccw_steps(mesh_.is_boundary(b) ? b : mesh_.halfedge_handle(v), h);
   }
 
   // A border vertex both singular and non-singular faces touch: singular arcs end there.
@@ -1532,8 +1616,15 @@ class Extractor {
         return d / double(f.size());
       };
       int best = -1;
-      for (int f = 0; f < int(out.faces.size()); ++f)
-        if (winding(out.faces[f]) > 0.5 && (best < 0 || distance(out.faces[f]) < distance(out.faces[best]))) best = f;
+      // The winding (an atan2 per side) only for the faces nearer than the best so far.
+      double best_distance = 0;
+      for (int f = 0; f < int(out.faces.size()); ++f) {
+        const double d = distance(out.faces[f]);
+        if ((best < 0 || d < best_distance) && winding(out.faces[f]) > 0.5) {
+          best = f;
+          best_distance = d;
+        }
+      }
       if (best < 0) {
         ++stats.lost_borders;
         continue;
@@ -1721,61 +1812,96 @@ Shape input_shape(const TriMesh& mesh) {
 // Euler characteristic, border loops, components and manifoldness of a polygon mesh: each
 // undirected edge in at most two faces and each directed edge in at most one (consistent
 // orientation); around each vertex the corners (previous, next neighbour) link into a single fan.
+// Sorted arrays instead of maps: it runs after every extraction (b9_multicomponent at 5000 quads:
+// 353 times).
 Validation validate(const QuadMesh& q) {
   Validation r;
-  std::map<std::pair<int, int>, int> directed;
+  const int nv = int(q.points.size());
+  // The directed edges with their multiplicity, sorted.
+  std::vector<std::pair<int, int>> all;
   for (const auto& f : q.faces)
-    for (size_t i = 0; i < f.size(); ++i) ++directed[{f[i], f[(i + 1) % f.size()]}];
-  std::vector<bool> bad(q.points.size(), false), used(q.points.size(), false);
+    for (size_t i = 0; i < f.size(); ++i) all.push_back({f[i], f[(i + 1) % f.size()]});
+  std::sort(all.begin(), all.end());
+  std::vector<std::pair<std::pair<int, int>, int>> directed;
+  for (const auto& e : all)
+    if (!directed.empty() && directed.back().first == e) ++directed.back().second;
+    else directed.push_back({e, 1});
+  auto count_of = [&](int a, int b) {
+    const auto it = std::lower_bound(directed.begin(), directed.end(), std::pair(std::pair(a, b), 0));
+    return it != directed.end() && it->first == std::pair(a, b) ? it->second : 0;
+  };
+  std::vector<bool> bad(nv, false), used(nv, false);
+  std::vector<int> border_next(nv, -1);  // along the directed edges without a twin
   int edges = 0;
   for (const auto& [e, count] : directed) {
-    const auto back = directed.find({e.second, e.first});
-    const int twin = back == directed.end() ? 0 : back->second;
+    const int twin = count_of(e.second, e.first);
     if (e.first < e.second || twin == 0) ++edges;
     if (count > 1 || twin > 1) {
       ++r.nonmanifold_edges;
       bad[e.first] = bad[e.second] = true;
     }
+    if (twin == 0) border_next[e.first] = e.second;
   }
   // Fans: per vertex, union-find over its neighbours joined by each corner.
-  std::vector<std::vector<std::pair<int, int>>> corners(q.points.size());
+  std::vector<int> first(nv + 1, 0);
+  for (const auto& f : q.faces)
+    for (int x : f) {
+      ++first[x + 1];
+      used[x] = true;
+    }
+  std::partial_sum(first.begin(), first.end(), first.begin());
+  std::vector<std::pair<int, int>> corners(first[nv]);
+  std::vector<int> fill(first.begin(), first.end() - 1);
   for (const auto& f : q.faces)
     for (size_t i = 0; i < f.size(); ++i) {
       const size_t n = f.size();
-      corners[f[i]].push_back({f[(i + n - 1) % n], f[(i + 1) % n]});
-      used[f[i]] = true;
+      corners[fill[f[i]]++] = {f[(i + n - 1) % n], f[(i + 1) % n]};
     }
-  for (size_t v = 0; v < corners.size(); ++v) {
-    std::map<int, int> parent;
-    std::function<int(int)> root = [&](int x) { return parent[x] == x ? x : parent[x] = root(parent[x]); };
-    for (const auto& [a, b] : corners[v]) {
-      parent.try_emplace(a, a);
-      parent.try_emplace(b, b);
+  std::vector<int> ids, parent;
+  for (int v = 0; v < nv; ++v) {
+    ids.clear();
+    for (int k = first[v]; k < first[v + 1]; ++k) {
+      ids.push_back(corners[k].first);
+      ids.push_back(corners[k].second);
     }
-    for (const auto& [a, b] : corners[v]) parent[root(a)] = root(b);
-    int roots = 0;
-    for (const auto& [x, p] : parent) roots += root(x) == x;
+    std::sort(ids.begin(), ids.end());
+    ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+    parent.resize(ids.size());
+    std::iota(parent.begin(), parent.end(), 0);
+    auto root = [&](int x) {
+      while (parent[x] != x) x = parent[x] = parent[parent[x]];
+      return x;
+    };
+    auto index = [&](int x) { return int(std::lower_bound(ids.begin(), ids.end(), x) - ids.begin()); };
+    int roots = int(ids.size());
+    for (int k = first[v]; k < first[v + 1]; ++k) {
+      const int a = root(index(corners[k].first)), b = root(index(corners[k].second));
+      if (a != b) {
+        parent[a] = b;
+        --roots;
+      }
+    }
     if (roots > 1) bad[v] = true;
   }
-  for (size_t v = 0; v < bad.size(); ++v)
-    if (bad[v]) r.bad_vertices.push_back(int(v));
+  for (int v = 0; v < nv; ++v)
+    if (bad[v]) r.bad_vertices.push_back(v);
   r.shape.euler = int(std::count(used.begin(), used.end(), true)) - edges + int(q.faces.size());
-  // Border loops: the directed edges without a twin, each followed by the one leaving its end.
-  std::map<int, int> border_next;
-  for (const auto& [e, count] : directed)
-    if (!directed.count({e.second, e.first})) border_next[e.first] = e.second;
-  std::map<int, bool> seen;
-  for (const auto& [a, b] : border_next) {
-    if (seen[a]) continue;
+  // Border loops: each border edge followed by the one leaving its end.
+  std::vector<bool> seen(nv, false);
+  for (int a = 0; a < nv; ++a) {
+    if (border_next[a] < 0 || seen[a]) continue;
     ++r.shape.borders;
-    for (int x = a; !seen[x] && border_next.count(x); x = border_next[x]) seen[x] = true;
+    for (int x = a; x >= 0 && !seen[x]; x = border_next[x]) seen[x] = true;
   }
-  std::vector<int> parent(q.points.size());
-  std::iota(parent.begin(), parent.end(), 0);
-  std::function<int(int)> root = [&](int x) { return parent[x] == x ? x : parent[x] = root(parent[x]); };
+  std::vector<int> component(nv);
+  std::iota(component.begin(), component.end(), 0);
+  auto root = [&](int x) {
+    while (component[x] != x) x = component[x] = component[component[x]];
+    return x;
+  };
   for (const auto& f : q.faces)
-    for (int x : f) parent[root(x)] = root(f[0]);
-  for (size_t v = 0; v < q.points.size(); ++v) r.shape.components += used[v] && root(int(v)) == int(v);
+    for (int x : f) component[root(x)] = root(f[0]);
+  for (int v = 0; v < nv; ++v) r.shape.components += used[v] && root(v) == v;
   return r;
 }
 
@@ -2057,30 +2183,58 @@ std::optional<Attempt> search_kept_faces(const TriMesh& mesh, const Parameteriza
   blocks.emplace_back(mesh.n_faces());
   std::iota(blocks.front().begin(), blocks.front().end(), 0);
   int budget = kMaxKeepSearch;
+  // The two halves of a block are independent extractions: with two hardware threads the second
+  // runs on another thread beside the first, and is used only where the serial search would have
+  // run it (the first did not validate, budget left), so the result does not depend on the
+  // threads. It saves the wait where the first half fails, about half of the steps (boot's first
+  // search at 5000 quads: 54 extractions in 34 steps, so 34 waits instead of 54), at the cost of a
+  // discarded extraction where the first validates (14 more extractions there).
+  const bool beside = std::thread::hardware_concurrency() >= 2;
+  auto attempt_keeping = [&](const std::vector<bool>& kept_faces) {
+    return extract_attempt(mesh, param, options, input, polygon_regions, KeepInput::non_disks, border_on_grid, kept_faces);
+  };
   while (!blocks.empty() && budget > 0) {
     const std::vector<int> block = std::move(blocks.front());
     blocks.pop_front();
     if (block.size() <= kSmallestKeptBlock) continue;
     auto [first, second] = halves(mesh, topology, block);
-    bool halved = false;
-    for (std::vector<int>* kept : {&first, &second}) {
-      if (budget == 0) break;
-      --budget;
-      const std::vector<int>& released = kept == &first ? second : first;
-      for (int f : released) forced[f] = false;
-      Attempt a = extract_attempt(mesh, param, options, input, polygon_regions, KeepInput::non_disks, border_on_grid, forced);
-      if (a.stats.valid) {
-        best = std::move(a);
-        blocks.push_back(std::move(*kept));
-        halved = true;
-        break;
-      }
-      for (int f : released) forced[f] = true;
+    // Keeping one half: the other released to the map.
+    std::vector<bool> keeping_first = forced, keeping_second = forced;
+    for (int f : second) keeping_first[f] = false;
+    for (int f : first) keeping_second[f] = false;
+    std::optional<Attempt> a, b;
+    std::exception_ptr b_failed;
+    {
+      std::optional<std::jthread> other;
+      if (beside && budget >= 2) other.emplace([&] {
+        try {
+          b = attempt_keeping(keeping_second);
+        } catch (...) {
+          b_failed = std::current_exception();
+        }
+      });
+      a = attempt_keeping(keeping_first);
     }
-    if (!halved) {
+    --budget;
+    if (a->stats.valid) {
+      best = std::move(a);
+      forced = std::move(keeping_first);
       blocks.push_back(std::move(first));
-      blocks.push_back(std::move(second));
+      continue;
     }
+    if (budget > 0) {
+      --budget;
+      if (b_failed) std::rethrow_exception(b_failed);
+      if (!b) b = attempt_keeping(keeping_second);
+      if (b->stats.valid) {
+        best = std::move(b);
+        forced = std::move(keeping_second);
+        blocks.push_back(std::move(second));
+        continue;
+      }
+    }
+    blocks.push_back(std::move(first));
+    blocks.push_back(std::move(second));
   }
   return best;
 }
