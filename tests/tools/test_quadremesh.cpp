@@ -36,6 +36,17 @@ nlohmann::json report_of(const Sandbox& box, const std::string& arguments) {
   return nlohmann::json::parse(contents(box.dir / "r.json"));
 }
 
+// The attempts of `report`, which must begin with the integer-grid map at the requested spacing,
+// failed, then PGP at that spacing, and hold at least one more.
+const nlohmann::json& attempts_igm_failed_then_pgp(const nlohmann::json& report) {
+  const auto& attempts = report["param"]["attempts"];
+  REQUIRE(attempts.size() >= 3);
+  CHECK(attempts[0]["method"] == "igm");
+  CHECK(attempts[0]["valid"] == false);
+  CHECK(attempts[1]["method"] == "pgp");
+  return attempts;
+}
+
 void check_fails(const Run& run, const std::string& part, int exit_code = 1) {
   qr_test::check_fails(run, "quadremesh", part, exit_code);
 }
@@ -188,11 +199,7 @@ TEST_CASE("quadremesh: a map that fails validation at the requested size is retr
   // quads; now at 0.97 h.)
   Sandbox box("refine_retry");
   const auto report = report_of(box, quoted(kData + "/couplingdown.obj") + " out.obj --faces 5000 --report r.json --quiet");
-  const auto& attempts = report["param"]["attempts"];
-  REQUIRE(attempts.size() >= 3);
-  CHECK(attempts[0]["method"] == "igm");
-  CHECK(attempts[0]["valid"] == false);
-  CHECK(attempts[1]["method"] == "pgp");
+  const auto& attempts = attempts_igm_failed_then_pgp(report);
   const double requested = report["edge_length"]["h"].get<double>();
   // The first valid map is finer than asked (the size-field retry then starts from it, and its
   // spacings are corrected for the count, so the kept map's can be coarser again).
@@ -223,11 +230,7 @@ TEST_CASE("quadremesh: an integer-grid map 3 % off the spacing is kept before a 
   // by its error): 69 irregular vertices.
   Sandbox box("igm_before_pgp");
   const auto report = report_of(box, quoted(kData + "/dino.off") + " out.obj --faces 2000 --report r.json --quiet");
-  const auto& attempts = report["param"]["attempts"];
-  REQUIRE(attempts.size() >= 3);
-  CHECK(attempts[0]["method"] == "igm");
-  CHECK(attempts[0]["valid"] == false);
-  CHECK(attempts[1]["method"] == "pgp");
+  const auto& attempts = attempts_igm_failed_then_pgp(report);
   CHECK(attempts[1]["valid"] == true);
   CHECK(attempts[1]["kept"] == false);
   CHECK(attempts[2]["method"] == "igm");
@@ -500,11 +503,8 @@ TEST_CASE("quadremesh: a field that admits no seamless grid is made again before
   // is kept: irregular vertices about its singularities.
   Sandbox box("not_integrable");
   const auto report = report_of(box, quoted(kData + "/knot.off") + " out.obj --faces 2000 --report r.json --quiet");
-  const auto& attempts = report["param"]["attempts"];
-  REQUIRE(attempts.size() >= 3);
-  CHECK(attempts[0]["method"] == "igm");
+  const auto& attempts = attempts_igm_failed_then_pgp(report);
   CHECK(attempts[0]["failure"].get<std::string>().find("admits no seamless grid") != std::string::npos);
-  CHECK(attempts[1]["method"] == "pgp");
   CHECK(attempts[1]["valid"] == true);
   CHECK(attempts[1]["kept"] == false);
   const auto& retry = report["param"]["field_retry"];
