@@ -1027,8 +1027,9 @@ int main(int argc, char** argv) {
       };
       // The spacings 3 % off are tried even when PGP's quads validate, and a valid integer-grid map is
       // kept before PGP's (below): its irregular vertices are the field's singularities, PGP adds
-      // dislocations, and no size field redoes a PGP map that misses the input (held-out cow at 2000
-      // quads: PGP 4.84 %, 155 irregular vertices for 83 singularities).
+      // dislocations, and no size field redoes a PGP map that misses the input (held-out dino at 2000
+      // quads: PGP 2.22 %, 261 irregular vertices for 86 singularities; the map at 0.97 h, retried
+      // by its error, 1.41 %, 69).
       const bool pgp_valid = attempts.back().pgp && attempts.back().extraction.valid;
       if (param_method == "igm" && !attempts[base].extraction.valid && attempts[base].integrable &&
           !until_valid(kNudgeSteps, kWhyNudge) && !pgp_valid)
