@@ -9,7 +9,12 @@ namespace qr {
 
 struct UnionFind {
   std::vector<int> parent;
-  explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
+  explicit UnionFind(std::size_t n = 0) { reset(n); }
+  // n singletons again, keeping the storage (a loop of many small sets allocates once).
+  void reset(std::size_t n) {
+    parent.resize(n);
+    std::iota(parent.begin(), parent.end(), 0);
+  }
   int find(int x) {
     while (parent[x] != x) x = parent[x] = parent[parent[x]];
     return x;

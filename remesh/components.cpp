@@ -1,34 +1,28 @@
 #include "remesh/components.h"
+#include "field/union_find.h"
 
 #include <algorithm>
 #include <array>
-#include <numeric>
 
 namespace qr {
 
 namespace {
-int root(std::vector<int>& parent, int x) {
-  while (parent[x] != x) x = parent[x] = parent[parent[x]];
-  return x;
-}
-
 // Per element (vertex) a component number 0.. in order of the lowest element, -1 for elements in
 // no group; `groups` lists the elements joined together (a face's corners).
 template <class Groups>
 int number_components(std::size_t elements, const Groups& groups, std::vector<int>& component) {
-  std::vector<int> parent(elements);
-  std::iota(parent.begin(), parent.end(), 0);
+  UnionFind sets(elements);
   std::vector<bool> used(elements, false);
   for (const auto& group : groups) {
     for (const int x : group) used[x] = true;
-    for (std::size_t i = 1; i < group.size(); ++i) parent[root(parent, group[i])] = root(parent, group[0]);
+    for (std::size_t i = 1; i < group.size(); ++i) sets.unite(group[i], group[0]);
   }
   component.assign(elements, -1);
   std::vector<int> number(elements, -1);
   int count = 0;
   for (std::size_t x = 0; x < elements; ++x) {
     if (!used[x]) continue;
-    int& n = number[root(parent, int(x))];
+    int& n = number[sets.find(int(x))];
     if (n < 0) n = count++;
     component[x] = n;
   }

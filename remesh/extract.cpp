@@ -1,6 +1,7 @@
 #include "remesh/extract.h"
 #include "remesh/quadrangulate.h"
 #include "field/topology.h"
+#include "field/union_find.h"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 
@@ -398,23 +399,17 @@ class Extractor {
   std::vector<int> region_of_faces(int* count) const {
     // Union-find over the vertices of singular faces (two such faces sharing a vertex are joined
     // through it), then ids in the order of each region's smallest face.
-    std::vector<int> parent(mesh_.n_vertices(), -1);
-    auto root = [&](int x) {
-      while (parent[x] != x) x = parent[x] = parent[parent[x]];
-      return x;
-    };
+    UnionFind sets(mesh_.n_vertices());
     for (auto f : mesh_.faces()) {
       if (valid(f)) continue;
       const auto& c = face_corner_[f.idx()];
-      for (int b : c)
-        if (parent[b] < 0) parent[b] = b;
-      for (int k = 1; k < 3; ++k) parent[root(c[k])] = root(c[0]);
+      for (int k = 1; k < 3; ++k) sets.unite(c[k], c[0]);
     }
     std::vector<int> of_face(mesh_.n_faces(), -1), id_of_root(mesh_.n_vertices(), -1);
     int id = 0;
     for (auto f : mesh_.faces()) {
       if (valid(f)) continue;
-      int& r = id_of_root[root(face_corner_[f.idx()][0])];
+      int& r = id_of_root[sets.find(face_corner_[f.idx()][0])];
       if (r < 0) r = id++;
       of_face[f.idx()] = r;
     }
@@ -1857,7 +1852,8 @@ Validation validate(const QuadMesh& q) {
       const size_t n = f.size();
       corners[fill[f[i]]++] = {f[(i + n - 1) % n], f[(i + 1) % n]};
     }
-  std::vector<int> ids, parent;
+  std::vector<int> ids;
+  UnionFind fan;
   for (int v = 0; v < nv; ++v) {
     ids.clear();
     for (int k = first[v]; k < first[v + 1]; ++k) {
@@ -1866,21 +1862,11 @@ Validation validate(const QuadMesh& q) {
     }
     std::sort(ids.begin(), ids.end());
     ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
-    parent.resize(ids.size());
-    std::iota(parent.begin(), parent.end(), 0);
-    auto root = [&](int x) {
-      while (parent[x] != x) x = parent[x] = parent[parent[x]];
-      return x;
-    };
+    fan.reset(ids.size());
     auto index = [&](int x) { return int(std::lower_bound(ids.begin(), ids.end(), x) - ids.begin()); };
     int roots = int(ids.size());
-    for (int k = first[v]; k < first[v + 1]; ++k) {
-      const int a = root(index(corners[k].first)), b = root(index(corners[k].second));
-      if (a != b) {
-        parent[a] = b;
-        --roots;
-      }
-    }
+    for (int k = first[v]; k < first[v + 1]; ++k)
+      if (fan.unite(index(corners[k].first), index(corners[k].second))) --roots;
     if (roots > 1) bad[v] = true;
   }
   for (int v = 0; v < nv; ++v)
@@ -1893,15 +1879,10 @@ Validation validate(const QuadMesh& q) {
     ++r.shape.borders;
     for (int x = a; x >= 0 && !seen[x]; x = border_next[x]) seen[x] = true;
   }
-  std::vector<int> component(nv);
-  std::iota(component.begin(), component.end(), 0);
-  auto root = [&](int x) {
-    while (component[x] != x) x = component[x] = component[component[x]];
-    return x;
-  };
+  UnionFind component(nv);
   for (const auto& f : q.faces)
-    for (int x : f) component[root(x)] = root(f[0]);
-  for (int v = 0; v < nv; ++v) r.shape.components += used[v] && root(v) == v;
+    for (int x : f) component.unite(x, f[0]);
+  for (int v = 0; v < nv; ++v) r.shape.components += used[v] && component.find(v) == v;
   return r;
 }
 
