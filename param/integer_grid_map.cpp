@@ -336,15 +336,26 @@ std::vector<long long> greedy_rounding(Eigen::MatrixXd Q, const Eigen::VectorXd&
 // the gradients of its linear basis functions, grad B_i = n x e_i / (2 A_f) (e_i the edge opposite
 // corner i), and its area times its stiffening weight (empty = 1); the energy's matrix and its
 // right-hand side are sums over these.
+//
+// A sliver's gradients grow as 1 / its height, its matrix entries A_f grad_i . grad_j as |e_i|^2 /
+// (4 A_f): a cap the coarsening left (tower_holes at 2000 quads, entries of 7e16 beside ones of
+// about 1) made CHOLMOD find the whole system not positive definite. So a face's weight is capped
+// where its largest entry would exceed kMaxFaceEntry (a face 2e5 times longer than high; none of a
+// fine or remeshed input is that thin, and such a face holds no quad's shape anyway).
+constexpr double kMaxFaceEntry = 1e5;
 template <class Visit>
 void for_each_face_gradients(const TriMesh& mesh, const Frames& frames, const std::vector<double>& weight, Visit visit) {
   for (auto fh : mesh.faces()) {
     const int f = fh.idx();
     const auto h = face_halfedges(mesh, fh);
     Vec3 grad[3];
-    for (int i = 0; i < 3; ++i)
+    double largest = 0;
+    for (int i = 0; i < 3; ++i) {
       grad[i] = OpenMesh::cross(frames.normal[f], edge_vector(mesh, h[(i + 2) % 3])) / (2 * frames.area[f]);
-    visit(f, h.data(), grad, frames.area[f] * (weight.empty() ? 1.0 : weight[f]));
+      largest = std::max(largest, frames.area[f] * OpenMesh::dot(grad[i], grad[i]));
+    }
+    const double cap = largest > kMaxFaceEntry ? kMaxFaceEntry / largest : 1.0;
+    visit(f, h.data(), grad, frames.area[f] * cap * (weight.empty() ? 1.0 : weight[f]));
   }
 }
 

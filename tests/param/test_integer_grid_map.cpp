@@ -293,3 +293,48 @@ TEST_CASE("igm: stiffening turns fewer faces over in the relaxed map, and change
   CHECK(b.flipped_faces < a.flipped_faces);
   CHECK(b.energy_relaxed < 1.2 * a.energy_relaxed);  // the map still follows the field as closely
 }
+
+TEST_CASE("igm: a sliver of height 1e-18 leaves the system positive definite", "[param][igm]") {
+  // A flat grid around y = 0 with one of its triangles split at a point 1e-18 above the middle of
+  // its horizontal edge: the cap (a, b, v) has matrix entries of about 1e15 against about 1 for the
+  // others (a coarsened cap of tower_holes at 2000 quads made CHOLMOD refuse the system). Its weight
+  // is capped: the map is the plain grid's, with borders held on integer lines.
+  const int n = 20;
+  std::vector<Vec3> points;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) points.push_back({double(i) / n, double(j) / n - 0.5, 0});
+  auto at = [&](int i, int j) { return j * (n + 1) + i; };
+  std::vector<std::array<int, 3>> triangles;
+  const int split_i = n / 2, split_j = n / 2;  // the quad whose bottom edge lies on y = 0
+  const int v = static_cast<int>(points.size());
+  points.push_back({(split_i + 0.5) / n, 1e-18, 0});
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      const int a = at(i, j), b = at(i + 1, j), c = at(i + 1, j + 1), d = at(i, j + 1);
+      if (i == split_i && j == split_j) {
+        triangles.push_back({a, b, v});
+        triangles.push_back({a, v, c});
+        triangles.push_back({v, b, c});
+      } else {
+        triangles.push_back({a, b, c});
+      }
+      triangles.push_back({a, c, d});
+    }
+  const TriMesh mesh = mesh_from_triangles(points, triangles);
+  const Frames frames = compute_frames(mesh);
+  const DirectionField field = field_along(mesh, frames, [](const Vec3&) { return Vec3(1, 0, 0); });
+  IgmOptions options;
+  options.edge_length = 0.1;
+  IgmStats stats;
+  Parameterization param;
+  REQUIRE_NOTHROW(param = integer_grid_map(mesh, frames, field, options, &stats));
+  CHECK(stats.energy < 1e-6);
+  CHECK(stats.flipped_faces == 0);
+  for (auto h : mesh.halfedges()) {
+    if (mesh.is_boundary(h)) continue;
+    const Vec3 p = mesh.point(mesh.to_vertex_handle(h));
+    const UV x = param.halfedge_uv[h.idx()];
+    if (p[0] == 0 || p[0] == 1) CHECK(distance_to_integer(x.u) < 1e-9);
+    if (p[1] == -0.5 || p[1] == 0.5) CHECK(distance_to_integer(x.v) < 1e-9);
+  }
+}
