@@ -1081,8 +1081,12 @@ int main(int argc, char** argv) {
       // nearest so far, aimed kCountTolerance inside the tolerance rather than at the request, since
       // every widening of the quads costs distance (boot aimed at 5000: 5210 quads, 0.86 -> 1.02 %,
       // 27 -> 47 flipped).
-      if (!length_option->count() && attempts[kept].extraction.valid &&
-          (attempts[kept].h == h || attempts[kept].keeps_input)) {
+      // (A lambda: a PGP map far from the input is followed by a map keeping the input's faces, below,
+      // which gets the same calibration.)
+      auto calibrate = [&] {
+        if (length_option->count() || !attempts[kept].extraction.valid ||
+            (attempts[kept].h != h && !attempts[kept].keeps_input))
+          return;
         const bool keeping = attempts[kept].keeps_input;
         std::size_t kept_count = counted_faces(attempts[kept]);
         const auto miss = [&](std::size_t count) { return std::abs(double(count) / target_faces - 1); };
@@ -1115,7 +1119,8 @@ int main(int argc, char** argv) {
           }
           if (!nearer) break;
         }
-      }
+      };
+      calibrate();
       // From here on only attempts[kept] of this field's maps can still be kept or compounded on.
       auto release_unkept = [&] {
         for (std::size_t i = base; i < attempts.size(); ++i)
@@ -1167,6 +1172,30 @@ int main(int argc, char** argv) {
       // (cheese_genus133 at 2000 quads: 10260 faces; sized maps at its spacing are as far off, and
       // such maps are not kept).
       place(attempts[kept]);
+      // PGP's quads, kept when no integer-grid map validates, are redone by no size field and cut
+      // through where the integer-grid maps fold (held-out camel at 5000 quads: a tail thinner than a
+      // quad, where the maps at h and 3 % off fail on 20 non-manifold edges; PGP 3.15 %). When they
+      // miss the input, the integer-grid map at h is extracted keeping the input's faces where it
+      // cannot cover, and kept by the retry's rule (`replaces`); the size-field retry below then
+      // starts from it.
+      if (!adaptive_option->count() && attempts[kept].pgp && attempts[kept].extraction.valid && attempts[base].igm &&
+          measure(attempts[kept]) > kHausdorffTarget) {
+        const std::size_t pgp_map = kept;
+        add(igm_attempt(h, true), "PGP's quads are " + fixed(attempts[kept].hausdorff, 2) +
+                                      " % from the input: the integer-grid map keeping the input's faces where it cannot cover");
+        kept = attempts.size() - 1;
+        calibrate();
+        MapAttempt& keeping = attempts[kept];
+        bool better = false;
+        if (keeping.extraction.valid) {
+          place(keeping);
+          const bool counted = within_count(keeping);
+          if (counted) measure(keeping);
+          better = replaces(keeping, attempts[pgp_map], counted);
+        }
+        if (!better) kept = pgp_map;
+        release_unkept();
+      }
       if (!adaptive_option->count() && attempts[kept].igm && attempts[kept].extraction.valid &&
           attempts[kept].reason != kWhyFiner && (!attempts[kept].keeps_input || within_count(attempts[kept])) &&
           measure(attempts[kept]) > kHausdorffTarget) {
@@ -1223,8 +1252,22 @@ int main(int argc, char** argv) {
                                                          : "the error size field did not get nearer: curvature size field";
           }
           // A map that keeps the input's faces is followed by maps extracted the same way.
-          MapAttempt sized = igm_attempt(spacing, from.keeps_input);
+          const bool keeps_input = from.keeps_input;
+          MapAttempt sized = igm_attempt(spacing, keeps_input);
           if (next != Next::curvature) sized.size_field = "error";
+          // The spacing's correction assumes the sized map keeps its predecessor's count; where the
+          // field shrinks many quads it does not (held-out ChineseDragon-10kv at 2000 quads: the first
+          // error step gave 2338 faces, was not measured, and 3.07 % stayed; couplingdown 2338,
+          // elephant_with_holes 2304, chassis_upright 1697): off the count, the same size field is
+          // made again at the spacing its count asks for (not for a map keeping the input's faces,
+          // whose kept regions do not scale with h).
+          if (sized.extraction.valid && !keeps_input && !within_count(sized)) {
+            const double corrected = spacing * std::sqrt(double(counted_faces(sized)) / target_faces);
+            add(std::move(sized), reason);
+            sized = igm_attempt(corrected, keeps_input);
+            if (next != Next::curvature) sized.size_field = "error";
+            reason += ", the spacing corrected for its count";
+          }
           bool better = false;
           if (sized.extraction.valid) {
             place(sized);
@@ -1330,7 +1373,7 @@ int main(int argc, char** argv) {
            fixed(h * h / (map.h * map.h), 1) + "x the quads asked for");
     if (map.keeps_input) {
       const auto quads = std::count_if(map.quads.faces.begin(), map.quads.faces.end(), [](const auto& f) { return f.size() == 4; });
-      warn("no parameterization of " + input_path + " gives a valid quad mesh (features, cones or handles closer than a quad): " +
+      warn(std::string(map.igm ? "the integer-grid map" : "the periodic parameterization") + " of " + input_path + " covers only part of it (features, cones or handles closer than a quad): " +
            std::to_string(map.extraction.input_regions) + " regions keep the input's triangles; " + std::to_string(quads) +
            " of the " + std::to_string(map.quads.faces.size()) + " faces are quads");
     }

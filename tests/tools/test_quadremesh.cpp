@@ -242,6 +242,35 @@ TEST_CASE("quadremesh: an integer-grid map 3 % off the spacing is kept before a 
   CHECK(report["topology"]["output"] == report["topology"]["input"]);
 }
 
+TEST_CASE("quadremesh: PGP's quads far from the input give way to an integer-grid map keeping input faces", "[quadremesh][slow]") {
+  // data/cow.off (CGAL's demo data, Debian libcgal-demo 5.5.1) at 2000 quads: the integer-grid maps
+  // at h and 3 % off fail validation on 6 non-manifold edges at a horn; PGP's quads validate but
+  // cut the horn off (4.84 % of the diagonal). The map at h extracted keeping the input's faces
+  // where it cannot cover, calibrated and retried by its error, is kept instead (1.15 %).
+  Sandbox box("pgp_far_keep_input");
+  const auto report = report_of(box, quoted(kData + "/cow.off") + " out.obj --faces 2000 --report r.json --quiet");
+  const auto& attempts = attempts_igm_failed_then_pgp(report);
+  const double pgp_distance = attempts[1]["hausdorff"].get<double>();
+  CHECK(pgp_distance > 1.0);
+  CHECK(attempts[1]["kept"] == false);
+  const auto keeping = std::find_if(attempts.begin(), attempts.end(), [](const nlohmann::json& a) {
+    return a["reason"].get<std::string>().rfind("PGP's quads are", 0) == 0;
+  });
+  REQUIRE(keeping != attempts.end());
+  CHECK((*keeping)["method"] == "igm");
+  CHECK((*keeping)["keeps_input"] == true);
+  const auto kept = std::find_if(attempts.begin(), attempts.end(), [](const nlohmann::json& a) { return a["kept"] == true; });
+  REQUIRE(kept != attempts.end());
+  CHECK((*kept)["method"] == "igm");
+  CHECK((*kept)["keeps_input"] == true);
+  const double distance = report["distances_percent_of_diagonal"]["hausdorff"].get<double>();
+  CHECK(distance < 2.0);
+  CHECK(distance < pgp_distance / 2);
+  CHECK(report["faces_by_size"].size() == 1);  // all quads
+  CHECK(std::abs(report["face_count"]["obtained"].get<double>() / 2000 - 1) <= 0.15);
+  CHECK(report["topology"]["output"] == report["topology"]["input"]);
+}
+
 TEST_CASE("quadremesh: after an error step that fails validation, a milder step from the same map", "[quadremesh][slow]") {
   // couplingdown at 5000 quads: the first error step is 1.56 % from the input, the next fails
   // validation (2417 faces, chi -16 -> -6: its rounding folds); before session 14 the curvature
