@@ -2,6 +2,8 @@
 #pragma once
 #include "field/field.h"
 #include "field/frames.h"
+#include "param/parameterization.h"
+#include <catch2/catch.hpp>
 #include <cmath>
 
 namespace qr {
@@ -17,5 +19,18 @@ DirectionField field_along(const TriMesh& mesh, const Frames& frames, Direction 
 }
 
 inline double distance_to_integer(double x) { return std::abs(x - std::round(x)); }
+
+// Checks that the borders x = x0, x1 of a flat axis-aligned rectangle lie on integer lines of u and
+// its borders y = y0, y1 on integer lines of v (within `tolerance` grid units), corner by corner.
+inline void check_borders_on_integer_lines(const TriMesh& mesh, const Parameterization& param, double x0, double x1,
+                                           double y0, double y1, double tolerance) {
+  for (auto h : mesh.halfedges()) {
+    if (mesh.is_boundary(h)) continue;
+    const Vec3 p = mesh.point(mesh.to_vertex_handle(h));
+    const UV x = param.halfedge_uv[h.idx()];
+    if (p[0] == x0 || p[0] == x1) CHECK(distance_to_integer(x.u) < tolerance);
+    if (p[1] == y0 || p[1] == y1) CHECK(distance_to_integer(x.v) < tolerance);
+  }
+}
 
 }  // namespace qr

@@ -61,13 +61,7 @@ TEST_CASE("igm: flat square, constant field: the exact grid of spacing h", "[par
     // Borders along the field are held: the grid's origin is an integer point, the borders are the
     // iso-lines u = 0, 10 and v = 0, 10 exactly.
     CHECK(stats.held_coordinates == 4 * 19 + 4 * 2);  // the corners hold both coordinates
-    for (auto h : mesh.halfedges()) {
-      if (mesh.is_boundary(h)) continue;
-      const Vec3 p = mesh.point(mesh.to_vertex_handle(h));
-      const UV x = param.halfedge_uv[h.idx()];
-      if (p[0] == 0 || p[0] == 1) CHECK(distance_to_integer(x.u) < 1e-12);
-      if (p[1] == 0 || p[1] == 1) CHECK(distance_to_integer(x.v) < 1e-12);
-    }
+    check_borders_on_integer_lines(mesh, param, 0, 1, 0, 1, 1e-12);
   } else {
     CHECK(stats.held_coordinates == 0);
   }
@@ -330,11 +324,5 @@ TEST_CASE("igm: a sliver of height 1e-18 leaves the system positive definite", "
   REQUIRE_NOTHROW(param = integer_grid_map(mesh, frames, field, options, &stats));
   CHECK(stats.energy < 1e-6);
   CHECK(stats.flipped_faces == 0);
-  for (auto h : mesh.halfedges()) {
-    if (mesh.is_boundary(h)) continue;
-    const Vec3 p = mesh.point(mesh.to_vertex_handle(h));
-    const UV x = param.halfedge_uv[h.idx()];
-    if (p[0] == 0 || p[0] == 1) CHECK(distance_to_integer(x.u) < 1e-9);
-    if (p[1] == -0.5 || p[1] == 0.5) CHECK(distance_to_integer(x.v) < 1e-9);
-  }
+  check_borders_on_integer_lines(mesh, param, 0, 1, -0.5, 0.5, 1e-9);
 }

@@ -104,13 +104,7 @@ TEST_CASE("flat square, constant field: the exact grid of spacing h", "[param]")
   if (angle == 0.0) {
     // Aligned with the borders: they are held on integer iso-lines.
     CHECK(stats.held_vertices == 80);
-    for (auto h : mesh.halfedges()) {
-      if (mesh.is_boundary(h)) continue;
-      const Vec3 p = mesh.point(mesh.to_vertex_handle(h));
-      const UV x = param.halfedge_uv[h.idx()];
-      if (p[0] == 0 || p[0] == 1) CHECK(distance_to_integer(x.u) < 1e-12);
-      if (p[1] == 0 || p[1] == 1) CHECK(distance_to_integer(x.v) < 1e-12);
-    }
+    check_borders_on_integer_lines(mesh, param, 0, 1, 0, 1, 1e-12);
   }
 }
 
