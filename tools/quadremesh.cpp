@@ -118,11 +118,14 @@ is redone once at the corrected spacing), --edge-length h for quads of side h in
 Quads that miss the input by more than 1 % of the bounding-box diagonal (Hausdorff) are redone,
 at most six times, with an error size field: smaller quads where the placed quads were measured
 farther than 0.8 % from the input, larger ones where they were within 0.4 %, the spacing corrected
-for the count (after a map that is not nearer, one step on the errors of both maps; after one that gives no
+for the count (a step whose map misses the count by more than 15 % is made again at the spacing its
+count asks for; after a map that is not nearer, one step on the errors of both maps; after one that gives no
 valid map, one step shrinking by at most 0.7; then the curvature size field at 0.05 once, then
 error steps on it); the nearest valid result within 15 % of --faces is kept,
 a map that reaches 1 % only if it turns no more quads over than the kept one (the report's param.attempts say what was
-tried and why). When the kept quads are still farther than 1 % and the field is poorly integrable
+tried and why). PGP's quads (kept when no integer-grid map validates) farther than 1 % give way to
+the integer-grid map at h keeping the input's faces where it cannot cover, when that is nearer
+(then retried the same way). When the kept quads are still farther than 1 % and the field is poorly integrable
 (the integer-grid map's relaxed energy above 0.1), or the field admits no seamless grid at all (PGP
 was kept), the automatic field is made again with two fewer wider cancellation stages (more
 singularities) and parameterized again; its result is kept by the same rule (param.field_retry; not
