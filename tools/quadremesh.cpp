@@ -1184,8 +1184,8 @@ int main(int argc, char** argv) {
       if (!adaptive_option->count() && attempts[kept].pgp && attempts[kept].extraction.valid && attempts[base].igm &&
           measure(attempts[kept]) > kHausdorffTarget) {
         const std::size_t pgp_map = kept;
-        add(igm_attempt(h, true), "PGP's quads are " + fixed(attempts[kept].hausdorff, 2) +
-                                      " % from the input: the integer-grid map keeping the input's faces where it cannot cover");
+        add(igm_attempt(h, true), "PGP's quads are " + fixed(attempts[kept].hausdorff, 2) + " % from the input: " +
+                                      "the integer-grid map keeping the input's faces where it cannot cover");
         kept = attempts.size() - 1;
         calibrate();
         MapAttempt& keeping = attempts[kept];
@@ -1376,7 +1376,8 @@ int main(int argc, char** argv) {
            fixed(h * h / (map.h * map.h), 1) + "x the quads asked for");
     if (map.keeps_input) {
       const auto quads = std::count_if(map.quads.faces.begin(), map.quads.faces.end(), [](const auto& f) { return f.size() == 4; });
-      warn(std::string(map.igm ? "the integer-grid map" : "the periodic parameterization") + " of " + input_path + " covers only part of it (features, cones or handles closer than a quad): " +
+      warn(std::string(map.igm ? "the integer-grid map" : "the periodic parameterization") + " of " + input_path +
+           " covers only part of it (features, cones or handles closer than a quad): " +
            std::to_string(map.extraction.input_regions) + " regions keep the input's triangles; " + std::to_string(quads) +
            " of the " + std::to_string(map.quads.faces.size()) + " faces are quads");
     }
