@@ -108,7 +108,8 @@ singularities chosen and cleaned automatically) -> parameterization with grid sp
 integer-grid map (--param igm, default: seamless, singularities on grid points, so the irregular
 vertices are the field's singularities) or periodic global parameterization (--param pgp; also the
 automatic fallback when the integer-grid map's quads fail validation; when both fail, the
-integer-grid map at h/sqrt(2) and h/2, with a warning) -> extraction of the integer
+integer-grid map at h/sqrt(2) and h/2, with a warning, unless the map at h keeping the input's
+faces where it cannot cover is nearer the count) -> extraction of the integer
 iso-lines as polygons -> projection onto the input, tangential smoothing, and vertices snapped
 onto input corners and tips the quads miss by more than h/2 -> OpenSubdiv
 (Catmull-Clark) topology check -> OUTPUT.
@@ -1044,7 +1045,16 @@ int main(int argc, char** argv) {
       // the map gives them and reported triangles elsewhere, instead of a wrong chi or no faces.
       // When the map at h fails even so, the integer-grid maps 3 % off it are tried the same way
       // (as in until_valid, the failures are often local accidents of the rounding).
-      if (std::none_of(attempts.begin() + base, attempts.end(), [](const MapAttempt& a) { return a.extraction.valid; })) {
+      // The finer spacings validate where the maps at h fail, but with 2-4x the quads asked for
+      // (b9_multicomponent at 20000 quads: the maps at h lose two small holes' border loops, only the
+      // map at h/2 validates, 80769 quads): the count is the user's request, so the maps at h are then
+      // extracted keeping the input's faces too, and such a map is kept instead when its count is
+      // nearer (below).
+      const auto finer_off_count = [&](const MapAttempt& a) {
+        return a.reason == kWhyFiner && a.extraction.valid && !within_count(a);
+      };
+      if (std::none_of(attempts.begin() + base, attempts.end(),
+                       [&](const MapAttempt& a) { return a.extraction.valid && !finer_off_count(a); })) {
         std::vector<std::size_t> candidates{base + (attempts[base].igm || attempts.size() == base + 1 ? 0 : 1)};
         for (std::size_t i = base + 1; i < attempts.size(); ++i)
           if (attempts[i].igm && attempts[i].reason == kWhyNudge) candidates.push_back(i);
@@ -1072,6 +1082,10 @@ int main(int argc, char** argv) {
         kept = *valid;
       else if (attempts[kept].quads.faces.empty())
         kept = first([](const MapAttempt& a) { return !a.quads.faces.empty(); }).value_or(kept);
+      if (finer_off_count(attempts[kept]) && attempts.back().keeps_input && attempts.back().extraction.valid) {
+        const auto miss = [&](const MapAttempt& a) { return std::abs(double(counted_faces(a)) / target_faces - 1); };
+        if (miss(attempts.back()) < miss(attempts[kept])) kept = attempts.size() - 1;
+      }
       // Border cells and feature strips make the count drift from area / h² (elephant_with_holes
       // +16 %, blade +20 % at 5000 quads): one more map at the spacing that count asks for, kept
       // when it is valid and nearer the request. (Judged by the extracted count: by the delivered

@@ -271,6 +271,28 @@ TEST_CASE("quadremesh: PGP's quads far from the input give way to an integer-gri
   CHECK(report["topology"]["output"] == report["topology"]["input"]);
 }
 
+TEST_CASE("quadremesh: a finer map far off the count gives way to the map keeping input faces", "[quadremesh][slow]") {
+  // data/triceratops.off (CGAL's demo data, Debian libcgal-demo 5.5.1) at 2000 quads: the
+  // integer-grid maps at h and 3 % off and PGP fail validation; the map at h/sqrt(2) validates
+  // with 4012 quads, twice the request. The map at h keeping the input's faces where it cannot
+  // cover gives about the count asked for (2009 quads) and is kept.
+  Sandbox box("finer_off_count");
+  const auto report = report_of(box, quoted(kData + "/triceratops.off") + " out.obj --faces 2000 --report r.json --quiet");
+  const auto& attempts = attempts_igm_failed_then_pgp(report);
+  const auto finer = std::find_if(attempts.begin(), attempts.end(), [](const nlohmann::json& a) {
+    return a["reason"] == "no valid map yet: a finer spacing" && a["valid"] == true;
+  });
+  REQUIRE(finer != attempts.end());
+  CHECK((*finer)["faces"].get<double>() > 1.15 * 2000);
+  CHECK((*finer)["kept"] == false);
+  const auto kept = std::find_if(attempts.begin(), attempts.end(), [](const nlohmann::json& a) { return a["kept"] == true; });
+  REQUIRE(kept != attempts.end());
+  CHECK((*kept)["keeps_input"] == true);
+  CHECK(std::abs(report["face_count"]["obtained"].get<double>() / 2000 - 1) <= 0.15);
+  CHECK(report["faces_by_size"].size() == 1);  // all quads
+  CHECK(report["topology"]["output"] == report["topology"]["input"]);
+}
+
 TEST_CASE("quadremesh: after an error step that fails validation, a milder step from the same map", "[quadremesh][slow]") {
   // couplingdown at 5000 quads: the first error step is 1.56 % from the input, the next fails
   // validation (2417 faces, chi -16 -> -6: its rounding folds); before session 14 the curvature
