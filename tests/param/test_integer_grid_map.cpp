@@ -290,7 +290,7 @@ TEST_CASE("igm: stiffening turns fewer faces over in the relaxed map, and change
 
 TEST_CASE("igm: a sliver of height 1e-18 leaves the system positive definite", "[param][igm]") {
   // A flat grid around y = 0 with one of its triangles split at a point 1e-18 above the middle of
-  // its horizontal edge: the cap (a, b, v) has matrix entries of about 1e15 against about 1 for the
+  // its horizontal edge: the cap (a, b, v) has matrix entries of about 2e16 against about 1 for the
   // others (a coarsened cap of tower_holes at 2000 quads made CHOLMOD refuse the system). Its weight
   // is capped: the map is the plain grid's, with borders held on integer lines.
   const int n = 20;
