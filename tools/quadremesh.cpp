@@ -872,8 +872,9 @@ int main(int argc, char** argv) {
     const auto counted_faces = [&](const MapAttempt& a) {
       return a.keeps_input ? delivered_faces(a.quads, keep_polygons) : a.quads.faces.size();
     };
+    const auto count_miss = [&](std::size_t count) { return std::abs(double(count) / target_faces - 1); };
     const auto within_count = [&](const MapAttempt& a) {
-      return length_option->count() || std::abs(double(counted_faces(a)) / target_faces - 1) <= kSizedCountTolerance;
+      return length_option->count() || count_miss(counted_faces(a)) <= kSizedCountTolerance;
     };
     // A field's maps: attempts[first, end) and the one kept of them.
     struct FieldMaps {
@@ -910,6 +911,14 @@ int main(int argc, char** argv) {
         extract_options.keep_input_faces = a.keeps_input;
         a.quads = qr::extract_quads(mesh, a.param, extract_options, &a.extraction);
         a.extract_seconds = seconds_since(t);
+      };
+      // The same map extracted again keeping the input's faces where it cannot cover.
+      auto keeping_input = [&](const MapAttempt& a) {
+        MapAttempt keeping = a;
+        keeping.keeps_input = true;
+        extract(keeping);
+        keeping.failure = validation_failure(keeping.extraction);
+        return keeping;
       };
       auto progress = [&](const std::string& detail) {
         if (!quiet) std::cerr << "[quadremesh] param " << fixed(seconds_since(stage_start), 2) << " s (" << detail << ")\n";
@@ -1059,13 +1068,8 @@ int main(int argc, char** argv) {
         for (std::size_t i = base + 1; i < attempts.size(); ++i)
           if (attempts[i].igm && attempts[i].reason == kWhyNudge) candidates.push_back(i);
         for (const std::size_t i : candidates) {
-          MapAttempt keeping = attempts[i];
-          keeping.keeps_input = true;
-          extract(keeping);
-          keeping.failure = validation_failure(keeping.extraction);
-          const bool valid = keeping.extraction.valid;
-          add(std::move(keeping), kWhyKeepInput);
-          if (valid) break;
+          add(keeping_input(attempts[i]), kWhyKeepInput);
+          if (attempts.back().extraction.valid) break;
         }
       }
       // The first valid map; else the last resort at the requested spacing, unless it has no faces
@@ -1083,8 +1087,7 @@ int main(int argc, char** argv) {
       else if (attempts[kept].quads.faces.empty())
         kept = first([](const MapAttempt& a) { return !a.quads.faces.empty(); }).value_or(kept);
       if (finer_off_count(attempts[kept]) && attempts.back().keeps_input && attempts.back().extraction.valid) {
-        const auto miss = [&](const MapAttempt& a) { return std::abs(double(counted_faces(a)) / target_faces - 1); };
-        if (miss(attempts.back()) < miss(attempts[kept])) kept = attempts.size() - 1;
+        if (count_miss(counted_faces(attempts.back())) < count_miss(counted_faces(attempts[kept]))) kept = attempts.size() - 1;
       }
       // Border cells and feature strips make the count drift from area / h² (elephant_with_holes
       // +16 %, blade +20 % at 5000 quads): one more map at the spacing that count asks for, kept
@@ -1106,10 +1109,9 @@ int main(int argc, char** argv) {
           return;
         const bool keeping = attempts[kept].keeps_input;
         std::size_t kept_count = counted_faces(attempts[kept]);
-        const auto miss = [&](std::size_t count) { return std::abs(double(count) / target_faces - 1); };
         const double tolerance = keeping ? kSizedCountTolerance : kCountTolerance;
         std::optional<std::pair<double, double>> previous;  // the nearest map before: spacing, count
-        for (int round = 0; round < (keeping ? kKeepingCalibrations : 1) && miss(kept_count) > tolerance; ++round) {
+        for (int round = 0; round < (keeping ? kKeepingCalibrations : 1) && count_miss(kept_count) > tolerance; ++round) {
           const double aim = !keeping ? target_faces
                              : double(kept_count) > target_faces ? target_faces * (1 + kCountTolerance)
                                                          : target_faces * (1 - kCountTolerance);
@@ -1129,7 +1131,7 @@ int main(int argc, char** argv) {
             calibrated.calibration = true;
             const bool valid = calibrated.extraction.valid;
             const std::size_t count = valid ? counted_faces(calibrated) : 0;
-            nearer = valid && miss(count) < miss(kept_count);
+            nearer = valid && count_miss(count) < count_miss(kept_count);
             add(std::move(calibrated), nudge == 1.0 ? kWhyCalibration : kWhyNudge);
             if (nearer) previous = {attempts[kept].h, double(kept_count)}, kept = attempts.size() - 1, kept_count = count;
             if (valid || pgp) break;
@@ -1138,10 +1140,13 @@ int main(int argc, char** argv) {
         }
       };
       calibrate();
-      // From here on only attempts[kept] of this field's maps can still be kept or compounded on.
+      // From here on only attempts[kept] of this field's maps can still be kept or compounded on;
+      // and, while PGP's quads are kept, the integer-grid map at h, which they may give way to
+      // (below).
+      std::size_t spared = attempts[kept].pgp && attempts[base].igm ? base : kept;
       auto release_unkept = [&] {
         for (std::size_t i = base; i < attempts.size(); ++i)
-          if (i != kept) release(attempts[i]);
+          if (i != kept && i != spared) release(attempts[i]);
       };
       release_unkept();
       const Trees& trees = build_trees();
@@ -1178,6 +1183,9 @@ int main(int argc, char** argv) {
         a.hausdorff = std::max(a.metrics->quads_to_input, a.metrics->input_to_quads);
         return a.hausdorff;
       };
+      // A map's distance, measured once (the map keeping the input's faces that replaces PGP's far
+      // quads, below, was measured when it was chosen).
+      auto distance = [&](MapAttempt& a) { return a.hausdorff >= 0 ? a.hausdorff : measure(a); };
       // Uniform quads cut through the surface where it is curved at their scale (tips, fingers,
       // horns, polyhedral corners): when the kept integer-grid map's placed quads miss the input by
       // more than kHausdorffTarget % and no --adaptive-size was given, the map is redone with the
@@ -1198,8 +1206,8 @@ int main(int argc, char** argv) {
       if (!adaptive_option->count() && attempts[kept].pgp && attempts[kept].extraction.valid && attempts[base].igm &&
           measure(attempts[kept]) > kHausdorffTarget) {
         const std::size_t pgp_map = kept;
-        add(igm_attempt(h, true), "PGP's quads are " + fixed(attempts[kept].hausdorff, 2) + " % from the input: " +
-                                      "the integer-grid map keeping the input's faces where it cannot cover");
+        add(keeping_input(attempts[base]), "PGP's quads are " + fixed(attempts[kept].hausdorff, 2) +
+                                               " % from the input: the integer-grid map keeping the input's faces where it cannot cover");
         kept = attempts.size() - 1;
         calibrate();
         MapAttempt& keeping = attempts[kept];
@@ -1211,11 +1219,12 @@ int main(int argc, char** argv) {
           better = replaces(keeping, attempts[pgp_map], counted);
         }
         if (!better) kept = pgp_map;
+        spared = kept;
         release_unkept();
       }
       if (!adaptive_option->count() && attempts[kept].igm && attempts[kept].extraction.valid &&
           attempts[kept].reason != kWhyFiner && (!attempts[kept].keeps_input || within_count(attempts[kept])) &&
-          measure(attempts[kept]) > kHausdorffTarget) {
+          distance(attempts[kept]) > kHausdorffTarget) {
         // Each step is one map: the error size field of the nearest attempt so far while the steps
         // get nearer; after a step that does not, the error size field of both (below); after one
         // that still does not, the curvature size field once, and error steps again from it when it
@@ -1270,8 +1279,12 @@ int main(int argc, char** argv) {
           }
           // A map that keeps the input's faces is followed by maps extracted the same way.
           const bool keeps_input = from.keeps_input;
-          MapAttempt sized = igm_attempt(spacing, keeps_input);
-          if (next != Next::curvature) sized.size_field = "error";
+          auto sized_attempt = [&](double at) {
+            MapAttempt a = igm_attempt(at, keeps_input);
+            if (next != Next::curvature) a.size_field = "error";
+            return a;
+          };
+          MapAttempt sized = sized_attempt(spacing);
           // The spacing's correction assumes the sized map keeps its predecessor's count; where the
           // field shrinks many quads it does not (held-out ChineseDragon-10kv at 2000 quads: the first
           // error step gave 2338 faces, was not measured, and 3.07 % stayed; couplingdown 2338,
@@ -1281,8 +1294,7 @@ int main(int argc, char** argv) {
           if (sized.extraction.valid && !keeps_input && !within_count(sized)) {
             const double corrected = spacing * std::sqrt(double(counted_faces(sized)) / target_faces);
             add(std::move(sized), reason);
-            sized = igm_attempt(corrected, keeps_input);
-            if (next != Next::curvature) sized.size_field = "error";
+            sized = sized_attempt(corrected);
             reason += ", the spacing corrected for its count";
           }
           bool better = false;
@@ -1316,7 +1328,7 @@ int main(int argc, char** argv) {
       }
       // A kept map the size-field retry does not redo (PGP's, a finer spacing's) is measured too,
       // so that the field retry below can judge it (held-out cow at 2000 quads: PGP's quads 4.84 %).
-      if (attempts[kept].hausdorff < 0 && attempts[kept].extraction.valid) measure(attempts[kept]);
+      if (attempts[kept].extraction.valid) distance(attempts[kept]);
       maps.kept = kept;
       return maps;
     };

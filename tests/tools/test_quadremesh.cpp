@@ -47,6 +47,13 @@ const nlohmann::json& attempts_igm_failed_then_pgp(const nlohmann::json& report)
   return attempts;
 }
 
+// The attempt the report says was kept (there must be one).
+const nlohmann::json& kept_attempt(const nlohmann::json& attempts) {
+  const auto kept = std::find_if(attempts.begin(), attempts.end(), [](const nlohmann::json& a) { return a["kept"] == true; });
+  REQUIRE(kept != attempts.end());
+  return *kept;
+}
+
 void check_fails(const Run& run, const std::string& part, int exit_code = 1) {
   qr_test::check_fails(run, "quadremesh", part, exit_code);
 }
@@ -259,10 +266,9 @@ TEST_CASE("quadremesh: PGP's quads far from the input give way to an integer-gri
   REQUIRE(keeping != attempts.end());
   CHECK((*keeping)["method"] == "igm");
   CHECK((*keeping)["keeps_input"] == true);
-  const auto kept = std::find_if(attempts.begin(), attempts.end(), [](const nlohmann::json& a) { return a["kept"] == true; });
-  REQUIRE(kept != attempts.end());
-  CHECK((*kept)["method"] == "igm");
-  CHECK((*kept)["keeps_input"] == true);
+  const auto& kept = kept_attempt(attempts);
+  CHECK(kept["method"] == "igm");
+  CHECK(kept["keeps_input"] == true);
   const double distance = report["distances_percent_of_diagonal"]["hausdorff"].get<double>();
   CHECK(distance < 2.0);
   CHECK(distance < pgp_distance / 2);
@@ -285,9 +291,8 @@ TEST_CASE("quadremesh: a finer map far off the count gives way to the map keepin
   REQUIRE(finer != attempts.end());
   CHECK((*finer)["faces"].get<double>() > 1.15 * 2000);
   CHECK((*finer)["kept"] == false);
-  const auto kept = std::find_if(attempts.begin(), attempts.end(), [](const nlohmann::json& a) { return a["kept"] == true; });
-  REQUIRE(kept != attempts.end());
-  CHECK((*kept)["keeps_input"] == true);
+  const auto& kept = kept_attempt(attempts);
+  CHECK(kept["keeps_input"] == true);
   CHECK(std::abs(report["face_count"]["obtained"].get<double>() / 2000 - 1) <= 0.15);
   CHECK(report["faces_by_size"].size() == 1);  // all quads
   CHECK(report["topology"]["output"] == report["topology"]["input"]);
@@ -379,9 +384,8 @@ TEST_CASE("quadremesh: maps that keep the input's faces are calibrated on the qu
   for (std::size_t i = 1; i < calibrated.size(); ++i)
     CHECK((*calibrated[i])["h"].get<double>() > (*calibrated[i - 1])["h"].get<double>());
   CHECK(!sized.empty());
-  const auto kept = std::find_if(attempts.begin(), attempts.end(), [](const auto& a) { return a["kept"] == true; });
-  REQUIRE(kept != attempts.end());
-  CHECK((*kept)["keeps_input"] == true);
+  const auto& kept = kept_attempt(attempts);
+  CHECK(kept["keeps_input"] == true);
   CHECK(report["distances_percent_of_diagonal"]["hausdorff"].get<double>() <= (*calibrated.back())["hausdorff"].get<double>());
   const int obtained = report["face_count"]["obtained"].get<int>();
   CHECK(report["faces_by_size"]["4"].get<int>() == obtained);
