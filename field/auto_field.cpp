@@ -13,6 +13,7 @@
 #include <limits>
 #include <map>
 #include <numbers>
+#include <optional>
 #include <numeric>
 #include <queue>
 #include <set>
@@ -213,6 +214,7 @@ std::string origin_name(SingularityOrigin origin) {
     case SingularityOrigin::design: return "design";
     case SingularityOrigin::user_added: return "user_added";
     case SingularityOrigin::moved: return "moved";
+    case SingularityOrigin::principal: return "principal_matching";
   }
   return "auto";
 }
@@ -406,6 +408,41 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
       beside_cone[v.idx()] = 1;
       for (auto w : mesh.vv_range(v)) beside_cone[w.idx()] = 1;
     }
+  // The vertices where principal matching of the design's angles reads another index than its
+  // period jumps give.
+  auto check_principal = [&]() {
+    const auto designed = singularities(mesh, res.design.frames, res.design.field);
+    const auto principal = principal_singularities(mesh, res.design.frames, res.design.field.theta, N);
+    std::map<int, int> a, b;
+    for (const auto& x : designed) a[x.vertex] = x.numerator;
+    for (const auto& x : principal) b[x.vertex] = x.numerator;
+    st.principal_extra.clear();
+    for (const auto& [v, k] : b)
+      if (!a.count(v) || a[v] != k) st.principal_extra.push_back({v, k});
+    for (const auto& [v, k] : a)
+      if (!b.count(v)) st.principal_extra.push_back({v, 0});
+    std::sort(st.principal_extra.begin(), st.principal_extra.end(),
+              [](const Singularity& x, const Singularity& y) { return x.vertex < y.vertex; });
+    st.principal_matches = st.principal_extra.empty();
+  };
+  // Once the clean-up is done, the designs made to settle principal matching (below) need not
+  // converge (tower_holes at 20k quads: 6 to 16 vertices differing round after round, 39 at the
+  // end): the state with the fewest differing vertices is remembered and taken back at the end.
+  bool settling = false;
+  struct State {
+    AutoFieldResult res;
+    AutoFieldStats st;
+    std::vector<Cluster> clusters;
+    std::vector<char> active, freed, chosen_by_design;
+    std::vector<Singularity> base;
+    std::vector<std::vector<int>> frozen;
+    std::map<int, int> pinned;
+  };
+  std::optional<State> best;
+  auto remember = [&]() {
+    if (!st.principal_matches && (!best || st.principal_extra.size() < best->st.principal_extra.size()))
+      best = State{res, st, clusters, active, freed, chosen_by_design, base, frozen, pinned};
+  };
   auto design_checked = [&](const AutoEdits* with) {
     for (int round = 0;; ++round) {
       const std::map<int, AutoSingularity> set = build_set(with);
@@ -437,19 +474,8 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
       }
       for (size_t i = 0, j = 0; i < st.loops.size(); ++i)
         st.loops[i].met = st.loops[i].constrained && res.design.loops_met[j++];
-      const auto designed = singularities(mesh, res.design.frames, res.design.field);
-      const auto principal = principal_singularities(mesh, res.design.frames, res.design.field.theta, N);
-      std::map<int, int> a, b;
-      for (const auto& x : designed) a[x.vertex] = x.numerator;
-      for (const auto& x : principal) b[x.vertex] = x.numerator;
-      st.principal_extra.clear();
-      for (const auto& [v, k] : b)
-        if (!a.count(v) || a[v] != k) st.principal_extra.push_back({v, k});
-      for (const auto& [v, k] : a)
-        if (!b.count(v)) st.principal_extra.push_back({v, 0});
-      std::sort(st.principal_extra.begin(), st.principal_extra.end(),
-                [](const Singularity& x, const Singularity& y) { return x.vertex < y.vertex; });
-      st.principal_matches = st.principal_extra.empty();
+      check_principal();
+      if (settling) remember();
       if (st.principal_matches || round == 3) return;
       bool restored = false;
       for (const auto& x : st.principal_extra) {
@@ -574,6 +600,8 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
   // design.h: rounded in its first pass, so the smoothest), up to free_rounds times; a freed vertex
   // that still differs is pinned to principal matching's index. Adopting first keeps the fields
   // where it settles; freeing first moved more (polygon_mesh_nonmanifold's map then failed).
+  settling = true;
+  remember();
   for (int round = 0; round < 2 && !st.principal_matches; ++round) adopt_principal();
   for (int round = 0; round < opt.free_rounds && !st.principal_matches; ++round) {
     const std::vector<char> was_freed = freed;
@@ -601,7 +629,40 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
     design_checked(nullptr);
   }
   for (int round = 0; round < 2 && !st.principal_matches; ++round) adopt_principal();
+  if (best && best->st.principal_extra.size() < st.principal_extra.size()) {
+    res = std::move(best->res), st = std::move(best->st), clusters = std::move(best->clusters);
+    active = std::move(best->active), freed = std::move(best->freed), chosen_by_design = std::move(best->chosen_by_design);
+    base = std::move(best->base), frozen = std::move(best->frozen), pinned = std::move(best->pinned);
+  }
+  best.reset();
+  settling = false;
   if (edits) design_checked(edits);
+  // What disagrees still is where the field turns by more than pi / N over a dual edge, mostly
+  // beside hard directions, and no set settles it (tower_holes at 20k quads: 4 to 16 vertices
+  // round after round). There the output vectors' own reading is taken: principal matching's
+  // period jumps replace the design's, the angles stay, so the reported set is what the vectors
+  // show. Not with edits (the user's set stays as given), nor where it would change the turning
+  // number of a loop the design constrained (the quads need those whole).
+  if (!st.principal_matches && !edits) {
+    DirectionField read{N, res.design.field.theta, principal_period_jumps(mesh, res.design.frames, res.design.field.theta, N)};
+    bool loops_kept = true;
+    for (size_t i = 0; i < st.loops.size(); ++i)
+      if (st.loops[i].constrained && turning_number(mesh, res.design.frames, read, generator_loops[i].cycle) !=
+                                         turning_number(mesh, res.design.frames, res.design.field, generator_loops[i].cycle))
+        loops_kept = false;
+    if (loops_kept) {
+      std::map<int, SingularityOrigin> origin;
+      for (const auto& s : res.singularities) origin[s.singularity.vertex] = s.origin;
+      for (const auto& x : st.principal_extra) origin[x.vertex] = SingularityOrigin::principal;
+      res.design.field = std::move(read);
+      res.design.energy = field_energy(mesh, res.design.frames, res.design.field, edge_weights(mesh, opt.weights));
+      res.singularities.clear();
+      for (const auto& x : singularities(mesh, res.design.frames, res.design.field))
+        res.singularities.push_back({x, origin.count(x.vertex) ? origin[x.vertex] : SingularityOrigin::principal, -1});
+      st.read_by_principal = st.principal_extra;
+      check_principal();
+    }
+  }
   st.cancelled = frozen;
   for (size_t i = 0; i < clusters.size(); ++i)
     if (active[i]) st.cancelled.push_back(clusters[i].vertices);
@@ -797,6 +858,9 @@ json auto_field_report(const TriMesh& mesh, const AutoFieldResult& r) {
   for (const auto& [k, n] : histogram) hist[index_string(k, N)] = n;
   report["index_histogram"] = hist;
   report["principal_matching_agrees"] = st.principal_matches;
+  json read = json::array();
+  for (const auto& s : st.read_by_principal) read.push_back({{"vertex", s.vertex}, {"index", index_string(s.numerator, N)}});
+  report["read_by_principal_matching"] = read;
   json extra = json::array();
   for (const auto& s : st.principal_extra) extra.push_back({{"vertex", s.vertex}, {"index", index_string(s.numerator, N)}});
   report["principal_matching_differs_at"] = extra;

@@ -107,8 +107,9 @@ struct AutoEdits {
 };
 
 // automatic: the clean-up's set; design: the index the design chose at a freed vertex
-// (AutoFieldOptions::free_rounds); user_added, moved: the user's edits.
-enum class SingularityOrigin { automatic, design, user_added, moved };
+// (AutoFieldOptions::free_rounds); user_added, moved: the user's edits; principal: read from the
+// final angles by principal matching where no design settled it (AutoFieldStats::read_by_principal).
+enum class SingularityOrigin { automatic, design, user_added, moved, principal };
 
 struct AutoSingularity {
   Singularity singularity;
@@ -145,6 +146,9 @@ struct AutoFieldStats {
   bool smooth_eigenvector = false;
   bool principal_matches = false;       // principal matching of the output == the designed set
   std::vector<Singularity> principal_extra;  // if not: the differing vertices (index by principal matching)
+  // Where no design settled principal matching: the vertices it read otherwise, whose indices the
+  // final field takes from principal matching's period jumps (auto_field, after step 4).
+  std::vector<Singularity> read_by_principal;
   std::vector<LoopChoice> loops;
   std::vector<StageTime> times;
 };

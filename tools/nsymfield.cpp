@@ -215,6 +215,7 @@ int main(int argc, char** argv) {
       summary << "; auto: " << st.feature_edges << " feature edges (" << std::setprecision(1) << 100 * st.aligned_fraction
               << "% aligned within 1 deg, " << automatic_result.features.conflicts.size() << " conflicts), "
               << st.found << " found, " << st.cancelled_clusters << " clusters cancelled"
+              << (st.read_by_principal.empty() ? "" : ", " + std::to_string(st.read_by_principal.size()) + " vertices read by principal matching")
               << (st.principal_matches ? "" : ", principal matching DISAGREES (see report)");
     }
     std::cout << summary.str() << '\n';

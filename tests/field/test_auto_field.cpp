@@ -329,11 +329,19 @@ TEST_CASE("auto field: where taking principal matching's set does not settle, th
   int by_design = 0;
   for (const auto& s : r.singularities) by_design += s.origin == SingularityOrigin::design;
   CHECK(by_design > 0);
+  // Without the free rounds no design settles; the final field then takes principal matching's
+  // period jumps at those vertices (the angles unchanged), reports them as read, and the re-check
+  // agrees.
   AutoFieldOptions adopt_only = folds_as_features;
   adopt_only.free_rounds = 0;
   const AutoFieldResult a = auto_field(mesh, adopt_only);
-  CHECK_FALSE(a.stats.principal_matches);
-  CHECK_FALSE(a.stats.principal_extra.empty());
+  CHECK_FALSE(a.stats.read_by_principal.empty());
+  require_exactly_reported(mesh, a);
+  int read = 0;
+  for (const auto& s : a.singularities) read += s.origin == SingularityOrigin::principal;
+  CHECK(read > 0);
+  CHECK(read <= static_cast<int>(a.stats.read_by_principal.size()));
+  CHECK(a.singularities.size() > a.stats.read_by_principal.size());
 }
 
 TEST_CASE("auto field: the smoothest field (no alignment) is the connection Laplacian's lowest mode") {
