@@ -93,6 +93,13 @@ constexpr double kMilderShrink = 0.7;
 // 5 -> 3 stages, 4 -> 10 singularities, relaxed energy 0.069).
 constexpr double kPoorlyIntegrable = 0.1;
 constexpr int kFewerCancelStages = 2;
+// A size-field step can reach the target by folding the map of such a field instead: rocker_arm at
+// 20000 quads (4 singularities, relaxed energy 0.224) kept an error step at 0.86 % with 91
+// irregular vertices. A kept size-field map with more irregular vertices than kFoldedIrregular x the
+// singularities + kFoldedExtra asks for the field retry too (the only such run of the 64 shared
+// meshes and the 51 held-out ones at 2000, 5000 and 20000 quads: then 18 singularities, 20
+// irregular vertices, 0.44 %).
+constexpr int kFoldedIrregular = 2, kFoldedExtra = 10;
 // Why an attempt was made (param.attempts[].reason; the finer ones are warned about).
 constexpr const char* kWhyRequested = "the requested spacing";
 constexpr const char* kWhyFallback = "the integer-grid map failed: PGP at the same spacing";
@@ -126,7 +133,8 @@ error steps on it); the nearest valid result within 15 % of --faces is kept,
 a map that reaches 1 % only if it turns no more quads over than the kept one (the report's param.attempts say what was
 tried and why). PGP's quads (kept when no integer-grid map validates) farther than 1 % give way to
 the integer-grid map at h keeping the input's faces where it cannot cover, when that is nearer
-(then retried the same way). When the kept quads are still farther than 1 % and the field is poorly integrable
+(then retried the same way). When the kept quads are still farther than 1 % (or reach it through a
+size field with more than 2 x the singularities + 10 irregular vertices) and the field is poorly integrable
 (the integer-grid map's relaxed energy above 0.1), or the field admits no seamless grid at all (PGP
 was kept), the automatic field is made again with two fewer wider cancellation stages (more
 singularities) and parameterized again; its result is kept by the same rule (param.field_retry; not
@@ -1355,8 +1363,12 @@ int main(int argc, char** argv) {
     const MapAttempt& first_map = attempts[maps.first];
     const bool poorly_integrable =
         !first_map.integrable || (first_map.igm && first_map.igm->energy_relaxed > kPoorlyIntegrable);
+    const MapAttempt& kept_map = attempts[maps.kept];
+    const bool folded = kept_map.size_field != "uniform" && kept_map.metrics &&
+                        kept_map.metrics->irregular_interior + kept_map.metrics->irregular_border >
+                            kFoldedIrregular * static_cast<int>(first_field.found.size()) + kFoldedExtra;
     if (constraints_path.empty() && !adaptive_option->count() && poorly_integrable && accepted_stages > 0 &&
-        (attempts[maps.kept].hausdorff > kHausdorffTarget || !first_map.integrable)) {
+        (kept_map.hausdorff > kHausdorffTarget || !first_map.integrable || folded)) {
       const auto field_start = Clock::now();
       const FieldChoice& again = retry_field.emplace(make_field(std::max(0, accepted_stages - kFewerCancelStages)));
       field_retry_seconds = seconds_since(field_start);
@@ -1366,7 +1378,7 @@ int main(int argc, char** argv) {
                   << again.cancel_stages << " wider cancellation stages)\n";
       const std::string reason =
           "attempt " + std::to_string(maps.kept) + " is " + fixed(attempts[maps.kept].hausdorff, 2) +
-          " % from the input and the field " +
+          (folded && kept_map.hausdorff <= kHausdorffTarget ? " % from the input through folds" : " % from the input") + " and the field " +
           (first_map.integrable ? "integrates poorly (relaxed energy " + fixed(first_map.igm->energy_relaxed, 3) + ")"
                                 : std::string("admits no seamless grid")) +
           ": a field with at most " + std::to_string(again.cancel_stages) + " wider cancellation stages, the requested spacing";
