@@ -650,6 +650,26 @@ TEST_CASE("quadremesh: --min-component sets which small components are dropped",
   CHECK(box.run(specks + " out.obj --min-component -1").exit_code == 2);
 }
 
+TEST_CASE("quadremesh: the automatic field's options are nsymfield --auto's", "[quadremesh]") {
+  // spot_lowres at 500 quads: 29 singularities by default (5 wider cancellation stages); without
+  // cancellation 57, the smooth field's own (less the clusters it restores); the smoothest field
+  // (no curvature alignment) 15.
+  Sandbox box("field_options");
+  const std::string mesh = quoted(kData + "/spot_lowres.obj") + " out.obj --faces 500 --report r.json --quiet";
+  const auto by_default = report_of(box, mesh);
+  const auto uncancelled = report_of(box, mesh + " --cancel-distance 0 --cancel-tolerance 0");
+  const auto smoothest = report_of(box, mesh + " --alignment-weight 0");
+  CHECK(by_default["options"]["cancel_distance"] == 2.0);
+  CHECK(uncancelled["options"]["cancel_distance"] == 0.0);
+  CHECK(uncancelled["options"]["cancel_tolerance"] == 0.0);
+  CHECK(smoothest["options"]["alignment_weight"] == 0.0);
+  CHECK(by_default["field"]["auto"]["cancel_stages_accepted"].get<int>() > 0);
+  CHECK(uncancelled["field"]["auto"]["cancel_stages_accepted"] == 0);
+  CHECK(uncancelled["singularities"].size() > by_default["singularities"].size() + 10);
+  CHECK(smoothest["singularities"].size() != by_default["singularities"].size());
+  CHECK(box.run(mesh + " --cancel-distance -1").exit_code == 2);
+}
+
 TEST_CASE("quadremesh: same input and options give the same bytes; --quiet", "[quadremesh]") {
   REQUIRE(fs::exists(kProgram));
   Sandbox box("determinism");
@@ -731,7 +751,8 @@ TEST_CASE("quadremesh: usage errors exit 2, --help exits 0", "[quadremesh]") {
   const Run help = box.run("--help");
   CHECK(help.exit_code == 0);
   for (const char* option : {"--faces", "default 2000", "--edge-length", "--constraints", "--feature-angle",
-                             "--fill-holes", "--preview", "--levels", "--report", "--param-obj", "--glyphs",
+                             "--fill-holes", "--alignment-weight", "--cancel-distance", "--cancel-tolerance",
+                             "--free-loops", "--preview", "--levels", "--report", "--param-obj", "--glyphs",
                              "--no-smoothing", "--quiet", "OpenSubdiv"})
     CHECK(help.out.find(option) != std::string::npos);
   CHECK(box.files().empty());
