@@ -13,8 +13,8 @@
 #include <limits>
 #include <map>
 #include <numbers>
-#include <optional>
 #include <numeric>
+#include <optional>
 #include <queue>
 #include <set>
 #include <sstream>
@@ -638,8 +638,8 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
   settling = false;
   if (edits) design_checked(edits);
   // What disagrees still is where the field turns by more than pi / N over a dual edge, mostly
-  // beside hard directions, and no set settles it (tower_holes at 20k quads: 4 to 16 vertices
-  // round after round). There the output vectors' own reading is taken: principal matching's
+  // beside hard directions, and no set settles it (tower_holes at 20k quads: 6 vertices in the
+  // best state). There the output vectors' own reading is taken: principal matching's
   // period jumps replace the design's, the angles stay, so the reported set is what the vectors
   // show. Not with edits (the user's set stays as given), nor where it would change the turning
   // number of a loop the design constrained (the quads need those whole).
