@@ -344,6 +344,20 @@ TEST_CASE("auto field: where taking principal matching's set does not settle, th
   CHECK(a.singularities.size() > a.stats.read_by_principal.size());
 }
 
+TEST_CASE("auto field: on a real mesh where nothing settles, principal matching's reading is reported and still sums to chi") {
+  // anchor (genus 4, 1050 faces) at a clean-up scale of 8 mean edges: adoption and the free rounds
+  // leave 2 vertices where principal matching reads other indices; the final field takes its
+  // period jumps there.
+  const TriMesh mesh = load_mesh(std::string(QR_DATA_DIR) + "/anchor.obj");
+  AutoFieldOptions coarse;
+  coarse.target_edge_length = 8 * mean_edge_length(mesh);
+  const AutoFieldResult r = auto_field(mesh, coarse);
+  CHECK_FALSE(r.stats.read_by_principal.empty());
+  require_exactly_reported(mesh, r);
+  CHECK(index_sum(r) == 4 * -6);
+  CHECK(r.stats.aligned_fraction_unreleased == 1.0);
+}
+
 TEST_CASE("auto field: the smoothest field (no alignment) is the connection Laplacian's lowest mode") {
   SECTION("flat grid: a parallel field, zero energy") {
     const TriMesh mesh = make_grid(8, 8, 1, 1);
