@@ -1,6 +1,7 @@
-// What the command-line programs share: one-line messages, CLI11 parsing with our exit codes, a
-// fixed BLAS thread count and a BLAS worker that sleeps when idle.
+// What the command-line programs share: one-line messages, CLI11 parsing with our exit codes, the
+// automatic field's options, a fixed BLAS thread count and a BLAS worker that sleeps when idle.
 #pragma once
+#include "field/auto_field.h"
 #include "field/field.h"
 #include "field/field_io.h"
 
@@ -69,6 +70,27 @@ inline std::string singularity_summary(const std::vector<Singularity>& list, int
   for (const auto& [numerator, n] : count)
     text += (text.empty() ? "" : ", ") + std::to_string(n) + " x " + (numerator > 0 ? "+" : "") + index_string(numerator, N);
   return text.empty() ? "none" : text;
+}
+
+// The automatic field's clean-up options (AutoFieldOptions) on the command line, each help text
+// starting with `context` ("with --auto: " in nsymfield); `unit` is what --cancel-distance counts.
+// --free-loops sets `free_loops` (AutoFieldOptions::seamless_loops is its negation).
+inline void add_auto_field_options(CLI::App& app, AutoFieldOptions& options, bool& free_loops, const std::string& context,
+                                   const std::string& unit) {
+  app.add_option("--alignment-weight", options.alignment_weight,
+                 context + "strength of the field's curvature alignment (0 = smoothest field; default 10)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--cancel-distance", options.cancel_distance,
+                 context + "singularities of index sum 0 within this many " + unit + " cancel (default 2); wider ones " +
+                     "too while the field's energy grows at most --cancel-tolerance per doubling of the radius")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--cancel-tolerance", options.cancel_energy_tolerance,
+                 context + "relative growth of the field's smoothness energy a wider cancellation stage may cost " +
+                     "(default 0.2; 0 = only stages that do not raise it)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_flag("--free-loops", free_loops,
+               context + "leave the field's turning numbers along the homology generator loops to its design " +
+                   "(N = 4; default: whole turns, trivial Z4 holonomy, which a seamless quad grid needs)");
 }
 
 }  // namespace qr

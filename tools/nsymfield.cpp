@@ -105,21 +105,8 @@ int main(int argc, char** argv) {
   app.add_option("--feature-angle", auto_options.features.feature_angle_deg,
                  "with --auto: edges with a dihedral angle above this (degrees; default 35) are hard features")
       ->check(CLI::Range(0.0, 180.0));
-  app.add_option("--alignment-weight", auto_options.alignment_weight,
-                 "with --auto: strength of the curvature alignment (0 = smoothest field; default 10)")
-      ->check(CLI::NonNegativeNumber);
-  app.add_option("--cancel-distance", auto_options.cancel_distance,
-                 "with --auto: singularities of index sum 0 within this many target edge lengths cancel (default 2); "
-                 "wider ones too while the energy grows at most --cancel-tolerance per doubling of the radius")
-      ->check(CLI::NonNegativeNumber);
-  app.add_option("--cancel-tolerance", auto_options.cancel_energy_tolerance,
-                 "with --auto: relative growth of the smoothness energy a wider cancellation stage may cost (default 0.2; "
-                 "0 = only stages that do not raise it)")
-      ->check(CLI::NonNegativeNumber);
   bool free_loops = false;
-  app.add_flag("--free-loops", free_loops,
-               "with --auto, N = 4: leave the generator loops' turning numbers to the design (default: whole turns, "
-               "trivial Z4 holonomy, which a seamless quad grid needs)");
+  qr::add_auto_field_options(app, auto_options, free_loops, "with --auto: ", "target edge lengths");
   app.add_option("--target-edge-length", auto_options.target_edge_length,
                  "with --auto: the length the clean-up scale refers to (default: the mean edge length)")
       ->check(CLI::NonNegativeNumber);

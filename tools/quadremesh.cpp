@@ -597,21 +597,8 @@ int main(int argc, char** argv) {
   app.add_flag("--fill-holes", auto_options.fill_holes,
                "treat each border loop as a filled hole when designing the field (a hole then takes an index like a singularity)");
   // The automatic field's options, as nsymfield --auto has them (its clean-up scale is h here).
-  app.add_option("--alignment-weight", auto_options.alignment_weight,
-                 "strength of the field's curvature alignment (0 = smoothest field; default 10)")
-      ->check(CLI::NonNegativeNumber);
-  app.add_option("--cancel-distance", auto_options.cancel_distance,
-                 "field singularities of index sum 0 within this many h cancel (default 2); wider ones too while the "
-                 "field's energy grows at most --cancel-tolerance per doubling of the radius")
-      ->check(CLI::NonNegativeNumber);
-  app.add_option("--cancel-tolerance", auto_options.cancel_energy_tolerance,
-                 "relative growth of the field's smoothness energy a wider cancellation stage may cost (default 0.2; "
-                 "0 = only stages that do not raise it)")
-      ->check(CLI::NonNegativeNumber);
   bool free_loops = false;
-  app.add_flag("--free-loops", free_loops,
-               "leave the field's turning numbers along the homology generator loops to its design (default: whole "
-               "turns, which a seamless grid needs; with free loops the integer-grid map may refuse the field)");
+  qr::add_auto_field_options(app, auto_options, free_loops, "", "h");
   app.add_option("--preview", preview_path, "write the Catmull-Clark refinement of the output (OBJ/OFF/PLY)");
   app.add_option("--levels", levels, "refinement levels of --preview and of the limit-distance check (1..4; default 2)")
       ->check(CLI::Range(1, 4));
