@@ -651,6 +651,7 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
                                          turning_number(mesh, res.design.frames, res.design.field, generator_loops[i].cycle))
         loops_kept = false;
     if (loops_kept) {
+      // Every vertex of the read set either kept its index (and origin) or is a differing one.
       std::map<int, SingularityOrigin> origin;
       for (const auto& s : res.singularities) origin[s.singularity.vertex] = s.origin;
       for (const auto& x : st.principal_extra) origin[x.vertex] = SingularityOrigin::principal;
@@ -658,7 +659,7 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
       res.design.energy = field_energy(mesh, res.design.frames, res.design.field, edge_weights(mesh, opt.weights));
       res.singularities.clear();
       for (const auto& x : singularities(mesh, res.design.frames, res.design.field))
-        res.singularities.push_back({x, origin.count(x.vertex) ? origin[x.vertex] : SingularityOrigin::principal, -1});
+        res.singularities.push_back({x, origin.at(x.vertex), -1});
       st.read_by_principal = st.principal_extra;
       check_principal();
     }

@@ -1381,8 +1381,8 @@ int main(int argc, char** argv) {
                   << " singularities: " << qr::singularity_summary(again.found, N) << "; at most "
                   << again.cancel_stages << " wider cancellation stages)\n";
       const std::string reason =
-          "attempt " + std::to_string(maps.kept) + " is " + fixed(attempts[maps.kept].hausdorff, 2) +
-          (folded && kept_map.hausdorff <= kHausdorffTarget ? " % from the input through folds" : " % from the input") + " and the field " +
+          "attempt " + std::to_string(maps.kept) + " is " + fixed(kept_map.hausdorff, 2) + " % from the input" +
+          (folded && kept_map.hausdorff <= kHausdorffTarget ? " through folds" : "") + " and the field " +
           (first_map.integrable ? "integrates poorly (relaxed energy " + fixed(first_map.igm->energy_relaxed, 3) + ")"
                                 : std::string("admits no seamless grid")) +
           ": a field with at most " + std::to_string(again.cancel_stages) + " wider cancellation stages, the requested spacing";
