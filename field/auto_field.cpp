@@ -26,6 +26,12 @@ using json = nlohmann::json;
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
+// The largest change of a dual edge's transport the curvature spreading may make: principal
+// matching of the output (the mesh's own transport) must still read the design's period jumps,
+// whose turns are a few degrees beside that change (spot_lowres at its mean edge: 37 degrees,
+// principal matching's largest turn 43).
+constexpr double kSpreadMaxChangeDeg = 40;
+
 // A vertex reached from the nearest of some sources, along edges.
 struct Reached {
   int vertex;
@@ -271,11 +277,17 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
   lap("features and curvature");
 
   // 2. The smoothest aligned field, and its singularities by principal matching.
+  // In the connection with the curvature spread over the quads' scale (AutoFieldOptions::
+  // curvature_spread): the smooth field, its singularities and the designs; the re-check below
+  // reads the output with the mesh's own (fr).
+  const Frames connection = opt.curvature_spread > 0 && !opt.fill_holes
+                                ? spread_curvature(mesh, fr, opt.curvature_spread * scale, kSpreadMaxChangeDeg, &st.spread)
+                                : fr;
   SmoothFieldInput smooth_input{N, align_angle, align_weight, opt.alignment_weight, hard, opt.weights};
-  const SmoothField smooth = smooth_field(mesh, fr, smooth_input);
+  const SmoothField smooth = smooth_field(mesh, connection, smooth_input);
   st.smooth_eigenvector = smooth.eigenvector;
   res.smooth_theta = smooth.theta;
-  res.smooth_singularities = principal_singularities(mesh, fr, smooth.theta, N);
+  res.smooth_singularities = principal_singularities(mesh, connection, smooth.theta, N);
   st.found = static_cast<int>(res.smooth_singularities.size());
   lap("smooth field");
 
@@ -290,15 +302,15 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
   hard_only.directions = hard;
   std::vector<LoopConstraint> generator_loops;
   {
-    const DirectionField principal{N, smooth.theta, principal_period_jumps(mesh, fr, smooth.theta, N)};
-    st.energy_smooth = field_energy(mesh, fr, principal, edge_weights(mesh, opt.weights));
+    const DirectionField principal{N, smooth.theta, principal_period_jumps(mesh, connection, smooth.theta, N)};
+    st.energy_smooth = field_energy(mesh, connection, principal, edge_weights(mesh, opt.weights));
     if (opt.seamless_loops && N == 4) {
       const HomologyBasis basis = homology_basis(mesh, topology);
       for (size_t i = 0; i < basis.generators.size(); ++i) {
         LoopChoice loop;
         loop.component = basis.generator_component[i];
         loop.length = static_cast<int>(basis.generators[i].halfedges.size());
-        loop.smooth = turning_number(mesh, fr, principal, basis.generators[i]);
+        loop.smooth = turning_number(mesh, connection, principal, basis.generators[i]);
         st.loops.push_back(loop);
         generator_loops.push_back({basis.generators[i], 0, N});
       }
@@ -371,6 +383,7 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
   dopt.fill_holes = opt.fill_holes;
   dopt.reference_theta = smooth.theta;
   dopt.quiet = opt.quiet;
+  if (st.spread.length > 0) dopt.connection = connection.kappa0;
   if (!align_weight.empty()) {
     dopt.align_theta = align_angle;
     dopt.align_weight.resize(nf);
@@ -412,7 +425,7 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
   // period jumps give.
   auto check_principal = [&]() {
     const auto designed = singularities(mesh, res.design.frames, res.design.field);
-    const auto principal = principal_singularities(mesh, res.design.frames, res.design.field.theta, N);
+    const auto principal = principal_singularities(mesh, fr, res.design.field.theta, N);
     std::map<int, int> a, b;
     for (const auto& x : designed) a[x.vertex] = x.numerator;
     for (const auto& x : principal) b[x.vertex] = x.numerator;
@@ -508,7 +521,7 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
     active.clear();
   };
   auto adopt_principal = [&]() {
-    rebase(principal_singularities(mesh, res.design.frames, res.design.field.theta, N));
+    rebase(principal_singularities(mesh, fr, res.design.field.theta, N));
     st.adopted += static_cast<int>(st.principal_extra.size());
     design_checked(nullptr);
   };
@@ -656,7 +669,7 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
       for (const auto& s : res.singularities) origin[s.singularity.vertex] = s.origin;
       for (const auto& x : st.principal_extra) origin[x.vertex] = SingularityOrigin::principal;
       res.design.field = std::move(read);
-      res.design.energy = field_energy(mesh, res.design.frames, res.design.field, edge_weights(mesh, opt.weights));
+      res.design.energy = field_energy(mesh, connection, res.design.field, edge_weights(mesh, opt.weights));
       res.singularities.clear();
       for (const auto& x : singularities(mesh, res.design.frames, res.design.field))
         res.singularities.push_back({x, origin.at(x.vertex), -1});
@@ -875,6 +888,11 @@ json auto_field_report(const TriMesh& mesh, const AutoFieldResult& r) {
                      {"final", index_string(l.final, N)}});
   report["generator_loops"] = loops;
   report["smooth_field_solve"] = st.smooth_eigenvector ? "smallest eigenvector" : "linear";
+  report["curvature_spread"] = {{"length", st.spread.length},
+                                {"largest_transport_change_deg", st.spread.largest_change_deg},
+                                {"largest_angle_defect_deg", st.spread.largest_defect_deg},
+                                {"largest_spread_defect_deg", st.spread.largest_spread_deg},
+                                {"held_vertices", st.spread.held_vertices}};
   json times = json::array();
   for (const auto& t : st.times) times.push_back({{"stage", t.stage}, {"seconds", t.seconds}});
   report["times"] = times;

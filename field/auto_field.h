@@ -13,6 +13,7 @@
 #pragma once
 #include "field/design.h"
 #include "field/features.h"
+#include "field/spread_curvature.h"
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -30,6 +31,12 @@ struct AutoFieldOptions {
   // added singularities (spot 52 -> 60, skull_lowres 92 -> 96, nefertiti 172 -> 184).
   double alignment_weight = 10;
   double target_edge_length = 0;   // 0 = the mesh's mean edge length
+  // The smooth field and the design transport across dual edges with the angle defects spread
+  // over this x target edge length (spread_curvature.h), so that a coarse and a fine mesh of one
+  // shape have the same singularities at the quads' scale (spot_lowres at spot_lowres' mean
+  // edge 28 -> 8, spot 7 -> 8); 0 = the mesh's own. Principal matching (the re-check) keeps the
+  // mesh's own. Not with fill_holes.
+  double curvature_spread = 1;
   double cancel_distance = 2;      // clusters of index sum 0 within this x target edge length cancel
   // Stages of wider clusters (radius x2 each) that cancel while the design's smoothness energy
   // grows by at most cancel_energy_tolerance (relative) per stage (a stage that costs more is
@@ -144,6 +151,7 @@ struct AutoFieldStats {
   double aligned_fraction_unreleased = 1;  // the same, leaving out edges released at conflicting corners
   double max_feature_deviation_deg = 0;
   bool smooth_eigenvector = false;
+  SpreadStats spread;                   // the curvature spreading (AutoFieldOptions::curvature_spread)
   bool principal_matches = false;       // principal matching of the output == the designed set
   std::vector<Singularity> principal_extra;  // if not: the differing vertices (index by principal matching)
   // Where no design settled principal matching: the vertices it read otherwise, whose indices the

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <numbers>
 #include <set>
+#include <stdexcept>
 
 namespace qr {
 namespace {
@@ -125,6 +126,7 @@ struct PreparedDesign::Data {
   DesignOptions options;
   Topology input_topology, topology;
   Frames input_frames, frames;  // input_frames only with fill_holes
+  Frames connection;            // frames with the energy's transport (DesignOptions::connection)
   std::vector<bool> zipped;     // vertices whose index Zipping prescribes
   std::vector<double> w, fixed_theta;  // fixed_theta: the direction constraints' angles, any representative
   std::vector<int> variable_of_face;  // -1 = fixed
@@ -287,6 +289,12 @@ void prepare_on(PreparedDesign::Data& d) {
   const DesignOptions& opt = d.options;
   auto t0 = Clock::now();
   d.frames = compute_frames(mesh);
+  d.connection = d.frames;
+  if (!opt.connection.empty()) {
+    if (opt.fill_holes || opt.connection.size() != mesh.n_edges())
+      throw std::invalid_argument("design: a connection needs one value per edge, and no fill_holes");
+    d.connection.kappa0 = opt.connection;
+  }
   d.topology = compute_topology(mesh);
   const Frames& fr = d.frames;
   const Topology& topo = d.topology;
@@ -378,8 +386,10 @@ DesignResult design_on(const PreparedDesign::Data& d, const std::vector<int>& ta
   res.times.push_back({"zipping", seconds_since(t0)});
 
   std::vector<double> reference;
-  if (!opt.reference_theta.empty()) reference = reference_in_gauge(mesh, fr, opt.reference_theta, z, N, topo);
-  if (reference.empty() && !d.relax_reps) reference = reference_in_gauge(mesh, fr, std::vector<double>(nf, 0.0), z, N, topo);
+  // The energy's transport: the frames' own, or the connection given (DesignOptions::connection).
+  const Frames& transport = d.connection;
+  if (!opt.reference_theta.empty()) reference = reference_in_gauge(mesh, transport, opt.reference_theta, z, N, topo);
+  if (reference.empty() && !d.relax_reps) reference = reference_in_gauge(mesh, transport, std::vector<double>(nf, 0.0), z, N, topo);
   std::vector<double> fixed_theta = d.fixed_theta;
   if (!d.relax_reps)
     for (const auto& dc : cons.directions)
@@ -394,14 +404,14 @@ DesignResult design_on(const PreparedDesign::Data& d, const std::vector<int>& ta
     if (mesh.is_boundary(e)) continue;
     const HH h = mesh.halfedge_handle(e, 0);
     const int f = mesh.face_handle(h).idx(), g = mesh.face_handle(mesh.opposite_halfedge_handle(h)).idx();
-    b[e.idx()] = fr.kappa0[e.idx()] + gamma * z.p0[e.idx()];
+    b[e.idx()] = transport.kappa0[e.idx()] + gamma * z.p0[e.idx()];
     q[e.idx()] = z.c[e.idx()];
     if (rep_var[g] >= 0) q[e.idx()].push_back({rep_var[g], 1});
     if (rep_var[f] >= 0) q[e.idx()].push_back({rep_var[f], -1});
   }
   std::vector<double> diag_target;
   if (!opt.align_weight.empty()) {
-    if (reference.empty()) reference = reference_in_gauge(mesh, fr, opt.align_theta, z, N, topo);
+    if (reference.empty()) reference = reference_in_gauge(mesh, transport, opt.align_theta, z, N, topo);
     diag_target.resize(nf);
     for (int f = 0; f < nf; ++f)
       diag_target[f] = opt.align_theta[f] + gamma * std::round((reference[f] - opt.align_theta[f]) / gamma);
@@ -420,7 +430,7 @@ DesignResult design_on(const PreparedDesign::Data& d, const std::vector<int>& ta
     for (const auto& [j, cj] : z.c[e]) p += cj * sol.k[j];
     field.period_jump[e] = p;
   }
-  res.energy = field_energy(mesh, fr, field, d.w);
+  res.energy = field_energy(mesh, transport, field, d.w);
   return res;
 }
 }  // namespace
@@ -459,6 +469,7 @@ PreparedDesign::PreparedDesign(const TriMesh& input, const DesignConstraints& co
   for (auto v : mesh.vertices()) d->zipped[v.idx()] = !mesh.is_boundary(v) && !mesh.is_isolated(v) && v.idx() < nv_in;
   for (int v : constraints.remainder_vertices) d->zipped[v] = false;
   prepare_on(*d);
+  d->options.connection = {};  // kept in d->connection
   data_ = std::move(d);
 }
 

@@ -47,6 +47,10 @@ struct DesignOptions {
   // (Laplacian of theta)^2 on the faces within `constraint_smoothing_rings` of a constrained face.
   double constraint_smoothing = 0;
   int constraint_smoothing_rings = 3;
+  // Optional per-edge transport for the smoothness energy in place of the frames' kappa0 (a
+  // connection with the curvature spread, spread_curvature.h); indices, loop turning numbers and
+  // the result's frames stay the mesh's own. Empty = kappa0. Not with fill_holes.
+  std::vector<double> connection;
   bool quiet = true;
 };
 

@@ -10,6 +10,7 @@
 #include <dlfcn.h>
 #include <unistd.h>
 #include <map>
+#include <sstream>
 #include <vector>
 #include <iostream>
 #include <optional>
@@ -87,6 +88,13 @@ inline void add_auto_field_options(CLI::App& app, AutoFieldOptions& options, boo
   app.add_option("--cancel-tolerance", options.cancel_energy_tolerance,
                  context + "relative growth of the field's smoothness energy a wider cancellation stage may cost " +
                      "(default 0.2; 0 = only stages that do not raise it)")
+      ->check(CLI::NonNegativeNumber);
+  std::ostringstream spread_default;  // the caller's default (nsymfield 1, quadremesh 0)
+  spread_default << options.curvature_spread;
+  app.add_option("--curvature-spread", options.curvature_spread,
+                 context + "spread the surface's curvature over this many " + unit + " before placing singularities, " +
+                     "so that a coarse and a fine mesh of one shape get the same ones (default " + spread_default.str() +
+                     "; 0 = the mesh's own: cones at single vertices of a coarse mesh become singularities)")
       ->check(CLI::NonNegativeNumber);
   app.add_flag("--free-loops", free_loops,
                context + "leave the field's turning numbers along the homology generator loops to its design " +

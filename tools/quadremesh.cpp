@@ -597,6 +597,10 @@ int main(int argc, char** argv) {
   app.add_flag("--fill-holes", auto_options.fill_holes,
                "treat each border loop as a filled hole when designing the field (a hole then takes an index like a singularity)");
   // The automatic field's options, as nsymfield --auto has them (its clean-up scale is h here).
+  // The curvature is not spread by default: the integer-grid map needs the cones where the surface
+  // concentrates its curvature (at 5000 quads spreading over h took m3x10_screw from 0.86 to
+  // 7.62 %, couplingdown 1.16 to 1.58 %, boot 0.89 to 1.18 %; docs/auto-field.md, session 20).
+  auto_options.curvature_spread = 0;
   bool free_loops = false;
   qr::add_auto_field_options(app, auto_options, free_loops, "", "h");
   app.add_option("--preview", preview_path, "write the Catmull-Clark refinement of the output (OBJ/OFF/PLY)");
@@ -1559,6 +1563,7 @@ int main(int argc, char** argv) {
                            {"alignment_weight", auto_options.alignment_weight},
                            {"cancel_distance", auto_options.cancel_distance},
                            {"cancel_tolerance", auto_options.cancel_energy_tolerance},
+                           {"curvature_spread", auto_options.curvature_spread},
                            {"free_loops", free_loops},
                            {"smoothing", no_smoothing ? 0 : kSmoothingRounds},
                            {"levels", levels},

@@ -301,15 +301,25 @@ TEST_CASE("auto field: where principal matching sees singularities the design ha
   // pairs away from every designed singularity) with no cancelled cluster near them to restore.
   // Its folds are features only without the smooth-tessellation judgement (features.h), which
   // finds none on it.
+  // Measured with the mesh's own connection: with the curvature spread over h (the default) the
+  // design's turns stay within pi/4 there and nothing needs adopting (checked last).
   const TriMesh mesh = load_mesh(std::string(QR_DATA_DIR) + "/rocker_arm_1250.obj");
   AutoFieldOptions folds_as_features;
   folds_as_features.features.fold_share = 0;
+  AutoFieldOptions spread = folds_as_features;
+  folds_as_features.curvature_spread = 0;
   const AutoFieldResult r = auto_field(mesh, folds_as_features);
   CHECK(r.stats.adopted > 0);
   CHECK(r.stats.free_rounds == 0);
   CHECK(index_sum(r) == 0);
   require_exactly_reported(mesh, r);
   CHECK(r.singularities.size() <= 24 + 8);
+  const AutoFieldResult s = auto_field(mesh, spread);
+  CHECK(s.stats.adopted == 0);
+  CHECK(s.stats.free_rounds == 0);
+  CHECK(index_sum(s) == 0);
+  require_exactly_reported(mesh, s);
+  CHECK(s.singularities.size() < r.singularities.size());
 }
 
 TEST_CASE("auto field: where taking principal matching's set does not settle, the design chooses there") {
@@ -317,10 +327,12 @@ TEST_CASE("auto field: where taking principal matching's set does not settle, th
   // vertices where it reads other indices (a singularity seen one vertex over each time). Freed
   // with their neighbours (remainder vertices), the design picks their indices and the re-check
   // agrees; the final design is then given the whole set explicitly. With the folds of its
-  // decimated surface as features (no smooth-tessellation judgement, features.h), as measured.
+  // decimated surface as features (no smooth-tessellation judgement, features.h) and the mesh's
+  // own connection, as measured.
   const TriMesh mesh = load_mesh(std::string(QR_DATA_DIR) + "/lion_head.obj");
   AutoFieldOptions folds_as_features;
   folds_as_features.features.fold_share = 0;
+  folds_as_features.curvature_spread = 0;
   const AutoFieldResult r = auto_field(mesh, folds_as_features);
   CHECK(r.stats.free_rounds > 0);
   CHECK(r.stats.freed_vertices > 0);
@@ -416,8 +428,10 @@ TEST_CASE("auto field: a remeshed torus gets no singularity") {
     for (auto h : basis.generators[i].halfedges) period_sum += period_jump(mesh, r.design.field, h);
     CHECK(period_sum % 4 == 0);
   }
-  // With the loops left free, the design takes a quarter turn along a generator here.
+  // With the loops left free and the mesh's own connection, the design takes a quarter turn along
+  // a generator here.
   options.seamless_loops = false;
+  options.curvature_spread = 0;
   const AutoFieldResult free_loops = auto_field(mesh, options);
   int quarter_turns = 0;
   for (const auto& g : basis.generators) quarter_turns += turning_number(mesh, free_loops.design.frames, free_loops.design.field, g) % 4 != 0;
@@ -440,27 +454,47 @@ TEST_CASE("auto field: an organic mesh at the quads' scale, at two resolutions")
   AutoFieldOptions options;
   options.target_edge_length = quad_size(coarse, 2000);
   const AutoFieldResult r = auto_field(coarse, options);
-  // Before the cluster clean-up: 59 (QuadriFlow leaves 78 irregular vertices on spot at 10k quads).
+  // Before the cluster clean-up: about 50 (QuadriFlow leaves 78 irregular vertices on spot at 10k quads).
   CHECK(r.singularities.size() <= 40);
   CHECK(r.design.energy <= 1.5 * r.stats.energy_close * (1 + 1e-12));
   CHECK(index_sum(r) == 8);
   require_exactly_reported(coarse, r);
-  // The same surface with 4x the faces, its field alone (no features: on a refined faceted mesh the
-  // facets' edges become long lines, see docs/auto-field.md): both well below the smooth field's
-  // ~55. (Not yet equal: 33 on the coarse mesh, whose restored clusters keep more, among them the
-  // horns' cones that the protrusion groups bring back (24 without them); 11 on the fine.)
-  options.features.feature_angle_deg = 180;
-  const TriMesh fine = subdivide(coarse);
-  CHECK(auto_field(coarse, options).singularities.size() <= 36);
-  CHECK(auto_field(fine, options).singularities.size() <= 30);
+}
+
+TEST_CASE("auto field: one shape at two resolutions gets the same singularities at one scale") {
+  // spot (5856 faces) and spot_lowres (1654 faces, whose horn and ear tips hold 90-138 degrees
+  // of angle defect at single vertices), at spot_lowres' mean edge length: with the curvature
+  // spread over that length (the default) both get the fewest a sphere allows, 8 x +1/4; with
+  // the meshes' own connections 7 and 28 (the coarse tips' cones and what restores for them).
+  const TriMesh fine = load_mesh(std::string(QR_DATA_DIR) + "/spot.obj");
+  const TriMesh coarse = load_mesh(std::string(QR_DATA_DIR) + "/spot_lowres.obj");
+  AutoFieldOptions options;
+  options.target_edge_length = mean_edge_length(coarse);
+  const AutoFieldResult a = auto_field(fine, options), b = auto_field(coarse, options);
+  for (const AutoFieldResult* r : {&a, &b}) {
+    CHECK(index_sum(*r) == 8);
+    CHECK(r->singularities.size() <= 10);
+    CHECK(r->stats.spread.length == options.target_edge_length);
+  }
+  require_exactly_reported(fine, a);
+  require_exactly_reported(coarse, b);
+  CHECK(std::abs(int(a.singularities.size()) - int(b.singularities.size())) <= 2);
+  AutoFieldOptions own = options;
+  own.curvature_spread = 0;
+  const AutoFieldResult c = auto_field(fine, own), d = auto_field(coarse, own);
+  CHECK(c.stats.spread.length == 0);
+  CHECK(d.singularities.size() >= 2 * c.singularities.size());
+  require_exactly_reported(coarse, d);
 }
 
 TEST_CASE("auto field: the cancelled clusters around a protrusion come back as a group") {
   // spot at about 5000 quads: the wider clean-up flows the field over the horns (4 x +1/4 at each
   // tip against 4 x -1/4 at its base), and the integer-grid map then cut the horns off.
+  // (Measured with the mesh's own connection: the scenario is the tips' cones of the tessellation.)
   const TriMesh mesh = subdivide(load_mesh(std::string(QR_DATA_DIR) + "/spot_lowres.obj"));
   AutoFieldOptions options;
   options.features.feature_angle_deg = 180;
+  options.curvature_spread = 0;
   const double h = quad_size(mesh, 5000);
   options.target_edge_length = h;
   AutoFieldOptions unchecked = options;
@@ -501,10 +535,12 @@ TEST_CASE("auto field: a group as wide as half the shape is no protrusion") {
   // twice what was kept, 26 there, 8 on skull): 64 singularities against skull's 8. (With restores
   // within restore_distance the group does not form on skull_lowres: measured as it was, with
   // restores within each cluster's radius.)
+  // (With the mesh's own connection, as measured.)
   const TriMesh mesh = load_mesh(std::string(QR_DATA_DIR) + "/skull_lowres.obj");
   AutoFieldOptions options;
   options.target_edge_length = quad_size(mesh, 2000);
   options.restore_distance = 1e9;
+  options.curvature_spread = 0;
   AutoFieldOptions unbounded = options;
   unbounded.protrusion_max_extent = 1e9;
   const AutoFieldResult wide = auto_field(mesh, unbounded);
@@ -526,9 +562,11 @@ TEST_CASE("auto field: a disagreement of principal matching restores a cluster w
   // again after each restore: 30 restores, 26 singularities, against the fine skull's 8. Within
   // restore_distance (2 h) of such cones of the tessellation (skull_lowres is judged a smooth
   // tessellation, features.h): 18.
+  // (With the mesh's own connection, as measured.)
   const TriMesh mesh = load_mesh(std::string(QR_DATA_DIR) + "/skull_lowres.obj");
   AutoFieldOptions options;
   options.target_edge_length = quad_size(mesh, 2000);
+  options.curvature_spread = 0;
   const AutoFieldResult r = auto_field(mesh, options);
   CHECK(r.singularities.size() <= 20);
   CHECK(index_sum(r) == -8);

@@ -266,6 +266,7 @@ TEST_CASE("igm: stiffening turns fewer faces over in the relaxed map, and change
   const double h = edge_length_for_quads(mesh, 500);
   AutoFieldOptions field_options;
   field_options.target_edge_length = h;
+  field_options.curvature_spread = 0;  // quadremesh's field (as measured)
   const AutoFieldResult automatic = auto_field(mesh, field_options);
   IgmOptions plain, stiffened;
   plain.edge_length = stiffened.edge_length = h;

@@ -115,7 +115,7 @@ TEST_CASE("igm + extraction: spot_lowres with the automatic field, irregular ver
   CHECK(o.metrics.irregular_interior >= singular / 2);
   // The relaxed map (the lattice coordinates from the Schur complement, S = L22 L22^T of the whole
   // system's factor) is the minimum over all reals, so rounding can only raise the energy.
-  CHECK(o.igm.lattice_variables > 20);
+  CHECK(o.igm.lattice_variables > 8);
   CHECK(o.igm.energy_relaxed > 0);
   CHECK(o.igm.energy_relaxed <= o.igm.energy);
 }

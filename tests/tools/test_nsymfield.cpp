@@ -146,6 +146,7 @@ TEST_CASE("nsymfield: usage errors exit 2, --help exits 0", "[nsymfield]") {
   const Run help = box.run("--help");
   CHECK(help.exit_code == 0);
   for (const char* option : {"-N", "--constraints", "--field", "--report", "--glyphs", "--weights", "--fill-holes",
-                             "--remainder-vertex", "--quiet", ".rawfield", "singularities"})
+                             "--remainder-vertex", "--quiet", ".rawfield", "singularities", "--auto",
+                             "--curvature-spread", "the same ones (default 1"})
     CHECK(help.out.find(option) != std::string::npos);
 }

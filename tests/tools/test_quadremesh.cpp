@@ -653,12 +653,18 @@ TEST_CASE("quadremesh: --min-component sets which small components are dropped",
 TEST_CASE("quadremesh: the automatic field's options are nsymfield --auto's", "[quadremesh]") {
   // spot_lowres at 500 quads: 29 singularities by default (5 wider cancellation stages); without
   // cancellation 57, the smooth field's own (less the clusters it restores); the smoothest field
-  // (no curvature alignment) 15.
+  // (no curvature alignment) 15; with the curvature spread over h (not by default here) 9.
   Sandbox box("field_options");
   const std::string mesh = quoted(kData + "/spot_lowres.obj") + " out.obj --faces 500 --report r.json --quiet";
   const auto by_default = report_of(box, mesh);
   const auto uncancelled = report_of(box, mesh + " --cancel-distance 0 --cancel-tolerance 0");
   const auto smoothest = report_of(box, mesh + " --alignment-weight 0");
+  const auto spread = report_of(box, mesh + " --curvature-spread 1");
+  CHECK(by_default["options"]["curvature_spread"] == 0.0);
+  CHECK(by_default["field"]["auto"]["curvature_spread"]["length"] == 0.0);
+  CHECK(spread["options"]["curvature_spread"] == 1.0);
+  CHECK(spread["field"]["auto"]["curvature_spread"]["length"].get<double>() > 0);
+  CHECK(spread["singularities"].size() + 10 < by_default["singularities"].size());
   CHECK(by_default["options"]["cancel_distance"] == 2.0);
   CHECK(uncancelled["options"]["cancel_distance"] == 0.0);
   CHECK(uncancelled["options"]["cancel_tolerance"] == 0.0);
@@ -752,8 +758,8 @@ TEST_CASE("quadremesh: usage errors exit 2, --help exits 0", "[quadremesh]") {
   CHECK(help.exit_code == 0);
   for (const char* option : {"--faces", "default 2000", "--edge-length", "--constraints", "--feature-angle",
                              "--fill-holes", "--alignment-weight", "--cancel-distance", "--cancel-tolerance",
-                             "--free-loops", "--preview", "--levels", "--report", "--param-obj", "--glyphs",
-                             "--no-smoothing", "--quiet", "OpenSubdiv"})
+                             "--curvature-spread", "--free-loops", "--preview", "--levels", "--report", "--param-obj",
+                             "--glyphs", "--no-smoothing", "--quiet", "OpenSubdiv"})
     CHECK(help.out.find(option) != std::string::npos);
   CHECK(box.files().empty());
 }
