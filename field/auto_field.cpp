@@ -283,6 +283,7 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
   const Frames connection = opt.curvature_spread > 0 && !opt.fill_holes
                                 ? spread_curvature(mesh, fr, opt.curvature_spread * scale, kSpreadMaxChangeDeg, &st.spread)
                                 : fr;
+  lap("curvature spread");
   SmoothFieldInput smooth_input{N, align_angle, align_weight, opt.alignment_weight, hard, opt.weights};
   const SmoothField smooth = smooth_field(mesh, connection, smooth_input);
   st.smooth_eigenvector = smooth.eigenvector;

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <stdexcept>
 
 namespace qr {
 namespace {
@@ -50,17 +51,31 @@ Frames spread_curvature(const TriMesh& mesh, const Frames& frames, double length
     graph.insert(graph.end(), {{a, a, 1.0}, {b, b, 1.0}, {a, b, -1.0}, {b, a, -1.0}});
     parts.unite(a, b);
   }
-  // One vertex per part of the graph held (a 1 added to its diagonal): the right-hand side sums to
-  // 0 over each part, so the held vertex comes out 0 and the others solve G u = rhs.
+  // The potential's graph Laplacian has uniform weights: the change then spreads evenly over a
+  // cone's edges (the heat step's own cotan flux, -t w (K(a) - K(b)), needs no second
+  // factorization but concentrates on edges of large cotan weight: skull_lowres at its mean edge
+  // 17 -> 55 singularities). One vertex per part of the graph held (a 1 added to its diagonal):
+  // the right-hand side sums to 0 over each part, so the held vertex comes out 0 and the others
+  // solve G u = rhs.
   for (int i = 0; i < n; ++i)
     if (parts.find(i) == i) graph.push_back({i, i, 1.0});
   SpMat laplacian(n, n), potential(n, n);
   laplacian.setFromTriplets(cotan.begin(), cotan.end());
   potential.setFromTriplets(graph.begin(), graph.end());
-  Eigen::CholmodSupernodalLLT<SpMat> potential_solver(potential);
+  // AMD alone, as the design's factorization (design.cpp): CHOLMOD's default also tries METIS,
+  // which on these near-planar graphs costs more than it saves (igea at 1.07M faces: 11.6 -> 6.3 s).
+  auto factorize = [](Eigen::CholmodSupernodalLLT<SpMat>& solver, const SpMat& matrix) {
+    solver.cholmod().nmethods = 1;
+    solver.cholmod().method[0].ordering = CHOLMOD_AMD;
+    solver.cholmod().postorder = 1;
+    solver.compute(matrix);
+    if (solver.info() != Eigen::Success) throw std::runtime_error("spread_curvature: a Laplacian system is not positive definite");
+  };
+  Eigen::CholmodSupernodalLLT<SpMat> potential_solver, heat_solver;
+  factorize(potential_solver, potential);
   SpMat heat = laplacian * (length * length);
   heat += SpMat(mass.asDiagonal());
-  const Eigen::CholmodSupernodalLLT<SpMat> heat_solver(heat);
+  factorize(heat_solver, heat);
   // A cone too sharp to spread within max_change (a coarse tooth's tip, 155 degrees over three
   // faces) keeps its own defect: after each round the vertex of larger |defect| of every edge over
   // the limit is held, at most kHoldRounds rounds.
