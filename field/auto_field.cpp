@@ -280,9 +280,12 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
   // In the connection with the curvature spread over the quads' scale (AutoFieldOptions::
   // curvature_spread): the smooth field, its singularities and the designs; the re-check below
   // reads the output with the mesh's own (fr).
-  const Frames connection = opt.curvature_spread > 0 && !opt.fill_holes
-                                ? spread_curvature(mesh, fr, opt.curvature_spread * scale, kSpreadMaxChangeDeg, &st.spread)
-                                : fr;
+  Frames spread;  // only while the curvature is spread
+  if (opt.curvature_spread > 0 && !opt.fill_holes) {
+    spread = spread_curvature(mesh, fr, opt.curvature_spread * scale, kSpreadMaxChangeDeg, &st.spread);
+    if (st.spread.length == 0) spread = Frames{};  // not spread: the mesh's own (no copy kept)
+  }
+  const Frames& connection = st.spread.length > 0 ? spread : fr;
   lap("curvature spread");
   SmoothFieldInput smooth_input{N, align_angle, align_weight, opt.alignment_weight, hard, opt.weights};
   const SmoothField smooth = smooth_field(mesh, connection, smooth_input);

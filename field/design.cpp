@@ -126,7 +126,9 @@ struct PreparedDesign::Data {
   DesignOptions options;
   Topology input_topology, topology;
   Frames input_frames, frames;  // input_frames only with fill_holes
-  Frames connection;            // frames with the energy's transport (DesignOptions::connection)
+  Frames connection;            // with DesignOptions::connection: frames with the energy's transport
+  // The frames whose kappa0 the smoothness energy transports with: the connection given, else the mesh's.
+  const Frames& transport() const { return connection.kappa0.empty() ? frames : connection; }
   std::vector<bool> zipped;     // vertices whose index Zipping prescribes
   std::vector<double> w, fixed_theta;  // fixed_theta: the direction constraints' angles, any representative
   std::vector<int> variable_of_face;  // -1 = fixed
@@ -289,10 +291,10 @@ void prepare_on(PreparedDesign::Data& d) {
   const DesignOptions& opt = d.options;
   auto t0 = Clock::now();
   d.frames = compute_frames(mesh);
-  d.connection = d.frames;
   if (!opt.connection.empty()) {
     if (opt.fill_holes || opt.connection.size() != mesh.n_edges())
       throw std::invalid_argument("design: a connection needs one value per edge, and no fill_holes");
+    d.connection = d.frames;
     d.connection.kappa0 = opt.connection;
   }
   d.topology = compute_topology(mesh);
@@ -387,7 +389,7 @@ DesignResult design_on(const PreparedDesign::Data& d, const std::vector<int>& ta
 
   std::vector<double> reference;
   // The energy's transport: the frames' own, or the connection given (DesignOptions::connection).
-  const Frames& transport = d.connection;
+  const Frames& transport = d.transport();
   if (!opt.reference_theta.empty()) reference = reference_in_gauge(mesh, transport, opt.reference_theta, z, N, topo);
   if (reference.empty() && !d.relax_reps) reference = reference_in_gauge(mesh, transport, std::vector<double>(nf, 0.0), z, N, topo);
   std::vector<double> fixed_theta = d.fixed_theta;
