@@ -69,7 +69,8 @@ Frames spread_curvature(const TriMesh& mesh, const Frames& frames, double length
     solver.cholmod().method[0].ordering = CHOLMOD_AMD;
     solver.cholmod().postorder = 1;
     solver.compute(matrix);
-    if (solver.info() != Eigen::Success) throw std::runtime_error("spread_curvature: a Laplacian system is not positive definite");
+    if (solver.info() != Eigen::Success)
+      throw std::runtime_error("spread_curvature: a Laplacian system is not positive definite");
   };
   Eigen::CholmodSupernodalLLT<SpMat> potential_solver, heat_solver;
   factorize(potential_solver, potential);

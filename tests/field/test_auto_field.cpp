@@ -454,8 +454,9 @@ TEST_CASE("auto field: an organic mesh at the quads' scale, at two resolutions")
   AutoFieldOptions options;
   options.target_edge_length = quad_size(coarse, 2000);
   const AutoFieldResult r = auto_field(coarse, options);
-  // Before the cluster clean-up: about 50 (QuadriFlow leaves 78 irregular vertices on spot at 10k quads).
-  CHECK(r.singularities.size() <= 40);
+  // 22 of the smooth field's 38 (with the mesh's own connection 33 of 55; QuadriFlow leaves 78
+  // irregular vertices on spot at 10k quads).
+  CHECK(r.singularities.size() <= 30);
   CHECK(r.design.energy <= 1.5 * r.stats.energy_close * (1 + 1e-12));
   CHECK(index_sum(r) == 8);
   require_exactly_reported(coarse, r);
