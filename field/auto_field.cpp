@@ -26,12 +26,6 @@ using json = nlohmann::json;
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-// The largest change of a dual edge's transport the curvature spreading may make: principal
-// matching of the output (the mesh's own transport) must still read the design's period jumps,
-// whose turns are a few degrees beside that change (spot_lowres at its mean edge: 37 degrees,
-// principal matching's largest turn 43).
-constexpr double kSpreadMaxChangeDeg = 40;
-
 // A vertex reached from the nearest of some sources, along edges.
 struct Reached {
   int vertex;

@@ -295,7 +295,7 @@ void prepare_on(PreparedDesign::Data& d) {
     if (opt.fill_holes || opt.connection.size() != mesh.n_edges())
       throw std::invalid_argument("design: a connection needs one value per edge, and no fill_holes");
     d.connection = d.frames;
-    d.connection.kappa0 = opt.connection;
+    d.connection.kappa0 = std::move(d.options.connection);  // kept here only
   }
   d.topology = compute_topology(mesh);
   const Frames& fr = d.frames;
@@ -471,7 +471,6 @@ PreparedDesign::PreparedDesign(const TriMesh& input, const DesignConstraints& co
   for (auto v : mesh.vertices()) d->zipped[v.idx()] = !mesh.is_boundary(v) && !mesh.is_isolated(v) && v.idx() < nv_in;
   for (int v : constraints.remainder_vertices) d->zipped[v] = false;
   prepare_on(*d);
-  d->options.connection = {};  // kept in d->connection
   data_ = std::move(d);
 }
 

@@ -33,7 +33,12 @@ Frames spread_curvature(const TriMesh& mesh, const Frames& frames, double length
       for (auto f : mesh.vf_range(v)) mass[slot[v.idx()]] += frames.area[f.idx()] / 3;
     }
   st.largest_defect_deg = delta.cwiseAbs().maxCoeff() * kDegree;
-  // The edges between interior vertices: the heat step's cotan weights and the potential's graph.
+  // The edges between interior vertices (edge, row of its first halfedge's start, of its end):
+  // the heat step's cotan weights, the potential's graph, and where the transport changes.
+  struct InnerEdge {
+    int edge, a, b;
+  };
+  std::vector<InnerEdge> inner;
   std::vector<Eigen::Triplet<double>> cotan, graph;
   UnionFind parts(n);
   for (auto e : mesh.edges()) {
@@ -41,6 +46,7 @@ Frames spread_curvature(const TriMesh& mesh, const Frames& frames, double length
     const auto h0 = mesh.halfedge_handle(e, 0);
     const int a = slot[mesh.from_vertex_handle(h0).idx()], b = slot[mesh.to_vertex_handle(h0).idx()];
     if (a < 0 || b < 0) continue;
+    inner.push_back({e.idx(), a, b});
     double w = 0;
     for (auto h : {h0, mesh.opposite_halfedge_handle(h0)}) {
       const Vec3 apex = mesh.point(mesh.to_vertex_handle(mesh.next_halfedge_handle(h)));
@@ -87,24 +93,21 @@ Frames spread_curvature(const TriMesh& mesh, const Frames& frames, double length
       if (held[i]) moving[i] = 0, kept[i] = delta[i];
     const Eigen::VectorXd spread = mass.cwiseProduct(heat_solver.solve(moving)) + kept;
     const Eigen::VectorXd u = potential_solver.solve(Eigen::VectorXd(spread - delta));
-    Frames out = frames;
+    // Over the halfedges into v the changes c = u_a - u_b sum to sum_a (u_a - u_v) = -(G u)(v) =
+    // delta - delta'.
     double largest = 0;
     bool over = false;
-    for (auto e : mesh.edges()) {
-      if (mesh.is_boundary(e)) continue;
-      const auto h0 = mesh.halfedge_handle(e, 0);
-      const int a = slot[mesh.from_vertex_handle(h0).idx()], b = slot[mesh.to_vertex_handle(h0).idx()];
-      if (a < 0 || b < 0) continue;
-      // Over the halfedges into v the changes sum to sum_a (u_a - u_v) = -(G u)(v) = delta - delta'.
-      const double c = u[a] - u[b];
-      out.kappa0[e.idx()] += c;
-      largest = std::max(largest, std::abs(c));
-      if (std::abs(c) * kDegree > max_change_deg) {
+    for (const auto& [edge, a, b] : inner) {
+      const double c = std::abs(u[a] - u[b]);
+      largest = std::max(largest, c);
+      if (c * kDegree > max_change_deg) {
         held[std::abs(delta[a]) >= std::abs(delta[b]) ? a : b] = 1;
         over = true;
       }
     }
     if (over) continue;
+    Frames out = frames;
+    for (const auto& [edge, a, b] : inner) out.kappa0[edge] += u[a] - u[b];
     for (auto v : mesh.vertices())
       if (slot[v.idx()] >= 0) out.angle_defect[v.idx()] = spread[slot[v.idx()]];
     st.length = length;

@@ -25,7 +25,12 @@ struct SpreadStats {
 // jumps, so no |c| may exceed max_change_deg: the vertex of larger |delta| of an edge over it keeps
 // its defect whole (held; at most 4 rounds of holding more, then `frames` is returned unchanged).
 // Two sparse Cholesky factorizations (CHOLMOD), one solve of each per round.
-Frames spread_curvature(const TriMesh& mesh, const Frames& frames, double length, double max_change_deg = 40,
-                        SpreadStats* stats = nullptr);
+// The default limit: principal matching of the output must still read the design's period jumps,
+// whose own turns add a few degrees to the change (spot_lowres at its mean edge: 37 degrees,
+// principal matching's largest turn 43).
+inline constexpr double kSpreadMaxChangeDeg = 40;
+
+Frames spread_curvature(const TriMesh& mesh, const Frames& frames, double length,
+                        double max_change_deg = kSpreadMaxChangeDeg, SpreadStats* stats = nullptr);
 
 }  // namespace qr
