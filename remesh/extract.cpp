@@ -142,19 +142,27 @@ struct HalfEdge {
   bool exterior = false;  // walks a border with the outside on its left
 };
 
+// How the extraction treats the input border; extract_on's retries switch these on.
+struct BorderMode {
+  // A border chain vertex at which a grid point lies is that grid point, and an iso-line that runs
+  // along the input border (a border edge lying on it) ends where it meets it.
+  bool on_grid = false;
+  // Border corners the map runs straight through (border_corner) are kept as chain vertices too.
+  bool keep_straight_corners = false;
+};
+
 class Extractor {
  public:
   // `polygon_regions`: ids of the singular regions to close by one polygon through their cuts;
   // `keep`: the regions that keep the input's faces instead (then not grown around handles);
-  // `border_on_grid`: a border chain vertex at which a grid point lies is that grid point, and an
-  // iso-line that runs along the input border (a border edge lying on it) ends where it meets it.
+  // `border`: see BorderMode.
   // `forced`: input faces made singular whose regions keep the input's faces whatever their shape
   // (with KeepInput::non_disks; empty for none).
   Extractor(const TriMesh& mesh, const Parameterization& param, const ExtractOptions& options,
             const std::vector<bool>& polygon_regions, KeepInput keep = KeepInput::none,
-            bool border_on_grid = false, const std::vector<bool>& forced = {})
+            BorderMode border = {}, const std::vector<bool>& forced = {})
       : mesh_(mesh), param_(param), options_(options), polygon_regions_(polygon_regions), keep_(keep),
-        border_on_grid_(border_on_grid), forced_(forced) {
+        border_(border), forced_(forced) {
     if (param.halfedge_uv.size() != mesh.n_halfedges() || param.transition.size() != mesh.n_edges() ||
         param.singular.size() != mesh.n_faces())
       throw std::invalid_argument("extract_quads: parameterization sizes do not match the mesh");
@@ -209,7 +217,7 @@ class Extractor {
   const ExtractOptions& options_;
   const std::vector<bool>& polygon_regions_;
   const KeepInput keep_;
-  const bool border_on_grid_;
+  const BorderMode border_;
   const std::vector<bool> forced_;  // a copy: the default argument is a temporary
   std::vector<bool> valid_;
   // The mesh as arrays for the passes of every growth round (grow_regions): per face its corners
@@ -663,7 +671,7 @@ class Extractor {
     int dc = d;
     HH entry;
     for (size_t steps = 0; steps <= 4 * mesh_.n_faces() + 4; ++steps) {
-      if (border_on_grid_) {
+      if (border_.on_grid) {
         double th = 0;
         if (const HH along = border_along(g, p, dc, th); along.is_valid())
           return {TraceEnd::crossing, -1, 0, make_cut(vertex, d, g, along, p, dc, th)};
@@ -986,13 +994,36 @@ class Extractor {
     return singular && regular;
   }
 
-  // A border vertex where the border turns by more than 30 degrees is kept as an output vertex.
+  // A border vertex where the border turns by more than 30 degrees is kept as an output vertex
+  // (unless the map runs the border straight through it: close_border).
   bool border_corner(HH bh) const {
     const HH nb = mesh_.next_halfedge_handle(bh);
     if (!mesh_.is_boundary(bh) || !mesh_.is_boundary(nb)) return false;
     const Vec3 a = mesh_.point(mesh_.to_vertex_handle(bh)) - mesh_.point(mesh_.from_vertex_handle(bh)),
                b = mesh_.point(mesh_.to_vertex_handle(nb)) - mesh_.point(mesh_.from_vertex_handle(nb));
     return OpenMesh::dot(a, b) < std::cos(M_PI / 6) * a.norm() * b.norm();
+  }
+
+  // Whether the map runs the border straight through to(bh) on one iso-line: both border edges
+  // held and the (u, v) angles of the vertex's fan, all non-singular, summing to a half turn.
+  bool straight_on_grid(HH bh) const {
+    const VH v = mesh_.to_vertex_handle(bh);
+    double angle = 0;
+    for (const HH o : outgoing_ccw(v)) {
+      const FH f = mesh_.face_handle(o);
+      if (!f.is_valid()) continue;
+      if (!valid(f)) return false;
+      const HH next = mesh_.next_halfedge_handle(o);
+      const P2 c = lattice_[mesh_.prev_halfedge_handle(o).idx()], x = lattice_[o.idx()], y = lattice_[next.idx()];
+      const double ux = x.u - c.u, vx = x.v - c.v, uy = y.u - c.u, vy = y.v - c.v;
+      angle += std::atan2(ux * vy - vx * uy, ux * uy + vx * vy);
+    }
+    auto held = [&](HH border) {
+      const HH in_face = mesh_.opposite_halfedge_handle(border);
+      const P2 x = lattice_[mesh_.prev_halfedge_handle(in_face).idx()], y = lattice_[in_face.idx()];
+      return (x.u == y.u && is_integer(x.u)) || (x.v == y.v && is_integer(x.v));
+    };
+    return held(bh) && held(mesh_.next_halfedge_handle(bh)) && std::abs(angle - M_PI) < M_PI / 4;
   }
 
   // The grid vertex lying at border vertex v, else -1: v's (u, v) before the offset is an integer
@@ -1044,7 +1075,16 @@ class Extractor {
             run = 0;
           }
         const bool stretch = singular_side(bh) && singular_side(loop[(i + 1) % n]);
-        const bool corner = border_corner(bh) || forced[i] || (stretch && run >= param_.edge_length);
+        // A corner the map runs straight through is no corner of the grid: kept, it would split a
+        // quad's border side (an odd face, which the all-quads pass pays for with a valence-2
+        // border vertex and a valence-5 one: nefertiti_disk's coarse border polygon, 8 of its 9
+        // odd faces at 5000 quads). Unless that leaves the output invalid (extract_on).
+        bool shape_corner = border_corner(bh);
+        if (shape_corner && !border_.keep_straight_corners && straight_on_grid(bh)) {
+          shape_corner = false;
+          ++straight_corners_dropped;
+        }
+        const bool corner = shape_corner || forced[i] || (stretch && run >= param_.edge_length);
         // Every border vertex of a region keeping the input's faces is a corner of one of them.
         const bool kept = kept_face(mesh_.face_handle(mesh_.opposite_halfedge_handle(bh))) ||
                           kept_face(mesh_.face_handle(mesh_.opposite_halfedge_handle(loop[(i + 1) % n])));
@@ -1056,7 +1096,7 @@ class Extractor {
       if (chain.size() >= 3) break;
       for (int k = 0; k < 3; ++k) forced[k * n / 3] = true;
     }
-    if (border_on_grid_) order_cut_runs(chain);
+    if (border_.on_grid) order_cut_runs(chain);
     for (ChainVertex& c : chain) {
       if (c.cut >= 0) {
         Cut& cut = cuts_[c.cut];
@@ -1067,7 +1107,7 @@ class Extractor {
         c.vertex = chain_vertex_of_[v.idx()] = add_vertex(mesh_.point(v), VertexType::border_cut);
         const int g = grid_vertex_at(v);
         border_on_grid_candidates += g >= 0;
-        if (border_on_grid_) c.grid = g;
+        if (border_.on_grid) c.grid = g;
       }
     }
     const int forward = int(mesh_.n_halfedges());  // above every fan position
@@ -1412,7 +1452,7 @@ class Extractor {
     // The sides of the output's border loops as the faces walk them (the chains reversed; only
     // the border-on-grid retry uses them, below).
     std::set<std::pair<int, int>> border_sides;
-    if (border_on_grid_)
+    if (border_.on_grid)
       for (const auto& chain : border_chains_)
         for (size_t k = 0; k < chain.size(); ++k) {
           const int a = target[chain[(k + 1) % chain.size()].vertex], b = target[chain[k].vertex];
@@ -1452,10 +1492,10 @@ class Extractor {
         // to the rest at one vertex; split instead by the diagonal from the hole's last vertex to
         // the last vertex of the rest, so that both pieces have a corner at the vertex and the
         // hole stays a hole between them (g x1..xk g y1..ym: g x1..xk ym and xk g y1..ym). Only in
-        // the retry that merges grid points into the border (border_on_grid_): before it, the
+        // the retry that merges grid points into the border (border_.on_grid): before it, the
         // loop can be a chain vertex and a grid point a few 1e-6 apart (elephant_border_pinch.obj:
         // valid so, but with two vertices at one point).
-        if (const bool hole_a = on_hole(a); border_on_grid_ && hole_a != on_hole(b)) {
+        if (const bool hole_a = on_hole(a); border_.on_grid && hole_a != on_hole(b)) {
           std::vector<int>& hole = hole_a ? a : b;
           std::vector<int>& rest = hole_a ? b : a;
           if (const int hole_end = hole.back(); hole_end != rest.back()) {
@@ -1684,8 +1724,11 @@ class Extractor {
  public:
   std::vector<int> output_region;          // per output vertex: the singular region it was made for or next to, else -1
   // Border chain vertices at which a grid point lies (merged or not), plus input border edges lying
-  // on an iso-line: where border_on_grid may change the output.
+  // on an iso-line: where BorderMode::on_grid may change the output.
   int border_on_grid_candidates = 0;
+  // Border corners left out because the map runs the border straight through them: where
+  // BorderMode::keep_straight_corners may change the output.
+  int straight_corners_dropped = 0;
   std::vector<int> region_singularities_;  // per region: field singularities inside
 
  private:
@@ -2050,16 +2093,17 @@ struct Attempt {
   std::vector<int> region;  // per output vertex: the singular region it was made for or next to, else -1
   int regions = 0;
   int border_on_grid_candidates = 0;
+  int straight_corners_dropped = 0;
 };
 
 // Extracts with the given fallback state, validates against `input` and fills the figures; the
 // re-quadrangulation pass runs on a valid output when no region keeps the input's faces.
 Attempt extract_attempt(const TriMesh& mesh, const Parameterization& param, const ExtractOptions& options,
                         const Shape& input, const std::vector<bool>& polygon_regions, KeepInput keep,
-                        bool border_on_grid, const std::vector<bool>& forced = {}) {
+                        BorderMode border, const std::vector<bool>& forced = {}) {
   Attempt a;
   ExtractStats& s = a.stats;
-  Extractor extractor(mesh, param, options, polygon_regions, keep, border_on_grid, forced);
+  Extractor extractor(mesh, param, options, polygon_regions, keep, border, forced);
   a.out = extractor.run(s);
   a.validation = validate(a.out);
   a.region = extractor.output_region;
@@ -2094,6 +2138,7 @@ Attempt extract_attempt(const TriMesh& mesh, const Parameterization& param, cons
   s.failure = describe_failure(v, input, a.out);
   a.regions = int(extractor.region_singularities_.size());
   a.border_on_grid_candidates = extractor.border_on_grid_candidates;
+  a.straight_corners_dropped = extractor.straight_corners_dropped;
   std::map<int, int> valence;  // faces per vertex (the valence of an interior vertex)
   for (const auto& f : a.out.faces)
     for (int x : f) ++valence[x];
@@ -2155,7 +2200,7 @@ constexpr int kMaxKeepSearch = 128;        // extractions of the search for the 
 // returned, or nothing if none validated.
 std::optional<Attempt> search_kept_faces(const TriMesh& mesh, const Parameterization& param,
                                          const ExtractOptions& options, const Shape& input,
-                                         const std::vector<bool>& polygon_regions, bool border_on_grid) {
+                                         const std::vector<bool>& polygon_regions, BorderMode border) {
   const Topology topology = compute_topology(mesh);
   std::vector<bool> forced(mesh.n_faces(), true);
   std::optional<Attempt> best;
@@ -2172,7 +2217,7 @@ std::optional<Attempt> search_kept_faces(const TriMesh& mesh, const Parameteriza
   // discarded extraction where the first validates (14 more extractions there).
   const bool beside = std::thread::hardware_concurrency() >= 2;
   auto attempt_keeping = [&](const std::vector<bool>& kept_faces) {
-    return extract_attempt(mesh, param, options, input, polygon_regions, KeepInput::non_disks, border_on_grid, kept_faces);
+    return extract_attempt(mesh, param, options, input, polygon_regions, KeepInput::non_disks, border, kept_faces);
   };
   while (!blocks.empty() && budget > 0) {
     const std::vector<int> block = std::move(blocks.front());
@@ -2230,23 +2275,29 @@ QuadMesh extract_on(const TriMesh& mesh, const Parameterization& param, const Ex
   // input's own faces in the regions that are not disks (around handles: a disk there changes the
   // genus); 4: the input's faces in every region (the topology is the input's whatever the map),
   // then the search for fewer faces to keep (search_kept_faces), kept when it has more quads.
-  // When attempt 0 fails it is redone first with the border on the grid handled as such
-  // (`border_on_grid`, kept for the later attempts): the border chain vertices at which
-  // grid points lie merged into them, the iso-lines running along the border ended where they
-  // meet it. That removes the pinches and double visits of borders lying on iso-lines, but the
-  // merge changes outputs that were valid without it (more irregular vertices on blade and
-  // plane_holes), so it is not the first try.
+  // When attempt 0 fails it is redone first with the border corners the map runs straight
+  // through kept (tower_holes at 5000 quads: a sized map loses a hole without them), then with
+  // the border on the grid handled as such (`BorderMode::on_grid`, kept for the later attempts):
+  // the border chain vertices at which grid points lie merged into them, the iso-lines running
+  // along the border ended where they meet it. That removes the pinches and double visits of
+  // borders lying on iso-lines, but the merge changes outputs that were valid without it (more
+  // irregular vertices on blade and plane_holes), so it is not the first try.
   const int last_attempt = options.keep_input_faces ? 4 : 2;
-  bool border_on_grid = false;
+  BorderMode border;
   Attempt a;
   int attempt = 0;
   for (;; ++attempt) {
     const KeepInput keep = attempt == 3 ? KeepInput::non_disks : attempt == 4 ? KeepInput::all : KeepInput::none;
-    a = extract_attempt(mesh, param, options, input, polygon_regions, keep, border_on_grid);
+    a = extract_attempt(mesh, param, options, input, polygon_regions, keep, border);
     if (a.stats.valid || attempt == last_attempt) break;
     // Without such a vertex or edge the retry would change nothing.
-    if (!border_on_grid && a.border_on_grid_candidates > 0) {
-      border_on_grid = true;
+    if (!border.keep_straight_corners && a.straight_corners_dropped > 0) {
+      border.keep_straight_corners = true;
+      attempt = -1;
+      continue;
+    }
+    if (!border.on_grid && a.border_on_grid_candidates > 0) {
+      border.on_grid = true;
       attempt = -1;
       continue;
     }
@@ -2268,7 +2319,7 @@ QuadMesh extract_on(const TriMesh& mesh, const Parameterization& param, const Ex
     polygon_regions = next;
   }
   if (attempt == 4) {
-    std::optional<Attempt> searched = search_kept_faces(mesh, param, options, input, polygon_regions, border_on_grid);
+    std::optional<Attempt> searched = search_kept_faces(mesh, param, options, input, polygon_regions, border);
     if (searched && (!a.stats.valid || quad_count(searched->out) > quad_count(a.out))) a = std::move(*searched);
   }
   if (stats) *stats = a.stats;

@@ -95,9 +95,11 @@ struct ExtractStats {
 // the region holds exactly one). Every border loop of the input becomes a border loop of the
 // output with its vertices on the input border: regions touching the border are closed by
 // polygons up to it, and a hole no iso-line reaches is kept inside the face around it by a ring
-// of faces. The output is then validated (every edge in at most two faces, consistently oriented,
+// of faces. The border's corners (turning by more than 30 degrees) are output vertices too, except
+// where the map runs the border straight through one on an iso-line (a coarse input's border
+// polygon): there it would split a quad's side into an odd face. The output is then validated (every edge in at most two faces, consistently oriented,
 // every vertex star a single fan; Euler characteristic, border loops and components equal to the
-// input's); if that fails, it is redone with each border chain vertex at which a grid point lies
+// input's); if that fails, it is redone with those corners kept, then with each border chain vertex at which a grid point lies
 // (a border on an iso-line) merged into that grid point, which removes the pinch the two made, and
 // each iso-line that runs along the border (a border edge lying on it: a concave border corner on
 // a grid point, a hole the map squeezed onto an iso-line) ended where it meets the border, so that

@@ -3,7 +3,8 @@
 // closed up to it, holes smaller than a cell stay holes; the Euler characteristic, border loops,
 // components and genus are the input's (disk with holes, a closed genus-4 polycube). With the
 // automatic field and the integer-grid map, borders that turn by 45 degrees are held exactly and
-// the output's border vertices of valence 2 and 4 are the field's border corners.
+// the output's border vertices of valence 2 and 4 are the field's border corners; a border kink the
+// map runs straight through is no output vertex.
 #include "field/auto_field.h"
 #include "field/report.h"
 #include "param/integer_grid_map.h"
@@ -201,6 +202,32 @@ TEST_CASE("a closed genus-4 polycube keeps its genus", "[extract][topology]") {
   CHECK(m.input_to_quads < 1e-3);
 }
 
+TEST_CASE("a border kink the map runs straight through on an iso-line is no output vertex", "[extract][border]") {
+  // A flat square of 20 x 20 cells whose bottom border has a notch: its middle vertex pulled down
+  // by 1.2 cells, so the border turns by 100 degrees there and by 50 beside it. The map is the
+  // square's own grid (uv from the undisplaced points): the bottom border lies on the iso-line
+  // v = 0, straight through the three kinks, which sit at non-integer u. Kept as output vertices
+  // they split three quads' border sides into pentagons.
+  TriMesh mesh = test::flat_square(20, 0.25);
+  std::vector<Vec3> grid(mesh.n_vertices());
+  for (auto v : mesh.vertices()) grid[v.idx()] = mesh.point(v);
+  const auto notch = TriMesh::VertexHandle(10);  // bottom row, x = 2.5
+  REQUIRE(mesh.point(notch)[1] == 0.0);
+  mesh.set_point(notch, mesh.point(notch) + Vec3(0, -0.3, 0));
+  const double h = 0.5;
+  const Parameterization param = test::make_param(
+      mesh, [&](int, int v) { return UV{grid[v][0] / h + 0.13, grid[v][1] / h}; }, [](int) { return false; }, h);
+  ExtractStats stats;
+  const QuadMesh q = extract_quads(mesh, param, &stats);
+  check_topology(q, mesh, stats, expected_topology(mesh, 1, 0));
+  CHECK(border_vertex_distance(q, mesh) < 1e-9);
+  const QuadMetrics m = quad_metrics(q, &mesh);
+  CHECK(m.faces_by_size == std::map<int, int>{{4, 100}});
+  CHECK(m.irregular_interior == 0);
+  CHECK(m.border_valence == std::map<int, int>{{2, 4}, {3, 36}});
+  for (const Vec3& p : q.points) CHECK((p - mesh.point(notch)).norm() > 1e-6);
+}
+
 TEST_CASE("octagonal borders are held and their quad corners are the field's border corners", "[extract][border][auto]") {
   // Before border edges were always followed, each 45-degree turn released one border edge (16
   // corner conflicts on the annulus, 8 on the disk): the field left the border there and the
@@ -240,8 +267,9 @@ TEST_CASE("octagonal borders are held and their quad corners are the field's bor
     CHECK(check["missing"] == 0);
     // The disk's field turns with the border at every 45-degree vertex (4 singularities inside)
     // and its quads have no border vertex off valence 3. Around the hole (circumradius 1, under 3
-    // quads) each stretch between two corners bends by 45 degrees; the map and the extraction make
-    // staircase steps there: 15 border vertices of valence 2 or 4 beyond the 5 concave corners.
-    CHECK(check["excess"] <= (inner == 0 ? 0 : 15));
+    // quads) each stretch between two corners bends by 45 degrees: 3 border vertices of valence 2
+    // or 4 beyond the 4 concave corners (10 while the octagon's vertices that the map runs
+    // straight through were kept as output vertices).
+    CHECK(check["excess"] <= (inner == 0 ? 0 : 4));
   }
 }
