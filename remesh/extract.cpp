@@ -1062,8 +1062,10 @@ class Extractor {
     auto singular_side = [&](HH bh) { return !valid(mesh_.face_handle(mesh_.opposite_halfedge_handle(bh))); };
     std::vector<bool> forced(n, false);
     std::vector<ChainVertex> chain;
+    int dropped = 0;  // straight corners left out (in the pass kept)
     for (int pass = 0; pass < 2; ++pass) {
       chain.clear();
+      dropped = 0;
       double run = 0;  // length along the border since the last chain vertex
       for (int i = 0; i < n; ++i) {
         const HH bh = loop[i];
@@ -1082,7 +1084,7 @@ class Extractor {
         bool shape_corner = border_corner(bh);
         if (shape_corner && !border_.keep_straight_corners && straight_on_grid(bh)) {
           shape_corner = false;
-          ++straight_corners_dropped;
+          ++dropped;
         }
         const bool corner = shape_corner || forced[i] || (stretch && run >= param_.edge_length);
         // Every border vertex of a region keeping the input's faces is a corner of one of them.
@@ -1096,6 +1098,7 @@ class Extractor {
       if (chain.size() >= 3) break;
       for (int k = 0; k < 3; ++k) forced[k * n / 3] = true;
     }
+    straight_corners_dropped += dropped;
     if (border_.on_grid) order_cut_runs(chain);
     for (ChainVertex& c : chain) {
       if (c.cut >= 0) {
@@ -2139,6 +2142,7 @@ Attempt extract_attempt(const TriMesh& mesh, const Parameterization& param, cons
   a.regions = int(extractor.region_singularities_.size());
   a.border_on_grid_candidates = extractor.border_on_grid_candidates;
   a.straight_corners_dropped = extractor.straight_corners_dropped;
+  s.straight_border_corners = extractor.straight_corners_dropped;
   std::map<int, int> valence;  // faces per vertex (the valence of an interior vertex)
   for (const auto& f : a.out.faces)
     for (int x : f) ++valence[x];

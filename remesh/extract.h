@@ -59,6 +59,8 @@ struct ExtractStats {
   int merged_short_edges = 0;   // edges shorter than 1e-3 h whose ends were merged
   int grid_point_chain_vertices = 0;  // border chain vertices at which a grid point lies, merged into it
                                       // (only when the extraction is redone: see extract_quads)
+  int straight_border_corners = 0;  // input border corners left out: the map runs the border straight
+                                    // through them on an iso-line (see extract_quads)
   int perturbation_rounds = 0;  // offsets drawn until no predicate was degenerate
   int grown_faces = 0;          // faces made singular so that every singular region is a disk
   int crossing_joins = 0;       // straight-through joins refused because they crossed another one

@@ -461,6 +461,7 @@ nlohmann::json extract_json(const qr::ExtractStats& s) {
           {"hole_corner_splits", s.hole_corner_splits},
           {"merged_short_edges", s.merged_short_edges},
           {"grid_point_chain_vertices", s.grid_point_chain_vertices},
+          {"straight_border_corners", s.straight_border_corners},
           {"perturbation_rounds", s.perturbation_rounds},
           {"grown_faces", s.grown_faces},
           {"crossing_joins", s.crossing_joins},

@@ -220,6 +220,7 @@ TEST_CASE("a border kink the map runs straight through on an iso-line is no outp
   ExtractStats stats;
   const QuadMesh q = extract_quads(mesh, param, &stats);
   check_topology(q, mesh, stats, expected_topology(mesh, 1, 0));
+  CHECK(stats.straight_border_corners == 3);
   CHECK(border_vertex_distance(q, mesh) < 1e-9);
   const QuadMetrics m = quad_metrics(q, &mesh);
   CHECK(m.faces_by_size == std::map<int, int>{{4, 100}});
