@@ -2096,7 +2096,6 @@ struct Attempt {
   std::vector<int> region;  // per output vertex: the singular region it was made for or next to, else -1
   int regions = 0;
   int border_on_grid_candidates = 0;
-  int straight_corners_dropped = 0;
 };
 
 // Extracts with the given fallback state, validates against `input` and fills the figures; the
@@ -2141,7 +2140,6 @@ Attempt extract_attempt(const TriMesh& mesh, const Parameterization& param, cons
   s.failure = describe_failure(v, input, a.out);
   a.regions = int(extractor.region_singularities_.size());
   a.border_on_grid_candidates = extractor.border_on_grid_candidates;
-  a.straight_corners_dropped = extractor.straight_corners_dropped;
   s.straight_border_corners = extractor.straight_corners_dropped;
   std::map<int, int> valence;  // faces per vertex (the valence of an interior vertex)
   for (const auto& f : a.out.faces)
@@ -2295,7 +2293,7 @@ QuadMesh extract_on(const TriMesh& mesh, const Parameterization& param, const Ex
     a = extract_attempt(mesh, param, options, input, polygon_regions, keep, border);
     if (a.stats.valid || attempt == last_attempt) break;
     // Without such a vertex or edge the retry would change nothing.
-    if (!border.keep_straight_corners && a.straight_corners_dropped > 0) {
+    if (!border.keep_straight_corners && a.stats.straight_border_corners > 0) {
       border.keep_straight_corners = true;
       attempt = -1;
       continue;
