@@ -142,6 +142,21 @@ struct HalfEdge {
   bool exterior = false;  // walks a border with the outside on its left
 };
 
+// Sum of the (u, v) corner angles at a vertex over its faces, in degrees (signed: folded faces
+// count negatively). The transitions fix it modulo 360 only; a cone of index k/4 should have
+// (4 - k) x 90, a border vertex the map runs straight through 180.
+double cone_angle(const TriMesh& mesh, const Parameterization& param, VH c) {
+  double angle = 0;
+  for (auto h : mesh.vih_range(c)) {
+    if (mesh.is_boundary(h)) continue;
+    const HH h1 = mesh.next_halfedge_handle(h), h2 = mesh.next_halfedge_handle(h1);
+    const UV a = param.halfedge_uv[h.idx()], b = param.halfedge_uv[h1.idx()], d = param.halfedge_uv[h2.idx()];
+    const double x1 = b.u - a.u, y1 = b.v - a.v, x2 = d.u - a.u, y2 = d.v - a.v;
+    angle += std::atan2(x1 * y2 - y1 * x2, x1 * x2 + y1 * y2);
+  }
+  return angle * 180 / M_PI;
+}
+
 // How the extraction treats the input border; extract_on's retries switch these on.
 struct BorderMode {
   // A border chain vertex at which a grid point lies is that grid point, and an iso-line that runs
@@ -389,16 +404,20 @@ class Extractor {
     }
   }
 
-  // Input border edges of non-singular faces whose two ends, before the offset, lie on one
-  // iso-line (the same integer u or v in the face's chart).
+  // Whether the two ends of border halfedge bh, before the offset, lie on one iso-line (the same
+  // integer u or v in the chart of the face across it).
+  bool on_iso_line(HH bh) const {
+    const HH in_face = mesh_.opposite_halfedge_handle(bh);
+    const P2 x = lattice_[mesh_.prev_halfedge_handle(in_face).idx()], y = lattice_[in_face.idx()];
+    return (x.u == y.u && is_integer(x.u)) || (x.v == y.v && is_integer(x.v));
+  }
+
+  // Input border edges of non-singular faces lying on an iso-line (on_iso_line).
   int border_edges_on_iso_lines() const {
     int count = 0;
-    for (auto bh : mesh_.halfedges()) {
-      if (!mesh_.is_boundary(bh) || !valid(mesh_.face_handle(mesh_.opposite_halfedge_handle(bh)))) continue;
-      const P2 x = lattice_[mesh_.prev_halfedge_handle(mesh_.opposite_halfedge_handle(bh)).idx()],
-               y = lattice_[mesh_.opposite_halfedge_handle(bh).idx()];
-      count += (x.u == y.u && is_integer(x.u)) || (x.v == y.v && is_integer(x.v));
-    }
+    for (auto bh : mesh_.halfedges())
+      if (mesh_.is_boundary(bh) && valid(mesh_.face_handle(mesh_.opposite_halfedge_handle(bh))))
+        count += on_iso_line(bh);
     return count;
   }
 
@@ -1008,22 +1027,10 @@ class Extractor {
   // held and the (u, v) angles of the vertex's fan, all non-singular, summing to a half turn.
   bool straight_on_grid(HH bh) const {
     const VH v = mesh_.to_vertex_handle(bh);
-    double angle = 0;
-    for (const HH o : outgoing_ccw(v)) {
-      const FH f = mesh_.face_handle(o);
-      if (!f.is_valid()) continue;
+    for (auto f : mesh_.vf_range(v))
       if (!valid(f)) return false;
-      const HH next = mesh_.next_halfedge_handle(o);
-      const P2 c = lattice_[mesh_.prev_halfedge_handle(o).idx()], x = lattice_[o.idx()], y = lattice_[next.idx()];
-      const double ux = x.u - c.u, vx = x.v - c.v, uy = y.u - c.u, vy = y.v - c.v;
-      angle += std::atan2(ux * vy - vx * uy, ux * uy + vx * vy);
-    }
-    auto held = [&](HH border) {
-      const HH in_face = mesh_.opposite_halfedge_handle(border);
-      const P2 x = lattice_[mesh_.prev_halfedge_handle(in_face).idx()], y = lattice_[in_face.idx()];
-      return (x.u == y.u && is_integer(x.u)) || (x.v == y.v && is_integer(x.v));
-    };
-    return held(bh) && held(mesh_.next_halfedge_handle(bh)) && std::abs(angle - M_PI) < M_PI / 4;
+    return on_iso_line(bh) && on_iso_line(mesh_.next_halfedge_handle(bh)) &&
+           std::abs(cone_angle(mesh_, param_, v) - 180) < 45;
   }
 
   // The grid vertex lying at border vertex v, else -1: v's (u, v) before the offset is an integer
@@ -1939,20 +1946,6 @@ struct ConeRefinement {
   int cones = 0;    // cones whose star was refined (0: use the input as it is)
   int wrapped = 0;  // interior cones whose star's (u, v) angle is not (4 - k) quarter turns
 };
-
-// Sum of the (u, v) corner angles at an interior vertex, in degrees (signed: folded faces count
-// negatively). The transitions fix it modulo 360 only; a cone of index k/4 should have (4 - k) x 90.
-double cone_angle(const TriMesh& mesh, const Parameterization& param, VH c) {
-  double angle = 0;
-  for (auto h : mesh.vih_range(c)) {
-    if (mesh.is_boundary(h)) continue;
-    const HH h1 = mesh.next_halfedge_handle(h), h2 = mesh.next_halfedge_handle(h1);
-    const UV a = param.halfedge_uv[h.idx()], b = param.halfedge_uv[h1.idx()], d = param.halfedge_uv[h2.idx()];
-    const double x1 = b.u - a.u, y1 = b.v - a.v, x2 = d.u - a.u, y2 = d.v - a.v;
-    angle += std::atan2(x1 * y2 - y1 * x2, x1 * x2 + y1 * y2);
-  }
-  return angle * 180 / M_PI;
-}
 
 // How often the star of cone c must be halved about c so that it holds no integer point but c:
 // the smallest k such that every face of the star, shrunk about c by 2^-k in its own chart, holds
