@@ -878,7 +878,15 @@ class Extractor {
     for (auto f : mesh_.faces())
       if (is_forced(f.idx())) kept_[regions.of_face[f.idx()]] = true;
     stats.input_regions = int(std::count(kept_.begin(), kept_.end(), true));
-    for (auto f : mesh_.faces()) stats.kept_input_faces += kept_face(f);
+    std::vector<bool> on_kept(mesh_.n_vertices(), false);
+    for (auto f : mesh_.faces())
+      if (kept_face(f)) {
+        ++stats.kept_input_faces;
+        for (auto v : mesh_.fv_range(f)) on_kept[v.idx()] = true;
+      }
+    stats.kept_input_vertices.clear();
+    for (int v = 0; v < int(on_kept.size()); ++v)
+      if (on_kept[v]) stats.kept_input_vertices.push_back(v);
     chain_vertex_of_.assign(mesh_.n_vertices(), -1);
     input_vertex_of_.assign(mesh_.n_vertices(), -1);
     for (const auto& loop : border_loops_) close_border(loop, cuts_on);
@@ -2330,6 +2338,9 @@ QuadMesh extract_quads(const TriMesh& mesh, const Parameterization& param, const
   const bool use_refined = refined.cones > 0;
   QuadMesh out = extract_on(use_refined ? refined.mesh : mesh, use_refined ? refined.param : param, options, stats);
   if (stats) {
+    // The refinement's new vertices come after the mesh's own.
+    auto& kept = stats->kept_input_vertices;
+    kept.erase(std::lower_bound(kept.begin(), kept.end(), int(mesh.n_vertices())), kept.end());
     stats->refined_cones = refined.cones;
     stats->wrapped_cones = refined.wrapped;
   }

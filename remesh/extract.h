@@ -72,6 +72,7 @@ struct ExtractStats {
   int polygon_regions = 0;      // regions closed by one polygon through their cuts (fallback)
   int input_regions = 0;        // regions keeping the input's own faces (last fallbacks: any topology)
   int kept_input_faces = 0;     // ... their input faces
+  std::vector<int> kept_input_vertices;  // ... the vertices of `mesh` on them, in increasing order
   int refined_cones = 0;        // cones whose star reached past a grid point, refined about the cone first
   int wrapped_cones = 0;        // interior cones whose star's (u, v) angle is not (4 - k) x 90 degrees (the map's)
   int requadrangulated_patches = 0;  // patches of faces replaced by a better quadrangulation

@@ -10,6 +10,9 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+#include <functional>
+
 using namespace qr;
 
 TEST_CASE("handles thinner than a quad keep the input's faces only around them", "[extract][keep]") {
@@ -42,6 +45,15 @@ TEST_CASE("handles thinner than a quad keep the input's faces only around them",
   CHECK(k.faces_by_size[4] >= 100);
   CHECK(stats.kept_input_faces > 0);
   CHECK(stats.kept_input_faces <= int(shape.mesh.n_faces()) / 2);
+  // The kept faces' vertices, in increasing order: at least a triangle's, at most every vertex of
+  // the kept faces (3 each); none where nothing is kept.
+  const std::vector<int>& kept = stats.kept_input_vertices;
+  CHECK(kept.size() >= 3);
+  CHECK(int(kept.size()) <= 3 * stats.kept_input_faces);
+  CHECK(std::adjacent_find(kept.begin(), kept.end(), std::greater_equal<int>()) == kept.end());
+  CHECK(kept.front() >= 0);
+  CHECK(kept.back() < int(shape.mesh.n_vertices()));
+  CHECK(before.kept_input_vertices.empty());
   // Deterministic: the same input gives the same mesh.
   ExtractStats again;
   const QuadMesh r = extract_quads(shape.mesh, shape.param, options, &again);

@@ -249,11 +249,14 @@ TEST_CASE("quadremesh: an integer-grid map 3 % off the spacing is kept before a 
   CHECK(report["topology"]["output"] == report["topology"]["input"]);
 }
 
-TEST_CASE("quadremesh: PGP's quads far from the input give way to an integer-grid map keeping input faces", "[quadremesh][slow]") {
+TEST_CASE("quadremesh: PGP's quads far from the input give way to an integer-grid map keeping input faces, then to smaller quads there", "[quadremesh][slow]") {
   // data/cow.off (CGAL's demo data, Debian libcgal-demo 5.5.1) at 2000 quads: the integer-grid maps
   // at h and 3 % off fail validation on 6 non-manifold edges at a horn; PGP's quads validate but
   // cut the horn off (4.84 % of the diagonal). The map at h extracted keeping the input's faces
-  // where it cannot cover, calibrated and retried by its error, is kept instead (1.15 %).
+  // where it cannot cover is made (calibrated: 2.53 %), then the map with quads half as large about
+  // its kept faces, which covers the horn with quads and is retried by its error (1.40 %, 76
+  // irregular vertices for 83 singularities; the map keeping the input's faces, retried instead,
+  // gave 1.15 % with 432).
   Sandbox box("pgp_far_keep_input");
   const auto report = report_of(box, quoted(kData + "/cow.off") + " out.obj --faces 2000 --report r.json --quiet");
   const auto& attempts = attempts_igm_failed_then_pgp(report);
@@ -266,22 +269,35 @@ TEST_CASE("quadremesh: PGP's quads far from the input give way to an integer-gri
   REQUIRE(keeping != attempts.end());
   CHECK((*keeping)["method"] == "igm");
   CHECK((*keeping)["keeps_input"] == true);
+  const auto cover = std::find_if(attempts.begin(), attempts.end(), [](const nlohmann::json& a) { return a["size_field"] == "cover"; });
+  REQUIRE(cover != attempts.end());
+  CHECK(cover > keeping);
+  CHECK((*cover)["valid"] == true);
+  CHECK((*cover)["keeps_input"] == false);
   const auto& kept = kept_attempt(attempts);
   CHECK(kept["method"] == "igm");
-  CHECK(kept["keeps_input"] == true);
+  CHECK(kept["keeps_input"] == false);
+  CHECK(report["extract"]["kept_input_faces"] == 0);
   const double distance = report["distances_percent_of_diagonal"]["hausdorff"].get<double>();
   CHECK(distance < 2.0);
   CHECK(distance < pgp_distance / 2);
+  // The map's quads everywhere: about one irregular vertex per singularity (the all-quads pass
+  // adds some at the few odd faces), not the hundreds the kept input faces gave.
+  const auto& irregular = report["irregular_vertices"];
+  CHECK(irregular["interior"].get<int>() + irregular["border"].get<int>() <= int(report["singularities"].size()) + 10);
   CHECK(report["faces_by_size"].size() == 1);  // all quads
   CHECK(std::abs(report["face_count"]["obtained"].get<double>() / 2000 - 1) <= 0.15);
   CHECK(report["topology"]["output"] == report["topology"]["input"]);
 }
 
-TEST_CASE("quadremesh: a finer map far off the count gives way to the map keeping input faces", "[quadremesh][slow]") {
+TEST_CASE("quadremesh: a finer map far off the count gives way to the map keeping input faces, then to smaller quads there", "[quadremesh][slow]") {
   // data/triceratops.off (CGAL's demo data, Debian libcgal-demo 5.5.1) at 2000 quads: the
   // integer-grid maps at h and 3 % off and PGP fail validation; the map at h/sqrt(2) validates
-  // with 4012 quads, twice the request. The map at h keeping the input's faces where it cannot
-  // cover gives about the count asked for (2009 quads) and is kept.
+  // with 4012 quads, twice the request, and is not kept. The map at h keeping the input's faces
+  // where it cannot cover gives about the count asked for (2143 quads, 1.26 %, but 283 irregular
+  // vertices for 55 singularities where its kept triangles were cut into quads); the map with
+  // quads half as large about those faces covers them (1880 quads, 1.31 %, 48 irregular vertices)
+  // and is kept: within 1.1 x the distance.
   Sandbox box("finer_off_count");
   const auto report = report_of(box, quoted(kData + "/triceratops.off") + " out.obj --faces 2000 --report r.json --quiet");
   const auto& attempts = attempts_igm_failed_then_pgp(report);
@@ -291,8 +307,18 @@ TEST_CASE("quadremesh: a finer map far off the count gives way to the map keepin
   REQUIRE(finer != attempts.end());
   CHECK((*finer)["faces"].get<double>() > 1.15 * 2000);
   CHECK((*finer)["kept"] == false);
+  // The map keeping the input's faces that the cover map was judged against: measured.
+  const auto keeping = std::find_if(attempts.begin(), attempts.end(), [](const nlohmann::json& a) {
+    return a["keeps_input"] == true && a["hausdorff"].is_number();
+  });
+  REQUIRE(keeping != attempts.end());
+  CHECK((*keeping)["valid"] == true);
   const auto& kept = kept_attempt(attempts);
-  CHECK(kept["keeps_input"] == true);
+  CHECK(kept["size_field"] == "cover");
+  CHECK(kept["keeps_input"] == false);
+  CHECK(kept["hausdorff"].get<double>() <= 1.1 * (*keeping)["hausdorff"].get<double>());
+  const auto& irregular = report["irregular_vertices"];
+  CHECK(irregular["interior"].get<int>() + irregular["border"].get<int>() <= int(report["singularities"].size()) + 10);
   CHECK(std::abs(report["face_count"]["obtained"].get<double>() / 2000 - 1) <= 0.15);
   CHECK(report["faces_by_size"].size() == 1);  // all quads
   CHECK(report["topology"]["output"] == report["topology"]["input"]);
