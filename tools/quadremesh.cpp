@@ -103,9 +103,10 @@ constexpr int kFoldedIrregular = 2, kFoldedExtra = 10;
 // A kept map whose regions keep the input's faces (a tail or a horn thinner than a quad: the map
 // cannot cover it) is made again with quads kCoverShrink x smaller there, the count kept.
 constexpr double kCoverShrink = 0.5;
-// ... and its result (after the size-field retry) is kept unless it is farther than kCoverSlack x
-// the distance of the map keeping the input's faces (and that one nearer by the retry's rule).
-constexpr double kCoverSlack = 1.1;
+// Its result (after the size-field retry) is kept unless the map keeping the input's faces is
+// nearer by the retry's rule and within the Hausdorff target, or the result farther than
+// kCoverSlack x that map's distance.
+constexpr double kCoverSlack = 1.25;
 // Why an attempt was made (param.attempts[].reason; the finer ones are warned about).
 constexpr const char* kWhyRequested = "the requested spacing";
 constexpr const char* kWhyFallback = "the integer-grid map failed: PGP at the same spacing";
@@ -113,7 +114,7 @@ constexpr const char* kWhyNudge = "no valid map yet: a spacing 3 % off";
 constexpr const char* kWhyFiner = "no valid map yet: a finer spacing";
 constexpr const char* kWhyCalibration = "face count more than 8 % off: the spacing corrected";
 constexpr const char* kWhyKeepInput = "no map valid: the regions it cannot cover keep the input's faces";
-constexpr const char* kWhyCover = "smaller quads where the map kept the input's faces";
+constexpr const char* kWhyCover = "smaller quads where it kept the input's faces";
 
 const char* const kDescription = R"(quadremesh: remesh a triangle mesh into a quad mesh, unattended.
 
@@ -140,7 +141,10 @@ error steps on it); the nearest valid result within 15 % of --faces is kept,
 a map that reaches 1 % only if it turns no more quads over than the kept one (the report's param.attempts say what was
 tried and why). PGP's quads (kept when no integer-grid map validates) farther than 1 % give way to
 the integer-grid map at h keeping the input's faces where it cannot cover, when that is nearer
-(then retried the same way). When the kept quads are still farther than 1 % (or reach it through a
+(then retried the same way). A kept map that keeps the input's faces is first made again with
+quads half as large about them, the count kept (a tail or a horn thinner than a quad then gets
+quads): both maps are retried the same way, and the cover map's result is kept unless it is
+farther while the other's is within 1 %, or farther than 1.25 x it. When the kept quads are still farther than 1 % (or reach it through a
 size field with more than 2 x the singularities + 10 irregular vertices) and the field is poorly integrable
 (the integer-grid map's relaxed energy above 0.1), or the field admits no seamless grid at all (PGP
 was kept), the automatic field is made again with two fewer wider cancellation stages (more
@@ -563,15 +567,18 @@ bool replaces(const MapAttempt& candidate, const MapAttempt& kept, bool counted)
                      (defects(*candidate.metrics) == defects(*kept.metrics) && nearer));
 }
 
-// Whether `cover`, the map made with smaller quads where `keeping` kept the input's faces (and
-// retried), is kept instead of it, both placed and measured: by the retry's rule, or when it is
-// within the count and at most kCoverSlack x as far. The input's faces a map keeps are places it
-// failed, and cut into quads they give irregular vertices by the dozen (held-out triceratops at
-// 2000 quads: 283 irregular vertices at 1.26 %, the cover map 1.31 % with
-// its quads): a distance only a little smaller does not make up for them.
+// Whether `cover`, the map made with smaller quads where `keeping` kept the input's faces (then
+// retried), is kept instead of it, both placed and measured: by the retry's rule, or, when both
+// miss the target, if it is within the count and at most kCoverSlack x as far. The input's faces
+// a map keeps are places it failed, and cut into quads they give irregular vertices by the dozen
+// (held-out triceratops at 2000 quads: 283 irregular vertices for 55 singularities at 1.26 %, the
+// cover map 48 at 1.31 %): a distance a few hundredths smaller does not make up for them. The
+// target itself does (b9_multicomponent at 20000 quads: 0.97 % with 3204 irregular vertices for
+// 883 singularities, the cover map's retry 1.07 % with 1092: the first stays).
 bool covers(const MapAttempt& cover, const MapAttempt& keeping, bool counted) {
-  return replaces(cover, keeping, counted) ||
-         (counted && cover.extraction.valid && cover.hausdorff >= 0 && cover.hausdorff <= kCoverSlack * keeping.hausdorff);
+  if (replaces(cover, keeping, counted)) return true;
+  return counted && cover.extraction.valid && keeping.hausdorff > kHausdorffTarget && cover.hausdorff >= 0 &&
+         cover.hausdorff <= kCoverSlack * keeping.hausdorff;
 }
 
 }  // namespace
@@ -1261,8 +1268,8 @@ int main(int argc, char** argv) {
       // about its kept faces, the count kept) may cover what it could not: held-out camel at 5000
       // quads, a tail thinner than a quad (at 6000 quads the uniform map validates); data/cow.off at
       // 2000, a horn. Extracted without keeping the input's faces; when valid and within the count,
-      // it goes on to the size-field retry below in the place of the map keeping the input's
-      // faces, which is kept in the end only if still the better (`replaces`). Handles thinner
+      // it is retried by its error below like the map keeping the input's faces, and kept when
+      // its result `covers` that one's. Handles thinner
       // than a quad stay uncovered (boot, sf129110_genus24, the held-out turbine: chi -20 -> 2 at
       // half the spacing; a second step from the half-sized map's own kept faces, a quarter of the
       // spacing there, covered none either).
@@ -1290,119 +1297,138 @@ int main(int argc, char** argv) {
         if (counted) {
           place(cover);
           measure(cover);
-          spared = keeping_map.emplace(kept);
+          keeping_map = kept;
+          spared = kept;
         }
-        add(std::move(cover), std::string(kWhyCover) + " by attempt " + std::to_string(kept));
+        add(std::move(cover), "attempt " + std::to_string(kept) + ": " + kWhyCover);
         if (counted) kept = attempts.size() - 1;
         release_unkept();
       }
-      if (!adaptive_option->count() && attempts[kept].igm && attempts[kept].extraction.valid &&
-          attempts[kept].reason != kWhyFiner && (!attempts[kept].keeps_input || within_count(attempts[kept])) &&
-          distance(attempts[kept]) > kHausdorffTarget) {
-        // Each step is one map: the error size field of the nearest attempt so far while the steps
-        // get nearer; after a step that does not, the error size field of both (below); after one
-        // that still does not, the curvature size field once, and error steps again from it when it
-        // got nearer. After an error step that gives no valid map, one milder step (kMilderShrink) from
-        // the same map comes before the curvature field. The worst quad decides the distance (a stretched
-        // quad next to cones on pegasus, two across skull's arches) and each map places it
-        // elsewhere: skull at 5000 quads went 1.35 (uniform), 1.54 (error), 1.25 (curvature), 1.16,
-        // 1.06 (error steps on it). (A half error step, the square root of the shrink, tried as a
-        // further fallback, was nearer on none of the five meshes it ran on: pegasus, skull,
-        // chassis_upright, mushroom_open, cheburashka.)
-        // A step that is not nearer usually missed elsewhere (the shrunk places came out near, others
-        // stretched or cut through): the next step from the same nearest map takes the larger of both
-        // maps' errors per face, so that it shrinks where either missed, before the curvature field
-        // is tried (elk at 5000 quads: uniform 1.20, error step 1.83, both errors 0.83 %; skull:
-        // 1.03, 1.07, both 0.89 % where the curvature field gave 0.95).
-        enum class Next { error, combined, milder, curvature } next = Next::error;
-        bool curvature_tried = false, milder_tried = false;
-        std::vector<double> missed;  // per face of `mesh`: the errors of the last step not nearer (Next::combined)
-        // The kept map's face errors, measured once: a both-errors step starts from the map the plain
-        // step before it started from.
-        std::vector<double> kept_errors;
-        std::size_t errors_of = attempts.size();  // whose errors kept_errors are (none yet)
-        for (int step = 1; step <= kSizedSteps; ++step) {
-          const MapAttempt& from = attempts[kept];
-          std::string reason = "attempt " + std::to_string(kept) + " is " + fixed(from.hausdorff, 2) + " % from the input: ";
-          double spacing = from.h;
-          if (next != Next::curvature) {
-            qr::ErrorSizeOptions error_options;
-            error_options.edge_length = from.h;
-            error_options.target = kErrorAim * kHausdorffTarget / 100 * diagonal;
-            if (next == Next::milder) error_options.min_factor = kMilderShrink, milder_tried = true;
-            if (errors_of != kept)
-              kept_errors = face_errors(from.quads, from.h, measured_tree, mesh, mesh_tree(), errors_input()), errors_of = kept;
-            std::vector<double> errors = kept_errors;
-            if (next == Next::combined)
-              for (std::size_t f = 0; f < errors.size(); ++f) errors[f] = std::max(errors[f], missed[f]);
-            face_scale = qr::error_size_field(mesh, design.frames, from.scale, errors, error_options);
-            // The shrunk faces' quads come from the faces with slack, but a seamless map follows the
-            // field only in part: the spacing is corrected for the count the measured map had.
-            if (!length_option->count()) spacing *= std::sqrt(double(counted_faces(from)) / target_faces);
-            reason += next == Next::combined ? "error size field with the last step's misses, step "
-                      : next == Next::milder ? "the last step gave no valid map: error size field shrinking by at most " +
-                                                   fixed(kMilderShrink, 1) + ", step "
-                                             : "error size field, step ";
-            reason += std::to_string(step);
-          } else {
-            face_scale = curvature_field(kRetrySizeTolerance);
-            curvature_tried = true;
-            // Tried while the kept map is within the target only because it turned quads over (below).
-            reason += from.hausdorff <= kHausdorffTarget ? "quads turned over: curvature size field"
-                                                         : "the error size field did not get nearer: curvature size field";
-          }
-          // A map that keeps the input's faces is followed by maps extracted the same way.
-          const bool keeps_input = from.keeps_input;
-          auto sized_attempt = [&](double at) {
-            MapAttempt a = igm_attempt(at, keeps_input);
-            if (next != Next::curvature) a.size_field = "error";
-            return a;
-          };
-          MapAttempt sized = sized_attempt(spacing);
-          // The spacing's correction assumes the sized map keeps its predecessor's count; where the
-          // field shrinks many quads it does not (held-out ChineseDragon-10kv at 2000 quads: the first
-          // error step gave 2338 faces, was not measured, and 3.07 % stayed; couplingdown 2338,
-          // elephant_with_holes 2304, chassis_upright 1697): off the count, the same size field is
-          // made again at the spacing its count asks for (not for a map keeping the input's faces,
-          // whose kept regions do not scale with h).
-          if (sized.extraction.valid && !keeps_input && !within_count(sized)) {
-            const double corrected = spacing * std::sqrt(double(counted_faces(sized)) / target_faces);
+      // The size-field retry of attempts[kept] (its steps appended, `kept` the nearest).
+      auto retry_by_error = [&] {
+        if (!adaptive_option->count() && attempts[kept].igm && attempts[kept].extraction.valid &&
+            attempts[kept].reason != kWhyFiner && (!attempts[kept].keeps_input || within_count(attempts[kept])) &&
+            distance(attempts[kept]) > kHausdorffTarget) {
+          // Each step is one map: the error size field of the nearest attempt so far while the steps
+          // get nearer; after a step that does not, the error size field of both (below); after one
+          // that still does not, the curvature size field once, and error steps again from it when it
+          // got nearer. After an error step that gives no valid map, one milder step (kMilderShrink) from
+          // the same map comes before the curvature field. The worst quad decides the distance (a stretched
+          // quad next to cones on pegasus, two across skull's arches) and each map places it
+          // elsewhere: skull at 5000 quads went 1.35 (uniform), 1.54 (error), 1.25 (curvature), 1.16,
+          // 1.06 (error steps on it). (A half error step, the square root of the shrink, tried as a
+          // further fallback, was nearer on none of the five meshes it ran on: pegasus, skull,
+          // chassis_upright, mushroom_open, cheburashka.)
+          // A step that is not nearer usually missed elsewhere (the shrunk places came out near, others
+          // stretched or cut through): the next step from the same nearest map takes the larger of both
+          // maps' errors per face, so that it shrinks where either missed, before the curvature field
+          // is tried (elk at 5000 quads: uniform 1.20, error step 1.83, both errors 0.83 %; skull:
+          // 1.03, 1.07, both 0.89 % where the curvature field gave 0.95).
+          enum class Next { error, combined, milder, curvature } next = Next::error;
+          bool curvature_tried = false, milder_tried = false;
+          std::vector<double> missed;  // per face of `mesh`: the errors of the last step not nearer (Next::combined)
+          // The kept map's face errors, measured once: a both-errors step starts from the map the plain
+          // step before it started from.
+          std::vector<double> kept_errors;
+          std::size_t errors_of = attempts.size();  // whose errors kept_errors are (none yet)
+          for (int step = 1; step <= kSizedSteps; ++step) {
+            const MapAttempt& from = attempts[kept];
+            std::string reason = "attempt " + std::to_string(kept) + " is " + fixed(from.hausdorff, 2) + " % from the input: ";
+            double spacing = from.h;
+            if (next != Next::curvature) {
+              qr::ErrorSizeOptions error_options;
+              error_options.edge_length = from.h;
+              error_options.target = kErrorAim * kHausdorffTarget / 100 * diagonal;
+              if (next == Next::milder) error_options.min_factor = kMilderShrink, milder_tried = true;
+              if (errors_of != kept)
+                kept_errors = face_errors(from.quads, from.h, measured_tree, mesh, mesh_tree(), errors_input()), errors_of = kept;
+              std::vector<double> errors = kept_errors;
+              if (next == Next::combined)
+                for (std::size_t f = 0; f < errors.size(); ++f) errors[f] = std::max(errors[f], missed[f]);
+              face_scale = qr::error_size_field(mesh, design.frames, from.scale, errors, error_options);
+              // The shrunk faces' quads come from the faces with slack, but a seamless map follows the
+              // field only in part: the spacing is corrected for the count the measured map had.
+              if (!length_option->count()) spacing *= std::sqrt(double(counted_faces(from)) / target_faces);
+              reason += next == Next::combined ? "error size field with the last step's misses, step "
+                        : next == Next::milder ? "the last step gave no valid map: error size field shrinking by at most " +
+                                                     fixed(kMilderShrink, 1) + ", step "
+                                               : "error size field, step ";
+              reason += std::to_string(step);
+            } else {
+              face_scale = curvature_field(kRetrySizeTolerance);
+              curvature_tried = true;
+              // Tried while the kept map is within the target only because it turned quads over (below).
+              reason += from.hausdorff <= kHausdorffTarget ? "quads turned over: curvature size field"
+                                                           : "the error size field did not get nearer: curvature size field";
+            }
+            // A map that keeps the input's faces is followed by maps extracted the same way.
+            const bool keeps_input = from.keeps_input;
+            auto sized_attempt = [&](double at) {
+              MapAttempt a = igm_attempt(at, keeps_input);
+              if (next != Next::curvature) a.size_field = "error";
+              return a;
+            };
+            MapAttempt sized = sized_attempt(spacing);
+            // The spacing's correction assumes the sized map keeps its predecessor's count; where the
+            // field shrinks many quads it does not (held-out ChineseDragon-10kv at 2000 quads: the first
+            // error step gave 2338 faces, was not measured, and 3.07 % stayed; couplingdown 2338,
+            // elephant_with_holes 2304, chassis_upright 1697): off the count, the same size field is
+            // made again at the spacing its count asks for (not for a map keeping the input's faces,
+            // whose kept regions do not scale with h).
+            if (sized.extraction.valid && !keeps_input && !within_count(sized)) {
+              const double corrected = spacing * std::sqrt(double(counted_faces(sized)) / target_faces);
+              add(std::move(sized), reason);
+              sized = sized_attempt(corrected);
+              reason += ", the spacing corrected for its count";
+            }
+            bool better = false;
+            if (sized.extraction.valid) {
+              place(sized);
+              const bool counted = within_count(sized);
+              if (counted) measure(sized);  // a map off the count is not measured (not kept)
+              better = replaces(sized, attempts[kept], counted);
+            }
+            std::vector<double> sized_errors;  // where a plain error step that is not nearer missed
+            if (!better && next == Next::error && sized.hausdorff >= 0)
+              sized_errors = face_errors(sized.quads, sized.h, measured_tree, mesh, mesh_tree(), errors_input());
             add(std::move(sized), reason);
-            sized = sized_attempt(corrected);
-            reason += ", the spacing corrected for its count";
+            if (better) kept = attempts.size() - 1;
+            release_unkept();
+            // Within the target: done, unless the map turned quads over and the curvature field was not
+            // tried; then it is, once (skull at 5000 quads: the both-errors step 0.89 % with 3 flipped
+            // quads and 20 irregular vertices for 14 singularities; the curvature step 0.95 %, none, 14).
+            const MapAttempt& now = attempts[kept];
+            if (now.hausdorff <= kHausdorffTarget) {
+              if (curvature_tried || !now.metrics || now.metrics->flipped_faces == 0) break;
+              next = Next::curvature;
+              continue;
+            }
+            if (better) next = Next::error;
+            else if (!sized_errors.empty()) next = Next::combined, missed = std::move(sized_errors);
+            else if (next != Next::curvature && !milder_tried && !attempts.back().extraction.valid) next = Next::milder;
+            else if (!curvature_tried) next = Next::curvature;
+            else break;
           }
-          bool better = false;
-          if (sized.extraction.valid) {
-            place(sized);
-            const bool counted = within_count(sized);
-            if (counted) measure(sized);  // a map off the count is not measured (not kept)
-            better = replaces(sized, attempts[kept], counted);
-          }
-          std::vector<double> sized_errors;  // where a plain error step that is not nearer missed
-          if (!better && next == Next::error && sized.hausdorff >= 0)
-            sized_errors = face_errors(sized.quads, sized.h, measured_tree, mesh, mesh_tree(), errors_input());
-          add(std::move(sized), reason);
-          if (better) kept = attempts.size() - 1;
-          release_unkept();
-          // Within the target: done, unless the map turned quads over and the curvature field was not
-          // tried; then it is, once (skull at 5000 quads: the both-errors step 0.89 % with 3 flipped
-          // quads and 20 irregular vertices for 14 singularities; the curvature step 0.95 %, none, 14).
-          const MapAttempt& now = attempts[kept];
-          if (now.hausdorff <= kHausdorffTarget) {
-            if (curvature_tried || !now.metrics || now.metrics->flipped_faces == 0) break;
-            next = Next::curvature;
-            continue;
-          }
-          if (better) next = Next::error;
-          else if (!sized_errors.empty()) next = Next::combined, missed = std::move(sized_errors);
-          else if (next != Next::curvature && !milder_tried && !attempts.back().extraction.valid) next = Next::milder;
-          else if (!curvature_tried) next = Next::curvature;
-          else break;
         }
+      };
+      if (keeping_map) {
+        // Both chains are retried, the cover map's first (the map keeping the input's faces spared),
+        // and their results compared: the cover map alone is farther than the map it stands in for
+        // before either is retried (camel 1.05 against 0.92 %, b9_multicomponent at 20000 quads
+        // 1.62 against 1.62 %, its retry 1.07 against 0.97 %).
+        retry_by_error();
+        const std::size_t cover_kept = kept;
+        kept = *keeping_map;
+        spared = cover_kept;
+        retry_by_error();
+        if (covers(attempts[cover_kept], attempts[kept], within_count(attempts[cover_kept]))) kept = cover_kept;
+        spared = kept;
+        release_unkept();
+      } else {
+        retry_by_error();
       }
       // A kept map the size-field retry does not redo (PGP's, a finer spacing's) is measured too,
       // so that the field retry below can judge it (held-out cow at 2000 quads: PGP's quads 4.84 %).
-      if (keeping_map && !covers(attempts[kept], attempts[*keeping_map], within_count(attempts[kept]))) kept = *keeping_map;
       if (attempts[kept].extraction.valid) distance(attempts[kept]);
       maps.kept = kept;
       return maps;

@@ -254,9 +254,9 @@ TEST_CASE("quadremesh: PGP's quads far from the input give way to an integer-gri
   // at h and 3 % off fail validation on 6 non-manifold edges at a horn; PGP's quads validate but
   // cut the horn off (4.84 % of the diagonal). The map at h extracted keeping the input's faces
   // where it cannot cover is made (calibrated: 2.53 %), then the map with quads half as large about
-  // its kept faces, which covers the horn with quads and is retried by its error (1.40 %, 76
-  // irregular vertices for 83 singularities; the map keeping the input's faces, retried instead,
-  // gave 1.15 % with 432).
+  // its kept faces, which covers the horn with quads; both are retried by their error, and the
+  // cover map's retry (1.40 %, 76 irregular vertices for 83 singularities) is kept over the
+  // other's (1.15 % with 432): both miss 1 %, and it is within 1.25 x the distance.
   Sandbox box("pgp_far_keep_input");
   const auto report = report_of(box, quoted(kData + "/cow.off") + " out.obj --faces 2000 --report r.json --quiet");
   const auto& attempts = attempts_igm_failed_then_pgp(report);
@@ -294,10 +294,11 @@ TEST_CASE("quadremesh: a finer map far off the count gives way to the map keepin
   // data/triceratops.off (CGAL's demo data, Debian libcgal-demo 5.5.1) at 2000 quads: the
   // integer-grid maps at h and 3 % off and PGP fail validation; the map at h/sqrt(2) validates
   // with 4012 quads, twice the request, and is not kept. The map at h keeping the input's faces
-  // where it cannot cover gives about the count asked for (2143 quads, 1.26 %, but 283 irregular
-  // vertices for 55 singularities where its kept triangles were cut into quads); the map with
-  // quads half as large about those faces covers them (1880 quads, 1.31 %, 48 irregular vertices)
-  // and is kept: within 1.1 x the distance.
+  // where it cannot cover gives about the count asked for (1977 extracted, 1.26 %, but 283 irregular
+  // vertices for 55 singularities where its kept triangles are cut into quads; its retry reaches
+  // 1.15 %); the map with quads half as large about those faces covers them (1880 quads, 1.31 %,
+  // 48 irregular vertices; its retry gets no nearer) and is kept: both miss 1 %, and it is within
+  // 1.25 x the distance.
   Sandbox box("finer_off_count");
   const auto report = report_of(box, quoted(kData + "/triceratops.off") + " out.obj --faces 2000 --report r.json --quiet");
   const auto& attempts = attempts_igm_failed_then_pgp(report);
@@ -307,16 +308,19 @@ TEST_CASE("quadremesh: a finer map far off the count gives way to the map keepin
   REQUIRE(finer != attempts.end());
   CHECK((*finer)["faces"].get<double>() > 1.15 * 2000);
   CHECK((*finer)["kept"] == false);
-  // The map keeping the input's faces that the cover map was judged against: measured.
-  const auto keeping = std::find_if(attempts.begin(), attempts.end(), [](const nlohmann::json& a) {
-    return a["keeps_input"] == true && a["hausdorff"].is_number();
-  });
-  REQUIRE(keeping != attempts.end());
+  // The nearest map keeping the input's faces (its retry's), which the cover map was judged against.
+  const nlohmann::json* keeping = nullptr;
+  for (const auto& a : attempts)
+    if (a["keeps_input"] == true && a["hausdorff"].is_number() &&
+        (!keeping || a["hausdorff"].get<double>() < (*keeping)["hausdorff"].get<double>()))
+      keeping = &a;
+  REQUIRE(keeping);
   CHECK((*keeping)["valid"] == true);
+  CHECK((*keeping)["hausdorff"].get<double>() > 1.0);
   const auto& kept = kept_attempt(attempts);
   CHECK(kept["size_field"] == "cover");
   CHECK(kept["keeps_input"] == false);
-  CHECK(kept["hausdorff"].get<double>() <= 1.1 * (*keeping)["hausdorff"].get<double>());
+  CHECK(kept["hausdorff"].get<double>() <= 1.25 * (*keeping)["hausdorff"].get<double>());
   const auto& irregular = report["irregular_vertices"];
   CHECK(irregular["interior"].get<int>() + irregular["border"].get<int>() <= int(report["singularities"].size()) + 10);
   CHECK(std::abs(report["face_count"]["obtained"].get<double>() / 2000 - 1) <= 0.15);
