@@ -1306,109 +1306,109 @@ int main(int argc, char** argv) {
       }
       // The size-field retry of attempts[kept] (its steps appended, `kept` the nearest).
       auto retry_by_error = [&] {
-        if (!adaptive_option->count() && attempts[kept].igm && attempts[kept].extraction.valid &&
-            attempts[kept].reason != kWhyFiner && (!attempts[kept].keeps_input || within_count(attempts[kept])) &&
-            distance(attempts[kept]) > kHausdorffTarget) {
-          // Each step is one map: the error size field of the nearest attempt so far while the steps
-          // get nearer; after a step that does not, the error size field of both (below); after one
-          // that still does not, the curvature size field once, and error steps again from it when it
-          // got nearer. After an error step that gives no valid map, one milder step (kMilderShrink) from
-          // the same map comes before the curvature field. The worst quad decides the distance (a stretched
-          // quad next to cones on pegasus, two across skull's arches) and each map places it
-          // elsewhere: skull at 5000 quads went 1.35 (uniform), 1.54 (error), 1.25 (curvature), 1.16,
-          // 1.06 (error steps on it). (A half error step, the square root of the shrink, tried as a
-          // further fallback, was nearer on none of the five meshes it ran on: pegasus, skull,
-          // chassis_upright, mushroom_open, cheburashka.)
-          // A step that is not nearer usually missed elsewhere (the shrunk places came out near, others
-          // stretched or cut through): the next step from the same nearest map takes the larger of both
-          // maps' errors per face, so that it shrinks where either missed, before the curvature field
-          // is tried (elk at 5000 quads: uniform 1.20, error step 1.83, both errors 0.83 %; skull:
-          // 1.03, 1.07, both 0.89 % where the curvature field gave 0.95).
-          enum class Next { error, combined, milder, curvature } next = Next::error;
-          bool curvature_tried = false, milder_tried = false;
-          std::vector<double> missed;  // per face of `mesh`: the errors of the last step not nearer (Next::combined)
-          // The kept map's face errors, measured once: a both-errors step starts from the map the plain
-          // step before it started from.
-          std::vector<double> kept_errors;
-          std::size_t errors_of = attempts.size();  // whose errors kept_errors are (none yet)
-          for (int step = 1; step <= kSizedSteps; ++step) {
-            const MapAttempt& from = attempts[kept];
-            std::string reason = "attempt " + std::to_string(kept) + " is " + fixed(from.hausdorff, 2) + " % from the input: ";
-            double spacing = from.h;
-            if (next != Next::curvature) {
-              qr::ErrorSizeOptions error_options;
-              error_options.edge_length = from.h;
-              error_options.target = kErrorAim * kHausdorffTarget / 100 * diagonal;
-              if (next == Next::milder) error_options.min_factor = kMilderShrink, milder_tried = true;
-              if (errors_of != kept)
-                kept_errors = face_errors(from.quads, from.h, measured_tree, mesh, mesh_tree(), errors_input()), errors_of = kept;
-              std::vector<double> errors = kept_errors;
-              if (next == Next::combined)
-                for (std::size_t f = 0; f < errors.size(); ++f) errors[f] = std::max(errors[f], missed[f]);
-              face_scale = qr::error_size_field(mesh, design.frames, from.scale, errors, error_options);
-              // The shrunk faces' quads come from the faces with slack, but a seamless map follows the
-              // field only in part: the spacing is corrected for the count the measured map had.
-              if (!length_option->count()) spacing *= std::sqrt(double(counted_faces(from)) / target_faces);
-              reason += next == Next::combined ? "error size field with the last step's misses, step "
-                        : next == Next::milder ? "the last step gave no valid map: error size field shrinking by at most " +
-                                                     fixed(kMilderShrink, 1) + ", step "
-                                               : "error size field, step ";
-              reason += std::to_string(step);
-            } else {
-              face_scale = curvature_field(kRetrySizeTolerance);
-              curvature_tried = true;
-              // Tried while the kept map is within the target only because it turned quads over (below).
-              reason += from.hausdorff <= kHausdorffTarget ? "quads turned over: curvature size field"
-                                                           : "the error size field did not get nearer: curvature size field";
-            }
-            // A map that keeps the input's faces is followed by maps extracted the same way.
-            const bool keeps_input = from.keeps_input;
-            auto sized_attempt = [&](double at) {
-              MapAttempt a = igm_attempt(at, keeps_input);
-              if (next != Next::curvature) a.size_field = "error";
-              return a;
-            };
-            MapAttempt sized = sized_attempt(spacing);
-            // The spacing's correction assumes the sized map keeps its predecessor's count; where the
-            // field shrinks many quads it does not (held-out ChineseDragon-10kv at 2000 quads: the first
-            // error step gave 2338 faces, was not measured, and 3.07 % stayed; couplingdown 2338,
-            // elephant_with_holes 2304, chassis_upright 1697): off the count, the same size field is
-            // made again at the spacing its count asks for (not for a map keeping the input's faces,
-            // whose kept regions do not scale with h).
-            if (sized.extraction.valid && !keeps_input && !within_count(sized)) {
-              const double corrected = spacing * std::sqrt(double(counted_faces(sized)) / target_faces);
-              add(std::move(sized), reason);
-              sized = sized_attempt(corrected);
-              reason += ", the spacing corrected for its count";
-            }
-            bool better = false;
-            if (sized.extraction.valid) {
-              place(sized);
-              const bool counted = within_count(sized);
-              if (counted) measure(sized);  // a map off the count is not measured (not kept)
-              better = replaces(sized, attempts[kept], counted);
-            }
-            std::vector<double> sized_errors;  // where a plain error step that is not nearer missed
-            if (!better && next == Next::error && sized.hausdorff >= 0)
-              sized_errors = face_errors(sized.quads, sized.h, measured_tree, mesh, mesh_tree(), errors_input());
-            add(std::move(sized), reason);
-            if (better) kept = attempts.size() - 1;
-            release_unkept();
-            // Within the target: done, unless the map turned quads over and the curvature field was not
-            // tried; then it is, once (skull at 5000 quads: the both-errors step 0.89 % with 3 flipped
-            // quads and 20 irregular vertices for 14 singularities; the curvature step 0.95 %, none, 14).
-            const MapAttempt& now = attempts[kept];
-            if (now.hausdorff <= kHausdorffTarget) {
-              if (curvature_tried || !now.metrics || now.metrics->flipped_faces == 0) break;
-              next = Next::curvature;
-              continue;
-            }
-            if (better) next = Next::error;
-            else if (!sized_errors.empty()) next = Next::combined, missed = std::move(sized_errors);
-            else if (next != Next::curvature && !milder_tried && !attempts.back().extraction.valid) next = Next::milder;
-            else if (!curvature_tried) next = Next::curvature;
-            else break;
+        if (adaptive_option->count() || !attempts[kept].igm || !attempts[kept].extraction.valid ||
+            attempts[kept].reason == kWhyFiner || (attempts[kept].keeps_input && !within_count(attempts[kept])) ||
+            distance(attempts[kept]) <= kHausdorffTarget)
+          return;
+        // Each step is one map: the error size field of the nearest attempt so far while the steps
+        // get nearer; after a step that does not, the error size field of both (below); after one
+        // that still does not, the curvature size field once, and error steps again from it when it
+        // got nearer. After an error step that gives no valid map, one milder step (kMilderShrink) from
+        // the same map comes before the curvature field. The worst quad decides the distance (a stretched
+        // quad next to cones on pegasus, two across skull's arches) and each map places it
+        // elsewhere: skull at 5000 quads went 1.35 (uniform), 1.54 (error), 1.25 (curvature), 1.16,
+        // 1.06 (error steps on it). (A half error step, the square root of the shrink, tried as a
+        // further fallback, was nearer on none of the five meshes it ran on: pegasus, skull,
+        // chassis_upright, mushroom_open, cheburashka.)
+        // A step that is not nearer usually missed elsewhere (the shrunk places came out near, others
+        // stretched or cut through): the next step from the same nearest map takes the larger of both
+        // maps' errors per face, so that it shrinks where either missed, before the curvature field
+        // is tried (elk at 5000 quads: uniform 1.20, error step 1.83, both errors 0.83 %; skull:
+        // 1.03, 1.07, both 0.89 % where the curvature field gave 0.95).
+        enum class Next { error, combined, milder, curvature } next = Next::error;
+        bool curvature_tried = false, milder_tried = false;
+        std::vector<double> missed;  // per face of `mesh`: the errors of the last step not nearer (Next::combined)
+        // The kept map's face errors, measured once: a both-errors step starts from the map the plain
+        // step before it started from.
+        std::vector<double> kept_errors;
+        std::size_t errors_of = attempts.size();  // whose errors kept_errors are (none yet)
+        for (int step = 1; step <= kSizedSteps; ++step) {
+          const MapAttempt& from = attempts[kept];
+          std::string reason = "attempt " + std::to_string(kept) + " is " + fixed(from.hausdorff, 2) + " % from the input: ";
+          double spacing = from.h;
+          if (next != Next::curvature) {
+            qr::ErrorSizeOptions error_options;
+            error_options.edge_length = from.h;
+            error_options.target = kErrorAim * kHausdorffTarget / 100 * diagonal;
+            if (next == Next::milder) error_options.min_factor = kMilderShrink, milder_tried = true;
+            if (errors_of != kept)
+              kept_errors = face_errors(from.quads, from.h, measured_tree, mesh, mesh_tree(), errors_input()), errors_of = kept;
+            std::vector<double> errors = kept_errors;
+            if (next == Next::combined)
+              for (std::size_t f = 0; f < errors.size(); ++f) errors[f] = std::max(errors[f], missed[f]);
+            face_scale = qr::error_size_field(mesh, design.frames, from.scale, errors, error_options);
+            // The shrunk faces' quads come from the faces with slack, but a seamless map follows the
+            // field only in part: the spacing is corrected for the count the measured map had.
+            if (!length_option->count()) spacing *= std::sqrt(double(counted_faces(from)) / target_faces);
+            reason += next == Next::combined ? "error size field with the last step's misses, step "
+                      : next == Next::milder ? "the last step gave no valid map: error size field shrinking by at most " +
+                                                   fixed(kMilderShrink, 1) + ", step "
+                                             : "error size field, step ";
+            reason += std::to_string(step);
+          } else {
+            face_scale = curvature_field(kRetrySizeTolerance);
+            curvature_tried = true;
+            // Tried while the kept map is within the target only because it turned quads over (below).
+            reason += from.hausdorff <= kHausdorffTarget ? "quads turned over: curvature size field"
+                                                         : "the error size field did not get nearer: curvature size field";
           }
+          // A map that keeps the input's faces is followed by maps extracted the same way.
+          const bool keeps_input = from.keeps_input;
+          auto sized_attempt = [&](double at) {
+            MapAttempt a = igm_attempt(at, keeps_input);
+            if (next != Next::curvature) a.size_field = "error";
+            return a;
+          };
+          MapAttempt sized = sized_attempt(spacing);
+          // The spacing's correction assumes the sized map keeps its predecessor's count; where the
+          // field shrinks many quads it does not (held-out ChineseDragon-10kv at 2000 quads: the first
+          // error step gave 2338 faces, was not measured, and 3.07 % stayed; couplingdown 2338,
+          // elephant_with_holes 2304, chassis_upright 1697): off the count, the same size field is
+          // made again at the spacing its count asks for (not for a map keeping the input's faces,
+          // whose kept regions do not scale with h).
+          if (sized.extraction.valid && !keeps_input && !within_count(sized)) {
+            const double corrected = spacing * std::sqrt(double(counted_faces(sized)) / target_faces);
+            add(std::move(sized), reason);
+            sized = sized_attempt(corrected);
+            reason += ", the spacing corrected for its count";
+          }
+          bool better = false;
+          if (sized.extraction.valid) {
+            place(sized);
+            const bool counted = within_count(sized);
+            if (counted) measure(sized);  // a map off the count is not measured (not kept)
+            better = replaces(sized, attempts[kept], counted);
+          }
+          std::vector<double> sized_errors;  // where a plain error step that is not nearer missed
+          if (!better && next == Next::error && sized.hausdorff >= 0)
+            sized_errors = face_errors(sized.quads, sized.h, measured_tree, mesh, mesh_tree(), errors_input());
+          add(std::move(sized), reason);
+          if (better) kept = attempts.size() - 1;
+          release_unkept();
+          // Within the target: done, unless the map turned quads over and the curvature field was not
+          // tried; then it is, once (skull at 5000 quads: the both-errors step 0.89 % with 3 flipped
+          // quads and 20 irregular vertices for 14 singularities; the curvature step 0.95 %, none, 14).
+          const MapAttempt& now = attempts[kept];
+          if (now.hausdorff <= kHausdorffTarget) {
+            if (curvature_tried || !now.metrics || now.metrics->flipped_faces == 0) break;
+            next = Next::curvature;
+            continue;
+          }
+          if (better) next = Next::error;
+          else if (!sized_errors.empty()) next = Next::combined, missed = std::move(sized_errors);
+          else if (next != Next::curvature && !milder_tried && !attempts.back().extraction.valid) next = Next::milder;
+          else if (!curvature_tried) next = Next::curvature;
+          else break;
         }
       };
       if (keeping_map) {
