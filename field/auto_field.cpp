@@ -487,7 +487,7 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
         st.loops[i].met = st.loops[i].constrained && res.design.loops_met[j++];
       check_principal();
       if (settling) remember();
-      if (st.principal_matches || round == 3) return;
+      if (st.principal_matches || round == 3 || !opt.match_principal) return;
       bool restored = false;
       for (const auto& x : st.principal_extra) {
         const Vec3 p = mesh.point(mesh.vertex_handle(x.vertex));
@@ -611,10 +611,12 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
   // design.h: rounded in its first pass, so the smoothest), up to free_rounds times; a freed vertex
   // that still differs is pinned to principal matching's index. Adopting first keeps the fields
   // where it settles; freeing first moved more (polygon_mesh_nonmanifold's map then failed).
+  // Not with match_principal off: the design's set stands.
+  const bool settle = opt.match_principal;
   settling = true;
   remember();
-  for (int round = 0; round < 2 && !st.principal_matches; ++round) adopt_principal();
-  for (int round = 0; round < opt.free_rounds && !st.principal_matches; ++round) {
+  for (int round = 0; round < 2 && settle && !st.principal_matches; ++round) adopt_principal();
+  for (int round = 0; round < opt.free_rounds && settle && !st.principal_matches; ++round) {
     const std::vector<char> was_freed = freed;
     for (const auto& x : st.principal_extra) {
       if (was_freed[x.vertex]) {
@@ -639,8 +641,8 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
     freed.assign(freed.size(), 0);
     design_checked(nullptr);
   }
-  for (int round = 0; round < 2 && !st.principal_matches; ++round) adopt_principal();
-  if (best && best->st.principal_extra.size() < st.principal_extra.size()) {
+  for (int round = 0; round < 2 && settle && !st.principal_matches; ++round) adopt_principal();
+  if (settle && best && best->st.principal_extra.size() < st.principal_extra.size()) {
     res = std::move(best->res), st = std::move(best->st), clusters = std::move(best->clusters);
     active = std::move(best->active), freed = std::move(best->freed), chosen_by_design = std::move(best->chosen_by_design);
     base = std::move(best->base), frozen = std::move(best->frozen), pinned = std::move(best->pinned);
@@ -654,7 +656,7 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
   // period jumps replace the design's, the angles stay, so the reported set is what the vectors
   // show. Not with edits (the user's set stays as given), nor where it would change the turning
   // number of a loop the design constrained (the quads need those whole).
-  if (!st.principal_matches && !edits) {
+  if (!st.principal_matches && !edits && settle) {
     DirectionField read{N, res.design.field.theta, principal_period_jumps(mesh, res.design.frames, res.design.field.theta, N)};
     bool loops_kept = true;
     for (size_t i = 0; i < st.loops.size(); ++i)

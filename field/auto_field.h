@@ -78,6 +78,13 @@ struct AutoFieldOptions {
   // interior neighbours get their index from the design (remainder vertices), at most this many
   // times, before principal matching's set is adopted (0: adopt at once).
   int free_rounds = 12;
+  // Whether principal matching of the design must read exactly the reported set (nsymfield: the
+  // re-check of issue #3): cancelled clusters are restored and the set settled (adopted, freed,
+  // read) where it reads others. Off, the design's set stands and the disagreement is reported
+  // (principal_matches false): quadremesh's map follows the design's period jumps, and the pairs
+  // restored for principal matching's sake lie closer than a quad, where the map merges them (the
+  // held-out man at 5000 quads: 271 singularities, 139 irregular vertices).
+  bool match_principal = true;
   EdgeWeights weights = EdgeWeights::geometric;
   bool fill_holes = false;
   // N = 4 only: on a component without singularities, every homology generator loop gets a whole

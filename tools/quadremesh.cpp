@@ -5,7 +5,7 @@
 // smoothing, snapping of missed input corners (remesh/project.h); when the quads miss the input by
 // more than 1 %, again (at most six times) with the size field of their measured error (param/size_field.h);
 // when they still miss it and the integer-grid map integrates the field poorly, all of that again on
-// the field made with fewer cancellation stages -> OpenSubdiv topology check and limit surface (remesh/subdivision.h)
+// the field made with fewer cancellation stages, or with the design's own set where the map merges cones -> OpenSubdiv topology check and limit surface (remesh/subdivision.h)
 // -> metrics (remesh/metrics.h) -> OBJ/OFF/PLY written atomically (remesh/quad_io.h).
 #include "field/auto_field.h"
 #include "field/coarsen.h"
@@ -107,6 +107,14 @@ constexpr double kCoverShrink = 0.5;
 // nearer by the retry's rule and within the Hausdorff target, or the result farther than
 // kCoverSlack x that map's distance.
 constexpr double kCoverSlack = 1.25;
+// A kept map with fewer interior irregular vertices than the field's singularities less
+// max(kMergedSlack, kMergedShare x them) merges cones in its singular regions. When principal
+// matching made the field keep or add them (restored clusters, an adopted, freed or read set), the
+// field is made again with the design's own set (AutoFieldOptions::match_principal off) and
+// parameterized again; its map is kept when its irregular vertices match its singularities better
+// (`resolves_cones`).
+constexpr int kMergedSlack = 4;
+constexpr double kMergedShare = 0.1;
 // Why an attempt was made (param.attempts[].reason; the finer ones are warned about).
 constexpr const char* kWhyRequested = "the requested spacing";
 constexpr const char* kWhyFallback = "the integer-grid map failed: PGP at the same spacing";
@@ -149,7 +157,13 @@ size field with more than 2 x the singularities + 10 irregular vertices) and the
 (the integer-grid map's relaxed energy above 0.1), or the field admits no seamless grid at all (PGP
 was kept), the automatic field is made again with two fewer wider cancellation stages (more
 singularities) and parameterized again; its result is kept by the same rule (param.field_retry; not
-with --constraints). An explicit --adaptive-size T replaces that: the curvature size field at T
+with --constraints). When the kept map has fewer interior irregular vertices than the field's
+singularities less max(4, 10 %) and the clean-up kept or added singularities for principal
+matching's sake (pairs closer than a quad, which the map merges), the field is made again with the
+design's own set (nsymfield's principal-matching re-check off: the report lists where it
+disagrees) and parameterized again; its result is kept when its irregular vertices match its
+singularities better, no farther past 1 % and at most 4 more quads turned over (param.merged_retry;
+not with --constraints or --adaptive-size). An explicit --adaptive-size T replaces that: the curvature size field at T
 (smaller quads where an edge of side h would miss the surface by more than T h), no retry;
 --adaptive-size 0 means uniform quads, no retry.
 PGP needs h >= ~2 mesh edge lengths; a finer request is run but warned about (expect dislocations,
@@ -567,6 +581,19 @@ bool replaces(const MapAttempt& candidate, const MapAttempt& kept, bool counted)
                      (defects(*candidate.metrics) == defects(*kept.metrics) && nearer));
 }
 
+// Whether `candidate`, the map of the design's own set (the merged-cones retry), is kept instead of
+// `kept`, both placed and measured, `cones` the singularities of each one's field: valid, within
+// the count, not farther past the Hausdorff target, at most kMergedSlack more quads turned over
+// (before untangling, which mends most: the held-out mannequin-devil's 2 against 1), and its
+// interior irregular vertices nearer its singularities in number.
+bool resolves_cones(const MapAttempt& candidate, int candidate_cones, const MapAttempt& kept, int kept_cones, bool counted) {
+  if (!counted || !candidate.extraction.valid || candidate.hausdorff < 0 || !candidate.metrics || !kept.metrics) return false;
+  const auto miss = [](const MapAttempt& a, int cones) { return std::abs(a.metrics->irregular_interior - cones); };
+  return candidate.hausdorff <= std::max(kHausdorffTarget, kept.hausdorff) &&
+         candidate.metrics->flipped_faces <= kept.metrics->flipped_faces + kMergedSlack &&
+         miss(candidate, candidate_cones) < miss(kept, kept_cones);
+}
+
 // Whether `cover`, the map made with smaller quads where `keeping` kept the input's faces (then
 // retried), is kept instead of it, both placed and measured: by the retry's rule, or, when both
 // miss the target, if it is within the count and at most kCoverSlack x as far. The input's faces
@@ -775,7 +802,7 @@ int main(int argc, char** argv) {
       std::vector<qr::Singularity> found;
       qr::Features features;  // sharp features, held on integer iso-lines where the field follows them
     };
-    auto make_field = [&](int cancel_stages) {
+    auto make_field = [&](int cancel_stages, bool match_principal = true) {
       FieldChoice c;
       c.cancel_stages = cancel_stages;
       c.design = [&] {
@@ -798,6 +825,7 @@ int main(int argc, char** argv) {
           }
           qr::AutoFieldOptions options = auto_options;
           options.cancel_stages = cancel_stages;
+          options.match_principal = match_principal;
           c.automatic = qr::auto_field(mesh, options, constraints_path.empty() ? nullptr : &edits);
           c.constraints = c.automatic.constraints;
           return std::move(c.automatic.design);
@@ -1496,6 +1524,51 @@ int main(int argc, char** argv) {
         if (better) maps = std::move(retried), chosen = &again;
       }
     }
+    // The merged-cones retry (kMergedSlack): principal matching of the triangles' vectors reads
+    // pairs that the quads cannot resolve, restored or adopted by the clean-up; the map merges them
+    // in one singular region, where they cancel or add (held-out man at 5000 quads: 271
+    // singularities, 139 irregular vertices). The design's own set is what the map follows.
+    std::optional<FieldChoice> merged_field;
+    nlohmann::json merged_retry_report;  // null when no retry ran
+    double merged_retry_seconds = 0;
+    {
+      const MapAttempt& current = attempts[maps.kept];
+      const qr::AutoFieldStats& st = chosen->automatic.stats;
+      const bool settled = st.restored_clusters > 0 || st.adopted > 0 || st.free_rounds > 0 || !st.read_by_principal.empty();
+      const int cones = static_cast<int>(chosen->found.size());
+      if (constraints_path.empty() && !adaptive_option->count() && settled && current.extraction.valid && current.metrics &&
+          current.metrics->irregular_interior + std::max(double(kMergedSlack), kMergedShare * cones) < cones) {
+        const auto field_start = Clock::now();
+        const FieldChoice& again = merged_field.emplace(make_field(chosen->cancel_stages, false));
+        merged_retry_seconds = seconds_since(field_start);
+        if (!quiet)
+          std::cerr << "[quadremesh] merged-cones retry " << fixed(merged_retry_seconds, 2) << " s (" << again.found.size()
+                    << " singularities: " << qr::singularity_summary(again.found, N) << ", the design's own set)\n";
+        const int irregular = current.metrics->irregular_interior;
+        const std::string reason = "attempt " + std::to_string(maps.kept) + " has " + std::to_string(irregular) +
+                                   " irregular vertices for " + std::to_string(cones) +
+                                   " singularities: the design's own set, the requested spacing";
+        // The restores may have been undone by the stages' own choices (beetle at 5000 quads): the
+        // same field would make the same maps.
+        const bool same_field = again.design.field.theta == chosen->design.field.theta &&
+                                again.design.field.period_jump == chosen->design.field.period_jump;
+        merged_retry_report = {{"singularities_before", cones},
+                               {"irregular_before", irregular},
+                               {"singularities", again.found.size()},
+                               {"same_field", same_field},
+                               {"first_attempt", nullptr},
+                               {"kept", false}};
+        if (!same_field) {
+          FieldMaps retried = parameterize(again, reason);  // appends to `attempts`: `current` is not used after
+          const bool better = resolves_cones(attempts[retried.kept], static_cast<int>(again.found.size()),
+                                             attempts[maps.kept], cones, within_count(attempts[retried.kept]));
+          merged_retry_report["first_attempt"] = retried.first;
+          merged_retry_report["kept"] = better;
+          release(attempts[better ? maps.kept : retried.kept]);
+          if (better) maps = std::move(retried), chosen = &again;
+        }
+      }
+    }
     const qr::DesignResult& design = chosen->design;
     const std::vector<qr::Singularity>& found = chosen->found;
     const std::size_t kept = maps.kept;
@@ -1548,7 +1621,9 @@ int main(int argc, char** argv) {
       if (untangled->moved_vertices > 0) map.metrics.reset();
     }
     if (retry_field) stage_times.push_back({"field_retry", field_retry_seconds});
-    stage_times.push_back({"param", seconds_since(stage_start) - field_retry_seconds - map.extract_seconds - map.place_seconds});
+    if (merged_field) stage_times.push_back({"merged_retry", merged_retry_seconds});
+    stage_times.push_back({"param", seconds_since(stage_start) - field_retry_seconds - merged_retry_seconds -
+                                        map.extract_seconds - map.place_seconds});
     stage_times.push_back({"extract", map.extract_seconds});
     stage_start = Clock::now();
     if (quads.faces.empty()) {
@@ -1713,6 +1788,7 @@ int main(int argc, char** argv) {
       param_report["h"] = map.h;
       param_report["attempts"] = tried;
       param_report["field_retry"] = field_retry_report;
+      param_report["merged_retry"] = merged_retry_report;
       if (igm) param_report["igm"] = igm_json(*igm);
       if (maps.igm_prepared) param_report["igm_prepare_times"] = times_json(maps.igm_prepare_stats.times);
       if (pgp) param_report["pgp"] = pgp_json(*pgp);

@@ -590,3 +590,30 @@ TEST_CASE("auto field: a disagreement of principal matching restores a cluster w
   CHECK(reported(near) == reported(anywhere));
   CHECK(near.design.field.theta == anywhere.design.field.theta);
 }
+
+TEST_CASE("auto field: with match_principal off, the design's own set stands") {
+  // skull_lowres at 2000 quads: principal matching of the designs reads other indices beside its
+  // teeth, and the clean-up restores clusters for it. Off, nothing is restored, adopted, freed or
+  // read: the reported set is the design's period jumps' exactly, fewer singularities, still
+  // summing to chi; the disagreement is reported instead.
+  const TriMesh mesh = load_mesh(std::string(QR_DATA_DIR) + "/skull_lowres.obj");
+  AutoFieldOptions options;
+  options.target_edge_length = quad_size(mesh, 2000);
+  options.curvature_spread = 0;
+  const AutoFieldResult matched = auto_field(mesh, options);
+  REQUIRE(matched.stats.restored_clusters > 0);
+  options.match_principal = false;
+  const AutoFieldResult own = auto_field(mesh, options);
+  CHECK(own.stats.restored_clusters == 0);
+  CHECK(own.stats.adopted == 0);
+  CHECK(own.stats.free_rounds == 0);
+  CHECK(own.stats.read_by_principal.empty());
+  CHECK(as_map(singularities(mesh, own.design.frames, own.design.field)) == reported(own));
+  CHECK(index_sum(own) == -8);  // 4 chi, chi = -2
+  CHECK(own.singularities.size() < matched.singularities.size());
+  const DirectionField& field = own.design.field;
+  const DirectionField principal{field.N, field.theta, principal_period_jumps(mesh, own.design.frames, field.theta, field.N)};
+  const bool agrees = as_map(singularities(mesh, own.design.frames, principal)) == reported(own);
+  CHECK(own.stats.principal_matches == agrees);
+  CHECK(own.stats.principal_extra.empty() == agrees);
+}

@@ -580,6 +580,39 @@ TEST_CASE("quadremesh: a poorly integrable field is made again with fewer cancel
   CHECK(edited["param"]["attempts"].size() == first);
 }
 
+TEST_CASE("quadremesh: cones the map merges, kept for principal matching's sake, give way to the design's own set", "[quadremesh][slow]") {
+  // suzanne at 5000 quads: the clean-up restores cancelled clusters wherever principal matching of
+  // the triangles' vectors reads singularities beside them, and 82 singularities come out, many
+  // pairs closer than a quad; the map merges them in its singular regions: 64 irregular vertices.
+  // Made again with the design's own set (43), the map has 44, as near the input, and the report
+  // says where principal matching disagrees.
+  Sandbox box("merged_cones");
+  const auto report = report_of(box, quoted(kData + "/suzanne.obj") + " out.obj --faces 5000 --report r.json --quiet");
+  const auto& retry = report["param"]["merged_retry"];
+  REQUIRE(retry.is_object());
+  const int before = retry["singularities_before"], irregular_before = retry["irregular_before"];
+  CHECK(irregular_before + std::max(4.0, 0.1 * before) < before);
+  CHECK(retry["same_field"] == false);
+  CHECK(retry["kept"] == true);
+  const int cones = int(report["singularities"].size());
+  CHECK(cones == retry["singularities"].get<int>());
+  CHECK(cones < before);
+  const int irregular = report["irregular_vertices"]["interior"];
+  CHECK(std::abs(irregular - cones) < std::abs(irregular_before - before));
+  const auto& automatic = report["field"]["auto"];
+  CHECK(automatic["restored_clusters"] == 0);
+  CHECK(automatic["principal_matching_agrees"] == false);
+  CHECK(!automatic["principal_matching_differs_at"].empty());
+  const auto& attempts = report["param"]["attempts"];
+  int kept = -1;
+  for (std::size_t i = 0; i < attempts.size(); ++i)
+    if (attempts[i]["kept"] == true) kept = int(i);
+  CHECK(kept >= retry["first_attempt"].get<int>());  // one of the retried field's maps
+  CHECK(report["distances_percent_of_diagonal"]["hausdorff"].get<double>() <= 1.0);
+  CHECK(report["faces_by_size"].size() == 1);  // all quads
+  CHECK(report["topology"]["output"] == report["topology"]["input"]);
+}
+
 TEST_CASE("quadremesh: a field that admits no seamless grid is made again before PGP is kept", "[quadremesh][slow]") {
   // data/knot.off (CGAL's demo data, Debian libcgal-demo 5.5.1; a knotted tube, genus 1) at 2000
   // quads: the automatic field has no singularity and no seamless grid integrates it (relaxed
