@@ -298,7 +298,9 @@ TEST_CASE("quadremesh: a finer map far off the count gives way to the map keepin
   // vertices for 55 singularities where its kept triangles are cut into quads; its retry reaches
   // 1.15 %); the map with quads half as large about those faces covers them (1880 quads, 1.31 %,
   // 48 irregular vertices; its retry gets no nearer) and is kept: both miss 1 %, and it is within
-  // 1.25 x the distance.
+  // 1.25 x the distance. Then (session 23) the merged-cones retry: 44 irregular vertices for 55
+  // singularities, the field made again with the design's own set (45) gives a map at 0.88 %,
+  // which is kept.
   Sandbox box("finer_off_count");
   const auto report = report_of(box, quoted(kData + "/triceratops.off") + " out.obj --faces 2000 --report r.json --quiet");
   const auto& attempts = attempts_igm_failed_then_pgp(report);
@@ -308,19 +310,30 @@ TEST_CASE("quadremesh: a finer map far off the count gives way to the map keepin
   REQUIRE(finer != attempts.end());
   CHECK((*finer)["faces"].get<double>() > 1.15 * 2000);
   CHECK((*finer)["kept"] == false);
-  // The nearest map keeping the input's faces (its retry's), which the cover map was judged against.
+  // The first field's maps end where the merged-cones retry's begin.
+  const auto& retry = report["param"]["merged_retry"];
+  REQUIRE(retry.is_object());
+  const int first_retried = retry["first_attempt"];
+  // The first field's nearest map keeping the input's faces (its retry's), which the cover map was judged against.
   const nlohmann::json* keeping = nullptr;
-  for (const auto& a : attempts)
+  for (int i = 0; i < first_retried; ++i) {
+    const auto& a = attempts[i];
     if (a["keeps_input"] == true && a["hausdorff"].is_number() &&
         (!keeping || a["hausdorff"].get<double>() < (*keeping)["hausdorff"].get<double>()))
       keeping = &a;
+  }
   REQUIRE(keeping);
   CHECK((*keeping)["valid"] == true);
   CHECK((*keeping)["hausdorff"].get<double>() > 1.0);
-  const auto& kept = kept_attempt(attempts);
-  CHECK(kept["size_field"] == "cover");
-  CHECK(kept["keeps_input"] == false);
-  CHECK(kept["hausdorff"].get<double>() <= 1.25 * (*keeping)["hausdorff"].get<double>());
+  // The first field's kept map, which the merged-cones retry names.
+  const std::string why = attempts[first_retried]["reason"];
+  REQUIRE(why.rfind("attempt ", 0) == 0);
+  const auto& first_kept = attempts[std::stoi(why.substr(8))];
+  CHECK(first_kept["size_field"] == "cover");
+  CHECK(first_kept["keeps_input"] == false);
+  CHECK(first_kept["hausdorff"].get<double>() <= 1.25 * (*keeping)["hausdorff"].get<double>());
+  CHECK(retry["kept"] == true);
+  CHECK(report["distances_percent_of_diagonal"]["hausdorff"].get<double>() <= 1.0);
   const auto& irregular = report["irregular_vertices"];
   CHECK(irregular["interior"].get<int>() + irregular["border"].get<int>() <= int(report["singularities"].size()) + 10);
   CHECK(std::abs(report["face_count"]["obtained"].get<double>() / 2000 - 1) <= 0.15);
