@@ -54,6 +54,15 @@ double quad_size(const TriMesh& mesh, int quads) {
   return std::sqrt(area / quads);
 }
 
+// Options at the scale of `quads` quads with the mesh's own connection (no curvature spread), as
+// quadremesh runs the automatic field.
+AutoFieldOptions at_quads(const TriMesh& mesh, int quads) {
+  AutoFieldOptions options;
+  options.target_edge_length = quad_size(mesh, quads);
+  options.curvature_spread = 0;
+  return options;
+}
+
 bool is_corner(const Vec3& p) {
   return std::abs(std::abs(p[0]) - 0.5) < 1e-9 && std::abs(std::abs(p[1]) - 0.5) < 1e-9 && std::abs(std::abs(p[2]) - 0.5) < 1e-9;
 }
@@ -538,10 +547,8 @@ TEST_CASE("auto field: a group as wide as half the shape is no protrusion") {
   // restores within each cluster's radius.)
   // (With the mesh's own connection, as measured.)
   const TriMesh mesh = load_mesh(std::string(QR_DATA_DIR) + "/skull_lowres.obj");
-  AutoFieldOptions options;
-  options.target_edge_length = quad_size(mesh, 2000);
+  AutoFieldOptions options = at_quads(mesh, 2000);
   options.restore_distance = 1e9;
-  options.curvature_spread = 0;
   AutoFieldOptions unbounded = options;
   unbounded.protrusion_max_extent = 1e9;
   const AutoFieldResult wide = auto_field(mesh, unbounded);
@@ -565,9 +572,7 @@ TEST_CASE("auto field: a disagreement of principal matching restores a cluster w
   // tessellation, features.h): 18.
   // (With the mesh's own connection, as measured.)
   const TriMesh mesh = load_mesh(std::string(QR_DATA_DIR) + "/skull_lowres.obj");
-  AutoFieldOptions options;
-  options.target_edge_length = quad_size(mesh, 2000);
-  options.curvature_spread = 0;
+  const AutoFieldOptions options = at_quads(mesh, 2000);
   const AutoFieldResult r = auto_field(mesh, options);
   CHECK(r.singularities.size() <= 20);
   CHECK(index_sum(r) == -8);
@@ -597,9 +602,7 @@ TEST_CASE("auto field: with match_principal off, the design's own set stands") {
   // read: the reported set is the design's period jumps' exactly, fewer singularities, still
   // summing to chi; the disagreement is reported instead.
   const TriMesh mesh = load_mesh(std::string(QR_DATA_DIR) + "/skull_lowres.obj");
-  AutoFieldOptions options;
-  options.target_edge_length = quad_size(mesh, 2000);
-  options.curvature_spread = 0;
+  AutoFieldOptions options = at_quads(mesh, 2000);
   const AutoFieldResult matched = auto_field(mesh, options);
   REQUIRE(matched.stats.restored_clusters > 0);
   options.match_principal = false;
