@@ -613,8 +613,8 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
   // where it settles; freeing first moved more (polygon_mesh_nonmanifold's map then failed).
   // Not with match_principal off: the design's set stands.
   const bool settle = opt.match_principal;
-  settling = true;
-  remember();
+  settling = settle;
+  if (settle) remember();
   for (int round = 0; round < 2 && settle && !st.principal_matches; ++round) adopt_principal();
   for (int round = 0; round < opt.free_rounds && settle && !st.principal_matches; ++round) {
     const std::vector<char> was_freed = freed;
@@ -642,7 +642,7 @@ AutoFieldResult auto_field(const TriMesh& mesh, const AutoFieldOptions& opt, con
     design_checked(nullptr);
   }
   for (int round = 0; round < 2 && settle && !st.principal_matches; ++round) adopt_principal();
-  if (settle && best && best->st.principal_extra.size() < st.principal_extra.size()) {
+  if (best && best->st.principal_extra.size() < st.principal_extra.size()) {
     res = std::move(best->res), st = std::move(best->st), clusters = std::move(best->clusters);
     active = std::move(best->active), freed = std::move(best->freed), chosen_by_design = std::move(best->chosen_by_design);
     base = std::move(best->base), frozen = std::move(best->frozen), pinned = std::move(best->pinned);
