@@ -115,6 +115,8 @@ constexpr double kCoverSlack = 1.25;
 // (`resolves_cones`).
 constexpr int kMergedSlack = 4;
 constexpr double kMergedShare = 0.1;
+// ... and turns at most kMergedFlipSlack more quads over (before untangling).
+constexpr int kMergedFlipSlack = 4;
 // Why an attempt was made (param.attempts[].reason; the finer ones are warned about).
 constexpr const char* kWhyRequested = "the requested spacing";
 constexpr const char* kWhyFallback = "the integer-grid map failed: PGP at the same spacing";
@@ -583,14 +585,14 @@ bool replaces(const MapAttempt& candidate, const MapAttempt& kept, bool counted)
 
 // Whether `candidate`, the map of the design's own set (the merged-cones retry), is kept instead of
 // `kept`, both placed and measured, `cones` the singularities of each one's field: valid, within
-// the count, not farther past the Hausdorff target, at most kMergedSlack more quads turned over
+// the count, not farther past the Hausdorff target, at most kMergedFlipSlack more quads turned over
 // (before untangling, which mends most: the held-out mannequin-devil's 2 against 1), and its
 // interior irregular vertices nearer its singularities in number.
 bool resolves_cones(const MapAttempt& candidate, int candidate_cones, const MapAttempt& kept, int kept_cones, bool counted) {
   if (!counted || !candidate.extraction.valid || candidate.hausdorff < 0 || !candidate.metrics || !kept.metrics) return false;
   const auto miss = [](const MapAttempt& a, int cones) { return std::abs(a.metrics->irregular_interior - cones); };
   return candidate.hausdorff <= std::max(kHausdorffTarget, kept.hausdorff) &&
-         candidate.metrics->flipped_faces <= kept.metrics->flipped_faces + kMergedSlack &&
+         candidate.metrics->flipped_faces <= kept.metrics->flipped_faces + kMergedFlipSlack &&
          miss(candidate, candidate_cones) < miss(kept, kept_cones);
 }
 
@@ -1471,6 +1473,17 @@ int main(int argc, char** argv) {
     // fewer of the stages it accepted and parameterized again, and its kept map replaces the first
     // field's by the size-field retry's rule (`replaces`).
     const FieldChoice* chosen = &first_field;
+    // The retries below make a field again: when it is the chosen one (its angles and period jumps),
+    // it would make the same maps, so none are made; otherwise its kept map replaces the chosen
+    // field's when `better`, and the map that loses goes (`release`).
+    const auto same_as_chosen = [&](const FieldChoice& again) {
+      return again.design.field.theta == chosen->design.field.theta &&
+             again.design.field.period_jump == chosen->design.field.period_jump;
+    };
+    const auto keep_if = [&](bool better, FieldMaps& retried, const FieldChoice& again) {
+      release(attempts[better ? maps.kept : retried.kept]);
+      if (better) maps = std::move(retried), chosen = &again;
+    };
     std::optional<FieldChoice> retry_field;
     nlohmann::json field_retry_report;  // null when no retry ran
     double field_retry_seconds = 0;
@@ -1505,8 +1518,7 @@ int main(int argc, char** argv) {
           ": a field with at most " + std::to_string(again.cancel_stages) + " wider cancellation stages, the requested spacing";
       // The fewer stages may cancel the same clusters (nefertiti_closed at 2000 quads): the same
       // field would make the same maps again, so they are not made.
-      const bool same_field = again.design.field.theta == first_field.design.field.theta &&
-                              again.design.field.period_jump == first_field.design.field.period_jump;
+      const bool same_field = same_as_chosen(again);
       if (same_field && !quiet) std::cerr << "[quadremesh] field retry: the same field, the first field's maps are kept\n";
       field_retry_report = {{"cancel_stages", again.cancel_stages},
                             {"singularities", again.found.size()},
@@ -1520,8 +1532,7 @@ int main(int argc, char** argv) {
         field_retry_report["first_attempt"] = retried.first;
         if (attempts[retried.first].igm) field_retry_report["energy_relaxed"] = attempts[retried.first].igm->energy_relaxed;
         field_retry_report["kept"] = better;
-        release(attempts[better ? maps.kept : retried.kept]);
-        if (better) maps = std::move(retried), chosen = &again;
+        keep_if(better, retried, again);
       }
     }
     // The merged-cones retry (kMergedSlack): principal matching of the triangles' vectors reads
@@ -1548,10 +1559,8 @@ int main(int argc, char** argv) {
         const std::string reason = "attempt " + std::to_string(maps.kept) + " has " + std::to_string(irregular) +
                                    " irregular vertices for " + std::to_string(cones) +
                                    " singularities: the design's own set, the requested spacing";
-        // The restores may have been undone by the stages' own choices (beetle at 5000 quads): the
-        // same field would make the same maps.
-        const bool same_field = again.design.field.theta == chosen->design.field.theta &&
-                                again.design.field.period_jump == chosen->design.field.period_jump;
+        // The restores may have been undone by the stages' own choices (beetle at 5000 quads).
+        const bool same_field = same_as_chosen(again);
         merged_retry_report = {{"singularities_before", cones},
                                {"irregular_before", irregular},
                                {"singularities", again.found.size()},
@@ -1564,8 +1573,7 @@ int main(int argc, char** argv) {
                                              attempts[maps.kept], cones, within_count(attempts[retried.kept]));
           merged_retry_report["first_attempt"] = retried.first;
           merged_retry_report["kept"] = better;
-          release(attempts[better ? maps.kept : retried.kept]);
-          if (better) maps = std::move(retried), chosen = &again;
+          keep_if(better, retried, again);
         }
       }
     }
