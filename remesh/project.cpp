@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <map>
 
@@ -139,9 +140,10 @@ std::vector<double> SurfaceTree::distances(const std::vector<Vec3>& points) cons
   return d;
 }
 
-double SurfaceTree::max_distance(const std::vector<Vec3>& points) const {
-  // The margin covers the rounding of either distance, relative to the distances and absolute in
-  // the coordinates' magnitude (as gaps() below): below it, the tree's distance is below too.
+// The absolute part of the margin below which a polygon's distance bounds the tree's, whatever
+// the rounding of either: relative to the coordinates' magnitude (the relative part, 1e-9, is the
+// callers').
+double SurfaceTree::rounding_slack(const std::vector<Vec3>& points) const {
   double magnitude = 0;
   const Triangles& triangles = impl_->triangles;
   for (const auto& corners : triangles.corners)
@@ -150,16 +152,86 @@ double SurfaceTree::max_distance(const std::vector<Vec3>& points) const {
       magnitude = std::max({magnitude, std::abs(q.x()), std::abs(q.y()), std::abs(q.z())});
     }
   for (const Vec3& p : points) magnitude = std::max(magnitude, p.l8_norm());
-  const double slack = 1e-12 * magnitude;
+  return 1e-12 * magnitude;
+}
+
+double SurfaceTree::max_distance(const std::vector<Vec3>& points) const {
+  const double slack = rounding_slack(points);
   std::array<double, chunk_count> part{};
+  const std::vector<int> order = spatial_order(points);
   for_each_chunk(points.size(), [&](int c, std::size_t begin, std::size_t end) {
     int near = -1;  // polygon nearest the last point queried
-    for (std::size_t i = begin; i < end; ++i) {
-      if (near >= 0 && polygon_distance(points[i], near) < part[c] * (1 - 1e-9) - slack) continue;
-      part[c] = std::max(part[c], (closest_point(points[i], &near) - points[i]).norm());
+    for (std::size_t k = begin; k < end; ++k) {
+      const Vec3& p = points[order[k]];
+      if (near >= 0 && polygon_distance(p, near) < part[c] * (1 - 1e-9) - slack) continue;
+      part[c] = std::max(part[c], (closest_point(p, &near) - p).norm());
     }
   }, kTreeQueriesSerialBelow);
   return *std::max_element(part.begin(), part.end());
+}
+
+std::vector<SurfaceTree::Far> SurfaceTree::farther_than(const std::vector<Vec3>& points, const std::vector<int>& order,
+                                                       double limit, std::vector<int>* nearest, double* largest) const {
+  const double settled = limit * (1 - 1e-9) - rounding_slack(points);
+  std::array<std::vector<Far>, chunk_count> part;
+  std::array<double, chunk_count> part_largest{};
+  // A point the bound settles is not farther whichever polygon settled it: the result is that of
+  // one pass in any order.
+  for_each_chunk(points.size(), [&](int c, std::size_t begin, std::size_t end) {
+    int near = -1;  // polygon nearest the last point queried
+    for (std::size_t k = begin; k < end; ++k) {
+      const int i = order[k];
+      const Vec3& p = points[i];
+      if (nearest && (*nearest)[i] >= 0 && polygon_distance(p, (*nearest)[i]) < settled) {
+        near = (*nearest)[i];
+        continue;
+      }
+      if (near >= 0 && polygon_distance(p, near) < settled) {
+        if (nearest) (*nearest)[i] = near;
+        continue;
+      }
+      const double d = (closest_point(p, &near) - p).norm();
+      if (nearest) (*nearest)[i] = near;
+      part_largest[c] = std::max(part_largest[c], d);
+      if (d > limit) part[c].push_back({i, d, near});
+    }
+  }, kTreeQueriesSerialBelow);
+  std::vector<Far> result;
+  for (int c = 0; c < chunk_count; ++c) result.insert(result.end(), part[c].begin(), part[c].end());
+  std::sort(result.begin(), result.end(), [](const Far& a, const Far& b) { return a.point < b.point; });
+  if (largest) *largest = *std::max_element(part_largest.begin(), part_largest.end());
+  return result;
+}
+
+std::vector<int> spatial_order(const std::vector<Vec3>& points) {
+  Vec3 lo(HUGE_VAL, HUGE_VAL, HUGE_VAL), hi(-HUGE_VAL, -HUGE_VAL, -HUGE_VAL);
+  for (const Vec3& p : points) lo.minimize(p), hi.maximize(p);
+  const double extent = std::max({hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]});
+  constexpr double kCells = (1 << 21) - 1;
+  const double scale = extent > 0 ? kCells / extent : 0;
+  // Bit i of x goes to bit 3 i of the result.
+  auto spread = [](std::uint64_t x) {
+    x &= 0x1fffff;
+    x = (x | x << 32) & 0x1f00000000ffffULL;
+    x = (x | x << 16) & 0x1f0000ff0000ffULL;
+    x = (x | x << 8) & 0x100f00f00f00f00fULL;
+    x = (x | x << 4) & 0x10c30c30c30c30c3ULL;
+    x = (x | x << 2) & 0x1249249249249249ULL;
+    return x;
+  };
+  std::vector<std::pair<std::uint64_t, int>> keyed(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    std::uint64_t code = 0;
+    for (int a = 0; a < 3; ++a) {
+      const double cell = std::clamp((points[i][a] - lo[a]) * scale, 0.0, kCells);  // NaN-free inputs
+      code |= spread(static_cast<std::uint64_t>(cell)) << a;
+    }
+    keyed[i] = {code, static_cast<int>(i)};
+  }
+  std::sort(keyed.begin(), keyed.end());
+  std::vector<int> order(points.size());
+  for (std::size_t i = 0; i < keyed.size(); ++i) order[i] = keyed[i].second;
+  return order;
 }
 
 std::vector<Vec3> surface_samples(const TriMesh& mesh) {
@@ -277,54 +349,20 @@ struct Gap {
   Vec3 point;   // the input point
 };
 
-// The input's `samples` (surface_samples, made once per snap_to_missed_points, not per round) farther than `tolerance` from the quads, farthest first (ties in input
-// order); `largest` receives the largest distance of all when there is such a gap,
-// else a distance of at most `tolerance` (all that snap_to_missed_points compares it with needs).
-// A point closer than `tolerance` to the polygon nearest the last point queried is no gap and
-// changes no largest gap: it needs no tree query. Input points come in runs of neighbours (file
-// order), so most are settled so (igea 1.07M at 10k quads: 1.6M queries, 1.2 s, before). A
-// point is first tried on `nearest[i]`, the polygon that settled it or was found for it in the
-// previous round of snap_to_missed_points (-1: none yet), where the quads barely moved: the
-// 400k skull at 10k quads queried 150k of its 600k points in every round, now in the first round
-// only, then 0.6-2.8k. Which points are gaps, their distances and polygons (tree queries) and
-// so the moves do not depend on these bounds.
-std::vector<Gap> gaps(const QuadMesh& quads, const std::vector<Vec3>& samples, double tolerance, double& largest,
-                      std::vector<int>& nearest) {
-  const SurfaceTree tree(quads);
+// The input's `samples` (surface_samples, made once per snap_to_missed_points, not per round, and
+// `order`, their spatial_order) farther than `tolerance` from the quads, farthest first (ties in
+// input order); `largest` receives the largest distance of all when there is such a gap, else a
+// distance of at most `tolerance` (all that snap_to_missed_points compares it with needs). By
+// SurfaceTree::farther_than, which settles most points without a tree query (igea 1.07M at 10k
+// quads: 1.6M queries, 1.2 s, before); `nearest` holds its hints from round to round, where the
+// quads barely moved: the 400k skull at 10k quads queried 150k of its 600k points in every
+// round, then in the first round only, and 0.6-2.8k after. Which points are gaps, their distances
+// and polygons (tree queries) and so the moves do not depend on these bounds.
+std::vector<Gap> gaps(const QuadMesh& quads, const std::vector<Vec3>& samples, const std::vector<int>& order,
+                      double tolerance, double& largest, std::vector<int>& nearest) {
   std::vector<Gap> result;
-  largest = 0;
-  // Below this the bound settles a point whatever the rounding of either distance (relative to
-  // the distances, and absolute in the coordinates' magnitude).
-  double magnitude = 0;
-  for (const Vec3& p : quads.points) magnitude = std::max(magnitude, p.l8_norm());
-  const double settled = tolerance * (1 - 1e-9) - 1e-12 * magnitude;
-  // In chunks on the cores (param/parallel_chunks.h), each with its own last polygon: a point the
-  // bound settles is no gap whichever polygon settled it, so the gaps, in input order, are those
-  // of one pass.
-  std::array<std::vector<Gap>, chunk_count> part;
-  std::array<double, chunk_count> part_largest{};
-  for_each_chunk(samples.size(), [&](int c, std::size_t begin, std::size_t end) {
-    int near = -1;  // polygon nearest the last point queried
-    for (std::size_t i = begin; i < end; ++i) {
-      const Vec3& p = samples[i];
-      if (nearest[i] >= 0 && tree.polygon_distance(p, nearest[i]) < settled) {
-        near = nearest[i];
-        continue;
-      }
-      if (near >= 0 && tree.polygon_distance(p, near) < settled) {
-        nearest[i] = near;
-        continue;
-      }
-      const double d = (tree.closest_point(p, &near) - p).norm();
-      nearest[i] = near;
-      part_largest[c] = std::max(part_largest[c], d);
-      if (d > tolerance) part[c].push_back({d, near, p});
-    }
-  }, kTreeQueriesSerialBelow);
-  for (int c = 0; c < chunk_count; ++c) {
-    largest = std::max(largest, part_largest[c]);
-    result.insert(result.end(), part[c].begin(), part[c].end());
-  }
+  for (const SurfaceTree::Far& far : SurfaceTree(quads).farther_than(samples, order, tolerance, &nearest, &largest))
+    result.push_back({far.distance, far.polygon, samples[far.point]});
   std::stable_sort(result.begin(), result.end(), [](const Gap& a, const Gap& b) { return a.distance > b.distance; });
   return result;
 }
@@ -388,9 +426,10 @@ int snap_to_missed_points(QuadMesh& quads, const TriMesh& input, const SurfaceTr
     return true;
   };
   const std::vector<Vec3> samples = surface_samples(input);
+  const std::vector<int> order = spatial_order(samples);
   std::vector<int> nearest(samples.size(), -1);  // gaps()' hints
   for (int round = 0; round <= rounds; ++round) {
-    const std::vector<Gap> missed = gaps(quads, samples, tolerance, largest, nearest);
+    const std::vector<Gap> missed = gaps(quads, samples, order, tolerance, largest, nearest);
     if (round == 0) first_largest = largest;
     if (round == rounds || missed.empty()) break;
     std::vector<bool> busy(quads.points.size(), false);  // on a face whose vertex moved this round

@@ -27,9 +27,24 @@ class SurfaceTree {
   // The largest distance() of the points (0 for none), the same value as the maximum of
   // distances() but with most tree queries skipped: a point whose distance to the polygon nearest
   // the last point queried is below the largest so far (less a rounding margin) cannot change it.
-  // Neighbouring points come in runs (the input's file order, the quads' extraction order), so most
-  // are settled so. In chunks on the cores, each with its own largest and last polygon.
+  // The points are visited in a spatial (Morton) order, so most are settled so. In chunks on the
+  // cores, each with its own largest and last polygon.
   double max_distance(const std::vector<Vec3>& points) const;
+  // A point farther than the limit from the surface: its index, distance() and polygon.
+  struct Far {
+    int point;
+    double distance;
+    int polygon;
+  };
+  // The points farther than `limit`, in index order, with the same distances and polygons as
+  // distance() and closest_point() give, but with most tree queries skipped: a point nearer than
+  // the limit (less a rounding margin) to the polygon nearest the last point queried, or to
+  // (*nearest)[i] when given (the polygon that settled or was found for point i before, updated
+  // here: the hints of repeated calls on barely moved quads), is not farther. Visited in `order`
+  // (spatial_order of the points) in chunks on the cores. `largest` (optional) receives the largest
+  // distance of the points queried: that of all when any is farther, else at most the limit.
+  std::vector<Far> farther_than(const std::vector<Vec3>& points, const std::vector<int>& order, double limit,
+                                std::vector<int>* nearest = nullptr, double* largest = nullptr) const;
   // Distance from p to polygon / face `polygon` alone (no tree query): at least distance(p), up to
   // rounding.
   double polygon_distance(const Vec3& p, int polygon) const;
@@ -38,10 +53,17 @@ class SurfaceTree {
   Vec3 normal(int triangle) const;
 
  private:
+  double rounding_slack(const std::vector<Vec3>& points) const;
   struct Impl;
   std::unique_ptr<Impl> impl_;
   std::vector<Vec3> normals_;  // per polygon of a QuadMesh (a TriMesh's are computed when asked)
 };
+
+// The indices of `points` in Morton (Z-curve) order on their bounding box, ties by index: each point
+// comes just after a neighbour, so that the polygon nearest the last one queried bounds its
+// distance (SurfaceTree::max_distance, farther_than): in file order half of skull's 150k input
+// samples needed a tree query at 5000 quads, in this order 6 %.
+std::vector<int> spatial_order(const std::vector<Vec3>& points);
 
 // A closest-point query costs microseconds: loops of them go on the cores (param/parallel_chunks.h,
 // for_each_chunk's serial_below) from this many queries on.

@@ -389,15 +389,12 @@ bool restore_uncovered(QuadMesh& mesh, const std::vector<std::vector<int>>& face
   original.points = start;
   const double before = SurfaceTree(original).max_distance(samples);
   const double limit = before * (1 + 1e-9);  // the two trees' roundings
+  const std::vector<int> order = spatial_order(samples);
   for (int round = 0;; ++round) {
-    const SurfaceTree quads(mesh);
-    const std::vector<double> distances = quads.distances(samples);
     std::vector<bool> back(mesh.points.size(), false);
     bool any = false, unexplained = false;
-    for (std::size_t i = 0; i < samples.size(); ++i) {
-      if (distances[i] <= limit) continue;
-      int polygon = -1;
-      quads.closest_point(samples[i], &polygon);
+    for (const SurfaceTree::Far& far : SurfaceTree(mesh).farther_than(samples, order, limit)) {
+      const int polygon = far.polygon;
       if (polygon < 0) continue;
       bool found = false;
       for (const int v : mesh.faces[polygon])

@@ -87,6 +87,51 @@ TEST_CASE("the largest distance with settled queries skipped is the largest of a
   CHECK(sphere_tree.max_distance({}) == 0);
 }
 
+// spatial_order is a permutation; SurfaceTree::farther_than skips the queries a polygon's distance
+// settles, with and without hints from an earlier call: its points must be exactly those whose
+// distance() exceeds the limit, in index order, with distance() and closest_point()'s polygon bit
+// for bit, on runs of neighbours and scattered points, in chunks on the cores.
+TEST_CASE("the points farther than a limit, with settled queries skipped, are those distances() finds", "[project]") {
+  const QuadMesh quads = cube_quads();
+  const TriMesh sphere = make_sphere(3);
+  const SurfaceTree quad_tree(quads), sphere_tree(sphere);
+  std::vector<Vec3> points;
+  for (int i = 0; i < 3 * int(kTreeQueriesSerialBelow); ++i) {
+    const double t = 0.001 * i;
+    points.push_back(Vec3(0.6 * std::cos(t), 0.6 * std::sin(3 * t), 0.3 * std::cos(7 * t)) * (1 + 0.2 * std::sin(11 * t)));
+  }
+  for (const Vec3& p : scattered_points(3000)) points.push_back(p);
+  const std::vector<int> order = spatial_order(points);
+  std::vector<int> sorted = order;
+  std::sort(sorted.begin(), sorted.end());
+  for (int i = 0; i < int(points.size()); ++i) REQUIRE(sorted[i] == i);
+  for (const SurfaceTree* tree : {&quad_tree, &sphere_tree}) {
+    const std::vector<double> all = tree->distances(points);
+    std::vector<double> by_size = all;
+    std::sort(by_size.begin(), by_size.end());
+    std::vector<int> nearest(points.size(), -1);
+    for (const double limit : {by_size[by_size.size() / 2], by_size[by_size.size() - 20], by_size.back()}) {
+      for (std::vector<int>* hints : {static_cast<std::vector<int>*>(nullptr), &nearest, &nearest}) {
+        double largest = -1;
+        const std::vector<SurfaceTree::Far> far = tree->farther_than(points, order, limit, hints, &largest);
+        std::vector<int> expected;
+        for (int i = 0; i < int(points.size()); ++i)
+          if (all[i] > limit) expected.push_back(i);
+        REQUIRE(far.size() == expected.size());
+        for (std::size_t k = 0; k < far.size(); ++k) {
+          CHECK(far[k].point == expected[k]);
+          CHECK(far[k].distance == all[far[k].point]);
+          int polygon = -1;
+          tree->closest_point(points[far[k].point], &polygon);
+          CHECK(far[k].polygon == polygon);
+        }
+        if (!far.empty()) CHECK(largest == by_size.back());
+        else CHECK(largest <= limit);
+      }
+    }
+  }
+}
+
 TEST_CASE("a triangle mesh's tree names each face by its index and gives its unit normal", "[project]") {
   // A TriMesh's tree keeps no face numbers or normals of its own (one triangle per face, in face
   // order): the closest face of a point just off a face's centroid is that face, and its normal
