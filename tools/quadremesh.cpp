@@ -300,10 +300,12 @@ std::vector<qr::Vec3> quad_samples(const qr::QuadMesh& quads) {
 struct InputSamples {
   std::vector<qr::Vec3> points;  // the vertices, then the face centroids, in index order
   std::vector<int> face;         // nearest face of `mesh`, per point
+  std::vector<int> order;        // qr::spatial_order of the points
 };
 InputSamples input_samples(const qr::TriMesh& input, const qr::SurfaceTree& mesh_tree) {
   InputSamples s;
   s.points = qr::surface_samples(input);
+  s.order = qr::spatial_order(s.points);
   s.face.assign(s.points.size(), -1);
   qr::for_each_chunk(s.points.size(), [&](int, std::size_t begin, std::size_t end) {
     for (std::size_t i = begin; i < end; ++i) mesh_tree.closest_point(s.points[i], &s.face[i]);
@@ -321,10 +323,12 @@ InputSamples input_samples(const qr::TriMesh& input, const qr::SurfaceTree& mesh
 // at 5000 quads: 1.75 -> 0.95 %). Quads of about h keep each sample's own error (where the error
 // field already worked, cheburashka and armadillo, spreading it over their quads' footprint led
 // to worse maps). `samples` are input_samples(input, mesh_tree), `input_tree` the input's tree. Drives
-// the error size field (param/size_field.h).
+// the error size field (param/size_field.h), which treats every error up to half its target alike:
+// an input sample within `floor` (that half) of the quads counts as 0, which spares most of their
+// tree queries (SurfaceTree::farther_than; skull at 5000 quads: 150k samples, a few thousand farther).
 std::vector<double> face_errors(const qr::QuadMesh& quads, double h, const qr::SurfaceTree& input_tree,
-                                const qr::TriMesh& mesh,
-                                const qr::SurfaceTree& mesh_tree, const InputSamples& samples) {
+                                const qr::TriMesh& mesh, const qr::SurfaceTree& mesh_tree,
+                                const InputSamples& samples, double floor) {
   // The closest-point queries (hundreds of thousands per retry) run in chunks on the cores; the
   // errors are then spread in order. Every spread is a maximum, so the result is the same as in one
   // pass.
@@ -355,20 +359,11 @@ std::vector<double> face_errors(const qr::QuadMesh& quads, double h, const qr::S
       stretched[f] = stretched[f] ||
                      (quads.points[face[i]] - quads.points[face[(i + 1) % face.size()]]).norm() > kStretchedEdge * h;
   }
-  // The input's vertices and face centroids missed by the quads.
+  // The input's vertices and face centroids missed by the quads (by more than `floor`).
   std::vector<double> quad_error(quads.faces.size(), 0.0);
-  {
-    const qr::SurfaceTree quad_tree(quads);
-    std::vector<double> distance(samples.points.size());
-    std::vector<int> polygon(samples.points.size(), -1);
-    qr::for_each_chunk(samples.points.size(), [&](int, std::size_t begin, std::size_t end) {
-      for (std::size_t i = begin; i < end; ++i)
-        distance[i] = (quad_tree.closest_point(samples.points[i], &polygon[i]) - samples.points[i]).norm();
-    }, qr::kTreeQueriesSerialBelow);
-    for (std::size_t i = 0; i < samples.points.size(); ++i) {
-      attribute(samples.face[i], distance[i]);
-      if (polygon[i] >= 0) quad_error[polygon[i]] = std::max(quad_error[polygon[i]], distance[i]);
-    }
+  for (const qr::SurfaceTree::Far& far : qr::SurfaceTree(quads).farther_than(samples.points, samples.order, floor)) {
+    attribute(samples.face[far.point], far.distance);
+    if (far.polygon >= 0) quad_error[far.polygon] = std::max(quad_error[far.polygon], far.distance);
   }
   // The quads' vertices, then per quad its centroid and edge midpoints, against the input.
   std::vector<Sample> corner(quads.points.size());
@@ -756,6 +751,7 @@ int main(int argc, char** argv) {
 
     // Size: h, and the number of quads it should give.
     const double area = surface_area(input), diagonal = bbox_diagonal(input);
+    const double error_target = kErrorAim * kHausdorffTarget / 100 * diagonal;  // the error size field's aim, model units
     const double h = length_option->count() ? edge_length : qr::edge_length_for_quads(input, target_faces);
     const double expected_faces = area / (h * h);
     if (expected_faces > kMaxQuads)
@@ -1310,7 +1306,7 @@ int main(int argc, char** argv) {
         const MapAttempt& source = attempts[kept];
         qr::ErrorSizeOptions cover_options;
         cover_options.edge_length = source.h;
-        cover_options.target = kErrorAim * kHausdorffTarget / 100 * diagonal;
+        cover_options.target = error_target;
         cover_options.min_factor = kCoverShrink;
         std::vector<double> errors(mesh.n_faces(), 0.0);
         for (const int v : source.extraction.kept_input_vertices)
@@ -1369,10 +1365,11 @@ int main(int argc, char** argv) {
           if (next != Next::curvature) {
             qr::ErrorSizeOptions error_options;
             error_options.edge_length = from.h;
-            error_options.target = kErrorAim * kHausdorffTarget / 100 * diagonal;
+            error_options.target = error_target;
             if (next == Next::milder) error_options.min_factor = kMilderShrink, milder_tried = true;
             if (errors_of != kept)
-              kept_errors = face_errors(from.quads, from.h, measured_tree, mesh, mesh_tree(), errors_input()), errors_of = kept;
+              kept_errors = face_errors(from.quads, from.h, measured_tree, mesh, mesh_tree(), errors_input(), error_target / 2),
+              errors_of = kept;
             std::vector<double> errors = kept_errors;
             if (next == Next::combined)
               for (std::size_t f = 0; f < errors.size(); ++f) errors[f] = std::max(errors[f], missed[f]);
@@ -1421,7 +1418,7 @@ int main(int argc, char** argv) {
           }
           std::vector<double> sized_errors;  // where a plain error step that is not nearer missed
           if (!better && next == Next::error && sized.hausdorff >= 0)
-            sized_errors = face_errors(sized.quads, sized.h, measured_tree, mesh, mesh_tree(), errors_input());
+            sized_errors = face_errors(sized.quads, sized.h, measured_tree, mesh, mesh_tree(), errors_input(), error_target / 2);
           add(std::move(sized), reason);
           if (better) kept = attempts.size() - 1;
           release_unkept();
