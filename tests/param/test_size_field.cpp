@@ -184,6 +184,14 @@ TEST_CASE("error size field: shrinks around the measured error, the faces with s
   }
   std::vector<double> fine(mesh.n_faces(), 0.5 * options.target);  // nothing above the target: unchanged
   for (double s : error_size_field(mesh, frames, {}, fine, options)) CHECK(s == 1);
+  // Errors up to half the target are all alike (quadremesh's face_errors skips measuring them):
+  // the field with them set to 0 is the same, bit for bit.
+  std::vector<double> mixed = error, floored = error;
+  for (auto f : mesh.faces()) {
+    const Vec3 c = mesh.calc_face_centroid(f);
+    if (mixed[f.idx()] == 0) mixed[f.idx()] = 0.5 * options.target * (0.5 + 0.5 * std::sin(37 * c[0] + 11 * c[1]));
+  }
+  CHECK(error_size_field(mesh, frames, before, mixed, options) == error_size_field(mesh, frames, before, floored, options));
   CHECK_THROWS_AS(error_size_field(mesh, frames, {}, std::vector<double>(3, 0.0), options), InputError);
   options.target = 0;
   CHECK_THROWS_AS(error_size_field(mesh, frames, {}, fine, options), InputError);

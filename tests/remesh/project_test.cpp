@@ -42,6 +42,17 @@ std::vector<Vec3> scattered_points(int n) {
   return points;
 }
 
+// Runs of neighbours along a curve about the origin, three times the serial threshold of the
+// tree queries' chunks (so that they run on the cores).
+std::vector<Vec3> curve_points() {
+  std::vector<Vec3> points;
+  for (int i = 0; i < 3 * int(kTreeQueriesSerialBelow); ++i) {
+    const double t = 0.001 * i;
+    points.push_back(Vec3(0.6 * std::cos(t), 0.6 * std::sin(3 * t), 0.3 * std::cos(7 * t)) * (1 + 0.2 * std::sin(11 * t)));
+  }
+  return points;
+}
+
 }  // namespace
 
 TEST_CASE("a polygon's distance bounds the distance to the surface and is it at the closest polygon", "[project]") {
@@ -68,11 +79,7 @@ TEST_CASE("the largest distance with settled queries skipped is the largest of a
   const QuadMesh quads = cube_quads();
   const TriMesh sphere = make_sphere(3);
   const SurfaceTree quad_tree(quads), sphere_tree(sphere);
-  std::vector<Vec3> runs;
-  for (int i = 0; i < 3 * int(kTreeQueriesSerialBelow); ++i) {
-    const double t = 0.001 * i;
-    runs.push_back(Vec3(0.6 * std::cos(t), 0.6 * std::sin(3 * t), 0.3 * std::cos(7 * t)) * (1 + 0.2 * std::sin(11 * t)));
-  }
+  std::vector<Vec3> runs = curve_points();
   std::vector<Vec3> far_last = runs;
   far_last.back() = Vec3(3, 0.1, -0.2);
   for (const auto* points : {&runs, &far_last}) {
@@ -95,11 +102,7 @@ TEST_CASE("the points farther than a limit, with settled queries skipped, are th
   const QuadMesh quads = cube_quads();
   const TriMesh sphere = make_sphere(3);
   const SurfaceTree quad_tree(quads), sphere_tree(sphere);
-  std::vector<Vec3> points;
-  for (int i = 0; i < 3 * int(kTreeQueriesSerialBelow); ++i) {
-    const double t = 0.001 * i;
-    points.push_back(Vec3(0.6 * std::cos(t), 0.6 * std::sin(3 * t), 0.3 * std::cos(7 * t)) * (1 + 0.2 * std::sin(11 * t)));
-  }
+  std::vector<Vec3> points = curve_points();
   for (const Vec3& p : scattered_points(3000)) points.push_back(p);
   const std::vector<int> order = spatial_order(points);
   std::vector<int> sorted = order;
