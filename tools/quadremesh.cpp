@@ -324,8 +324,8 @@ InputSamples input_samples(const qr::TriMesh& input, const qr::SurfaceTree& mesh
 // field already worked, cheburashka and armadillo, spreading it over their quads' footprint led
 // to worse maps). `samples` are input_samples(input, mesh_tree), `input_tree` the input's tree. Drives
 // the error size field (param/size_field.h), which treats every error up to half its target alike:
-// an input sample within `floor` (that half) of the quads counts as 0, which spares most of their
-// tree queries (SurfaceTree::farther_than; skull at 5000 quads: 150k samples, a few thousand farther).
+// a sample within `floor` (that half) counts as 0, which spares most of the tree queries
+// (SurfaceTree::farther_than settles them).
 std::vector<double> face_errors(const qr::QuadMesh& quads, double h, const qr::SurfaceTree& input_tree,
                                 const qr::TriMesh& mesh, const qr::SurfaceTree& mesh_tree,
                                 const InputSamples& samples, double floor) {
@@ -337,16 +337,25 @@ std::vector<double> face_errors(const qr::QuadMesh& quads, double h, const qr::S
     int face = -1;          // nearest face of `mesh`
     double distance = 0;    // to the input
   };
-  // Each quad sample's nearest face of `mesh` and its distance to the input: one query when the
-  // two trees are one (the map runs on the input, measured against it).
+  // Each quad sample farther than `floor` from the input: its distance, and its nearest face of
+  // `mesh` (the input's closest face itself when the two trees are one: the map runs on the input,
+  // measured against it). The others keep distance 0 and no face (-1) until find_face.
+  const bool one_tree = &mesh_tree == &input_tree;
   auto query = [&](std::vector<Sample>& quad_samples) {
-    qr::for_each_chunk(quad_samples.size(), [&](int, std::size_t begin, std::size_t end) {
-      for (std::size_t i = begin; i < end; ++i) {
-        Sample& q = quad_samples[i];
-        const qr::Vec3 on_mesh = mesh_tree.closest_point(q.point, &q.face);
-        q.distance = &mesh_tree == &input_tree ? (on_mesh - q.point).norm() : input_tree.distance(q.point);
+    std::vector<qr::Vec3> points(quad_samples.size());
+    for (std::size_t i = 0; i < points.size(); ++i) points[i] = quad_samples[i].point;
+    const std::vector<qr::SurfaceTree::Far> far = input_tree.farther_than(points, qr::spatial_order(points), floor);
+    qr::for_each_chunk(far.size(), [&](int, std::size_t begin, std::size_t end) {
+      for (std::size_t k = begin; k < end; ++k) {
+        Sample& q = quad_samples[far[k].point];
+        q.distance = far[k].distance;
+        if (one_tree) q.face = far[k].polygon;
+        else mesh_tree.closest_point(q.point, &q.face);
       }
     }, qr::kTreeQueriesSerialBelow);
+  };
+  auto find_face = [&](Sample& q) {
+    if (q.face < 0) mesh_tree.closest_point(q.point, &q.face);
   };
   std::vector<double> error(mesh.n_faces(), 0.0);
   const auto attribute = [&](int face, double distance) {
@@ -389,8 +398,9 @@ std::vector<double> face_errors(const qr::QuadMesh& quads, double h, const qr::S
     double e = quad_error[f];
     for (auto q = begin; q != end; ++q) e = std::max(e, q->distance);
     for (const int v : quads.faces[f]) e = std::max(e, corner[v].distance);
-    for (auto q = begin; q != end; ++q) attribute(q->face, e);
-    for (const int v : quads.faces[f]) attribute(corner[v].face, e);
+    if (e <= floor) continue;  // all alike
+    for (auto q = begin; q != end; ++q) find_face(*q), attribute(q->face, e);
+    for (const int v : quads.faces[f]) find_face(corner[v]), attribute(corner[v].face, e);
   }
   return error;
 }
