@@ -223,7 +223,8 @@ std::vector<int> spatial_order(const std::vector<Vec3>& points) {
   for (std::size_t i = 0; i < points.size(); ++i) {
     std::uint64_t code = 0;
     for (int a = 0; a < 3; ++a) {
-      const double cell = std::clamp((points[i][a] - lo[a]) * scale, 0.0, kCells);  // NaN-free inputs
+      // Within [0, kCells] for finite points (the mesh loaders refuse non-finite coordinates).
+      const double cell = std::clamp((points[i][a] - lo[a]) * scale, 0.0, kCells);
       code |= spread(static_cast<std::uint64_t>(cell)) << a;
     }
     keyed[i] = {code, static_cast<int>(i)};

@@ -329,9 +329,8 @@ InputSamples input_samples(const qr::TriMesh& input, const qr::SurfaceTree& mesh
 std::vector<double> face_errors(const qr::QuadMesh& quads, double h, const qr::SurfaceTree& input_tree,
                                 const qr::TriMesh& mesh, const qr::SurfaceTree& mesh_tree,
                                 const InputSamples& samples, double floor) {
-  // The closest-point queries (hundreds of thousands per retry) run in chunks on the cores; the
-  // errors are then spread in order. Every spread is a maximum, so the result is the same as in one
-  // pass.
+  // The closest-point queries run in chunks on the cores; the errors are then spread in order.
+  // Every spread is a maximum, so the result is the same as in one pass.
   struct Sample {
     qr::Vec3 point;
     int face = -1;          // nearest face of `mesh`
