@@ -344,12 +344,6 @@ double face_gap(const QuadMesh& quads, const std::vector<int>& face, const Surfa
   return std::max(gap, input.distance(polygon_centroid(quads, face)));
 }
 
-struct Gap {
-  double distance;
-  int polygon;  // closest quad polygon
-  Vec3 point;   // the input point
-};
-
 // The input's `samples` (surface_samples, made once per snap_to_missed_points, not per round, and
 // `order`, their spatial_order) farther than `tolerance` from the quads, farthest first (ties in
 // input order); `largest` receives the largest distance of all when there is such a gap, else a
@@ -359,12 +353,10 @@ struct Gap {
 // quads barely moved: the 400k skull at 10k quads queried 150k of its 600k points in every
 // round, then in the first round only, and 0.6-2.8k after. Which points are gaps, their distances
 // and polygons (tree queries) and so the moves do not depend on these bounds.
-std::vector<Gap> gaps(const QuadMesh& quads, const std::vector<Vec3>& samples, const std::vector<int>& order,
-                      double tolerance, double& largest, std::vector<int>& nearest) {
-  std::vector<Gap> result;
-  for (const SurfaceTree::Far& far : SurfaceTree(quads).farther_than(samples, order, tolerance, &nearest, &largest))
-    result.push_back({far.distance, far.polygon, samples[far.point]});
-  std::stable_sort(result.begin(), result.end(), [](const Gap& a, const Gap& b) { return a.distance > b.distance; });
+std::vector<SurfaceTree::Far> gaps(const QuadMesh& quads, const std::vector<Vec3>& samples, const std::vector<int>& order,
+                                   double tolerance, double& largest, std::vector<int>& nearest) {
+  std::vector<SurfaceTree::Far> result = SurfaceTree(quads).farther_than(samples, order, tolerance, &nearest, &largest);
+  std::stable_sort(result.begin(), result.end(), [](const auto& a, const auto& b) { return a.distance > b.distance; });
   return result;
 }
 
@@ -427,25 +419,26 @@ int snap_to_missed_points(QuadMesh& quads, const TriMesh& input, const SurfaceTr
     return true;
   };
   const std::vector<Vec3> samples = surface_samples(input);
-  const std::vector<int> order = spatial_order(samples);
+  const std::vector<int> sample_order = spatial_order(samples);
   std::vector<int> nearest(samples.size(), -1);  // gaps()' hints
   for (int round = 0; round <= rounds; ++round) {
-    const std::vector<Gap> missed = gaps(quads, samples, order, tolerance, largest, nearest);
+    const std::vector<SurfaceTree::Far> missed = gaps(quads, samples, sample_order, tolerance, largest, nearest);
     if (round == 0) first_largest = largest;
     if (round == rounds || missed.empty()) break;
     std::vector<bool> busy(quads.points.size(), false);  // on a face whose vertex moved this round
     gap_before.assign(quads.faces.size(), std::numeric_limits<double>::quiet_NaN());
     facing_before.assign(quads.faces.size(), -1);
     std::vector<int> tries(quads.points.size(), 0);  // moves tried this round, per vertex
-    for (const Gap& gap : missed) {
+    for (const SurfaceTree::Far& gap : missed) {
+      const Vec3& point = samples[gap.point];
       // The vertices of the closest polygon that may move, nearest first; the first valid move is made.
       std::vector<int> order;
       for (int v : quads.faces[gap.polygon])
         if (!held[v] && !busy[v] && tries[v] < kMaxTriesPerRound) order.push_back(v);
       std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
-        return (quads.points[a] - gap.point).sqrnorm() < (quads.points[b] - gap.point).sqrnorm();
+        return (quads.points[a] - point).sqrnorm() < (quads.points[b] - point).sqrnorm();
       });
-      const auto it = std::find_if(order.begin(), order.end(), [&](int v) { return ++tries[v], try_move(v, gap.point); });
+      const auto it = std::find_if(order.begin(), order.end(), [&](int v) { return ++tries[v], try_move(v, point); });
       if (it == order.end()) continue;
       const int best = *it;
       ++moves;
