@@ -203,7 +203,7 @@ void run_coarsen(const std::string& path, int k, int quads) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  qr::quiet_blas_workers(argv);  // as the programs it times
+  qr::quiet_library_threads(argv);  // as the programs it times
   qr::fix_blas_threads();
   CLI::App app{"Benchmark of the field core, or with --param of the field core, PGP and IGM (prints a table)"};
   std::vector<std::string> meshes;

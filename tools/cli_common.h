@@ -1,5 +1,5 @@
 // What the command-line programs share: one-line messages, CLI11 parsing with our exit codes, the
-// automatic field's options, a fixed BLAS thread count and a BLAS worker that sleeps when idle.
+// automatic field's options, a fixed BLAS thread count and the libraries' idle threads kept quiet.
 #pragma once
 #include "field/auto_field.h"
 #include "field/field.h"
@@ -27,19 +27,31 @@ inline void fix_blas_threads() {
   if (auto set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) set(2);
 }
 
-// OpenBLAS's idle worker spins on sched_yield for 2^28 cycles after each job before it sleeps,
-// and CHOLMOD's calls come often enough that it never sleeps: igea at 10k quads made 450,000
-// calls, 2.3 s of system and 1 s of user time (of 10.4 s), a core taken from the other programs
-// and from our own threads. The library reads the timeout from OPENBLAS_THREAD_TIMEOUT when it
-// loads, before main, so the program runs itself again with it at the minimum, 2^4 cycles (the
-// worker sleeps at once and is woken for the next job; how the sums are split, and so the
-// output, does not change). Call first in main, with main's argv. Returns without doing anything
-// when the variable is set (by the user, or in the program run again) or the BLAS is not
-// OpenBLAS, and when the new run cannot start (the worker then spins as before).
-inline void quiet_blas_workers(char** argv) {
-  if (std::getenv("OPENBLAS_THREAD_TIMEOUT") || !dlsym(RTLD_DEFAULT, "openblas_set_num_threads")) return;
-  if (::setenv("OPENBLAS_THREAD_TIMEOUT", "4", 1) != 0) return;
-  ::execv("/proc/self/exe", argv);
+// Threads the libraries start that cost more than they give. Call first in main, with main's argv.
+// - OpenBLAS's idle worker spins on sched_yield for 2^28 cycles after each job before it sleeps,
+//   and CHOLMOD's calls come often enough that it never sleeps: igea at 10k quads made 450,000
+//   calls, 2.3 s of system and 1 s of user time (of 10.4 s), a core taken from the other programs
+//   and from our own threads. OPENBLAS_THREAD_TIMEOUT = 4 (2^4 cycles, the minimum) lets it sleep
+//   at once; how the sums are split, and so the output, does not change.
+// - CHOLMOD's supernodal factorization opens an OpenMP region of 4 threads (fixed when it was
+//   built) for each of its small scatter and gather loops: spot at 5000 quads opens 380,000, and
+//   the 4 threads on 2 cores spin, wait and wake each other: 50,000 context switches, 0.35 s of
+//   system time and about 0.5 s of user time of 5.6 s. OMP_THREAD_LIMIT = 1 runs them on the
+//   calling thread (the loops copy, they do not sum: the output does not change); its BLAS calls
+//   keep OpenBLAS's 2 threads.
+// Both are read when the libraries load, before main, so the program runs itself again with the
+// ones not set (by the user, or in the program run again). Returns without doing anything when
+// both are set or the libraries are others (no OpenBLAS, no GNU OpenMP), and when the new run
+// cannot start (the threads then behave as before).
+inline void quiet_library_threads(char** argv) {
+  bool again = false;
+  auto set = [&again](const char* name, const char* value, const char* library_symbol) {
+    if (std::getenv(name) || !dlsym(RTLD_DEFAULT, library_symbol)) return;
+    again = ::setenv(name, value, 1) == 0 || again;
+  };
+  set("OPENBLAS_THREAD_TIMEOUT", "4", "openblas_set_num_threads");
+  set("OMP_THREAD_LIMIT", "1", "omp_get_thread_limit");
+  if (again) ::execv("/proc/self/exe", argv);
 }
 
 // Messages are one line: newlines become spaces, trailing spaces go.

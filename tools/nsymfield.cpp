@@ -66,7 +66,7 @@ void check_output_directory(const std::string& path) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  qr::quiet_blas_workers(argv);
+  qr::quiet_library_threads(argv);
   qr::fix_blas_threads();
   CLI::App app(kDescription, "nsymfield");
   std::string mesh_path, constraints_path, field_path, report_path, glyphs_path;

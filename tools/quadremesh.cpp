@@ -617,7 +617,7 @@ bool covers(const MapAttempt& cover, const MapAttempt& keeping, bool counted) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  qr::quiet_blas_workers(argv);
+  qr::quiet_library_threads(argv);
   // Large inputs allocate and free many blocks of tens of MiB (meshes, factors, trees); by default
   // glibc maps each above 32 MiB afresh and trims the heap after each free, page faults that cost
   // 1.5 of 16 CPU s at 1M faces. Kept mapped instead: the peak at 1M faces is the same (565 against
