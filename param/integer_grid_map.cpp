@@ -51,10 +51,10 @@ class LatticeFactor {
   LatticeFactor& operator=(const LatticeFactor&) = delete;
 
   // Factors [[A, G], [G^T, C]] (A n x n and C m x m symmetric, their lower triangles are read; G
-  // n x m) and returns S = C - G^T A^-1 G, with the factor's entries and flops (CHOLMOD's lnz and
-  // fl). A second call with the same sparsity (stiffened weights) keeps the ordering and the
-  // symbolic factor and only refactors. Throws std::runtime_error when it is not positive definite.
-  Eigen::MatrixXd factor(const SpMat& A, const SpMat& G, const SpMat& C, double& entries, double& flops) {
+  // n x m), with the factor's entries and flops (CHOLMOD's lnz and fl). A second call with the same
+  // sparsity (stiffened weights) keeps the ordering and the symbolic factor and only refactors.
+  // Throws std::runtime_error when it is not positive definite.
+  void factor(const SpMat& A, const SpMat& G, const SpMat& C, double& entries, double& flops) {
     const bool again = factor_ != nullptr;
     n_ = static_cast<int>(A.rows());
     const int m = static_cast<int>(C.rows());
@@ -117,6 +117,11 @@ class LatticeFactor {
     entries = common_.lnz, flops = common_.fl;
     const int* last = static_cast<const int*>(factor_->Perm) + n_;
     if (!again && !std::equal(last, last + m, order.begin() + n_)) throw std::logic_error("integer grid map: lattice block moved");
+  }
+
+  // S = C - G^T A^-1 G of the factored system.
+  Eigen::MatrixXd schur() const {
+    const int m = static_cast<int>(factor_->n) - n_;
     // L22 from the supernodes holding columns n.. (each column-major, its rows from the diagonal down).
     Eigen::MatrixXd L22 = Eigen::MatrixXd::Zero(m, m);
     const int* super = static_cast<const int*>(factor_->super);
@@ -837,30 +842,36 @@ IntegerGridMapSystem prepare_integer_grid_map(const TriMesh& mesh, const Frames&
   };
   // 6. One factorization of the whole system, the continuous block's factor and the Schur
   // complement onto the lattice coordinates y (z = B y): S = B^T Hzz B - G^T Hcc^-1 G, G = Hcz B.
+  SpMat C;  // B^T Hzz B
   auto factor = [&]() {
     sys.G = sys.Hcz * sys.B;
-    const SpMat C = sys.B.transpose() * sys.Hzz * sys.B;
-    Eigen::MatrixXd S = continuous > 0 ? sys.factor.factor(sys.Hcc, sys.G, C, stats.factor_entries, stats.factor_flops)
-                                       : Eigen::MatrixXd(C);
+    C = sys.B.transpose() * sys.Hzz * sys.B;
+    if (continuous > 0) sys.factor.factor(sys.Hcc, sys.G, C, stats.factor_entries, stats.factor_flops);
+  };
+  // S and its LDLT, which the relaxed map solves with (relaxed_map), and then S^-1, where the greedy
+  // rounding starts: the inverse is the larger dense cost (2 m^3 of about 3 m^3 flops: 2929
+  // lattice coordinates on cheese_genus133), made once, for the weights kept.
+  auto schur = [&]() {
+    Eigen::MatrixXd S = continuous > 0 ? sys.factor.schur() : Eigen::MatrixXd(C);
     // Symmetrized in place (the same values as 0.5 (S + S^T), without its temporary), and freed
-    // once the LDLT holds its copy, before the inverse is formed.
+    // once the LDLT holds its copy.
     for (int j = 0; j < m; ++j)
       for (int i = 0; i <= j; ++i) S(i, j) = S(j, i) = 0.5 * (S(i, j) + S(j, i));
     sys.schur.compute(S);
-    S.resize(0, 0);
-    sys.schur_inverse = sys.schur.solve(Eigen::MatrixXd::Identity(m, m));
   };
   assemble();
   timer.done("assembly");
   factor();
+  schur();
   timer.done("factorization and Schur");
   // Local stiffening (MIQ's, Bommes et al. 2009): where the relaxed map turns faces over (the
   // least squares of a target the field cannot integrate: thin arches, close cone pairs), each
   // face's energy is weighted by 1 + c x (its relative deviation from the target, summed over the
   // rounds) and the system assembled and factored again (same ordering), until no face is turned
   // over, a round turns no fewer, or after stiffening_rounds; the weights of the round with the
-  // fewest turned faces are kept (a round can turn more: armadillo 130 -> 135). The relaxed map is
-  // linear in the target, so its flips do not depend on h: done here, at h = 1 and uniform size,
+  // fewest turned faces are kept (a round can turn more: armadillo 130 -> 135). A round needs S's
+  // LDLT for its relaxed map, not S^-1: that is formed once, for the weights kept. The relaxed map
+  // is linear in the target, so its flips do not depend on h: done here, at h = 1 and uniform size,
   // once for every spacing the solves are asked for. skull at 5000 quads: 1410 -> 45 turned over.
   if (options.stiffening_rounds > 0) {
     const std::vector<std::array<Vec3, 2>> target = combed_targets(mesh, frames, field, comb, 1.0, {});
@@ -872,9 +883,10 @@ IntegerGridMapSystem prepare_integer_grid_map(const TriMesh& mesh, const Frames&
       const int flipped = turned_faces(sys, d);
       if (round == 0) stats.relaxed_flipped_unstiffened = flipped;
       const bool better = best < 0 || flipped < best;
-      if (better) best = flipped, best_weight = sys.face_weight;
+      if (better) best = flipped, best_weight = sys.face_weight, stats.stiffening_kept_round = round;
       // A few turned faces (fewer than stiffening_min_share of them: igea's one at 120k faces) are
-      // not worth a refactorization; a round that turns no fewer ends it.
+      // not worth a refactorization; a round that turns no fewer ends it. (Stopping so after a
+      // round too changed 11 of 112 outputs at 5000 quads, no better on the whole: session 25.)
       if (flipped == 0 || round == options.stiffening_rounds || !better ||
           (round == 0 && flipped < options.stiffening_min_share * F))
         break;
@@ -884,15 +896,19 @@ IntegerGridMapSystem prepare_integer_grid_map(const TriMesh& mesh, const Frames&
       ++stats.stiffening_rounds;
       assemble();
       factor();
+      schur();
     }
     stats.relaxed_flipped_faces = best;
     if (sys.face_weight != best_weight) {  // the last round turned more faces over: back to the best
       sys.face_weight = best_weight;
       assemble();
       factor();
+      schur();
     }
     timer.done("stiffening");
   }
+  sys.schur_inverse = sys.schur.solve(Eigen::MatrixXd::Identity(m, m));
+  timer.done("Schur inverse");
   if (!options.quiet)
     std::fprintf(stderr, "[igm] factor of %d unknowns: %.1fM entries, %.1f GFlop\n", continuous + m, stats.factor_entries / 1e6,
                  stats.factor_flops / 1e9);

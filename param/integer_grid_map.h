@@ -66,6 +66,7 @@ struct IgmStats {
   int relaxed_flipped_faces = 0;  // the same in the relaxed map (before rounding), after stiffening
   int relaxed_flipped_unstiffened = 0;  // ... in the prepare's relaxed map before any stiffening
   int stiffening_rounds = 0;      // stiffening rounds done (IgmOptions::stiffening_rounds; the best one is kept)
+  int stiffening_kept_round = 0;  // the round whose weights are kept (0 = none), below stiffening_rounds when the last turned more
   int singular_faces = 0;         // faces flagged singular in the output
   double max_rounding_change = 0; // largest |value - round(value)| met by the greedy rounding
   double energy_relaxed = 0;      // E / sum_f A_f |target|^2 before rounding

@@ -456,6 +456,7 @@ nlohmann::json igm_json(const qr::IgmStats& s) {
           {"relaxed_flipped_faces", s.relaxed_flipped_faces},
           {"relaxed_flipped_unstiffened", s.relaxed_flipped_unstiffened},
           {"stiffening_rounds", s.stiffening_rounds},
+          {"stiffening_kept_round", s.stiffening_kept_round},
           {"cut_edges", s.cut_edges},
           {"singular_vertices", s.singular_vertices},
           {"held_coordinates", s.held_coordinates},

@@ -289,6 +289,38 @@ TEST_CASE("igm: stiffening turns fewer faces over in the relaxed map, and change
   CHECK(b.energy_relaxed < 1.2 * a.energy_relaxed);  // the map still follows the field as closely
 }
 
+TEST_CASE("igm: a stiffening round that turns more faces over is undone: the map of the round kept, bit for bit",
+          "[param][igm]") {
+  // cheburashka at 1000 quads turns fewer faces over after two rounds than after three: the third
+  // is undone (weights, factor, Schur complement and its inverse all back to the second's), which
+  // must give the map of the system stiffened twice and no more.
+  const TriMesh mesh = load_mesh(std::string(QR_DATA_DIR) + "/cheburashka.obj");
+  const double h = edge_length_for_quads(mesh, 1000);
+  AutoFieldOptions field_options;
+  field_options.target_edge_length = h;
+  field_options.curvature_spread = 0;
+  const AutoFieldResult automatic = auto_field(mesh, field_options);
+  IgmOptions three, kept;
+  three.edge_length = kept.edge_length = h;
+  three.feature_edge = kept.feature_edge =
+      std::vector<bool>(automatic.features.is_feature.begin(), automatic.features.is_feature.end());
+  IgmStats a, b;
+  const Parameterization pa = integer_grid_map(mesh, automatic.design.frames, automatic.design.field, three, &a);
+  REQUIRE(a.stiffening_rounds == 3);
+  REQUIRE(a.stiffening_kept_round < a.stiffening_rounds);  // the case this tests
+  kept.stiffening_rounds = a.stiffening_kept_round;
+  const Parameterization pb = integer_grid_map(mesh, automatic.design.frames, automatic.design.field, kept, &b);
+  CHECK(b.stiffening_kept_round == a.stiffening_kept_round);
+  CHECK(b.relaxed_flipped_faces == a.relaxed_flipped_faces);
+  CHECK(b.flipped_faces == a.flipped_faces);
+  int different = 0;
+  for (std::size_t k = 0; k < pa.halfedge_uv.size(); ++k)
+    different += pa.halfedge_uv[k].u != pb.halfedge_uv[k].u || pa.halfedge_uv[k].v != pb.halfedge_uv[k].v;
+  for (std::size_t e = 0; e < pa.transition.size(); ++e)
+    different += pa.transition[e].r != pb.transition[e].r || pa.transition[e].t != pb.transition[e].t;
+  CHECK(different == 0);
+}
+
 TEST_CASE("igm: a sliver of height 1e-18 leaves the system positive definite", "[param][igm]") {
   // A flat grid around y = 0 with one of its triangles split at a point 1e-18 above the middle of
   // its horizontal edge: the cap (a, b, v) has matrix entries of about 2e16 against about 1 for the
