@@ -26,6 +26,35 @@ void report(const char* name, const IgmStats& s, const ParamQuality& q) {
               s.flipped_faces, q.angle_mean_deg, q.angle_p99_deg, q.spacing_p1, q.spacing_p99);
 }
 
+// How many halfedges' (u, v), and how many edges' transitions, differ between two maps of a mesh.
+int different_corners(const Parameterization& a, const Parameterization& b) {
+  int different = 0;
+  for (std::size_t k = 0; k < a.halfedge_uv.size(); ++k)
+    different += a.halfedge_uv[k].u != b.halfedge_uv[k].u || a.halfedge_uv[k].v != b.halfedge_uv[k].v;
+  return different;
+}
+int different_transitions(const Parameterization& a, const Parameterization& b) {
+  int different = 0;
+  for (std::size_t e = 0; e < a.transition.size(); ++e)
+    different += a.transition[e].r != b.transition[e].r || a.transition[e].t != b.transition[e].t;
+  return different;
+}
+
+// quadremesh's automatic field at spacing h (its curvature not spread, as measured), and
+// integer-grid options at h that follow the field's features.
+AutoFieldResult field_at(const TriMesh& mesh, double h) {
+  AutoFieldOptions field_options;
+  field_options.target_edge_length = h;
+  field_options.curvature_spread = 0;
+  return auto_field(mesh, field_options);
+}
+IgmOptions options_following(const AutoFieldResult& automatic, double h) {
+  IgmOptions options;
+  options.edge_length = h;
+  options.feature_edge.assign(automatic.features.is_feature.begin(), automatic.features.is_feature.end());
+  return options;
+}
+
 }  // namespace
 
 TEST_CASE("igm: flat square, constant field: the exact grid of spacing h", "[param][igm]") {
@@ -175,14 +204,9 @@ TEST_CASE("igm: a prepared system solved at other spacings and face scales is th
     CHECK(solved.energy == direct.energy);
     CHECK(solved.lattice_variables == direct.lattice_variables);
     REQUIRE(a.halfedge_uv.size() == b.halfedge_uv.size());
-    int different = 0;
-    for (std::size_t k = 0; k < a.halfedge_uv.size(); ++k)
-      different += a.halfedge_uv[k].u != b.halfedge_uv[k].u || a.halfedge_uv[k].v != b.halfedge_uv[k].v;
-    CHECK(different == 0);
+    CHECK(different_corners(a, b) == 0);
     CHECK(a.singular == b.singular);
-    int transitions = 0;
-    for (std::size_t e = 0; e < a.transition.size(); ++e)
-      transitions += a.transition[e].r != b.transition[e].r || a.transition[e].t != b.transition[e].t;
+    const int transitions = different_transitions(a, b);
     CHECK(transitions == 0);
   }
   options.edge_length = 0;
@@ -254,24 +278,16 @@ TEST_CASE("igm: stiffening turns fewer faces over in the relaxed map, and change
     const Parameterization pb = integer_grid_map(mesh, design.frames, design.field, stiffened, &b);
     CHECK(b.relaxed_flipped_unstiffened == 0);
     CHECK(b.stiffening_rounds == 0);
-    int different = 0;
-    for (std::size_t k = 0; k < pa.halfedge_uv.size(); ++k)
-      different += pa.halfedge_uv[k].u != pb.halfedge_uv[k].u || pa.halfedge_uv[k].v != pb.halfedge_uv[k].v;
-    CHECK(different == 0);
+    CHECK(different_corners(pa, pb) == 0);
   }
   // cheburashka's automatic field at about 500 quads: the least squares of a target the field
   // cannot integrate turns faces over around the ears and arms; stiffened, far fewer, and fewer
   // after the rounding too.
   const TriMesh mesh = load_mesh(std::string(QR_DATA_DIR) + "/cheburashka.obj");
   const double h = edge_length_for_quads(mesh, 500);
-  AutoFieldOptions field_options;
-  field_options.target_edge_length = h;
-  field_options.curvature_spread = 0;  // quadremesh's field (as measured)
-  const AutoFieldResult automatic = auto_field(mesh, field_options);
-  IgmOptions plain, stiffened;
-  plain.edge_length = stiffened.edge_length = h;
-  plain.feature_edge = stiffened.feature_edge =
-      std::vector<bool>(automatic.features.is_feature.begin(), automatic.features.is_feature.end());
+  const AutoFieldResult automatic = field_at(mesh, h);
+  const IgmOptions stiffened = options_following(automatic, h);
+  IgmOptions plain = stiffened;
   plain.stiffening_rounds = 0;
   IgmStats a, b;
   integer_grid_map(mesh, automatic.design.frames, automatic.design.field, plain, &a);
@@ -296,14 +312,9 @@ TEST_CASE("igm: a stiffening round that turns more faces over is undone: the map
   // must give the map of the system stiffened twice and no more.
   const TriMesh mesh = load_mesh(std::string(QR_DATA_DIR) + "/cheburashka.obj");
   const double h = edge_length_for_quads(mesh, 1000);
-  AutoFieldOptions field_options;
-  field_options.target_edge_length = h;
-  field_options.curvature_spread = 0;
-  const AutoFieldResult automatic = auto_field(mesh, field_options);
-  IgmOptions three, kept;
-  three.edge_length = kept.edge_length = h;
-  three.feature_edge = kept.feature_edge =
-      std::vector<bool>(automatic.features.is_feature.begin(), automatic.features.is_feature.end());
+  const AutoFieldResult automatic = field_at(mesh, h);
+  const IgmOptions three = options_following(automatic, h);
+  IgmOptions kept = three;
   IgmStats a, b;
   const Parameterization pa = integer_grid_map(mesh, automatic.design.frames, automatic.design.field, three, &a);
   REQUIRE(a.stiffening_rounds == 3);
@@ -313,12 +324,8 @@ TEST_CASE("igm: a stiffening round that turns more faces over is undone: the map
   CHECK(b.stiffening_kept_round == a.stiffening_kept_round);
   CHECK(b.relaxed_flipped_faces == a.relaxed_flipped_faces);
   CHECK(b.flipped_faces == a.flipped_faces);
-  int different = 0;
-  for (std::size_t k = 0; k < pa.halfedge_uv.size(); ++k)
-    different += pa.halfedge_uv[k].u != pb.halfedge_uv[k].u || pa.halfedge_uv[k].v != pb.halfedge_uv[k].v;
-  for (std::size_t e = 0; e < pa.transition.size(); ++e)
-    different += pa.transition[e].r != pb.transition[e].r || pa.transition[e].t != pb.transition[e].t;
-  CHECK(different == 0);
+  CHECK(different_corners(pa, pb) == 0);
+  CHECK(different_transitions(pa, pb) == 0);
 }
 
 TEST_CASE("igm: a sliver of height 1e-18 leaves the system positive definite", "[param][igm]") {
