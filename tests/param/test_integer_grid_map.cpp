@@ -206,8 +206,7 @@ TEST_CASE("igm: a prepared system solved at other spacings and face scales is th
     REQUIRE(a.halfedge_uv.size() == b.halfedge_uv.size());
     CHECK(different_corners(a, b) == 0);
     CHECK(a.singular == b.singular);
-    const int transitions = different_transitions(a, b);
-    CHECK(transitions == 0);
+    CHECK(different_transitions(a, b) == 0);
   }
   options.edge_length = 0;
   CHECK_THROWS_AS(integer_grid_map(system, options), InputError);
