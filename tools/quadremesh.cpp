@@ -332,29 +332,28 @@ std::vector<double> face_errors(const qr::QuadMesh& quads, double h, const qr::S
   // The closest-point queries run in chunks on the cores; the errors are then spread in order.
   // Every spread is a maximum, so the result is the same as in one pass.
   struct Sample {
-    qr::Vec3 point;
-    int face = -1;          // nearest face of `mesh`
-    double distance = 0;    // to the input
+    int face = -1;        // nearest face of `mesh`
+    double distance = 0;  // to the input
   };
-  // Each quad sample farther than `floor` from the input: its distance, and its nearest face of
-  // `mesh` (the input's closest face itself when the two trees are one: the map runs on the input,
+  // Per point, farther than `floor` from the input: its distance, and its nearest face of `mesh`
+  // (the input's closest face itself when the two trees are one: the map runs on the input,
   // measured against it). The others keep distance 0 and no face (-1) until find_face.
   const bool one_tree = &mesh_tree == &input_tree;
-  auto query = [&](std::vector<Sample>& quad_samples) {
-    std::vector<qr::Vec3> points(quad_samples.size());
-    for (std::size_t i = 0; i < points.size(); ++i) points[i] = quad_samples[i].point;
+  auto query = [&](const std::vector<qr::Vec3>& points) {
+    std::vector<Sample> samples(points.size());
     const std::vector<qr::SurfaceTree::Far> far = input_tree.farther_than(points, qr::spatial_order(points), floor);
     qr::for_each_chunk(far.size(), [&](int, std::size_t begin, std::size_t end) {
       for (std::size_t k = begin; k < end; ++k) {
-        Sample& q = quad_samples[far[k].point];
+        Sample& q = samples[far[k].point];
         q.distance = far[k].distance;
         if (one_tree) q.face = far[k].polygon;
-        else mesh_tree.closest_point(q.point, &q.face);
+        else mesh_tree.closest_point(points[far[k].point], &q.face);
       }
     }, qr::kTreeQueriesSerialBelow);
+    return samples;
   };
-  auto find_face = [&](Sample& q) {
-    if (q.face < 0) mesh_tree.closest_point(q.point, &q.face);
+  auto find_face = [&](Sample& q, const qr::Vec3& point) {
+    if (q.face < 0) mesh_tree.closest_point(point, &q.face);
   };
   std::vector<double> error(mesh.n_faces(), 0.0);
   const auto attribute = [&](int face, double distance) {
@@ -374,32 +373,29 @@ std::vector<double> face_errors(const qr::QuadMesh& quads, double h, const qr::S
     if (far.polygon >= 0) quad_error[far.polygon] = std::max(quad_error[far.polygon], far.distance);
   }
   // The quads' vertices, then per quad its centroid and edge midpoints, against the input.
-  std::vector<Sample> corner(quads.points.size());
-  for (std::size_t v = 0; v < quads.points.size(); ++v) corner[v].point = quads.points[v];
-  query(corner);
+  std::vector<Sample> corner = query(quads.points);
   for (const Sample& q : corner) attribute(q.face, q.distance);
   std::vector<std::size_t> first(quads.faces.size() + 1, 0);
   for (std::size_t f = 0; f < quads.faces.size(); ++f) first[f + 1] = first[f] + 1 + quads.faces[f].size();
-  std::vector<Sample> inner(first.back());
+  std::vector<qr::Vec3> inner_points(first.back());
   for (std::size_t f = 0; f < quads.faces.size(); ++f) {
     const auto& face = quads.faces[f];
-    inner[first[f]].point = qr::polygon_centroid(quads, face);
+    inner_points[first[f]] = qr::polygon_centroid(quads, face);
     for (std::size_t i = 0; i < face.size(); ++i)
-      inner[first[f] + 1 + i].point = (quads.points[face[i]] + quads.points[face[(i + 1) % face.size()]]) / 2;
+      inner_points[first[f] + 1 + i] = (quads.points[face[i]] + quads.points[face[(i + 1) % face.size()]]) / 2;
   }
-  query(inner);
+  std::vector<Sample> inner = query(inner_points);
   for (std::size_t f = 0; f < quads.faces.size(); ++f) {
-    const auto begin = inner.begin() + first[f], end = inner.begin() + first[f + 1];
     if (!stretched[f]) {
-      for (auto q = begin; q != end; ++q) attribute(q->face, q->distance);
+      for (std::size_t k = first[f]; k < first[f + 1]; ++k) attribute(inner[k].face, inner[k].distance);
       continue;
     }
     double e = quad_error[f];
-    for (auto q = begin; q != end; ++q) e = std::max(e, q->distance);
+    for (std::size_t k = first[f]; k < first[f + 1]; ++k) e = std::max(e, inner[k].distance);
     for (const int v : quads.faces[f]) e = std::max(e, corner[v].distance);
     if (e <= floor) continue;  // all alike
-    for (auto q = begin; q != end; ++q) find_face(*q), attribute(q->face, e);
-    for (const int v : quads.faces[f]) find_face(corner[v]), attribute(corner[v].face, e);
+    for (std::size_t k = first[f]; k < first[f + 1]; ++k) find_face(inner[k], inner_points[k]), attribute(inner[k].face, e);
+    for (const int v : quads.faces[f]) find_face(corner[v], quads.points[v]), attribute(corner[v].face, e);
   }
   return error;
 }
